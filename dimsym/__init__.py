@@ -2,6 +2,7 @@
 from .errors import InputError, MechanismError
 from .mechanism import Mechanism, load
 from .pipeline import BaseParameter, Result, analyze
+from .regressor import base_regressor
 
-__all__ = ["BaseParameter", "InputError", "Mechanism", "MechanismError", "Result", "analyze", "load"]
+__all__ = ["BaseParameter", "InputError", "Mechanism", "MechanismError", "Result", "analyze", "base_regressor", "load"]
 __version__ = "0.1.0"

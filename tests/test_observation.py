@@ -36,7 +36,8 @@ def rnea_torque(model, phi, q, v, a):
     extra = iter(phi[n_inertial:])
     for body in model.mechanism.joint_parameter_bodies:
         k = model.q_index(body)
-        tau[k] += next(extra) * a[k] + next(extra) * v[k] + next(extra) * np.sign(v[k])
+        signal = {"IA": a[k], "FV": v[k], "FC": np.sign(v[k])}
+        tau[k] += sum(next(extra) * signal[kind] for kind in model.mechanism.joint_parameter_kinds)
     return tau
 
 

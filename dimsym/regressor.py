@@ -1,0 +1,145 @@
+"""The base regressor W_b(q, qd, qdd) with tau = W_b phi_b, and the map phi -> phi_b.
+
+Orientation (base.py): W[:, dependent] = W[:, independent] @ beta and phi_b = phi1 + beta phi2,
+so tau = W phi = W1 phi1 + W1 beta phi2 = W1 phi_b. Folding the weights in therefore leaves
+exactly the independent (lead) columns: W_b = W[:, leads]. (The other orientation,
+W1 + W2 beta^T, would be wrong.) The weights live in phi_b, which is computed from the
+result's symbolic expressions at the geometry (`coefficient_matrix`, `base_values`).
+
+Coordinates: the callable takes the coordinates of the actuated bodies, in the order of
+`mechanism.actuated` (for an open chain: every moving joint, `coordinates`). For a closed
+loop it closes the loop itself: each call follows the loop from the configuration of the
+previous call (at first the nominal one, so the file's assembly mode) to the given actuated
+position in small steps, then qd_tree = G qd_a and qdd_tree = G qdd_a + gamma, and returns
+G^T W_tree[:, leads]. Call it along a trajectory (samples in time order) so that consecutive
+positions are near; `tree(q, v, a)` takes full tree states instead (they must close the loops).
+"""
+from __future__ import annotations
+
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+import sympy as sp
+
+from .errors import MechanismError
+from .model import build_model
+
+if TYPE_CHECKING:
+    from .pipeline import Result
+
+
+def coefficient_matrix(result: "Result", geometry: dict[str, float] | None = None) -> np.ndarray:
+    """K (n_base x n_standard) with phi_b = K phi, the result's expressions at a geometry."""
+    mech = result.mechanism
+    geometry = dict(mech.geometry if geometry is None else geometry)
+    subs = {sp.Symbol(n): v for n, v in geometry.items()}
+    names = mech.parameter_names
+    K = np.zeros((len(result.base_parameters), len(names)))
+    for i, p in enumerate(result.base_parameters):
+        for t in p.terms:
+            weight = t.weight.subs(subs) if isinstance(t.weight, sp.Basic) else t.weight
+            K[i, names.index(t.parameter)] += float(weight)
+    return K
+
+
+def base_values(result: "Result", phi: np.ndarray, geometry: dict[str, float] | None = None) -> np.ndarray:
+    """phi_b of standard parameters phi (in `mechanism.parameter_names` order)."""
+    return coefficient_matrix(result, geometry) @ np.asarray(phi, dtype=float)
+
+
+def minimum_norm_standard(result: "Result", phi_b: np.ndarray, geometry: dict[str, float] | None = None) -> np.ndarray:
+    """The standard-parameter vector of least norm realising phi_b: pinv(K) phi_b."""
+    return np.linalg.pinv(coefficient_matrix(result, geometry)) @ np.asarray(phi_b, dtype=float)
+
+
+class BaseRegressor:
+    """tau = W_b(q, qd, qdd) @ phi_b at one geometry (see the module doc for the coordinates)."""
+
+    def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
+        self.result = result
+        self.mechanism = mech = result.mechanism
+        self.model = build_model(mech, geometry)
+        self.names = [p.name for p in result.base_parameters]
+        self.coordinates = tuple(mech.actuated)
+        self.closed = bool(mech.closures)
+        self._data = self.model.pin_model.createData()
+        self._rows = np.array([self.model.q_index(b) for b in self.coordinates], dtype=int)
+        self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
+        self._q_last = None
+
+    def _select_columns(self, leads: list[int]) -> None:
+        """Pinocchio's regressor times these columns of the parameter map, plus the joint columns."""
+        P = self.model.parameter_map
+        n_inertial = P.shape[1]
+        inertial = [k for k in leads if k < n_inertial]
+        self._map = P[:, inertial]
+        self._slot = np.array([leads.index(k) for k in inertial], dtype=int)
+        kinds, bodies = self.mechanism.joint_parameter_kinds, self.mechanism.joint_parameter_bodies
+        # (base column, joint index in v, signal kind) for each lead that is IA, FV or FC
+        self._joint = [(leads.index(k), self.model.q_index(bodies[(k - n_inertial) // len(kinds)]),
+                        kinds[(k - n_inertial) % len(kinds)]) for k in leads if k >= n_inertial]
+        self.n_base = len(leads)
+
+    def tree(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """W_b of a tree state (nv x n_base), before any projection on the actuated coordinates."""
+        pm = self.model.pin_model
+        Y = pin.computeJointTorqueRegressor(pm, self._data, q, v, a).reshape(pm.nv, -1)
+        out = np.zeros((pm.nv, self.n_base))
+        out[:, self._slot] = Y @ self._map
+        signal = {"IA": a, "FV": v, "FC": np.sign(v)}
+        for col, k, kind in self._joint:
+            out[k, col] = signal[kind][k]
+        return out
+
+    def __call__(self, q, qd, qdd) -> np.ndarray:
+        """W_b at the actuated coordinates: (n_act x n_base) for one state, (N, n_act, n_base)
+        for N states given as rows (taken in order: loops are followed from one to the next)."""
+        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+        if q.ndim == 2:
+            return np.stack([self(q[k], qd[k], qdd[k]) for k in range(len(q))])
+        if not self.closed:
+            full = [np.zeros(self.model.pin_model.nv) for _ in range(3)]
+            for x, given in zip(full, (q, qd, qdd)):
+                x[self._rows] = given
+            return self.tree(*full)[self._rows]
+        qt, G, vt, at = self.close(q, qd, qdd)
+        return G.T @ self.tree(qt, vt, at)
+
+    def close(self, q_a: np.ndarray, qd_a: np.ndarray, qdd_a: np.ndarray):
+        """The closed tree state at actuated (q, qd, qdd): (q_tree, G, qd_tree, qdd_tree)."""
+        from .loops import _continue
+        loops = self._loops
+        target = np.asarray(q_a, dtype=float)
+        qt = None if self._q_last is None else _continue(loops, self._q_last, target, self._floor)
+        if qt is None:  # the first call, or a jump from the previous sample: from the nominal configuration
+            qt = _continue(loops, self._q_nominal, target, self._floor)
+        if qt is None:
+            raise MechanismError(f"{self.mechanism.name}: the loops cannot be followed to the actuated position "
+                                 f"{np.round(q_a, 6).tolist()} (a singularity on the way, or a jump from the "
+                                 "previous sample; give samples in time order)")
+        self._q_last = qt
+        G = loops.projection(qt)
+        vt = G @ qd_a
+        return qt, G, vt, G @ qdd_a + loops.gamma(qt, vt)
+
+    @cached_property
+    def _loops(self):
+        from .loops import LoopConstraints
+        return LoopConstraints(self.model)
+
+    @cached_property
+    def _q_nominal(self) -> np.ndarray:
+        from .loops import nominal_configuration
+        return nominal_configuration(self._loops)
+
+    @cached_property
+    def _floor(self) -> float:
+        from .loops import BRANCH_MARGIN
+        return BRANCH_MARGIN * self._loops.passive_conditioning(self._loops.evaluate(self._q_nominal)[1])[1]
+
+
+def base_regressor(result: "Result", geometry: dict[str, float] | None = None) -> BaseRegressor:
+    """The base regressor of a result: `W_b(q, qd, qdd) @ phi_b == tau` (see the module doc)."""
+    return BaseRegressor(result, geometry)

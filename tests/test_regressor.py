@@ -1,0 +1,99 @@
+"""The base regressor: W_b phi_b equals pinocchio's RNEA torques (projected with G^T for loops)
+for random standard parameters phi, with phi_b from the result's symbolic expressions."""
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+import dimsym
+from dimsym.loops import closed_samples
+from dimsym.model import build_model
+from dimsym.observation import random_samples
+from dimsym.regressor import base_regressor, base_values, coefficient_matrix, minimum_norm_standard
+
+from conftest import CASES
+from test_observation import MIXED, rnea_torque
+
+
+@lru_cache(maxsize=None)
+def analysed(name: str):
+    return dimsym.analyze(CASES / name)
+
+
+def open_chain_check(result, geometry=None, seed=0):
+    """max |W_b(q, qd, qdd) phi_b - RNEA(phi)| over random states and random phi."""
+    mech = result.mechanism
+    model = build_model(mech, geometry)
+    rng = np.random.default_rng(seed)
+    phi = rng.standard_normal(len(mech.parameter_names))
+    phi_b = base_values(result, phi, geometry)
+    Wb = base_regressor(result, geometry)
+    rows = [model.q_index(b) for b in Wb.coordinates]
+    s = random_samples(model, 6, rng)
+    errors = []
+    for k in range(len(s)):
+        tau = rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])[rows]
+        got = Wb(s.q[k][rows], s.v[k][rows], s.a[k][rows]) @ phi_b
+        errors.append(np.max(np.abs(got - tau)) / max(1.0, np.max(np.abs(tau))))
+    return max(errors)
+
+
+@pytest.mark.parametrize("case", ["planar3r.yaml", "puma560_friction.yaml", "rx90_generic.yaml",
+                                  "scara_friction.yaml", "torso_two_arms.yaml"])
+def test_base_regressor_reproduces_rnea_on_open_chains_and_trees(case):
+    assert open_chain_check(analysed(case)) < 1e-9
+
+
+def test_base_regressor_on_a_mixed_tree_with_prismatic_fixed_and_joint_parameters(write_case):
+    result = dimsym.analyze(write_case(MIXED))
+    assert open_chain_check(result, seed=4) < 1e-9
+
+
+def test_the_weights_hold_at_a_redrawn_geometry():
+    """phi_b from the expressions at another geometry, W_b at that geometry: still RNEA."""
+    result = analysed("puma560.yaml")
+    geometry = {k: v * 1.37 + 0.05 for k, v in result.mechanism.geometry.items()}
+    assert open_chain_check(result, geometry, seed=2) < 1e-9
+
+
+def test_a_vectorised_call_stacks_the_states():
+    result = analysed("planar3r.yaml")
+    Wb = base_regressor(result)
+    rng = np.random.default_rng(1)
+    q, qd, qdd = rng.standard_normal((3, 4, 3))
+    stacked = Wb(q, qd, qdd)
+    assert stacked.shape == (4, 3, result.n_base)
+    np.testing.assert_allclose(stacked[2], Wb(q[2], qd[2], qdd[2]))
+
+
+@pytest.mark.parametrize("case", ["fourbar.yaml", "parallelogram.yaml"])
+def test_base_regressor_reproduces_projected_rnea_on_closed_loops(case):
+    """tau_a = G^T RNEA(q, qd, qdd) on closed states, from the actuated coordinates (the
+    regressor closes the loop) and from the full tree states."""
+    result = analysed(case)
+    mech = result.mechanism
+    model = build_model(mech)
+    rng = np.random.default_rng(5)
+    phi = rng.standard_normal(len(mech.parameter_names))
+    phi_b = base_values(result, phi)
+    Wb = base_regressor(result)
+    act = [model.q_index(b) for b in mech.actuated]
+    s = closed_samples(model, 5, rng)
+    for k in range(len(s)):
+        tau = s.projection[k].T @ rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
+        scale = max(1.0, np.max(np.abs(tau)))
+        np.testing.assert_allclose(Wb(s.q[k][act], s.v[k][act], s.a[k][act]) @ phi_b / scale, tau / scale,
+                                   atol=1e-8)
+        np.testing.assert_allclose(s.projection[k].T @ Wb.tree(s.q[k], s.v[k], s.a[k]) @ phi_b / scale,
+                                   tau / scale, atol=1e-9)
+
+
+def test_minimum_norm_standard_realises_the_base_values():
+    result = analysed("puma560.yaml")
+    K = coefficient_matrix(result)
+    phi_b = np.random.default_rng(0).standard_normal(result.n_base)
+    phi = minimum_norm_standard(result, phi_b)
+    np.testing.assert_allclose(K @ phi, phi_b, atol=1e-10)
+    # least norm: no component in the null space of K
+    null = np.linalg.svd(K)[2][result.n_base:]
+    assert np.max(np.abs(null @ phi)) < 1e-10

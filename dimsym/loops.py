@@ -10,6 +10,7 @@ r(q) = 0 between a frame A on body a and a frame B on body b (world coordinates)
 | universal | p_a - p_b, z_a.z_b (4)                               |
 | prismatic | log3(R_a^T R_b), x_a.(p_b - p_a), y_a.(p_b - p_a) (5) |
 | weld      | p_a - p_b, log3(R_a^T R_b) (6)                       |
+| coupling  | q_B - k q_A - c (1, linear)                          |
 
 Each row has an exact Jacobian and an exact velocity-product term J'qd, from
 pinocchio's frame velocities and accelerations at zero joint acceleration, so that
@@ -154,7 +155,14 @@ class LoopConstraints:
         parts = []
         for kind, fa, fb in self.frames:
             parts += _rows(kind, _frame_state(self.pm, self.data, fa), _frame_state(self.pm, self.data, fb))
-        return parts
+        return parts + [self._coupling_row(q, *c) for c in self.model.resolved_couplings]
+
+    def _coupling_row(self, q: np.ndarray, body: str, master: str, ratio: float, offset: float):
+        """q_B - k q_A - c = 0: a linear constraint row, zero bias (a length when B slides)."""
+        b, a = self.model.q_index(body), self.model.q_index(master)
+        J = np.zeros((1, self.pm.nv))
+        J[0, b], J[0, a] = 1.0, -ratio
+        return np.array([q[b] - ratio * q[a] - offset]), J, np.zeros(1), [self.model.mechanism.body(body).joint == "prismatic"]
 
     def _row_kinds(self, q: np.ndarray) -> list[bool]:
         """True for the rows that are lengths (positions), False for dimensionless ones."""

@@ -9,7 +9,7 @@ import json
 import keyword
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ from .errors import InputError
 
 INERTIAL = ("XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M")
 JOINT_KINDS = ("revolute", "prismatic", "fixed")
+BASE_KINDS = ("fixed", "floating")
 CLOSURE_KINDS = ("spherical", "revolute", "prismatic", "universal", "weld")
 FRICTION_KINDS = ("viscous", "coulomb")
 RESERVED = {"q", "pi", "sin", "cos", "tan", "sqrt", "base", "E", "I", "S", "N", "O", "Q",
@@ -60,6 +61,19 @@ class Body:
     offset: sp.ImmutableMatrix  # joint frame -> body frame (identity but for standard DH)
     massless: bool = False
     q0: float = 0.0
+    pinned: bool = False  # the file gives q0 (a joint without may be freed to close the loops)
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """`q_body = ratio * q_master + offset`: the body's joint is no independent coordinate
+    (a URDF mimic joint, an MJCF joint equality). ratio and offset are expressions of the
+    named constants (evaluated at each geometry)."""
+
+    body: str
+    master: str
+    ratio: sp.Expr
+    offset: sp.Expr
 
 
 @dataclass(frozen=True)
@@ -83,6 +97,17 @@ class Mechanism:
     options: Options = field(default_factory=Options)
     path: str | None = None
     structural_angles: tuple[float, ...] = ()  # bare angles of the rows, reduced to (0, pi/4)
+    base: str = "fixed"  # fixed | floating (the frame `base` moves on a free-flyer joint)
+    couplings: tuple[Coupling, ...] = ()
+
+    @property
+    def floating(self) -> bool:
+        return self.base == "floating"
+
+    @property
+    def coupled(self) -> tuple[str, ...]:
+        """Bodies whose joint follows another's through a coupling."""
+        return tuple(c.body for c in self.couplings)
 
     @property
     def symbols(self) -> dict[str, sp.Symbol]:
@@ -416,7 +441,8 @@ def _body(row, i, ctx, convention, syms) -> Body:
     q0 = _constant(row.get("q0", 0), ctx, key + ("q0",))
     if joint == "fixed" and "q0" in row:
         raise ctx.error(key + ("q0",), "a fixed joint has no variable to set")
-    return Body(name, parent, joint, sp.ImmutableMatrix(placement), sp.ImmutableMatrix(offset), massless, q0)
+    return Body(name, parent, joint, sp.ImmutableMatrix(placement), sp.ImmutableMatrix(offset), massless, q0,
+                "q0" in row)
 
 
 def _sorted_bodies(bodies: list[Body], ctx) -> tuple[Body, ...]:
@@ -465,7 +491,10 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     """Validate a parsed document against the contract and build a `Mechanism`."""
     ctx = _Ctx(path, lines or {})
     data = _mapping(data, ctx, (), {"name", "convention", "gravity", "lengths", "angles", "bodies",
-                                    "closures", "actuated", "options"}, {"bodies"})
+                                    "closures", "actuated", "options", "base", "couplings"}, {"bodies"})
+    base = data.get("base", "fixed")
+    if base not in BASE_KINDS:
+        raise ctx.error(("base",), f"expected one of {', '.join(BASE_KINDS)}, got {base!r}")
     convention = data.get("convention", "mdh")
     if convention not in ("mdh", "dh"):
         raise ctx.error(("convention",), f"expected mdh or dh, got {convention!r}")
@@ -498,6 +527,14 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
             raise ctx.error(key, f"a closure joins two different bodies, got '{a.body}' twice")
         closures.append(Closure(c["joint"], a, b))
     moving = [b.name for b in bodies if b.joint != "fixed"]
+    couplings = _couplings(data.get("couplings"), ctx, syms, moving)
+    coupled = {c.body for c in couplings}
+    for i, row in enumerate(rows):
+        if row.get("q0") is not None and str(row["name"]) in coupled:
+            raise ctx.error(("bodies", i, "q0"), "a coupled joint follows its master; give q0 to the master")
+    if closures and base == "floating":
+        raise ctx.error(("base",), "a floating base with closures is not supported yet; fix the base or "
+                                   "open the loops")
     if "actuated" in data:
         actuated = data["actuated"]
         if not isinstance(actuated, list):
@@ -508,19 +545,23 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
                 raise ctx.error(("actuated", i), f"'{a}' is not a body with a moving joint; expected one of {', '.join(moving)}")
             if actuated.count(a) > 1:
                 raise ctx.error(("actuated", i), f"'{a}' is named twice")
-        if not closures and sorted(actuated) != sorted(moving):
-            raise ctx.error(("actuated",), "an open chain is actuated at every moving joint: "
-                                           f"expected {', '.join(moving)}")
+            if a in coupled:
+                raise ctx.error(("actuated", i), f"'{a}' follows another joint through a coupling; "
+                                                 "it cannot be actuated")
+        free = [m for m in moving if m not in coupled]
+        if not closures and sorted(actuated) != sorted(free):
+            raise ctx.error(("actuated",), "an open chain is actuated at every moving joint that is not "
+                                           f"coupled: expected {', '.join(free)}")
     elif closures:
         raise ctx.error(("actuated",), "a mechanism with closures must name its actuated bodies")
     else:
-        actuated = moving
-    if not moving:
+        actuated = [m for m in moving if m not in coupled]
+    if not moving and base != "floating":
         raise ctx.error(("bodies",), "no body has a moving joint")
     options = _options(data, ctx)
     name = data.get("name") or (Path(path).stem if path else "mechanism")
     mech = Mechanism(str(name), convention, gravity, lengths, angles, bodies, tuple(closures),
-                     tuple(actuated), options, path, structural_angles(data, syms))
+                     tuple(actuated), options, path, structural_angles(data, syms), base, couplings)
     names = mech.parameter_names
     if not names:
         raise ctx.error(("bodies",), "every body is massless and no joint parameters are enabled: nothing to identify")
@@ -536,6 +577,49 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
         if d not in known:
             raise ctx.error(("options", "dependent", i), f"'{d}' is not a standard parameter of this mechanism")
     return mech
+
+
+def _couplings(raw, ctx, syms, moving: list[str]) -> tuple[Coupling, ...]:
+    """`couplings: [{body: B, master: A, ratio: k, offset: c}]`, q_B = k q_A + c: both moving
+    joints, each body coupled once, no body its own master through a chain."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, list):
+        raise ctx.error(("couplings",), "expected a list of {body, master, ratio, offset}")
+    out: list[Coupling] = []
+    for i, c in enumerate(raw):
+        key = ("couplings", i)
+        c = _mapping(c, ctx, key, {"body", "master", "ratio", "offset"}, {"body", "master"})
+        body, master = (_name(c[k], ctx, key + (k,)) for k in ("body", "master"))
+        for k, name in (("body", body), ("master", master)):
+            if name not in moving:
+                raise ctx.error(key + (k,), f"'{name}' is not a body with a moving joint; expected one of "
+                                            f"{', '.join(moving)}")
+        if body == master:
+            raise ctx.error(key + ("master",), f"'{body}' cannot follow itself")
+        if any(o.body == body for o in out):
+            raise ctx.error(key + ("body",), f"'{body}' is coupled twice")
+        ratio = parse_expression(c.get("ratio", 1), syms, ctx, key + ("ratio",))
+        if ratio == 0:
+            raise ctx.error(key + ("ratio",), "a ratio of 0 fixes the joint; write it as a fixed joint")
+        offset = parse_expression(c.get("offset", 0), syms, ctx, key + ("offset",))
+        out.append(Coupling(body, master, ratio, offset))
+    masters = {c.body: c.master for c in out}
+    for i, c in enumerate(out):
+        seen, m = {c.body}, c.master
+        while m in masters:
+            if m in seen:
+                raise ctx.error(("couplings", i), f"the couplings form a cycle through '{c.body}'")
+            seen.add(m)
+            m = masters[m]
+    return tuple(out)
+
+
+def floating(mech: Mechanism) -> Mechanism:
+    """The same mechanism on a floating base (the frame `base` on a free-flyer joint)."""
+    if mech.closures:
+        raise InputError(mech.path, "base", "a floating base with closures is not supported yet")
+    return replace(mech, base="floating")
 
 
 ANGLE_SLOTS = ("alpha", "theta", "gamma")

@@ -9,7 +9,7 @@ the model keeps the linear map `phi_pin = P @ phi_contract`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -36,8 +36,48 @@ class Model:
         return characteristic_length(self.geometry[n] for n in self.mechanism.lengths)
 
     def q_index(self, body: str) -> int:
-        """Index of a moving body's joint variable in q (and v)."""
+        """Index of a moving body's joint variable in q."""
         return self.pin_model.joints[self.joint_id[body]].idx_q
+
+    def v_index(self, body: str) -> int:
+        """Index of a moving body's joint velocity in v (q_index less 1 on a floating base)."""
+        return self.pin_model.joints[self.joint_id[body]].idx_v
+
+    @property
+    def free_velocities(self) -> np.ndarray:
+        """Indices in v of the independent coordinates of the tree: the free-flyer's six and
+        every joint that no coupling drives."""
+        coupled = {self.v_index(b) for b in self.mechanism.coupled}
+        return np.array([i for i in range(self.pin_model.nv) if i not in coupled], dtype=int)
+
+    def coupling_matrix(self) -> np.ndarray:
+        """G = dv/dv_free (nv x len(free_velocities)), constant: identity on the free
+        coordinates, q_B = k q_A + c followed down chains of couplings."""
+        nv, free = self.pin_model.nv, self.free_velocities
+        G = np.zeros((nv, len(free)))
+        G[free, np.arange(len(free))] = 1.0
+        for body, master, ratio, _ in self.resolved_couplings:
+            G[self.v_index(body)] = ratio * G[self.v_index(master)]
+        return G
+
+    def couple(self, q: np.ndarray) -> np.ndarray:
+        """q with every coupled joint set from its master (masters first)."""
+        q = q.copy()
+        for body, master, ratio, offset in self.resolved_couplings:
+            q[self.q_index(body)] = ratio * q[self.q_index(master)] + offset
+        return q
+
+    @cached_property
+    def resolved_couplings(self) -> list[tuple[str, str, float, float]]:
+        """(body, master, ratio, offset) at this geometry, each master before the bodies it drives."""
+        pending = {c.body: c for c in self.mechanism.couplings}
+        value = {sp.Symbol(n): self.geometry[n] for n in self.mechanism.geometry}
+        out = []
+        while pending:  # the parser refused cycles
+            body = next(b for b, c in pending.items() if c.master not in pending)
+            c = pending.pop(body)
+            out.append((body, c.master, float(c.ratio.subs(value)), float(c.offset.subs(value))))
+        return out
 
     def frame_in_joint(self, body: str, local: np.ndarray) -> tuple[int, pin.SE3]:
         """The joint carrying `body` and a frame given in body coordinates, placed in that joint."""
@@ -47,11 +87,11 @@ class Model:
 
     def configuration(self, q_by_body: dict[str, float] | None = None) -> np.ndarray:
         """A tree configuration vector from per-body joint values (default: each body's q0)."""
-        q = np.zeros(self.pin_model.nq)
+        q = pin.neutral(self.pin_model)
         for b in self.mechanism.bodies:
             if b.joint != "fixed":
                 q[self.q_index(b.name)] = (q_by_body or {}).get(b.name, b.q0)
-        return q
+        return self.couple(q)
 
 
 @lru_cache(maxsize=None)
@@ -104,7 +144,9 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
     geometry = dict(mech.geometry if geometry is None else geometry)
     model = pin.Model()
     model.gravity = pin.Motion(np.array(mech.gravity), np.zeros(3))
-    joint_id, body_in_joint = {"base": 0}, {"base": np.eye(4)}
+    joint_id = {"base": model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "floating_base")
+                if mech.floating else 0}
+    body_in_joint = {"base": np.eye(4)}
     for b in mech.bodies:
         to_joint = body_in_joint[b.parent] @ evaluate(b.placement, geometry)
         offset = evaluate(b.offset, geometry)
@@ -120,7 +162,7 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
     P = np.zeros((10 * (model.njoints - 1), 10 * len(massive)))
     for k, b in enumerate(massive):
         j = joint_id[b.name]
-        if j > 0:  # a body welded to the base moves nothing
+        if j > 0:  # a body welded to a fixed base moves nothing
             P[10 * (j - 1):10 * j, 10 * k:10 * k + 10] = _inertial_map(body_in_joint[b.name])
     del joint_id["base"], body_in_joint["base"]
     return Model(mech, geometry, model, joint_id, body_in_joint, P)

@@ -1,8 +1,10 @@
 """Stage 3: model + states -> the stacked observation matrix W, with tau = W phi.
 
 Columns follow `Mechanism.parameter_names`: the inertial parameters of each body
-with mass, then IA/FV/FC of each joint that has them. For closed loops every
-sample is projected on the actuated coordinates, W = G^T W_tree.
+with mass, then IA/FV/FC of each joint that has them. A floating base adds the six
+equations of its free-flyer joint (rows of W, no columns). For closed loops every
+sample is projected on the actuated coordinates, W = G^T W_tree; couplings of an open
+tree are projected the same way, with a constant G.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ from .model import Model, Samples
 
 def _rows_per_sample(model: Model) -> int:
     mech = model.mechanism
-    return len(mech.actuated) if mech.closures else model.pin_model.nv
+    return len(mech.actuated) if mech.closures else len(model.free_velocities)
 
 
 def default_sample_count(model: Model) -> int:
@@ -30,15 +32,28 @@ def minimum_sample_count(model: Model) -> int:
 
 
 def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
-    """Random states of an open tree: revolute q0 + U(-pi, pi), prismatic q0 + U(-L, L), v, a ~ N(0, 1)."""
-    mech, nv = model.mechanism, model.pin_model.nv
+    """Random states of an open tree: revolute q0 + U(-pi, pi), prismatic q0 + U(-L, L), v, a ~ N(0, 1)
+    for the free coordinates. A floating base is placed in U(-L, L)^3 with a uniformly random
+    orientation (a normalised Gaussian quaternion). Coupled joints follow their masters, and
+    W is then projected on the free coordinates by the constant G."""
+    mech = model.mechanism
     q = np.tile(model.configuration(), (n, 1))
     scale = model.characteristic_length
     for b in mech.bodies:
-        if b.joint != "fixed":
+        if b.joint != "fixed" and b.name not in mech.coupled:
             half = math.pi if b.joint == "revolute" else scale
             q[:, model.q_index(b.name)] += rng.uniform(-half, half, n)
-    return Samples(q, rng.standard_normal((n, nv)), rng.standard_normal((n, nv)))
+    if mech.floating:
+        q[:, :3] = rng.uniform(-scale, scale, (n, 3))
+        quaternion = rng.standard_normal((n, 4))
+        q[:, 3:7] = quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)
+    q = np.array([model.couple(row) for row in q])
+    free = len(model.free_velocities)
+    v, a = rng.standard_normal((n, free)), rng.standard_normal((n, free))
+    if not mech.couplings:
+        return Samples(q, v, a)
+    G = model.coupling_matrix()
+    return Samples(q, v @ G.T, a @ G.T, np.tile(G, (n, 1, 1)))
 
 
 def _joint_columns(model: Model, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -48,7 +63,7 @@ def _joint_columns(model: Model, v: np.ndarray, a: np.ndarray) -> np.ndarray:
     out = np.zeros((len(v), len(kinds) * len(bodies)))
     signal = {"IA": a, "FV": v, "FC": np.sign(v)}
     for i, b in enumerate(bodies):
-        k = model.q_index(b)
+        k = model.v_index(b)
         for j, kind in enumerate(kinds):
             out[k, i * len(kinds) + j] = signal[kind][k]
     return out

@@ -72,6 +72,14 @@ actuated: ["1"]
 """
 
 
+# The four-bar with a fourth body geared to the crank (a coupling inside a closed loop):
+# still one degree of freedom, the coupling row joins the closure rows.
+GEARED_FOURBAR = FOURBAR.read_text().replace("closures:", """\
+  - {name: "4", parent: base, joint: revolute, alpha: 0, a: L1, theta: q, d: 0}
+couplings: [{body: "4", master: "1", ratio: -1.5, offset: 0.2}]
+closures:""")
+
+
 def _random_spatial(kind: str, seed: int):
     """A random spatial loop with one degree of freedom: two branches from the base (MDH
     rows with random alpha, a, d, one prismatic joint), joined by a `kind` closure whose
@@ -122,7 +130,7 @@ def _model(source):
     return build_model(load(source) if isinstance(source, Path) else _parse(source))
 
 
-KINDS = {"revolute": FOURBAR, "prismatic": SLIDER_CRANK, "weld": WELD_FOURBAR, "universal": RSUR,
+KINDS = {"revolute": FOURBAR, "revolute-and-coupling": GEARED_FOURBAR, "prismatic": SLIDER_CRANK, "weld": WELD_FOURBAR, "universal": RSUR,
          "spherical": CASES / "rps3.yaml",
          **{f"spatial-{kind}": (kind, 1) for kind in ("spherical", "universal", "revolute", "prismatic", "weld")}}
 
@@ -257,6 +265,16 @@ def test_actuated_torques_balance_the_energy(loop_case):
     dE = _derivative(energy, h)
     assert abs(power - dE) < 1e-6 * max(1.0, abs(power))
     assert abs(power) > 1e-2
+
+
+def test_a_coupling_inside_a_loop_holds_on_every_sample():
+    model = _model(GEARED_FOURBAR)
+    S = closed_samples(model, 10, np.random.default_rng(1))
+    i1, i4 = model.q_index("1"), model.q_index("4")
+    np.testing.assert_allclose(S.q[:, i4], -1.5 * S.q[:, i1] + 0.2, atol=1e-12)
+    np.testing.assert_allclose(S.projection[:, i4], -1.5 * S.projection[:, i1], atol=1e-12)
+    np.testing.assert_allclose(S.a[:, i4], -1.5 * S.a[:, i1], atol=1e-12)
+    assert observation_matrix(model, S).shape == (10, 40)
 
 
 # ---------------------------------------------------------------- four-bar counts and branches

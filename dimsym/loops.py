@@ -162,7 +162,8 @@ class LoopConstraints:
         b, a = self.model.q_index(body), self.model.q_index(master)
         J = np.zeros((1, self.pm.nv))
         J[0, b], J[0, a] = 1.0, -ratio
-        return np.array([q[b] - ratio * q[a] - offset]), J, np.zeros(1), [self.model.mechanism.body(body).joint == "prismatic"]
+        is_length = self.model.mechanism.body(body).joint == "prismatic"
+        return np.array([q[b] - ratio * q[a] - offset]), J, np.zeros(1), [is_length]
 
     def _row_kinds(self, q: np.ndarray) -> list[bool]:
         """True for the rows that are lengths (positions), False for dimensionless ones."""

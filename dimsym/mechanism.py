@@ -16,6 +16,7 @@ from typing import Any
 import sympy as sp
 import yaml
 
+from . import expressions
 from .errors import InputError
 
 INERTIAL = ("XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M")
@@ -23,10 +24,11 @@ JOINT_KINDS = ("revolute", "prismatic", "fixed")
 BASE_KINDS = ("fixed", "floating")
 CLOSURE_KINDS = ("spherical", "revolute", "prismatic", "universal", "weld")
 FRICTION_KINDS = ("viscous", "coulomb")
-RESERVED = {"q", "pi", "sin", "cos", "tan", "sqrt", "base", "E", "I", "S", "N", "O", "Q",
+# the reader's functions and constants, `base`, names sympy or lambdify give a meaning to, Python keywords
+RESERVED = {*expressions.RESERVED_NAMES, "base", "E", "I", "S", "N", "O", "Q",
             "Integer", "Float", "Rational", "Symbol", "Add", "Mul", "Pow", *keyword.kwlist}
-NAME_RE = re.compile(r"^[A-Za-z0-9_]+$")
-SYMBOL_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+NAME_RE = re.compile(r"[A-Za-z0-9_]+")  # body names (the contract's cases use "1", "2"); always fullmatch
+SYMBOL_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # lengths and angles; always fullmatch
 Q = sp.Symbol("q")
 
 
@@ -187,6 +189,7 @@ class _Ctx:
 
     def __init__(self, path: str | None, lines: dict[tuple, int]):
         self.path, self.lines = path, lines
+        self.geometry: dict[str, float] = {}  # the named constants read so far, to evaluate expressions at
 
     def error(self, key: tuple, expected: str) -> InputError:
         line = None
@@ -271,33 +274,23 @@ def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
     raise InputError(str(path), None, "expected a .yaml, .yml, .json or .toml file")
 
 
-EXPRESSION_FUNCTIONS = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt, "pi": sp.pi}
-EXPRESSION_GLOBALS = {"Integer": sp.Integer, "Float": sp.Float, "Rational": sp.Rational, "Symbol": sp.Symbol, "__builtins__": {}}
-
-
 def parse_expression(text: Any, allowed: dict[str, sp.Symbol], ctx: _Ctx, key: tuple) -> sp.Expr:
-    """A number, a name or an expression of names, `pi`, sin/cos/tan/sqrt (and `q` if allowed)."""
+    """A number, or an expression of the allowed names by the safe reader (dimsym.expressions):
+    `pi`, + - * / **, sin cos tan asin acos atan atan2 sqrt exp log Abs."""
     if isinstance(text, bool) or not isinstance(text, (int, float, str)):
-        raise ctx.error(key, f"expected a number or an expression, got {text!r}")
+        raise ctx.error(key, f"expected a number or an expression, got {_short(text)}")
     if isinstance(text, (int, float)):
         if isinstance(text, float) and not math.isfinite(text):
             raise ctx.error(key, f"expected a finite number, got {text!r}")
+        if isinstance(text, int) and abs(text) > MAX_MAGNITUDE:
+            raise ctx.error(key, f"expected numbers below {MAX_MAGNITUDE:g} in size, got {_short(text)}")
         return _checked_magnitude(sp.Integer(text) if isinstance(text, int) else sp.Float(text), text, ctx, key)
-    from sympy.parsing.sympy_parser import parse_expr, standard_transformations
-
+    known = ", ".join(n for n in allowed if n != "q") or "none"
     try:
-        expr = parse_expr(text, local_dict={**EXPRESSION_FUNCTIONS, **allowed}, global_dict=dict(EXPRESSION_GLOBALS),
-                          transformations=standard_transformations, evaluate=True)
-    except Exception:  # sympy raises many kinds on bad syntax
-        raise ctx.error(key, f"cannot read the expression {text!r}") from None
-    if not isinstance(expr, sp.Expr):
-        raise ctx.error(key, f"expected an expression, got {text!r}")
-    unknown = sorted(str(s) for s in expr.free_symbols if s not in set(allowed.values()))
-    if unknown:
-        raise ctx.error(key, f"unknown name(s) {', '.join(unknown)} in {text!r}; "
-                             f"known: {', '.join(allowed) or 'none'} (declare lengths and angles at the top)")
-    if expr.has(sp.I) or expr.has(sp.zoo) or expr.has(sp.nan) or expr.has(sp.oo):
-        raise ctx.error(key, f"the expression {text!r} is not a finite real value")
+        expr = expressions.parse(text, allowed, max_magnitude=MAX_MAGNITUDE,
+                                 unknown_hint=f"known: {known} (declare lengths and angles at the top)")
+    except expressions.ExpressionError as exc:
+        raise ctx.error(key, str(exc)) from None
     return _checked_magnitude(expr, text, ctx, key)
 
 
@@ -310,13 +303,18 @@ def _short(text: Any, width: int = 40) -> str:
 
 
 def _checked_magnitude(expr: sp.Expr, text: Any, ctx: _Ctx, key: tuple) -> sp.Expr:
-    """The expression, if it evaluates (names set to 1) to a finite value of sane size."""
+    """The expression, if it evaluates (at the nominal geometry, q = 0) to a finite real value
+    of sane size."""
     if any(abs(n) > MAX_MAGNITUDE for n in expr.atoms(sp.Number)):
         raise ctx.error(key, f"expected numbers below {MAX_MAGNITUDE:g} in size, got {_short(text)}")
+    values = {s: sp.Float(ctx.geometry.get(str(s), 0.0)) for s in expr.free_symbols}  # q = 0
     try:
-        value = float(expr.subs({s: 1.0 for s in expr.free_symbols}))
-    except (TypeError, ValueError, OverflowError):
-        raise ctx.error(key, f"the expression {text!r} does not evaluate to a real number") from None
+        value = complex(expr.xreplace(values).evalf(30))
+    except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+        value = math.nan
+    if value.imag != 0 or not math.isfinite(value.real):
+        raise ctx.error(key, f"the expression {_short(text)} is not a finite real number at the nominal geometry")
+    value = value.real
     if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
         raise ctx.error(key, f"expected a finite value below {MAX_MAGNITUDE:g} in size, got {_short(text)}")
     return expr
@@ -342,7 +340,7 @@ def _mapping(value, ctx, key, allowed: set, required: set = frozenset()) -> dict
 def _name(value, ctx, key) -> str:
     if isinstance(value, int) and not isinstance(value, bool):
         value = str(value)
-    if not isinstance(value, str) or not NAME_RE.match(value):
+    if not isinstance(value, str) or not NAME_RE.fullmatch(value):
         raise ctx.error(key, f"expected a name of letters, digits and _, got {value!r}")
     return value
 
@@ -352,20 +350,22 @@ def _symbol_table(data, ctx, section) -> dict[str, float]:
     raw = _mapping(raw, ctx, (section,), set(raw) if isinstance(raw, dict) else set())
     out = {}
     for name, value in raw.items():
-        if not isinstance(name, str) or not SYMBOL_RE.match(name) or name in RESERVED:
-            raise ctx.error((section, name), "expected an identifier (a letter, then letters, digits, _) that is "
-                                             "not reserved (q, pi, sin, cos, tan, sqrt, base, E, I, S, N, O, Q, "
-                                             "sympy's Integer, Float, Rational, Symbol, Add, Mul, Pow, or a "
-                                             f"Python keyword), got {name!r}")
+        if not isinstance(name, str) or not SYMBOL_RE.fullmatch(name) or name in RESERVED or name.startswith("__"):
+            raise ctx.error((section, name), "expected an identifier (a letter or _, then letters, digits, _) that "
+                                             "is not reserved (q, pi, the functions sin cos tan asin acos atan "
+                                             "atan2 sqrt exp log Abs, base, E, I, S, N, O, Q, sympy's Integer, "
+                                             "Float, Rational, Symbol, Add, Mul, Pow, a Python keyword, or a name "
+                                             f"starting with __), got {_short(name)}")
         out[name] = _constant(value, ctx, (section, name))
     return out
 
 
 def _q_slot(expr: sp.Expr, ctx, key) -> sp.Expr:
     """The constant offset of a slot written `q + offset`."""
-    if sp.simplify(sp.diff(expr, Q) - 1) != 0:
-        raise ctx.error(key, f"the joint variable must appear as q plus a constant offset, got {expr}")
-    return sp.expand(expr - Q)
+    offset = sp.expand(expr - Q)
+    if offset.has(Q):
+        raise ctx.error(key, f"the joint variable must appear as q plus a constant offset, got {_short(str(expr))}")
+    return offset
 
 
 def _dh_body_transform(row, ctx, key, convention, syms) -> tuple[sp.Matrix, sp.Matrix]:
@@ -504,6 +504,7 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     gravity = tuple(_constant(g, ctx, ("gravity", i)) for i, g in enumerate(gravity))
     lengths = _symbol_table(data, ctx, "lengths")
     angles = _symbol_table(data, ctx, "angles")
+    ctx.geometry = {**lengths, **angles}
     for n in angles:
         if n in lengths:
             raise ctx.error(("angles", n), f"'{n}' is already a length")
@@ -638,19 +639,18 @@ def structural_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ..
     """Bare angles of a validated document: constant DH angles and rpy entries, and the
     constant arguments of sin/cos/tan in any expression of the rows and closures. Their
     sines and cosines join the search as fixed factors (they are not re-drawn)."""
-    from sympy.parsing.sympy_parser import parse_expr
     found = set()
+    names = {**syms, "q": Q}
 
     def visit(value, is_angle):
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
             return
-        unevaluated = {**EXPRESSION_GLOBALS, "Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow}
-        expr = parse_expr(str(value), local_dict={**EXPRESSION_FUNCTIONS, **syms, "q": Q}, global_dict=unevaluated,
-                          evaluate=False)
-        args = [a.args[0] for a in expr.atoms(sp.sin, sp.cos, sp.tan)] + ([expr] if is_angle else [])
-        for arg in args:
-            if not arg.free_symbols:
-                found.add(float(arg))
+        text = str(value)
+        found.update(float(a) for a in expressions.constant_call_arguments(text, ("sin", "cos", "tan"), names))
+        if is_angle:
+            expr = expressions.parse(text, names)
+            if not expr.free_symbols:
+                found.add(float(expr))
 
     frames = [r.get("origin", {}) for r in data["bodies"]] + \
              [c[side] for c in data.get("closures") or [] for side in ("a", "b")]

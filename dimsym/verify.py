@@ -12,15 +12,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import sympy as sp
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
-from .errors import InputError
-from .mechanism import EXPRESSION_FUNCTIONS, EXPRESSION_GLOBALS, Mechanism
+from . import expressions
+from .errors import InputError, MechanismError
+from .mechanism import Mechanism
 from .base import no_effect_columns
 from .dimensions import column_scales
 from .pipeline import observe
 from .symbolic import Geometry, RedrawnWeights
 
+RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions
 RANK_TOL = 1e-9  # singular value / largest; a unit row of M is outside W's row space past RANK_TOL * |W|
 
 
@@ -91,26 +92,23 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
     """Names, coefficient vectors (sympy, in the standard parameters' order) and whether each
     expression is symbolic (no decimal weights), from a result file's base_parameters."""
     params = {n: sp.Symbol(n) for n in mech.parameter_names}
-    local = {**{n: sp.Symbol(n) for n in mech.geometry}, **params, **EXPRESSION_FUNCTIONS}
+    local = {**{n: sp.Symbol(n) for n in mech.geometry}, **params}
     rows = data.get("base_parameters")
     if not isinstance(rows, list) or not rows:
         raise InputError(path, "base_parameters", "expected a non-empty list of base parameters")
+    if len(rows) > len(params):
+        raise InputError(path, "base_parameters", f"expected at most {len(params)} base parameters (the "
+                                                  f"mechanism has {len(params)} standard ones), got {len(rows)}")
     names, coefs, symbolic = [], [], []
     for i, row in enumerate(rows):
         key = f"base_parameters[{i}].expression"
         if not isinstance(row, dict) or not isinstance(row.get("expression"), str):
-            raise InputError(path, key, "expected an expression string")
-        try:
-            expr = parse_expr(row["expression"], local_dict=local, global_dict=dict(EXPRESSION_GLOBALS),
-                              transformations=standard_transformations)
-        except Exception:
-            raise InputError(path, key, f"cannot read {row['expression']!r}") from None
-        if expr.has(sp.I, sp.zoo, sp.nan, sp.oo, -sp.oo) or any(abs(n) > 1e12 for n in expr.atoms(sp.Number)):
-            raise InputError(path, key, f"expected real, finite coefficients, got {row['expression']!r}")
-        unknown = sorted(str(s) for s in expr.free_symbols if str(s) not in local)
-        if unknown:
-            raise InputError(path, key, f"unknown name(s) {', '.join(unknown)}; expected the mechanism's "
-                                        "parameter names and named lengths/angles")
+            got = type(row.get("expression")).__name__ if isinstance(row, dict) else type(row).__name__
+            raise InputError(path, key if isinstance(row, dict) else f"base_parameters[{i}]",
+                             f"expected a mapping with an expression string, got {got}")
+        expr = expressions.read_expression(
+            row["expression"], local, file=path, key=key, max_magnitude=RESULT_MAGNITUDE,
+            unknown_hint="expected the mechanism's parameter names and named lengths/angles")
         coef = _linear_coefficients(expr, params)
         if coef is None:
             raise InputError(path, key, "expected a linear form in the standard parameters")
@@ -136,7 +134,10 @@ def _statuses(row: dict) -> set[str]:
     """The statuses of a row's terms (the contract's), empty for a hand-written row. A row
     with a numeric or nominal-only term holds at the nominal geometry only; one without
     statuses is taken as numeric when it has decimals."""
-    return {t.get("status") for t in row.get("terms", []) if isinstance(t, dict) and t.get("status")}
+    terms = row.get("terms")
+    if not isinstance(terms, list):
+        return set()
+    return {t["status"] for t in terms if isinstance(t, dict) and isinstance(t.get("status"), str) and t["status"]}
 
 
 def _linear_coefficients(expr: sp.Expr, params: dict[str, sp.Symbol]) -> list[sp.Expr] | None:
@@ -145,17 +146,37 @@ def _linear_coefficients(expr: sp.Expr, params: dict[str, sp.Symbol]) -> list[sp
     coef = [sp.Integer(0)] * len(index)
     for term in sp.Add.make_args(sp.expand(expr)):
         found = [p for p in term.free_symbols if p in index]
-        if len(found) != 1 or sp.degree(term, found[0]) != 1:
+        if len(found) != 1:
             return None
-        coef[index[found[0]]] += term / found[0]
+        weight = term / found[0]
+        if weight.has(found[0]):  # ZZ1**2, 1/ZZ1, sin(ZZ1)
+            return None
+        coef[index[found[0]]] += weight
     return coef
 
 
 def _coefficient_function(coefs, names: list[str]):
-    """geometry -> the coefficient matrix (lambdified once, not a substitution per entry)."""
+    """geometry -> the coefficient matrix (lambdified once, not a substitution per entry);
+    a MechanismError where some coefficient is not a finite real number."""
     f = sp.lambdify([sp.Symbol(n) for n in names], sp.Matrix(coefs), modules="numpy")
     shape = (len(coefs), len(coefs[0]) if coefs else 0)
-    return lambda g: np.array(f(*(g[n] for n in names)), dtype=float).reshape(shape)
+
+    def at(g):
+        with np.errstate(all="ignore"):
+            M = np.array(f(*(g[n] for n in names)), dtype=complex).reshape(shape)
+        bad = ~np.all(np.isfinite(M) & (M.imag == 0), axis=1)
+        if bad.any():
+            raise NotFinite(np.flatnonzero(bad))
+        return M.real
+    return at
+
+
+class NotFinite(MechanismError):
+    """Coefficients of result expressions that are not finite real numbers at a geometry."""
+
+    def __init__(self, rows):
+        self.rows = list(rows)
+        super().__init__(f"the coefficients of {len(self.rows)} expression(s) are not finite real numbers here")
 
 
 def _rank(A: np.ndarray) -> int:
@@ -185,6 +206,12 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     """Check a result file's expressions against W at the nominal and re-drawn geometries."""
     names, coefs, symbolic = coefficient_rows(mech, data, path)
     coefficients = _coefficient_function(coefs, list(mech.geometry))
+    try:
+        coefficients(mech.geometry)
+    except NotFinite as exc:
+        k = exc.rows[0]
+        raise InputError(path, f"base_parameters[{k}].expression", "expected coefficients that are finite real "
+                                                                   "numbers at the nominal geometry") from None
     claimed = data.get("n_base")
     geometry = Geometry(dict(mech.lengths), dict(mech.angles))
     keep = [k for k, s in enumerate(symbolic) if s]

@@ -28,6 +28,7 @@ import pinocchio as pin
 import sympy as sp
 
 from .errors import MechanismError
+from .mechanism import Mechanism
 from .model import Model, Samples, build_model, evaluate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -37,6 +38,7 @@ RANK_TOL = 1e-8  # singular value / largest, dimensionless Jacobian
 BRANCH_MARGIN = 0.1  # a path whose conditioning drops below this fraction of the nominal one is refused
 STEP = 0.05  # continuation step: radians, or this fraction of the characteristic length
 GEOMETRY_STEPS = 8  # a re-drawn geometry is reached from the file's in this many closing steps
+FREED_CONDITIONING = 0.02  # a nominal configuration dimsym chooses keeps this margin from singularities (the Delta file has 0.026)
 SPREAD = 0.6  # actuated coordinates are drawn in q0 +- SPREAD (rad, or fraction of L)
 
 
@@ -143,6 +145,7 @@ class LoopConstraints:
         self.passive = np.array([model.q_index(b) for b in moving if b not in mech.actuated], dtype=int)
         self.length = model.characteristic_length
         prismatic = {model.q_index(b.name) for b in mech.bodies if b.joint == "prismatic"}
+        self.prismatic = np.array(sorted(prismatic), dtype=int)
         self.col_scale = np.array([self.length if i in prismatic else 1.0 for i in range(self.pm.nv)])
         self._row_scale = np.array([1 / self.length if t else 1.0 for t in self._row_kinds(model.configuration())])
 
@@ -200,10 +203,12 @@ class LoopConstraints:
                                 rcond=RANK_TOL)
         return x * (self.col_scale[self.passive][:, None] if x.ndim == 2 else self.col_scale[self.passive])
 
-    def close(self, q: np.ndarray, iterations: int = 200, hold_actuated: bool = True) -> tuple[np.ndarray, float]:
-        """Levenberg-Marquardt on the passive joints (on every joint when not `hold_actuated`).
-        Returns the closest q found and |r| there."""
-        cols = self.passive if hold_actuated else np.sort(np.concatenate([self.passive, self.actuated]))
+    def close(self, q: np.ndarray, iterations: int = 200, hold_actuated: bool = True,
+              cols: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+        """Levenberg-Marquardt on the passive joints (on every joint when not `hold_actuated`,
+        on `cols` when given). Returns the closest q found and |r| there."""
+        if cols is None:
+            cols = self.passive if hold_actuated else np.sort(np.concatenate([self.passive, self.actuated]))
         q = q.copy()
         r, J, _ = self.evaluate(q)
         cost, mu = r @ r, 1e-6
@@ -273,18 +278,22 @@ class LoopConstraints:
 
 
 # ---------------------------------------------------------------- sampling
-def _close_with_restarts(loops: LoopConstraints, start: np.ndarray, hold_actuated: bool) -> tuple[np.ndarray, float]:
-    """Close from `start`; if that stalls (q0 at a stationary point of |r|, e.g. a straight
-    four-bar), retry from deterministic small perturbations of the free joints."""
-    q, res = loops.close(start, hold_actuated=hold_actuated)
-    free = loops.passive if hold_actuated else np.concatenate([loops.passive, loops.actuated])
+def _close_with_restarts(loops: LoopConstraints, start: np.ndarray, hold_actuated: bool = True,
+                         cols: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Close from `start` (moving the passive joints, every joint when not `hold_actuated`, or
+    `cols`); if that stalls (q0 at a stationary point of |r|, e.g. a straight four-bar), retry
+    from deterministic small perturbations of the free joints."""
+    if cols is None:
+        cols = loops.passive if hold_actuated else np.concatenate([loops.passive, loops.actuated])
+    free = np.sort(cols)
+    q, res = loops.close(start, cols=free)
     rng = np.random.default_rng(0)
     for size in (1e-3, 1e-2, 1e-1, 3e-1):
         if res <= RESIDUAL_TOL:
             break
         trial = start.copy()
         trial[free] += size * rng.standard_normal(len(free)) * loops.col_scale[free]
-        q, res = min([(q, res), loops.close(trial, hold_actuated=hold_actuated)], key=lambda t: t[1])
+        q, res = min([(q, res), loops.close(trial, cols=free)], key=lambda t: t[1])
     return q, res
 
 
@@ -307,24 +316,117 @@ def nominal_configuration(loops: LoopConstraints) -> np.ndarray:
     return q
 
 
+def freed_nominal(mech: Mechanism) -> dict[str, float] | None:
+    """The nominal configuration dimsym had to choose (each independent joint's value): when
+    the loops do not close with the actuated joints at the rows' values and some of them have
+    no q0 in the file (`closed_nominal`). None when the file's configuration stands."""
+    if not mech.closures or all(mech.body(b).pinned for b in mech.actuated):
+        return None
+    model = build_model(mech)
+    q, freed = closed_nominal(LoopConstraints(model))
+    if not freed:
+        return None
+    return {b: float(q[model.q_index(b)]) for b in mech.moving_joints if b not in mech.coupled}
+
+
 def _nominal_at_file_geometry(loops: LoopConstraints) -> np.ndarray:
-    """Close from q0; checks first that the loops close at all (every joint free) and that
-    the actuated set determines the motion, so that each failure gets its own message."""
+    return closed_nominal(loops)[0]
+
+
+def closed_nominal(loops: LoopConstraints) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The nominal configuration at the file's geometry and the actuated joints freed to reach it.
+
+    Closes from q0 with the actuated joints held. When that fails and some actuated joints
+    have no q0 in the file, those are freed too and the closed configuration nearest the
+    rows' values is taken (the contract's rule for `q0`). Checks first that the loops close
+    at all (every joint free) and that the actuated set determines the motion, so that each
+    failure gets its own message."""
+    mech = loops.model.mechanism
     start = loops.model.configuration()
-    q_free, res = _close_with_restarts(loops, start, hold_actuated=False)
-    if res > RESIDUAL_TOL:
+    q, res = _close_with_restarts(loops, start, hold_actuated=True)
+    if res <= RESIDUAL_TOL:
+        loops.check_nominal(q, loops.evaluate(q)[1])
+        return q, ()
+    freed = tuple(b for b in mech.actuated if not mech.body(b).pinned)
+    if freed:
+        cols = np.sort(np.concatenate([loops.passive, [loops.model.q_index(b) for b in freed]])).astype(int)
+        q, res = _nearest_closed(loops, start, cols)
+        if res <= RESIDUAL_TOL:
+            loops.check_nominal(q, loops.evaluate(q)[1])
+            return q, freed
+    q_free, res_free = _close_with_restarts(loops, start, hold_actuated=False)
+    if res_free > RESIDUAL_TOL:
         raise MechanismError(
-            f"{loops.name}: the loops cannot be closed at the nominal geometry (closest residual {res:.3g} "
+            f"{loops.name}: the loops cannot be closed at the nominal geometry (closest residual {res_free:.3g} "
             "with every joint free); check the lengths and the closure frames")
     loops.check_nominal(q_free, loops.evaluate(q_free)[1])
-    q, res = _close_with_restarts(loops, start, hold_actuated=True)
-    if res > RESIDUAL_TOL:
-        held = ", ".join(f"{b} = {loops.model.mechanism.body(b).q0:g}" for b in loops.model.mechanism.actuated)
-        raise MechanismError(
-            f"{loops.name}: the loops cannot be closed at the nominal geometry with the actuated joints at their "
-            f"q0 ({held}; closest residual {res:.3g}): that nominal configuration is outside the workspace")
-    loops.check_nominal(q, loops.evaluate(q)[1])
-    return q
+    held = ", ".join(f"{b} = {mech.body(b).q0:g}" for b in mech.actuated if b not in freed)
+    raise MechanismError(
+        f"{loops.name}: the loops cannot be closed at the nominal geometry with the actuated joints at their "
+        f"q0 ({held}; closest residual {res:.3g}): that nominal configuration is outside the workspace")
+
+
+def _nearest_closed(loops: LoopConstraints, target: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, float]:
+    """The closed configuration nearest `target` (dimensionless joint coordinates, moving only
+    `cols`) among those where the actuated joints determine the motion with a margin (passive
+    conditioning >= FREED_CONDITIONING): a well-conditioned closed start, then a walk along the
+    manifold (the distance gradient projected on the null space of J, corrected back) while
+    the distance decreases and the margin holds."""
+    q = _conditioned_start(loops, target, cols)
+    if q is None:
+        return target, math.inf
+    scale, size = loops.col_scale[cols], STEP
+    distance = np.linalg.norm((target - q)[cols] / scale)
+    for _ in range(500):
+        if size < 1e-9:
+            break
+        J = loops.scaled(loops.evaluate(q)[1])[:, cols]
+        _, s, Vt = np.linalg.svd(J)
+        null = Vt[int(np.sum(s > RANK_TOL * s[0])) if s[0] > 0 else 0:]
+        step = null.T @ (null @ ((target - q)[cols] / scale))
+        if np.linalg.norm(step) < 1e-12:
+            break
+        trial = q.copy()
+        trial[cols] += step * min(1.0, size / np.abs(step).max()) * scale
+        trial, res = loops.close(trial, iterations=30, cols=cols)
+        trial = _wrapped(loops, trial, target)
+        d_trial = np.linalg.norm((target - trial)[cols] / scale)
+        if res <= RESIDUAL_TOL and d_trial < distance and _conditioning(loops, trial) >= FREED_CONDITIONING:
+            q, distance, size = trial, d_trial, min(STEP, 2 * size)
+        else:
+            size /= 4
+    return q, float(np.linalg.norm(loops.residual(q)))
+
+
+def _wrapped(loops: LoopConstraints, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """q with each revolute joint turned by whole turns to within pi of the target."""
+    revolute = np.ones(len(q), dtype=bool)
+    revolute[loops.prismatic] = False
+    out = q.copy()
+    out[revolute] = target[revolute] + np.angle(np.exp(1j * (q[revolute] - target[revolute])))
+    return out
+
+
+def _conditioning(loops: LoopConstraints, q: np.ndarray) -> float:
+    return loops.passive_conditioning(loops.evaluate(q)[1])[1]
+
+
+def _conditioned_start(loops: LoopConstraints, target: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
+    """A closed configuration near `target` with a conditioning margin: closed from the target,
+    then from deterministic perturbations of it; the best-conditioned if none has the margin."""
+    rng, best = np.random.default_rng(0), (None, -1.0)
+    for size in (0.0, 0.1, 0.1, 0.3, 0.3, 0.3, 1.0, 1.0, 1.0, 1.0):
+        trial = target.copy()
+        trial[cols] += size * rng.standard_normal(len(cols)) * loops.col_scale[cols]
+        q, res = loops.close(trial, cols=cols)
+        if res > RESIDUAL_TOL:
+            continue
+        q = _wrapped(loops, q, target)
+        c = _conditioning(loops, q)
+        if c >= FREED_CONDITIONING:
+            return q
+        best = max(best, (q, c), key=lambda t: t[1])
+    return best[0]
 
 
 def _continue(loops: LoopConstraints, q: np.ndarray, target: np.ndarray, floor: float) -> np.ndarray | None:

@@ -623,6 +623,12 @@ def floating(mech: Mechanism) -> Mechanism:
     return replace(mech, base="floating")
 
 
+def with_q0(mech: Mechanism, values: dict[str, float]) -> Mechanism:
+    """The same mechanism with these joint values as q0, given as if the file wrote them."""
+    bodies = tuple(replace(b, q0=values[b.name], pinned=True) if b.name in values else b for b in mech.bodies)
+    return replace(mech, bodies=bodies)
+
+
 ANGLE_SLOTS = ("alpha", "theta", "gamma")
 
 

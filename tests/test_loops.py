@@ -1,6 +1,7 @@
 """Closed loops: closure, projection G, gamma, and tau_a against the energy balance."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +12,9 @@ import yaml
 from dimsym import load
 from dimsym.base import numeric_rank
 from dimsym.errors import MechanismError
-from dimsym.loops import LoopConstraints, closed_samples, nominal_configuration
-from dimsym.mechanism import INERTIAL, parse_mechanism
+from dimsym.loops import (FREED_CONDITIONING, LoopConstraints, _conditioned_start, closed_samples, freed_nominal,
+                          nominal_configuration)
+from dimsym.mechanism import INERTIAL, parse_mechanism, with_q0
 from dimsym.model import Model, build_model
 from dimsym.observation import observation_matrix
 
@@ -411,3 +413,70 @@ def test_a_redrawn_geometry_keeps_the_assembly_mode(q2, q3):
         redrawn = build_model(nominal.mechanism, g)
         q = nominal_configuration(LoopConstraints(redrawn))
         assert _assembly_side(redrawn, q) == side
+
+
+# ---------------------------------------------------------------- a nominal configuration dimsym chooses
+def _without_q0(name: str, keep: tuple[str, ...] = ()) -> dict:
+    data = yaml.safe_load((CASES / name).read_text())
+    for row in data["bodies"]:
+        if row["name"] not in keep:
+            row.pop("q0", None)
+    return data
+
+
+@pytest.mark.parametrize("name", ["rrr3.yaml", "gough_stewart.yaml"])
+def test_loops_without_q0_close_at_a_chosen_configuration(name):
+    """Every q0 removed: the rows' values (all 0) do not close, so the actuated joints are
+    freed; the configuration taken closes when written back as q0 (without any closing), it
+    is no farther from the rows' values than the closed one dimsym started its walk from,
+    and the rank of W is the file's."""
+    mech = parse_mechanism(_without_q0(name))
+    with pytest.raises(MechanismError):  # as before, with the actuated joints held at 0
+        nominal_configuration(LoopConstraints(build_model(dataclasses.replace(
+            mech, bodies=tuple(dataclasses.replace(b, pinned=True) for b in mech.bodies)))))
+    values = freed_nominal(mech)
+    assert set(values) == set(mech.moving_joints)
+    pinned = build_model(with_q0(mech, values))
+    loops = LoopConstraints(pinned)
+    assert np.linalg.norm(loops.residual(pinned.configuration())) < 1e-10
+    assert loops.passive_conditioning(loops.evaluate(pinned.configuration())[1])[1] >= FREED_CONDITIONING
+    assert freed_nominal(mech) == values  # deterministic: re-drawn geometries start from the same one
+    n = max(30, 4 * len(mech.parameter_names) // len(mech.actuated))
+    assert _rank(pinned, n) == _rank(_model(CASES / name), n)
+
+
+@pytest.mark.parametrize("name", ["rrr3.yaml", "rps3.yaml"])
+def test_the_chosen_configuration_is_the_nearest_with_a_margin(name):
+    """Without q0 the configuration taken is the end of a walk along the closed manifold
+    towards the rows' values: either a stationary point of the distance (no component of its
+    gradient along the manifold) or a point where the walk met the margin from singularities
+    (rows' values of 0 stretch legs straight, a singularity). It is nearer than the closed
+    configuration the walk started from."""
+    mech = parse_mechanism(_without_q0(name))
+    model = build_model(with_q0(mech, freed_nominal(mech)))
+    loops = LoopConstraints(model)
+    q, target = model.configuration(), build_model(mech).configuration()
+    _, s, Vt = np.linalg.svd(loops.scaled(loops.evaluate(q)[1]))
+    tangent = Vt[int(np.sum(s > 1e-8 * s[0])):]
+    assert tangent.shape[0] == len(mech.actuated)
+    stationary = np.linalg.norm(tangent @ (target - q)) < 1e-6 * np.linalg.norm(target - q)
+    margin = loops.passive_conditioning(loops.evaluate(q)[1])[1]
+    assert stationary or FREED_CONDITIONING <= margin < 1.001 * FREED_CONDITIONING
+    start = _conditioned_start(LoopConstraints(build_model(mech)), target, np.arange(len(q)))
+    assert np.linalg.norm(target - q) < np.linalg.norm(target - start)
+
+
+def test_every_actuated_q0_given_and_not_closing_is_still_an_error():
+    data = _without_q0("rrr3.yaml", keep=("a1", "a2", "a3"))
+    for row in data["bodies"]:
+        if row["name"] in ("a1", "a2", "a3"):
+            row["q0"] = 0.0  # each actuated link along its base radius: the platform is out of reach
+    mech = parse_mechanism(data)
+    assert freed_nominal(mech) is None
+    with pytest.raises(MechanismError, match="outside the workspace"):
+        closed_samples(build_model(mech), 5, np.random.default_rng(0))
+
+
+def test_a_file_whose_q0_close_keeps_them():
+    assert freed_nominal(load(CASES / "rrr3.yaml")) is None
+    assert freed_nominal(load(FOURBAR)) is None

@@ -129,6 +129,21 @@ def cmd_check(args) -> int:
     return 0 if report.ok else 1
 
 
+def cmd_codegen(args) -> int:
+    from .codegen import generate
+    case, folder = Path(args.case), Path(args.out)
+    result = analyze(load(case), **_options(args))
+    files = generate(result, args.lang, args.constants)
+    existing = [name for name in files if (folder / name).exists()]
+    if existing and not args.force:
+        raise InputError(str(folder / existing[0]), None, "exists; not overwriting generated code (use --force)")
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in files.items():
+        (folder / name).write_text(text)
+    print(f"{result.mechanism.name}: wrote {', '.join(str(folder / n) for n in files)}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     from . import __version__
     top = argparse.ArgumentParser(prog="dimsym", description="Symbolic base inertial parameters of mechanisms.")
@@ -144,6 +159,14 @@ def parser() -> argparse.ArgumentParser:
     batch.add_argument("folder")
     batch.add_argument("--out", required=True, help="folder for one .result.json and one .md per case")
     _analysis_options(batch)
+    gen = sub.add_parser("codegen", help="code mapping standard to base parameters (and back)")
+    gen.add_argument("case")
+    gen.add_argument("--lang", choices=("python", "c", "matlab", "julia"), required=True)
+    gen.add_argument("-o", "--out", required=True, help="folder for the generated files")
+    gen.add_argument("--constants", choices=("args", "baked"), default="args",
+                     help="named lengths/angles as an argument vector c (default) or baked in as numbers")
+    gen.add_argument("--force", action="store_true", help="overwrite existing generated files")
+    _analysis_options(gen)
     rank = sub.add_parser("rank", help="n_standard, n_base and the parameters with no effect")
     rank.add_argument("case")
     rank.add_argument("--samples", type=_count, default=None)
@@ -159,7 +182,8 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    commands = {"run": cmd_run, "batch": cmd_batch, "rank": cmd_rank, "check": cmd_check}
+    commands = {"run": cmd_run, "batch": cmd_batch, "rank": cmd_rank, "check": cmd_check,
+                "codegen": cmd_codegen}
     try:
         return commands[args.command](args)
     except InputError as exc:  # names its file itself

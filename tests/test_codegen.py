@@ -1,0 +1,232 @@
+"""Generated code gives the numbers of sympy's own evaluation of the result's expressions
+(and of dimsym's base regressor), in every language that can be run here."""
+import ctypes
+import importlib.util
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from dimsym.codegen import generate
+from dimsym.loops import closed_samples
+from dimsym.model import build_model
+from dimsym.observation import random_samples
+from dimsym.regressor import base_regressor, base_values
+
+from test_regressor import analysed
+
+CASES_UNDER_TEST = ["puma560.yaml", "scara_friction.yaml", "fivebar.yaml"]
+
+
+def sympy_base_values(result, phi, geometry):
+    """phi_b by substituting into each expression (independent of cse and the printers)."""
+    values = {sp.Symbol(n): v for n, v in zip(result.mechanism.parameter_names, phi)}
+    values.update({sp.Symbol(n): v for n, v in geometry.items()})
+    return np.array([float(p.expression.xreplace(values)) for p in result.base_parameters])
+
+
+def random_geometry(result, rng):
+    return {n: v * rng.uniform(0.7, 1.3) for n, v in result.mechanism.geometry.items()}
+
+
+def write(files, folder):
+    for name, text in files.items():
+        (folder / name).write_text(text)
+
+
+def import_file(path):
+    spec = importlib.util.spec_from_file_location(f"generated_{abs(hash(str(path)))}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("case", CASES_UNDER_TEST)
+@pytest.mark.parametrize("constants", ["args", "baked"])
+def test_python_matches_sympy(tmp_path, case, constants):
+    result = analysed(case)
+    write(generate(result, "python", constants), tmp_path)
+    module = import_file(tmp_path / "base_parameters.py")
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        phi = rng.standard_normal(result.n_standard)
+        geometry = random_geometry(result, rng) if constants == "args" else result.mechanism.geometry
+        c = [geometry[n] for n in module.CONSTANTS]
+        args = (c,) if constants == "args" else ()
+        expected = sympy_base_values(result, phi, geometry)
+        np.testing.assert_allclose(module.base_parameters(phi, *args), expected, rtol=1e-12, atol=1e-12)
+        K = module.coefficient_matrix(*args)
+        np.testing.assert_allclose(K @ phi, expected, rtol=1e-12, atol=1e-12)
+        phi_b = rng.standard_normal(result.n_base)
+        inverse = module.standard_from_base(phi_b, *args)
+        np.testing.assert_allclose(inverse, np.linalg.pinv(K) @ phi_b, rtol=1e-8, atol=1e-10)
+    assert list(module.BASE) == [p.name for p in result.base_parameters]
+
+
+def c_library(tmp_path, files):
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("no C compiler (cc/gcc) on this machine: the generated C was not compiled")
+    write(files, tmp_path)
+    lib = tmp_path / "libbase.so"
+    subprocess.run([compiler, "-std=c99", "-Wall", "-Werror", "-O1", "-shared", "-fPIC", "-o", str(lib),
+                    str(tmp_path / "base_parameters.c"), "-lm"], check=True, capture_output=True, text=True)
+    return ctypes.CDLL(str(lib))
+
+
+def doubles(values):
+    values = np.ascontiguousarray(values, dtype=float)
+    return values, values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+@pytest.mark.parametrize("case", CASES_UNDER_TEST)
+@pytest.mark.parametrize("constants", ["args", "baked"])
+def test_c_compiles_and_matches_sympy(tmp_path, case, constants):
+    result = analysed(case)
+    lib = c_library(tmp_path, generate(result, "c", constants))
+    rng = np.random.default_rng(11)
+    names = list(result.mechanism.geometry)
+    for _ in range(3):
+        geometry = random_geometry(result, rng) if constants == "args" else result.mechanism.geometry
+        c = [doubles([geometry[n] for n in names])[1]] if constants == "args" else []
+        phi = rng.standard_normal(result.n_standard)
+        out, out_ptr = doubles(np.zeros(result.n_base))
+        lib.base_parameters(doubles(phi)[1], *c, out_ptr)
+        np.testing.assert_allclose(out, sympy_base_values(result, phi, geometry), rtol=1e-12, atol=1e-12)
+        K, K_ptr = doubles(np.zeros(result.n_base * result.n_standard))
+        lib.coefficient_matrix(*c, K_ptr)
+        K = K.reshape(result.n_base, result.n_standard)
+        phi_b = rng.standard_normal(result.n_base)
+        back, back_ptr = doubles(np.zeros(result.n_standard))
+        assert lib.standard_from_base(doubles(phi_b)[1], *c, back_ptr) == 0
+        np.testing.assert_allclose(back, np.linalg.pinv(K) @ phi_b, rtol=1e-7, atol=1e-9)
+
+
+def balanced(text: str) -> bool:
+    depth = {"(": 0, "[": 0}
+    close = {")": "(", "]": "["}
+    for ch in re.sub(r"#.*|%.*|\"[^\"]*\"", "", text):
+        if ch in depth:
+            depth[ch] += 1
+        elif ch in close:
+            depth[close[ch]] -= 1
+            if depth[close[ch]] < 0:
+                return False
+    return all(v == 0 for v in depth.values())
+
+
+def block_structure_ok(text: str, openers: tuple[str, ...]) -> bool:
+    """Every block opener has its `end` (one statement a line in the generated files)."""
+    lines = [line.split("#")[0].split("%")[0].strip() for line in text.splitlines()]
+    opened = sum(1 for line in lines if line.split("(")[0].split(" ")[0] in openers)
+    ends = sum(1 for line in lines if line == "end" or line.startswith("end #") or line == "end # module")
+    return opened == ends
+
+
+@pytest.mark.parametrize("constants", ["args", "baked"])
+def test_matlab_files_are_well_formed_and_run_in_octave_if_present(tmp_path, constants):
+    result = analysed("puma560.yaml")
+    files = generate(result, "matlab", constants)
+    assert sorted(files) == ["base_parameters.m", "coefficient_matrix.m", "standard_from_base.m"]
+    for name, text in files.items():
+        assert text.startswith(f"function ") and name[:-2] in text.splitlines()[0]
+        assert balanced(text) and block_structure_ok(text, ("function",))
+        assert not re.search(r"\bphi\[|\bc\[", text), "MATLAB indexes with ()"
+    octave = shutil.which("octave")
+    if octave is None:
+        pytest.skip("octave not installed: the MATLAB files were checked for structure only")
+    write(files, tmp_path)
+    rng = np.random.default_rng(3)
+    phi = rng.standard_normal(result.n_standard)
+    c = ",".join(repr(v) for v in result.mechanism.geometry.values())
+    call = f"base_parameters([{','.join(map(repr, phi))}]{', [' + c + ']' if constants == 'args' else ''})"
+    out = subprocess.run([octave, "--no-gui", "-q", "--eval", f"format long; disp({call})"], cwd=tmp_path,
+                         capture_output=True, text=True, check=True).stdout
+    got = np.array([float(x) for x in out.split()])
+    np.testing.assert_allclose(got, sympy_base_values(result, phi, result.mechanism.geometry), rtol=1e-9)
+
+
+@pytest.mark.parametrize("constants", ["args", "baked"])
+def test_julia_file_is_well_formed_and_runs_if_julia_is_present(tmp_path, constants):
+    result = analysed("puma560.yaml")
+    text = generate(result, "julia", constants)["base_parameters.jl"]
+    assert balanced(text) and block_structure_ok(text, ("function", "module"))
+    assert not re.search(r"\bphi\(|\bc\(", text), "Julia indexes with []"
+    julia = shutil.which("julia")
+    if julia is None:
+        pytest.skip("julia not installed: the Julia file was checked for structure only")
+    (tmp_path / "base_parameters.jl").write_text(text)
+    phi = np.random.default_rng(3).standard_normal(result.n_standard)
+    c = ", [" + ",".join(repr(v) for v in result.mechanism.geometry.values()) + "]" if constants == "args" else ""
+    script = (f'include("base_parameters.jl"); using .DimsymBaseParameters; '
+              f'foreach(println, base_parameters([{",".join(map(repr, phi))}]{c}))')
+    out = subprocess.run([julia, "-e", script], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
+    np.testing.assert_allclose([float(x) for x in out.split()],
+                               sympy_base_values(result, phi, result.mechanism.geometry), rtol=1e-9)
+
+
+def test_a_constant_named_like_a_keyword_is_renamed(write_case, tmp_path):
+    import dimsym
+    result = dimsym.analyze(write_case("""\
+name: keyword lengths
+convention: mdh
+gravity: [0, -9.81, 0]
+lengths: {double: 0.5, end: 0.4}
+bodies:
+  - {name: "1", parent: base, joint: revolute, alpha: 0, a: 0,  theta: q, d: 0}
+  - {name: "2", parent: "1",  joint: revolute, alpha: 0, a: double, theta: q, d: 0}
+  - {name: "3", parent: "2",  joint: revolute, alpha: 0, a: end, theta: q, d: 0}
+"""))
+    lib = c_library(tmp_path, generate(result, "c", "args"))
+    phi = np.random.default_rng(0).standard_normal(result.n_standard)
+    out, ptr = doubles(np.zeros(result.n_base))
+    lib.base_parameters(doubles(phi)[1], doubles([0.5, 0.4])[1], ptr)
+    np.testing.assert_allclose(out, sympy_base_values(result, phi, result.mechanism.geometry), rtol=1e-12)
+    assert "end_ = c(" in generate(result, "matlab", "args")["base_parameters.m"]
+
+
+@pytest.mark.parametrize("case", ["puma560_friction.yaml", "torso_two_arms.yaml"])
+def test_generated_base_regressor_matches_dimsyms(tmp_path, case):
+    result = analysed(case)
+    write({"base_regressor.py": generate(result, "python")["base_regressor.py"]}, tmp_path)
+    module = import_file(tmp_path / "base_regressor.py")
+    Wb = base_regressor(result)
+    model = build_model(result.mechanism)
+    rows = [model.q_index(b) for b in Wb.coordinates]
+    s = random_samples(model, 4, np.random.default_rng(2))
+    for k in range(len(s)):
+        args = (s.q[k][rows], s.v[k][rows], s.a[k][rows])
+        np.testing.assert_allclose(module.base_regressor(*args), Wb(*args), rtol=1e-12, atol=1e-12)
+
+
+def test_generated_base_regressor_of_a_closed_loop_takes_tree_states_and_G(tmp_path):
+    from test_observation import rnea_torque
+    result = analysed("fourbar.yaml")
+    write({"base_regressor.py": generate(result, "python")["base_regressor.py"]}, tmp_path)
+    module = import_file(tmp_path / "base_regressor.py")
+    model = build_model(result.mechanism)
+    rng = np.random.default_rng(4)
+    phi = rng.standard_normal(result.n_standard)
+    s = closed_samples(model, 3, rng)
+    for k in range(len(s)):
+        tau = s.projection[k].T @ rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
+        got = module.base_regressor(s.q[k], s.v[k], s.a[k], s.projection[k]) @ base_values(result, phi)
+        np.testing.assert_allclose(got, tau, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ValueError):
+        module.base_regressor(s.q[0], s.v[0], s.a[0])
+
+
+def test_cli_writes_and_refuses_to_overwrite(tmp_path, capsys):
+    from dimsym.cli import main
+    from conftest import CASES
+    out = tmp_path / "gen"
+    assert main(["codegen", str(CASES / "planar3r.yaml"), "--lang", "c", "-o", str(out), "--constants", "baked"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["base_parameters.c", "base_parameters.h"]
+    before = (out / "base_parameters.c").read_text()
+    assert main(["codegen", str(CASES / "planar3r.yaml"), "--lang", "c", "-o", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err and (out / "base_parameters.c").read_text() == before
+    assert main(["codegen", str(CASES / "planar3r.yaml"), "--lang", "c", "-o", str(out), "--force"]) == 0
+    assert (out / "base_parameters.c").read_text() != before  # now with the constants as arguments

@@ -144,6 +144,27 @@ def cmd_codegen(args) -> int:
     return 0
 
 
+def cmd_identify(args) -> int:
+    from . import identify as ident
+    case, data = Path(args.case), Path(args.data)
+    targets = [Path(t).resolve() for t in (args.json, args.markdown, args.plot) if t]
+    if len(set(targets)) < len(targets):
+        raise InputError(None, "--json/--markdown/--plot", "expected a different file for each output")
+    result = analyze(load(case), **_options(args))
+    estimate = ident.identify(result, data, weighted=args.weighted)
+    name = result.mechanism.name
+    if args.json:
+        write_output(Path(args.json), json.dumps(ident.to_dict(estimate, name), indent=1) + "\n", (case, data))
+    if args.markdown:
+        write_output(Path(args.markdown), ident.to_markdown(estimate, name), (case, data))
+    if args.plot:
+        if Path(args.plot).resolve() in (case.resolve(), data.resolve()):
+            raise InputError(args.plot, None, "refusing to write a plot over an input file")
+        ident.plot(estimate, args.plot)
+    print(ident.to_text(estimate, name))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     from . import __version__
     top = argparse.ArgumentParser(prog="dimsym", description="Symbolic base inertial parameters of mechanisms.")
@@ -167,6 +188,14 @@ def parser() -> argparse.ArgumentParser:
                      help="named lengths/angles as an argument vector c (default) or baked in as numbers")
     gen.add_argument("--force", action="store_true", help="overwrite existing generated files")
     _analysis_options(gen)
+    idf = sub.add_parser("identify", help="least-squares base parameters from measured torques (CSV)")
+    idf.add_argument("case")
+    idf.add_argument("data", help="CSV: t, q_<body>, qd_<body>, qdd_<body>, tau_<body> per actuated body")
+    idf.add_argument("--json", help="write the estimate (base_parameters with value, std, relative_std_percent)")
+    idf.add_argument("--markdown", help="write a Markdown table here")
+    idf.add_argument("--weighted", action="store_true", help="weighted least squares (per-joint noise, Gautier)")
+    idf.add_argument("--plot", help="PNG of measured vs predicted torques (needs matplotlib: extra 'plot')")
+    _analysis_options(idf)
     rank = sub.add_parser("rank", help="n_standard, n_base and the parameters with no effect")
     rank.add_argument("case")
     rank.add_argument("--samples", type=_count, default=None)
@@ -183,7 +212,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     commands = {"run": cmd_run, "batch": cmd_batch, "rank": cmd_rank, "check": cmd_check,
-                "codegen": cmd_codegen}
+                "codegen": cmd_codegen, "identify": cmd_identify}
     try:
         return commands[args.command](args)
     except InputError as exc:  # names its file itself

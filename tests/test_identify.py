@@ -1,0 +1,191 @@
+"""Identification: known base values (the chosen standard parameters through the symbolic
+expressions) are recovered from synthetic torques (pinocchio's RNEA + noise) within 3 sigma;
+the CSV reader refuses bad files with a one-line InputError."""
+import csv
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from dimsym.cli import main
+from dimsym.errors import InputError
+from dimsym.identify import Trajectory, derivatives, estimate, identify, read_trajectory
+from dimsym.loops import closed_samples
+from dimsym.model import build_model
+from dimsym.regressor import base_values
+
+from conftest import CASES, ROOT
+from test_observation import rnea_torque
+from test_regressor import analysed
+
+DATA = CASES / "data"
+
+
+def synthetic_script():
+    spec = importlib.util.spec_from_file_location("make_synthetic_data", ROOT / "scripts" / "make_synthetic_data.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def truth(robot: str, result) -> np.ndarray:
+    return base_values(result, synthetic_script().chosen_parameters(robot, result.mechanism))
+
+
+@pytest.mark.parametrize("robot", ["planar3r", "puma560"])
+@pytest.mark.parametrize("weighted", [False, True])
+def test_shipped_synthetic_data_give_the_known_base_values_within_3_sigma(robot, weighted):
+    result = analysed(f"{robot}.yaml")
+    ident = identify(result, DATA / f"{robot}_synthetic.csv", weighted=weighted)
+    est = ident.estimate
+    assert est.method == ("WLS" if weighted else "OLS") and ident.names == [p.name for p in result.base_parameters]
+    z = (est.values - truth(robot, result)) / est.std
+    assert np.all(np.abs(z) < 3), dict(zip(ident.names, np.round(z, 2)))
+    # the noise the script added is what the residuals show (per joint, within 10 %)
+    noise = synthetic_script().NOISE[robot]
+    np.testing.assert_allclose([ident.noise_std[b] for b in ident.coordinates], noise, rtol=0.1)
+
+
+def test_shipped_file_is_what_the_script_writes():
+    _, _, header, values = synthetic_script().synthetic("planar3r")
+    with (DATA / "planar3r_synthetic.csv").open() as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == header
+    np.testing.assert_allclose(np.array(rows[1:], dtype=float), values, rtol=1e-10, atol=1e-10)
+
+
+def test_weights_follow_the_joint_noise():
+    """WLS is no worse than OLS where joints are noisy in different amounts: on the planar 3R
+    (noise 0.05, 0.03, 0.01 N m) the WLS sigmas of the distal parameters are smaller."""
+    result = analysed("planar3r.yaml")
+    ident = identify(result, DATA / "planar3r_synthetic.csv")
+    last = [ident.names.index(n) for n in ("ZZ3", "MX3", "MY3")]
+    assert np.all(ident.weighted.std[last] < ident.ordinary.std[last])
+
+
+def test_derived_velocities_and_accelerations(tmp_path):
+    """Without qd/qdd columns they come from q and t (moving average + central differences):
+    close to the analytic Fourier derivatives, and the estimate still within 3 sigma."""
+    script = synthetic_script()
+    _, _, header, values = script.synthetic("planar3r")
+    keep = [k for k, h in enumerate(header) if not h.startswith("qd")]
+    path = tmp_path / "q_only.csv"
+    with path.open("w", newline="") as f:
+        csv.writer(f).writerows([[header[k] for k in keep]] + [[repr(float(row[k])) for k in keep] for row in values])
+    result = analysed("planar3r.yaml")
+    data = read_trajectory(path, ("1", "2", "3"))
+    assert data.derived == ("qd_1", "qdd_1", "qd_2", "qdd_2", "qd_3", "qdd_3")
+    qdd_true = values[:, [header.index(f"qdd_{b}") for b in "123"]]
+    inner = slice(5, -5)
+    assert np.max(np.abs(data.qdd[inner] - qdd_true[inner])) < 1e-3 * np.max(np.abs(qdd_true))
+    ident = estimate(result, data)
+    z = (ident.ordinary.values - truth("planar3r", result)) / ident.ordinary.std
+    assert np.all(np.abs(z) < 3)
+
+
+def test_derivatives_of_a_sine():
+    t = np.arange(2000) * 0.005
+    qd, qdd = derivatives(np.sin(t), t)
+    inner = slice(10, -10)
+    assert np.max(np.abs(qd[inner] - np.cos(t[inner]))) < 1e-4
+    assert np.max(np.abs(qdd[inner] + np.sin(t[inner]))) < 1e-4
+
+
+def test_uneven_times_are_refused_when_derivatives_are_needed(tmp_path):
+    path = tmp_path / "uneven.csv"
+    header = "t,q_1,tau_1,q_2,tau_2,q_3,tau_3"
+    path.write_text(header + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 6) for t in (0, 1, 3, 4, 5)) + "\n")
+    with pytest.raises(InputError, match="evenly spaced"):
+        read_trajectory(path, ("1", "2", "3"))
+
+
+def test_a_closed_loop_is_identified_from_its_actuated_coordinates():
+    result = analysed("fourbar.yaml")
+    mech = result.mechanism
+    model = build_model(mech)
+    rng = np.random.default_rng(8)
+    phi = rng.uniform(0.1, 1.0, result.n_standard)
+    s = closed_samples(model, 80, rng)
+    act = [model.q_index(b) for b in mech.actuated]
+    tau = np.array([s.projection[k].T @ rnea_torque(model, phi, s.q[k], s.v[k], s.a[k]) for k in range(len(s))])
+    tau += 0.01 * rng.standard_normal(tau.shape)
+    data = Trajectory(tuple(mech.actuated), s.q[:, act], s.v[:, act], s.a[:, act], tau)
+    ident = estimate(result, data)
+    z = (ident.ordinary.values - base_values(result, phi)) / ident.ordinary.std
+    assert np.all(np.abs(z) < 3)
+
+
+def test_cli_identify_writes_json_and_markdown(tmp_path, capsys):
+    out, md = tmp_path / "id.json", tmp_path / "id.md"
+    assert main(["identify", str(CASES / "planar3r.yaml"), str(DATA / "planar3r_synthetic.csv"),
+                 "--json", str(out), "--markdown", str(md), "--weighted"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["method"] == "WLS" and set(doc["residual_rms"]) == {"1", "2", "3"}
+    assert [r["name"] for r in doc["base_parameters"]] == [p.name for p in analysed("planar3r.yaml").base_parameters]
+    assert set(doc["base_parameters"][0]) == {"name", "value", "std", "relative_std_percent"}
+    assert doc["condition_number"] > 1 and doc["physical_consistency"].startswith("not projected")
+    assert "| `ZZR1` |" in md.read_text()
+    assert "ZZR1" in capsys.readouterr().out
+
+
+def test_cli_plot(tmp_path, capsys):
+    path = tmp_path / "tau.png"
+    code = main(["identify", str(CASES / "planar3r.yaml"), str(DATA / "planar3r_synthetic.csv"), "--plot", str(path)])
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        assert code == 2 and "matplotlib" in capsys.readouterr().err
+        pytest.skip("matplotlib not installed: checked that --plot says so")
+    assert code == 0 and path.read_bytes()[:4] == b"\x89PNG"
+
+
+GOOD_HEADER = "t,q_1,qd_1,qdd_1,tau_1,q_2,qd_2,qdd_2,tau_2,q_3,qd_3,qdd_3,tau_3"
+GOOD_ROW = "0," + ",".join(["0.1"] * 12)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("", "header"),
+    (GOOD_HEADER + "\n" + GOOD_ROW + "\n" + GOOD_ROW.replace("0.1", "abc", 1) + "\n", ":3: column q_1: expected a number"),
+    (GOOD_HEADER + "\n" + GOOD_ROW + "\n0,1\n", ":3: 2 cells; expected 13"),
+    (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "nan", 1) + "\n", "column q_1: expected a finite number"),
+    (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "1e999", 1) + "\n", "finite"),
+    (GOOD_HEADER.replace("tau_3", "torque_3") + "\n", "column 'torque_3': unknown"),
+    (GOOD_HEADER.replace(",tau_3", "") + "\n", "column tau_3: missing"),
+    (GOOD_HEADER.replace("t,", "").replace(",qd_2", "") + "\n", "no t column"),
+    (GOOD_HEADER + ",q_1\n", "given twice"),
+    (GOOD_HEADER + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 12) for t in (0, 1, 1)) + "\n", "increasing"),
+    (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "9" * 100, 1) + "\n", "expected a number"),
+])
+def test_bad_csv_files_are_one_line_input_errors(tmp_path, capsys, text, words):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        read_trajectory(path, ("1", "2", "3"))
+    assert str(path) in str(info.value) and words in str(info.value)
+    assert main(["identify", str(CASES / "planar3r.yaml"), str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_binary_and_oversized_files_are_refused(tmp_path, monkeypatch):
+    import dimsym.identify as ident
+    junk = tmp_path / "junk.csv"
+    junk.write_bytes(b"\xff\xfe\x00\x01" * 100)
+    with pytest.raises(InputError, match="UTF-8"):
+        read_trajectory(junk, ("1",))
+    many = tmp_path / "many.csv"
+    many.write_text(GOOD_HEADER + "\n" + "\n".join(GOOD_ROW for _ in range(20)) + "\n")
+    monkeypatch.setattr(ident, "MAX_ROWS", 10)
+    with pytest.raises(InputError, match="more than 10 samples"):
+        read_trajectory(many, ("1", "2", "3"))
+    monkeypatch.setattr(ident, "MAX_BYTES", 100)
+    with pytest.raises(InputError, match="at most 100 bytes"):
+        read_trajectory(many, ("1", "2", "3"))
+
+
+def test_a_trajectory_that_excites_too_little_is_refused(tmp_path):
+    path = tmp_path / "still.csv"
+    path.write_text(GOOD_HEADER + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 12) for t in range(30)) + "\n")
+    with pytest.raises(InputError, match="excite"):
+        identify(analysed("planar3r.yaml"), path)

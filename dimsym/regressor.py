@@ -11,7 +11,8 @@ Coordinates: the callable takes the coordinates of the actuated bodies, in the o
 loop it closes the loop itself: each call follows the loop from the configuration of the
 previous call (at first the nominal one, so the file's assembly mode) to the given actuated
 position in small steps, then qd_tree = G qd_a and qdd_tree = G qdd_a + gamma, and returns
-G^T W_tree[:, leads]. Call it along a trajectory (samples in time order) so that consecutive
+G^T W_tree[:, leads]. A floating base and the couplings of an open tree are not supported yet
+(MechanismError). Call it along a trajectory (samples in time order) so that consecutive
 positions are near; `tree(q, v, a)` takes full tree states instead (they must close the loops).
 """
 from __future__ import annotations
@@ -60,12 +61,15 @@ class BaseRegressor:
     def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
         self.result = result
         self.mechanism = mech = result.mechanism
+        if mech.floating or (mech.couplings and not mech.closures):
+            raise MechanismError(f"{mech.name}: the base regressor does not yet take a floating base or the "
+                                 "couplings of an open tree (closed loops, with or without couplings, it does)")
         self.model = build_model(mech, geometry)
         self.names = [p.name for p in result.base_parameters]
         self.coordinates = tuple(mech.actuated)
         self.closed = bool(mech.closures)
         self._data = self.model.pin_model.createData()
-        self._rows = np.array([self.model.q_index(b) for b in self.coordinates], dtype=int)
+        self._rows = np.array([self.model.v_index(b) for b in self.coordinates], dtype=int)  # = q_index (fixed base)
         self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
         self._q_last = None
 
@@ -78,7 +82,7 @@ class BaseRegressor:
         self._slot = np.array([leads.index(k) for k in inertial], dtype=int)
         kinds, bodies = self.mechanism.joint_parameter_kinds, self.mechanism.joint_parameter_bodies
         # (base column, joint index in v, signal kind) for each lead that is IA, FV or FC
-        self._joint = [(leads.index(k), self.model.q_index(bodies[(k - n_inertial) // len(kinds)]),
+        self._joint = [(leads.index(k), self.model.v_index(bodies[(k - n_inertial) // len(kinds)]),
                         kinds[(k - n_inertial) % len(kinds)]) for k in leads if k >= n_inertial]
         self.n_base = len(leads)
 

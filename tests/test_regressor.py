@@ -97,3 +97,11 @@ def test_minimum_norm_standard_realises_the_base_values():
     # least norm: no component in the null space of K
     null = np.linalg.svd(K)[2][result.n_base:]
     assert np.max(np.abs(null @ phi)) < 1e-10
+
+
+def test_a_floating_base_is_refused_plainly(write_case):
+    from dimsym.errors import MechanismError
+    from test_floating import FLOATING_CHAIN
+    result = dimsym.analyze(write_case(FLOATING_CHAIN))
+    with pytest.raises(MechanismError, match="floating base"):
+        base_regressor(result)

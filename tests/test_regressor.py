@@ -102,6 +102,6 @@ def test_minimum_norm_standard_realises_the_base_values():
 def test_a_floating_base_is_refused_plainly(write_case):
     from dimsym.errors import MechanismError
     from test_floating import FLOATING_CHAIN
-    result = dimsym.analyze(write_case(FLOATING_CHAIN))
+    result = dimsym.analyze(write_case(FLOATING_CHAIN.replace("GRAVITY", "[0, 0, -9.81]")))
     with pytest.raises(MechanismError, match="floating base"):
         base_regressor(result)

@@ -8,15 +8,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 from .errors import InputError, MechanismError
+from .files import write_output
 from .mechanism import load, read_document
 from .pipeline import ENGINES, analyze, numeric_stage
 
-CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml")
-MARKERS = ('"generator": "dimsym', "<!-- written by dimsym -->", "% written by dimsym")
 
 
 def _count(text: str) -> int:
@@ -44,19 +42,6 @@ def _options(args) -> dict:
             "alpha_factors": args.alpha_factors, "sums": not args.no_sums}
 
 
-def write_output(path: Path, text: str, protected: tuple[Path, ...] = ()) -> None:
-    """Write a report; an existing file is replaced only if dimsym wrote it."""
-    if any(path.resolve() == p.resolve() for p in protected):
-        raise InputError(str(path), None, "refusing to write a report over an input file")
-    if path.exists():
-        head = path.read_text(errors="replace")[:400]
-        if not any(m in head for m in MARKERS):
-            raise InputError(str(path), None, "exists and was not written by dimsym; not overwriting it "
-                                              "(remove it or choose another name)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-
-
 def cmd_run(args) -> int:
     from .report import to_text
     case = Path(args.case)
@@ -73,41 +58,11 @@ def cmd_run(args) -> int:
     return 0
 
 
-def _cases(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.iterdir()
-                  if p.suffix.lower() in CASE_SUFFIXES and not p.name.endswith(".result.json"))
-
-
-def _output_stems(cases: list[Path]) -> dict[Path, str]:
-    """One output name per case: the stem, or the whole file name where stems collide."""
-    stems = [c.stem for c in cases]
-    return {c: c.stem if stems.count(c.stem) == 1 else c.name.replace(".", "_") for c in cases}
-
-
 def cmd_batch(args) -> int:
-    from .report import summary_line
-    folder, out = Path(args.folder), Path(args.out)
-    if not folder.is_dir():
-        raise InputError(str(folder), None, "expected a folder of mechanism files")
-    cases = _cases(folder)
-    if not cases:
-        raise InputError(str(folder), None, f"no mechanism files ({', '.join(CASE_SUFFIXES)}) in the folder")
-    failed = []
-    for case, stem in _output_stems(cases).items():
-        start = time.perf_counter()
-        try:
-            result = analyze(load(case), **_options(args))
-            write_output(out / f"{stem}.result.json", json.dumps(result.to_json(), indent=1) + "\n", (case,))
-            write_output(out / f"{stem}.md", result.to_markdown(), (case,))
-            print(f"ok     {case.name}: {summary_line(result)}", flush=True)
-        except (InputError, MechanismError) as exc:
-            failed.append(case.name)
-            print(f"FAILED {case.name}: {exc} ({time.perf_counter() - start:.2f} s)", flush=True)
-        except Exception as exc:  # a bug must not stop the batch; it is reported as one
-            failed.append(case.name)
-            print(f"FAILED {case.name}: internal error {type(exc).__name__}: {exc} (please report it)", flush=True)
-    print(f"{len(cases) - len(failed)} of {len(cases)} cases done" + (f"; failed: {', '.join(failed)}" if failed else ""))
-    return 1 if failed else 0
+    from .batch import run_batch
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError(None, "--jobs", f"expected a number of processes >= 1, got {args.jobs}")
+    return run_batch(Path(args.folder), Path(args.out), _options(args), args.jobs, args.scheduler, args.resume)
 
 
 def cmd_rank(args) -> int:
@@ -179,6 +134,9 @@ def parser() -> argparse.ArgumentParser:
     batch = sub.add_parser("batch", help="every mechanism file of a folder")
     batch.add_argument("folder")
     batch.add_argument("--out", required=True, help="folder for one .result.json and one .md per case")
+    batch.add_argument("--jobs", type=_count, default=None, help="parallel processes (default: the CPU count)")
+    batch.add_argument("--scheduler", help="address of a Dask distributed scheduler to run the cases on")
+    batch.add_argument("--resume", action="store_true", help="skip cases whose outputs are already written")
     _analysis_options(batch)
     gen = sub.add_parser("codegen", help="code mapping standard to base parameters (and back)")
     gen.add_argument("case")

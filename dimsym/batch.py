@@ -66,6 +66,12 @@ def _remove_stale_temporaries(out: Path, stem: str) -> None:
             temp.unlink(missing_ok=True)
 
 
+def result_json(result) -> str:
+    """The result file's text (Result.to_dict() once the result types have it, to_json() before)."""
+    data = result.to_dict() if hasattr(result, "to_dict") else result.to_json()
+    return json.dumps(data, indent=1) + "\n"
+
+
 def run_case(case: str, out: str, stem: str, options: dict) -> Outcome:
     """Analyse one case and write its outputs; never raises (a failure is an Outcome)."""
     from .mechanism import load
@@ -74,9 +80,9 @@ def run_case(case: str, out: str, stem: str, options: dict) -> Outcome:
     path, start = Path(case), time.perf_counter()
     try:
         with _thread_cap():
-            result = analyze(load(path), **options)
+            result = analyze(load(path), **options) if isinstance(options, dict) else analyze(load(path), options)
         json_path, md_path = outputs(Path(out), stem)
-        write_output(json_path, json.dumps(result.to_json(), indent=1) + "\n", (path,))
+        write_output(json_path, result_json(result), (path,))
         write_output(md_path, result.to_markdown(), (path,))
         return Outcome(path.name, True, f"ok     {path.name}: {summary_line(result)}")
     except (InputError, MechanismError) as exc:

@@ -49,12 +49,16 @@ def cmd_run(args) -> int:
     if len(set(targets)) < len(targets):
         raise InputError(None, "--json/--markdown/--latex", "expected a different file for each report")
     result = analyze(load(case), **_options(args))
+    printed = result
+    if args.factor:
+        from .latex import factored_result
+        printed = factored_result(result)
     outputs = [(args.json, lambda: json.dumps(result.to_json(), indent=1) + "\n"),
-               (args.markdown, result.to_markdown), (args.latex, result.to_latex)]
+               (args.markdown, printed.to_markdown), (args.latex, printed.to_latex)]
     for target, render in outputs:  # before printing: a closed pipe must not lose them
         if target:
             write_output(Path(target), render(), protected=(case,))
-    print(to_text(result))
+    print(to_text(printed))
     return 0
 
 
@@ -84,10 +88,15 @@ def cmd_check(args) -> int:
     return 0 if report.ok else 1
 
 
+def _analyze(case: Path, args):
+    """The analysis of a case with the command line's options."""
+    return analyze(load(case), **_options(args))
+
+
 def cmd_codegen(args) -> int:
     from .codegen import generate
     case, folder = Path(args.case), Path(args.out)
-    result = analyze(load(case), **_options(args))
+    result = _analyze(case, args)
     files = generate(result, args.lang, args.constants)
     existing = [name for name in files if (folder / name).exists()]
     if existing and not args.force:
@@ -105,7 +114,7 @@ def cmd_identify(args) -> int:
     targets = [Path(t).resolve() for t in (args.json, args.markdown, args.plot) if t]
     if len(set(targets)) < len(targets):
         raise InputError(None, "--json/--markdown/--plot", "expected a different file for each output")
-    result = analyze(load(case), **_options(args))
+    result = _analyze(case, args)
     estimate = ident.identify(result, data, weighted=args.weighted)
     name = result.mechanism.name
     if args.json:
@@ -129,7 +138,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("case")
     run.add_argument("--json", help="write the result file (the contract's JSON) here")
     run.add_argument("--markdown", help="write a Markdown table here")
-    run.add_argument("--latex", help="write a LaTeX align* block here")
+    run.add_argument("--latex", help="write a LaTeX table (booktabs, grouped by body) here")
+    run.add_argument("--factor", action="store_true",
+                     help="print the weights factored (sympy.factor) in the table, Markdown and LaTeX")
     _analysis_options(run)
     batch = sub.add_parser("batch", help="every mechanism file of a folder")
     batch.add_argument("folder")

@@ -133,8 +133,6 @@ def _latex_name(name: str) -> str:
 
 
 def to_latex(result: Result) -> str:
-    """An align* block, one base parameter a line."""
-    lines = ["% written by dimsym", r"\begin{align*}"]
-    lines += [rf"  {_latex_name(p.name)} &= {expression_latex(p)} \\" for p in result.base_parameters]
-    lines.append(r"\end{align*}")
-    return "\n".join(lines) + "\n"
+    """A booktabs table grouped by body, long expressions broken (latex.to_latex_table)."""
+    from .latex import to_latex_table
+    return to_latex_table(result)

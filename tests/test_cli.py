@@ -22,7 +22,7 @@ def test_run_prints_the_table_and_writes_the_contract_json(tmp_path, capsys):
     zzr1 = next(p for p in data["base_parameters"] if p["name"] == "ZZR1")
     assert {t["parameter"]: (t["weight"], t["dimension"], t["status"]) for t in zzr1["terms"]} == {
         "ZZ1": ("1", 0, "verified"), "M2": ("L1**2", 2, "verified")}
-    assert r"\mathrm{ZZR}_{1} &= \mathrm{ZZ}_{1} + L_{1}^{2} \mathrm{M}_{2}" in (tmp_path / "r.tex").read_text()
+    assert r"$\mathrm{ZZR}_{1}$ & $\mathrm{ZZ}_{1} + L_{1}^{2} \mathrm{M}_{2}$ \\" in (tmp_path / "r.tex").read_text()
     assert "| `ZZR1` | `ZZ1 + L1**2*M2` | verified |" in (tmp_path / "r.md").read_text()
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
 import sympy as sp
 from sympy.printing.pycode import pycode
 
@@ -359,7 +358,3 @@ def generate(result: "Result", lang: str, constants: str = "args") -> dict[str, 
         files["base_regressor.py"] = regressor_python(result)
     return files
 
-
-def nominal_constants(result: "Result") -> np.ndarray:
-    """The vector c of the nominal geometry, in CONSTANTS order."""
-    return np.array(list(result.mechanism.geometry.values()), dtype=float)

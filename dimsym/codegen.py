@@ -64,7 +64,7 @@ class _Forms:
 def _forms(result: "Result", lang: str, constants: str) -> _Forms:
     mech = result.mechanism
     standard = mech.parameter_names
-    exprs = [p.expression for p in result.base_parameters]
+    exprs = [p.expression.xreplace({sp.pi: sp.pi.evalf(17)}) for p in result.base_parameters]  # no M_PI in C99
     geometry = mech.geometry
     if constants == "baked":
         values = {sp.Symbol(n): sp.Float(v, 17) for n, v in geometry.items()}

@@ -3,6 +3,8 @@ from .errors import InputError, MechanismError
 from .mechanism import Mechanism, load
 from .pipeline import BaseParameter, Result, analyze
 from .regressor import base_regressor
+from .equivalence import Equivalence, equivalence
 
-__all__ = ["BaseParameter", "InputError", "Mechanism", "MechanismError", "Result", "analyze", "base_regressor", "load"]
+__all__ = ["BaseParameter", "Equivalence", "InputError", "Mechanism", "MechanismError", "Result", "analyze",
+           "base_regressor", "equivalence", "load"]
 __version__ = "0.1.0"

@@ -1,6 +1,7 @@
 """The command line: argument parsing and exit codes over the Python API.
 
-Exit status: 0 done, 1 a batch had failures or a check found the set incorrect,
+Exit status: 0 done, 1 a batch had failures, a check found the set incorrect or
+`equiv` found two sets not equivalent,
 2 bad input (the message names the file, the key and what was expected).
 """
 from __future__ import annotations
@@ -129,6 +130,19 @@ def cmd_identify(args) -> int:
     return 0
 
 
+def cmd_equiv(args) -> int:
+    from .equivalence import equivalence
+    mech = load(args.case)
+    result = equivalence(args.a, args.b, mech, redraws=args.redraws, seed=args.seed, samples=args.samples)
+    if args.json == "-":
+        print(result.to_json(), end="")
+        return 0 if result.equivalent else 1
+    if args.json:
+        write_output(Path(args.json), result.to_json(), protected=(Path(args.case), Path(args.a), Path(args.b)))
+    print("\n".join(result.lines()))
+    return 0 if result.equivalent else 1
+
+
 def parser() -> argparse.ArgumentParser:
     from . import __version__
     top = argparse.ArgumentParser(prog="dimsym", description="Symbolic base inertial parameters of mechanisms.")
@@ -175,13 +189,21 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("--redraws", type=_count, default=3)
     check.add_argument("--seed", type=_count, default=0)
     check.add_argument("--samples", type=_count, default=None)
+    equiv = sub.add_parser("equiv", help="are two result files the same base set (b = M a, M constant)?")
+    equiv.add_argument("case")
+    equiv.add_argument("a", help="result file of the set a")
+    equiv.add_argument("b", help="result file of the set b")
+    equiv.add_argument("--json", help="write the verdict and M as JSON here ('-': print it instead of the table)")
+    equiv.add_argument("--redraws", type=_count, default=3)
+    equiv.add_argument("--seed", type=_count, default=0)
+    equiv.add_argument("--samples", type=_count, default=None)
     return top
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     commands = {"run": cmd_run, "batch": cmd_batch, "rank": cmd_rank, "check": cmd_check,
-                "codegen": cmd_codegen, "identify": cmd_identify}
+                "codegen": cmd_codegen, "identify": cmd_identify, "equiv": cmd_equiv}
     try:
         return commands[args.command](args)
     except InputError as exc:  # names its file itself

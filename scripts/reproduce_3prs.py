@@ -22,6 +22,9 @@ What the comparison shows (the script prints the evidence for each point):
    leaves a residual), so it is not a reading of the (unstated) platform frame either.
    Our mx3 column follows our frame choice (x parallel to the base x at the nominal
    pose, which Table 1 does not fix), so it is not expected to match.
+5. (last line) dimsym.equivalence (Corollary 6 of the 1994 paper) says the same in one
+   line: Eq. 17's set is no base set, and names its rows that are no combination of ours
+   at the nominal geometry and those that are combinations there only.
 4. Ixx3 and Izz3 in the Iyy3 column: the paper's 1/tan^2(alpha) and 1/sin(alpha)
    equal ours at alpha = pi/6 (3 and 2) but not elsewhere: with the joints on a
    circle in the slider planes the true weights are (1 + sin a)^2 / cos^2 a and
@@ -128,6 +131,25 @@ def planar_fit() -> float:
     return best
 
 
+def paper_set(result) -> dict:
+    """Eq. 17 as a result file: each row phi1 + its three printed weights times (Iyy3, mx3, m3),
+    plus the rod masses that Eq. 17 does not print, with our weight 1."""
+    params = {p: sp.Symbol(p) for p in ("YY3", "MX3", "M3")}
+    rows = []
+    for row, weights in PAPER.items():
+        expr = sp.Symbol(ours(row)) + sum(w * params[ours(c)] for w, c in zip(weights, PHI2))
+        base = next(p for p in result.base_parameters if p.lead == ours(row))
+        expr += sum(t.weight * sp.Symbol(t.parameter) for t in base.terms[1:] if t.parameter not in params)
+        rows.append({"name": row, "expression": sp.sstr(expr)})
+    return {"n_base": len(rows), "base_parameters": rows}
+
+
+def paper_equivalence(mech, result) -> str:
+    """One line: is Eq. 17's set ours in disguise (b = M a), and which rows are not combinations."""
+    eq = dimsym.equivalence(result, paper_set(result), mech, redraws=3)
+    return eq.verdict()
+
+
 def main() -> int:
     mech = dimsym.load(CASE)
     mech = dataclasses.replace(mech, options=dataclasses.replace(mech.options, dependent=("YY3", "MX3", "M3")))
@@ -173,6 +195,7 @@ def main() -> int:
           f"{redrawn[('XX3', 'YY3')]:.6f}, {redrawn[('ZZ3', 'YY3')]:.6f}; (1+sin a)^2/cos^2 a = "
           f"{(1 + np.sin(a))**2 / np.cos(a)**2:.6f}, 2 sin a/(1 - sin a) = {2 * np.sin(a) / (1 - np.sin(a)):.6f}; "
           f"paper 1/tan^2 a = {1 / np.tan(a)**2:.6f}, 1/sin a = {1 / np.sin(a):.6f}")
+    print("\nCorollary 6 (dimsym.equivalence), A = ours, B = Eq. 17: " + paper_equivalence(mech, result))
     if result.warnings:
         print("\npipeline warnings:", *result.warnings, sep="\n  ")
     return 0

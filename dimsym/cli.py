@@ -14,7 +14,7 @@ from pathlib import Path
 from .errors import InputError, MechanismError
 from .files import write_output
 from .mechanism import load, read_document
-from .pipeline import ENGINES, analyze, numeric_stage
+from .pipeline import ENGINES, METHODS, analyze, numeric_stage
 
 
 
@@ -36,11 +36,14 @@ def _analysis_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=_count, default=0, help="seed of every random draw (default 0)")
     p.add_argument("--alpha-factors", type=_count, default=4, help="sin/cos factors a monomial may have (default 4)")
     p.add_argument("--no-sums", action="store_true", help="do not fit non-monomial weights as sums")
+    p.add_argument("--method", choices=METHODS, default="iriarte",
+                   help="iriarte (default: numeric base and dimensional search) or mlc1994 (Theorem 5's closed "
+                        "form for serial chains)")
 
 
 def _options(args) -> dict:
     return {"engine": args.engine, "redraws": args.redraws, "samples": args.samples, "seed": args.seed,
-            "alpha_factors": args.alpha_factors, "sums": not args.no_sums}
+            "alpha_factors": args.alpha_factors, "sums": not args.no_sums, "method": args.method}
 
 
 def cmd_run(args) -> int:

@@ -184,8 +184,11 @@ def equivalence(result_a, result_b, mechanism: Mechanism, *, redraws: int = 3, s
     out = Equivalence(a.names, b.names, check_a, check_b, _outside(B, A, b.names), _outside(A, B, a.names))
     for g in _redrawn(mechanism, redraws, seed):  # symbolic rows must be combinations at every geometry
         Ag, Bg = a.coefficients(g) * scale, b.coefficients(g) * scale
-        if np.isfinite(Ag).all() and np.isfinite(Bg).all():
+        if not (np.isfinite(Ag).all() and np.isfinite(Bg).all()):
+            continue
+        if all(a.symbolic):  # a numeric row of A holds at the nominal geometry only
             _add_new(out.nominal_only_a, _outside(Bg, Ag, b.names), b.symbolic, b.names, out.not_in_a)
+        if all(b.symbolic):
             _add_new(out.nominal_only_b, _outside(Ag, Bg, a.names), a.symbolic, a.names, out.not_in_b)
     if out.not_in_a or np.linalg.matrix_rank(_unit_rows(A), ROW_TOL) < len(a.names):
         return out  # no M: some b is no combination of A, or A's rows are dependent

@@ -89,16 +89,20 @@ def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0) ->
 
 
 def analyze(mechanism: Mechanism | str | Path, *, samples: int | None = None, seed: int = 0, redraws: int = 3,
-            engine: str = "indexed", alpha_factors: int = 4, sums: bool = True) -> Result:
+            engine: str = "indexed", alpha_factors: int = 4, sums: bool = True, method: str = "iriarte") -> Result:
     """Base parameters of a mechanism with symbolic, checked weights.
 
     samples: random states stacked in W (default: rows >= 4x columns); seed: for every
     random draw; redraws: geometries at which each weight is re-checked (K >= 3 advised);
     engine: 'indexed' (default) or 'enumerate' (the published search); alpha_factors:
-    how many sin/cos factors a monomial may have; sums: fit non-monomial weights as sums.
+    how many sin/cos factors a monomial may have; sums: fit non-monomial weights as sums;
+    method: 'iriarte' (default: numeric base, dimensional search) or 'mlc1994' (the closed
+    form of Theorem 5 for serial chains, dimsym/mlc1994.py; search options unused).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     clock, timings = time.perf_counter(), {}
 
     def lap(stage):
@@ -111,6 +115,8 @@ def analyze(mechanism: Mechanism | str | Path, *, samples: int | None = None, se
     lap("load")
     nb, W = numeric_stage(mech, samples, seed)
     lap("numeric")
+    if method == "mlc1994":
+        return _closed_form(mech, nb, W, seed, timings, lap)
     observed = _RedrawnObservations(mech, nb, samples, seed)
     best = None
     for k, order in enumerate(candidate_orders(mech)):
@@ -134,6 +140,45 @@ def analyze(mechanism: Mechanism | str | Path, *, samples: int | None = None, se
     settings = {"rows": len(W), "seed": seed, "redraws": redraws, "engine": engine,
                 "alpha_factors": alpha_factors, "split": SPLIT_NAMES[chosen]}
     return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings, settings)
+
+
+METHODS = ("iriarte", "mlc1994")
+
+
+def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, seed: int, timings: dict, lap) -> Result:
+    """Theorem 5's set (1994) as the result; W only gives the rank it is compared with."""
+    from .mlc1994 import theorem5_set
+    rows, notes = theorem5_set(mech)
+    lap("symbolic")
+    params = [BaseParameter(name, lead, terms) for name, lead, terms in rows]
+    warnings = []
+    if len(params) != nb.rank:
+        warnings.append(f"Theorem 5 gives {len(params)} elements but W has rank {nb.rank}")
+    outside = _outside_row_space(mech, W, params)
+    if outside:
+        warnings.append("Theorem 5 elements outside the row space of W at the nominal geometry: " + ", ".join(outside))
+    timings["total"] = sum(timings.values())
+    settings = {"rows": len(W), "seed": seed, "method": "mlc1994", "theorem5": "; ".join(notes)}
+    names = mech.parameter_names
+    return Result(mech, len(names), len(params), params, [names[k] for k in nb.no_effect], nb, timings, warnings,
+                  settings)
+
+
+def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParameter]) -> list[str]:
+    """Names of the base parameters whose coefficient rows (at the nominal geometry) are not
+    combinations of the rows of W: `dimsym check` does this at re-drawn geometries too."""
+    names, values = mech.parameter_names, {sp.Symbol(n): v for n, v in mech.geometry.items()}
+    P = np.zeros((len(params), len(names)))
+    for i, p in enumerate(params):
+        for t in p.terms:
+            P[i, names.index(t.parameter)] = float(t.weight.subs(values))
+    norms = np.linalg.norm(W, axis=0)
+    norms[norms == 0] = 1.0
+    _, s, Vt = np.linalg.svd(W / norms, full_matrices=False)
+    V = Vt[s > 1e-9 * s[0]]
+    P = P / norms
+    P /= np.maximum(np.linalg.norm(P, axis=1, keepdims=True), 1e-300)
+    return [p.name for p, row in zip(params, P) if np.linalg.norm(row - (row @ V.T) @ V) > 1e-7]
 
 
 class _RedrawnObservations:

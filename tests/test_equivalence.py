@@ -117,3 +117,15 @@ def test_cli_equiv_table_json_and_exit_codes(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert not data["equivalent"] and data["not_combinations_of_a"] == ["P3"]
     assert main(["equiv", case, str(a), str(tmp_path / "missing.json")]) == 2
+
+
+def test_a_row_right_at_the_nominal_geometry_only_is_named(puma):
+    """The PUMA file has D3 = RL4 = 0.4318: MX2 + RL4*(M3 + ... + M6) equals MXR2 there, nowhere else."""
+    mech, result = puma
+    b = dict(result.expressions)
+    D3, RL4 = sp.symbols("D3 RL4")
+    b["MXR2"] = b["MXR2"].subs(D3, RL4)
+    eq = dimsym.equivalence(result, _hand_set(b), mech)
+    assert not eq.equivalent and not eq.not_in_a
+    assert eq.nominal_only_a == ["MXR2"] and eq.nominal_only_b == ["MXR2"]
+    assert "combinations of A at the nominal geometry only: MXR2" in eq.verdict()

@@ -107,3 +107,25 @@ def test_rows_not_in_normal_frames_are_refused_with_exit_2(write_case, capsys):
     assert main(["run", str(write_case(text)), "--method", "mlc1994"]) == 2
     err = capsys.readouterr().err
     assert "normal driving-axis frames" in err and "Traceback" not in err
+
+
+COAXIAL = """
+name: two coaxial revolutes and a third one
+convention: mdh
+gravity: GRAVITY
+lengths: {D2: 0.2, L3: 0.35}
+bodies:
+  - {name: "1", parent: base, joint: revolute, alpha: 0, a: 0,  theta: q, d: 0}
+  - {name: "2", parent: "1",  joint: revolute, alpha: 0, a: 0,  theta: q, d: D2}
+  - {name: "3", parent: "2",  joint: revolute, alpha: 0, a: L3, theta: q, d: 0}
+actuated: ["1", "2", "3"]
+"""
+
+
+@pytest.mark.parametrize("gravity, delta2", [("[0, 0, -9.81]", 0), ("[0, -9.81, 0]", 1)])
+def test_coaxial_joints_along_gravity_make_delta_zero(write_case, gravity, delta2):
+    """Joint 2 sits on joint 1's axis (offset D2 along it): with the axes along g, neither
+    gravity nor the inertia matrix sees (k_2)_x,y (δ_2 = 0); across g, gravity does."""
+    closed, _ = _cross_check(dimsym.load(write_case(COAXIAL.replace("GRAVITY", gravity))))
+    names = {p.name for p in closed.base_parameters}
+    assert ({"KX2", "KY2"} <= names) == bool(delta2) and {"KX3", "KY3"} <= names

@@ -139,6 +139,11 @@ def _xy_first_column(T: sp.Matrix, values: list[dict[str, float]], symbols) -> b
     return all(abs(float(f(*(v[str(x)] for x in symbols)))) < 1e-10 for v in values)
 
 
+def _tidy(T: sp.Matrix) -> sp.Matrix:
+    """Entries expanded, trigonometric ones simplified (sin^2 + cos^2 of a named angle)."""
+    return T.applyfunc(lambda e: sp.trigsimp(sp.expand(e)) if e.has(sp.sin, sp.cos) else sp.expand(e))
+
+
 def _inverse(T: sp.Matrix) -> sp.Matrix:
     R, p = T[:3, :3], T[:3, 3]
     out = sp.eye(4)
@@ -173,16 +178,16 @@ def _paper_frames(mech: Mechanism, bodies: list[Body]) -> _Frames:
         nxt = bodies[i + 1].placement
         candidates = [sp.eye(4)] + ([_axis_part(bodies[i].offset)] if _xy_first_column(bodies[i].offset, values,
                                                                                           symbols) else [])
-        Z[i] = next((z for z in candidates if _mdh_form(sp.simplify(_inverse(z) * bodies[i].offset * nxt),
+        Z[i] = next((z for z in candidates if _mdh_form(_tidy(_inverse(z) * bodies[i].offset * nxt),
                                                          values, symbols)), None)
         if Z[i] is None:
             raise MechanismError(f"--method mlc1994: joints {bodies[i].name} -> {bodies[i + 1].name} cannot be "
                                  "written in the paper's normal driving-axis frames (Eqs. 10-11: x along the "
                                  "common normal, Rx(b) Tx(b) Rz Tz); write the rows in MDH or DH without "
                                  "gamma, b or origin")
-    C = [sp.simplify(bodies[0].placement * Z[0])]
-    C += [sp.simplify(_inverse(Z[i - 1]) * bodies[i - 1].offset * bodies[i].placement * Z[i]) for i in range(1, n)]
-    to_body = [sp.simplify(_inverse(Z[i]) * b.offset) for i, b in enumerate(bodies)]
+    C = [_tidy(bodies[0].placement * Z[0])]
+    C += [_tidy(_inverse(Z[i - 1]) * bodies[i - 1].offset * bodies[i].placement * Z[i]) for i in range(1, n)]
+    to_body = [_tidy(_inverse(Z[i]) * b.offset) for i, b in enumerate(bodies)]
     axes, origins = _sample_axes(mech, bodies, C, symbols, rng)
     r, s = _r_and_s(bodies, axes)
     return _Frames(C, to_body, axes, origins, r, s)
@@ -341,11 +346,19 @@ def _simplify(c: sp.Expr) -> sp.Expr:
     return sp.simplify(c) if c.has(sp.sin, sp.cos) else sp.factor(c)
 
 
+def _linear_coefficients(expr: sp.Expr, mech: Mechanism) -> dict[str, sp.Expr]:
+    """The coefficient of each standard parameter in a linear form (one pass over its terms)."""
+    params = {sp.Symbol(n): n for n in mech.parameter_names}
+    out: dict[str, sp.Expr] = {}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        (p,) = [x for x in term.free_symbols if x in params]
+        out[params[p]] = out.get(params[p], sp.Integer(0)) + term / p
+    return out
+
+
 def _as_terms(mech: Mechanism, e: Element) -> tuple[str, str, list[Term]] | None:
     """(name, lead, terms) with the lead's weight made 1; None for an element that is zero."""
-    expr = sp.expand(e.expr)
-    coefs = {p: _simplify(expr.coeff(sp.Symbol(p))) for p in mech.parameter_names}
-    coefs = {p: w for p, w in coefs.items() if w != 0}
+    coefs = {p: w for p, w in ((p, _simplify(c)) for p, c in _linear_coefficients(e.expr, mech).items()) if w != 0}
     if not coefs:
         return None
     number = [p for p in (*e.leads, *coefs) if p in coefs and coefs[p].is_number]

@@ -129,3 +129,21 @@ def test_a_row_right_at_the_nominal_geometry_only_is_named(puma):
     assert not eq.equivalent and not eq.not_in_a
     assert eq.nominal_only_a == ["MXR2"] and eq.nominal_only_b == ["MXR2"]
     assert "combinations of A at the nominal geometry only: MXR2" in eq.verdict()
+
+
+def test_entries_of_numeric_rows_stay_numeric_and_are_said_to_be(puma):
+    """The mass-first distal-first split of the PUMA 560 leaves numeric weights: the rows of
+    M for those base parameters hold at the nominal geometry only and are marked so."""
+    mech, result = puma
+    nb, W = numeric_stage(mech)
+    other = split_by(W, nb, candidate_orders(mech)[3])
+    mech_b = dataclasses.replace(mech, options=dataclasses.replace(
+        mech.options, dependent=tuple(nb.names[k] for k in other.dependent)))
+    result_b = dimsym.analyze(mech_b)
+    numeric_rows = {p.name for p in result_b.base_parameters if any(t.status == "numeric" for t in p.terms)}
+    assert numeric_rows
+    eq = dimsym.equivalence(result, result_b, mech)
+    assert eq.equivalent
+    assert {b for b, _ in eq.numeric_entries} == numeric_rows
+    text = "\n".join(eq.lines())
+    assert "[x] a numeric entry" in text and "numeric in part" in text

@@ -129,3 +129,15 @@ def test_coaxial_joints_along_gravity_make_delta_zero(write_case, gravity, delta
     closed, _ = _cross_check(dimsym.load(write_case(COAXIAL.replace("GRAVITY", gravity))))
     names = {p.name for p in closed.base_parameters}
     assert ({"KX2", "KY2"} <= names) == bool(delta2) and {"KX3", "KY3"} <= names
+
+
+def test_cli_run_mlc1994_writes_a_file_that_check_and_equiv_accept(tmp_path, capsys):
+    case = str(CASES / "scara.yaml")
+    closed, search = tmp_path / "t5.json", tmp_path / "iriarte.json"
+    assert main(["run", case, "--method", "mlc1994", "--json", str(closed)]) == 0
+    assert "UZZ1 = " in capsys.readouterr().out
+    assert main(["check", case, str(closed)]) == 0
+    assert main(["run", case, "--json", str(search)]) == 0
+    capsys.readouterr()
+    assert main(["equiv", case, str(search), str(closed)]) == 0
+    assert "equivalent: b = M a" in capsys.readouterr().out

@@ -1,10 +1,11 @@
 """dimsym: symbolic base inertial parameters by dimensional analysis."""
 from .errors import InputError, MechanismError
 from .mechanism import Mechanism, load
-from .pipeline import BaseParameter, Result, analyze
+from .pipeline import analyze
 from .regressor import base_regressor
 from .equivalence import Equivalence, equivalence
+from .types import AnalysisOptions, BaseParameter, Result, Status, Term
+from .version import __version__
 
-__all__ = ["BaseParameter", "Equivalence", "InputError", "Mechanism", "MechanismError", "Result", "analyze",
-           "base_regressor", "equivalence", "load"]
-__version__ = "0.1.0"
+__all__ = ["AnalysisOptions", "BaseParameter", "Equivalence", "InputError", "Mechanism", "MechanismError", "Result",
+           "Status", "Term", "analyze", "base_regressor", "equivalence", "load", "__version__"]

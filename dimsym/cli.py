@@ -14,7 +14,9 @@ from pathlib import Path
 from .errors import InputError, MechanismError
 from .files import write_output
 from .mechanism import load, read_document
-from .pipeline import ENGINES, METHODS, analyze, numeric_stage
+from .pipeline import analyze, numeric_stage
+from .search import ENGINES
+from .types import METHODS, AnalysisOptions, OptionError
 
 
 
@@ -41,28 +43,30 @@ def _analysis_options(p: argparse.ArgumentParser) -> None:
                         "form for serial chains)")
 
 
-def _options(args) -> dict:
-    return {"engine": args.engine, "redraws": args.redraws, "samples": args.samples, "seed": args.seed,
-            "alpha_factors": args.alpha_factors, "sums": not args.no_sums, "method": args.method}
+def _options(args) -> AnalysisOptions:
+    """The analysis options of the command line; one that AnalysisOptions refuses is an input error."""
+    try:
+        return AnalysisOptions(engine=args.engine, redraws=args.redraws, samples=args.samples, seed=args.seed,
+                               alpha_factors=args.alpha_factors, sums=not args.no_sums, method=args.method)
+    except OptionError as exc:
+        raise InputError(None, "--" + exc.option.replace("_", "-"), str(exc)) from None
 
 
 def cmd_run(args) -> int:
-    from .report import to_text
     case = Path(args.case)
     targets = [Path(t).resolve() for t in (args.json, args.markdown, args.latex) if t]
     if len(set(targets)) < len(targets):
         raise InputError(None, "--json/--markdown/--latex", "expected a different file for each report")
-    result = analyze(load(case), **_options(args))
+    result = analyze(load(case), _options(args))
     printed = result
     if args.factor:
         from .latex import factored_result
         printed = factored_result(result)
-    outputs = [(args.json, lambda: json.dumps(result.to_json(), indent=1) + "\n"),
-               (args.markdown, printed.to_markdown), (args.latex, printed.to_latex)]
+    outputs = [(args.json, result.to_json), (args.markdown, printed.to_markdown), (args.latex, printed.to_latex)]
     for target, render in outputs:  # before printing: a closed pipe must not lose them
         if target:
             write_output(Path(target), render(), protected=(case,))
-    print(to_text(printed))
+    print(printed)
     return 0
 
 
@@ -94,7 +98,7 @@ def cmd_check(args) -> int:
 
 def _analyze(case: Path, args):
     """The analysis of a case with the command line's options."""
-    return analyze(load(case), **_options(args))
+    return analyze(load(case), _options(args))
 
 
 def cmd_codegen(args) -> int:
@@ -147,7 +151,7 @@ def cmd_equiv(args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from .version import __version__
     top = argparse.ArgumentParser(prog="dimsym", description="Symbolic base inertial parameters of mechanisms.")
     top.add_argument("--version", action="version", version=f"dimsym {__version__}")
     sub = top.add_subparsers(dest="command", required=True)

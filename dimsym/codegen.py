@@ -27,7 +27,7 @@ from sympy.printing.pycode import pycode
 from . import __version__
 
 if TYPE_CHECKING:
-    from .pipeline import Result
+    from .types import Result
 
 LANGUAGES = ("python", "c", "matlab", "julia")
 CONSTANT_MODES = ("args", "baked")

@@ -37,6 +37,7 @@ from .dimensions import column_scales, parameter_dimensions
 from .errors import InputError
 from .mechanism import Mechanism, characteristic_length, read_document
 from .symbolic import UNDRAWABLE, Geometry, RedrawnWeights, symbolic_weights
+from .types import AnalysisOptions
 from .verify import CheckReport, _coefficient_function, check_result, coefficient_rows
 
 ROW_TOL = 1e-7  # residual of a unit row outside the other set's row space
@@ -296,8 +297,8 @@ def _symbolic_M(out: Equivalence, a: _Set, b: _Set, mech: Mechanism, redraws: in
         at_nominal = search & (np.abs(out.values) / units > ZERO_ENTRY * rel.max(axis=1, keepdims=True))
         terms, _ = symbolic_weights(np.where(search, out.values, 0.0), at_nominal, np.where(search, dims, None),
                                     geometry, lambda g: np.where(search, M_at(g), 0.0),
-                                    np.random.default_rng(seed + 12), redraws=redraws, engine=engine,
-                                    wide_fits=not mech.closures)
+                                    np.random.default_rng(seed + 12),
+                                    AnalysisOptions(redraws=redraws, engine=engine), wide_fits=not mech.closures)
         for (i, j), t in terms.items():
             symbolic = t.status == "verified"
             M[i, j] = t.weight if symbolic else sp.Float(out.values[i, j], 15)

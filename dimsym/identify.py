@@ -36,7 +36,7 @@ import numpy as np
 from .errors import InputError
 
 if TYPE_CHECKING:
-    from .pipeline import Result
+    from .types import Result
 
 MAX_BYTES = 64 * 2 ** 20
 MAX_ROWS = 200_000

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 if TYPE_CHECKING:
-    from .pipeline import BaseParameter, Result
+    from .types import BaseParameter, Result
 
 LINE_WIDTH = 48  # visible characters of an expression line before it is broken
 

@@ -67,7 +67,7 @@ import sympy as sp
 from .dimensions import parameter_dimensions
 from .errors import MechanismError
 from .mechanism import INERTIAL, Body, Mechanism
-from .symbolic import Term
+from .types import Term
 
 PARALLEL_TOL = 1e-9  # |u x v| below this at every sampled configuration: parallel
 N_CONFIGURATIONS = 6  # random configurations of the parallelism tests

@@ -13,7 +13,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .model import Model, Samples
+from .errors import InputError
+from .mechanism import Mechanism
+from .model import Model, Samples, build_model
 
 
 def _rows_per_sample(model: Model) -> int:
@@ -92,3 +94,15 @@ def draw_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
         from .loops import closed_samples
         return closed_samples(model, n, rng)
     return random_samples(model, n, rng)
+
+
+def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int) -> np.ndarray:
+    """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
+    seeded random states; too few samples for the columns is an input error."""
+    model = build_model(mech, geometry)
+    n = default_sample_count(model) if n_samples is None else n_samples
+    if n < minimum_sample_count(model):
+        raise InputError(mech.path, "samples", f"{n} samples give too few rows for {len(mech.parameter_names)} "
+                                               f"parameters: at least {minimum_sample_count(model)} are needed "
+                                               f"(default {default_sample_count(model)})")
+    return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)))

@@ -1,8 +1,8 @@
-"""`analyze(mechanism, **options) -> Result`: the stages in order, with their timings."""
+"""`analyze(mechanism, options) -> Result`: the stages in order, with their timings."""
 from __future__ import annotations
 
+import dataclasses
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -11,75 +11,11 @@ import sympy as sp
 from .base import (SPLIT_ORDER, NumericBase, beta_qr, greedy_split, no_effect_columns, numeric_base, numeric_rank,
                    priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
-from .errors import InputError, MechanismError
+from .errors import MechanismError
 from .mechanism import Mechanism, load
-from .model import build_model
-from .observation import default_sample_count, draw_samples, minimum_sample_count, observation_matrix
-from .search import ENGINES
-from .symbolic import ZERO_WEIGHT, Geometry, Term, symbolic_weights
-
-
-@dataclass
-class BaseParameter:
-    name: str  # the lead parameter, with R (Khalil's "regrouped") when others join it: ZZR1
-    lead: str
-    terms: list[Term]  # the lead first (weight 1), then the dependent parameters
-
-    @property
-    def expression(self) -> sp.Expr:
-        return sp.Add(*[t.weight * sp.Symbol(t.parameter) for t in self.terms])
-
-
-@dataclass
-class Result:
-    mechanism: Mechanism
-    n_standard: int
-    n_base: int
-    base_parameters: list[BaseParameter]
-    no_effect: list[str]  # standard parameters with no effect on the motion at all
-    numeric: NumericBase
-    timings: dict[str, float]
-    warnings: list[str] = field(default_factory=list)
-    settings: dict = field(default_factory=dict)
-
-    @property
-    def expressions(self) -> dict[str, sp.Expr]:
-        return {p.name: p.expression for p in self.base_parameters}
-
-    @property
-    def unresolved(self) -> list[dict]:
-        return [{"base": p.name, "parameter": t.parameter, "value": t.value}
-                for p in self.base_parameters for t in p.terms if t.status == "numeric"]
-
-    def status_counts(self) -> dict[str, int]:
-        counts = {"verified": 0, "nominal-only": 0, "numeric": 0}
-        for p in self.base_parameters:
-            for t in p.terms[1:]:
-                counts[t.status] += 1
-        return counts
-
-    def to_json(self) -> dict:
-        from .report import to_json
-        return to_json(self)
-
-    def to_markdown(self) -> str:
-        from .report import to_markdown
-        return to_markdown(self)
-
-    def to_latex(self) -> str:
-        from .report import to_latex
-        return to_latex(self)
-
-
-def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int) -> np.ndarray:
-    """The stacked observation matrix of `mech` at a geometry, from seeded random states."""
-    model = build_model(mech, geometry)
-    n = default_sample_count(model) if n_samples is None else n_samples
-    if n < minimum_sample_count(model):
-        raise InputError(mech.path, "samples", f"{n} samples give too few rows for {len(mech.parameter_names)} "
-                                               f"parameters: at least {minimum_sample_count(model)} are needed "
-                                               f"(default {default_sample_count(model)})")
-    return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)))
+from .observation import observe
+from .symbolic import ZERO_WEIGHT, Geometry, symbolic_weights
+from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
 def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0) -> tuple[NumericBase, np.ndarray]:
@@ -88,21 +24,13 @@ def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0) ->
     return numeric_base(W, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech)), W
 
 
-def analyze(mechanism: Mechanism | str | Path, *, samples: int | None = None, seed: int = 0, redraws: int = 3,
-            engine: str = "indexed", alpha_factors: int = 4, sums: bool = True, method: str = "iriarte") -> Result:
+def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None = None, **overrides) -> Result:
     """Base parameters of a mechanism with symbolic, checked weights.
 
-    samples: random states stacked in W (default: rows >= 4x columns); seed: for every
-    random draw; redraws: geometries at which each weight is re-checked (K >= 3 advised);
-    engine: 'indexed' (default) or 'enumerate' (the published search); alpha_factors:
-    how many sin/cos factors a monomial may have; sums: fit non-monomial weights as sums;
-    method: 'iriarte' (default: numeric base, dimensional search) or 'mlc1994' (the closed
-    form of Theorem 5 for serial chains, dimsym/mlc1994.py; search options unused).
+    options: an AnalysisOptions (default: its defaults); overrides: fields of it given by
+    name (`analyze(m, redraws=5)`), validated with it. Unknown or invalid ones: ValueError.
     """
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    options = make_options(options, **overrides)
     clock, timings = time.perf_counter(), {}
 
     def lap(stage):
@@ -113,17 +41,17 @@ def analyze(mechanism: Mechanism | str | Path, *, samples: int | None = None, se
 
     mech = load(mechanism) if isinstance(mechanism, (str, Path)) else mechanism
     lap("load")
-    nb, W = numeric_stage(mech, samples, seed)
+    nb, W = numeric_stage(mech, options.samples, options.seed)
     lap("numeric")
-    if method == "mlc1994":
-        return _closed_form(mech, nb, W, seed, timings, lap)
-    observed = _RedrawnObservations(mech, nb, samples, seed)
+    if options.method == "mlc1994":
+        return _closed_form(mech, nb, W, options, timings, lap)
+    observed = _RedrawnObservations(mech, nb, options.samples, options.seed)
     best = None
     for k, order in enumerate(candidate_orders(mech)):
         split = nb if k == 0 else split_by(W, nb, order)
         if split is None:
             continue
-        weights, warnings = _symbolic_stage(mech, split, W, observed, redraws, engine, alpha_factors, sums, seed)
+        weights, warnings = _symbolic_stage(mech, split, W, observed, options)
         score = _complexity(weights)
         if best is None or score < best[0]:
             best = (score, split, weights, warnings, k)
@@ -137,15 +65,23 @@ def analyze(mechanism: Mechanism | str | Path, *, samples: int | None = None, se
     if forced:
         warnings.append(f"options.dependent: {', '.join(forced)} cannot be dependent (independent of the others)")
     timings["total"] = sum(timings.values())
-    settings = {"rows": len(W), "seed": seed, "redraws": redraws, "engine": engine,
-                "alpha_factors": alpha_factors, "split": SPLIT_NAMES[chosen]}
-    return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings, settings)
+    settings = {"rows": len(W), "seed": options.seed, "redraws": options.redraws, "engine": options.engine,
+                "alpha_factors": options.alpha_factors, "sums": options.sums, "split": SPLIT_NAMES[chosen]}
+    return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings,
+                  settings, options)
 
 
-METHODS = ("iriarte", "mlc1994")
+def make_options(options: AnalysisOptions | None = None, **overrides) -> AnalysisOptions:
+    """`options` (default: the defaults) with the fields named in `overrides` replaced, validated."""
+    unknown = sorted(set(overrides) - set(AnalysisOptions.names()))
+    if unknown:
+        raise ValueError(f"unknown analysis option(s) {', '.join(unknown)}; expected {', '.join(AnalysisOptions.names())}")
+    options = AnalysisOptions() if options is None else options
+    return dataclasses.replace(options, **overrides) if overrides else options
 
 
-def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, seed: int, timings: dict, lap) -> Result:
+def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, options: AnalysisOptions, timings: dict,
+                 lap) -> Result:
     """Theorem 5's set (1994) as the result; W only gives the rank it is compared with."""
     from .mlc1994 import theorem5_set
     rows, notes = theorem5_set(mech)
@@ -158,10 +94,10 @@ def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, seed: int, tim
     if outside:
         warnings.append("Theorem 5 elements outside the row space of W at the nominal geometry: " + ", ".join(outside))
     timings["total"] = sum(timings.values())
-    settings = {"rows": len(W), "seed": seed, "method": "mlc1994", "theorem5": "; ".join(notes)}
+    settings = {"rows": len(W), "seed": options.seed, "method": "mlc1994", "theorem5": "; ".join(notes)}
     names = mech.parameter_names
     return Result(mech, len(names), len(params), params, [names[k] for k in nb.no_effect], nb, timings, warnings,
-                  settings)
+                  settings, options)
 
 
 def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParameter]) -> list[str]:
@@ -202,7 +138,7 @@ class _RedrawnObservations:
         return self.cache[key]
 
 
-def _symbolic_stage(mech, nb: NumericBase, W, observed, redraws, engine, alpha_factors, sums, seed):
+def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions):
     """Symbolic weights of one split, checked at the re-drawn geometries."""
     norms = np.linalg.norm(W, axis=0)
     dims = parameter_dimensions(mech)
@@ -211,14 +147,13 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, redraws, engine, alpha_f
     geometry = Geometry(dict(mech.lengths), dict(mech.angles), mech.structural_angles)
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), geometry,
                             lambda g: beta_qr(observed(g), nb.independent, nb.dependent),
-                            np.random.default_rng(seed + 1), redraws=redraws, engine=engine,
-                            alpha_factors=alpha_factors, sums=sums, wide_fits=not mech.closures)
+                            np.random.default_rng(options.seed + 1), options, wide_fits=not mech.closures)
 
 
 def _complexity(weights: dict[tuple[int, int], Term]) -> tuple[int, int, int, int]:
     """How far a split is from simple: numeric weights, nominal-only ones, sums, terms."""
     terms = list(weights.values())
-    return (sum(t.status == "numeric" for t in terms), sum(t.status == "nominal-only" for t in terms),
+    return (sum(t.status is Status.NUMERIC for t in terms), sum(t.status is Status.NOMINAL_ONLY for t in terms),
             sum(isinstance(t.weight, sp.Add) for t in terms), len(terms))
 
 
@@ -252,7 +187,7 @@ def _assemble(mech: Mechanism, nb: NumericBase, weights: dict) -> list[BaseParam
     """Base parameters in the order of the standard ones, each lead first."""
     names, params = mech.parameter_names, []
     for a, i in sorted(enumerate(nb.independent), key=lambda x: x[1]):
-        terms = [Term(names[i], sp.Integer(1), 1.0, 0, "verified")]
+        terms = [Term(names[i], sp.Integer(1), 1.0, 0, Status.VERIFIED)]
         for b, j in sorted(enumerate(nb.dependent), key=lambda x: x[1]):
             if (a, b) in weights:
                 t = weights[a, b]

@@ -28,7 +28,7 @@ from .errors import MechanismError
 from .model import build_model
 
 if TYPE_CHECKING:
-    from .pipeline import Result
+    from .types import Result
 
 
 def coefficient_matrix(result: "Result", geometry: dict[str, float] | None = None) -> np.ndarray:

@@ -1,4 +1,8 @@
-"""Stage 8: Result -> the contract's JSON, a Markdown table, LaTeX.
+"""Renderings of a Result: the contract's JSON (as a dict), a Markdown table, the terminal table,
+display math for notebooks (the paper-ready LaTeX table is latex.py's).
+
+Pure renderers: they read a result's attributes and import no stage, so that
+`types.Result` can offer them as methods (`to_dict`, `to_markdown`, `__str__`, ...).
 
 JSON extensions beyond the contract (all optional for readers): `generator`,
 `no_effect`, `warnings`, `settings`, `timings` (seconds per stage) and, on a term,
@@ -6,11 +10,14 @@ JSON extensions beyond the contract (all optional for readers): `generator`,
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import sympy as sp
 
-from . import __version__
-from .pipeline import BaseParameter, Result
-from .symbolic import Term
+from .version import __version__
+
+if TYPE_CHECKING:  # annotations only: types imports this module
+    from .types import BaseParameter, Result, Term
 
 GENERATOR = f"dimsym {__version__}"
 STATUS_MARK = {"verified": "", "nominal-only": "†", "numeric": "*"}
@@ -57,7 +64,8 @@ def expression_latex(p: BaseParameter) -> str:
                    lambda s: rf"\left({s}\right)")
 
 
-def to_json(result: Result) -> dict:
+def to_dict(result: Result) -> dict:
+    """The contract's result file as a dict (`Result.to_json()` gives it as text)."""
     mech = result.mechanism
     return {
         "mechanism": mech.name,
@@ -69,9 +77,9 @@ def to_json(result: Result) -> dict:
              "terms": [_term_json(t) for t in p.terms]}
             for p in result.base_parameters],
         "unresolved": result.unresolved,
-        "no_effect": result.no_effect,
+        "no_effect": list(result.no_effect),
         "geometry": {"lengths": dict(mech.lengths), "angles": dict(mech.angles)},
-        "warnings": result.warnings,
+        "warnings": list(result.warnings),
         "settings": result.settings,
         "timings": {k: round(v, 4) for k, v in result.timings.items()},
     }
@@ -79,9 +87,9 @@ def to_json(result: Result) -> dict:
 
 def _term_json(t: Term) -> dict:
     out = {"parameter": t.parameter, "weight": _weight_text(t), "value": t.value,
-           "dimension": t.dimension, "status": t.status}
+           "dimension": t.dimension, "status": str(t.status)}
     if t.rejected:
-        out["rejected"] = t.rejected
+        out["rejected"] = list(t.rejected)
     return out
 
 
@@ -132,7 +140,7 @@ def _latex_name(name: str) -> str:
     return rf"\mathrm{{{head}}}_{{{tail}}}" if tail else rf"\mathrm{{{head}}}"
 
 
-def to_latex(result: Result) -> str:
-    """A booktabs table grouped by body, long expressions broken (latex.to_latex_table)."""
-    from .latex import to_latex_table
-    return to_latex_table(result)
+def to_latex_math(result: Result) -> str:
+    """The base parameters as one display-math block, for notebooks (`Result._repr_latex_`)."""
+    rows = [rf"{_latex_name(p.name)} &= {expression_latex(p)}" for p in result.base_parameters]
+    return "$$\\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}$$"

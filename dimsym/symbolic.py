@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Callable
 
@@ -25,6 +25,7 @@ import sympy as sp
 from .errors import MechanismError
 from .mechanism import characteristic_length
 from .search import DEFAULT_LENGTH_FACTORS, Monomial, find_monomials
+from .types import AnalysisOptions, Term
 
 MATCH_TOL = 1e-6  # relative agreement of a candidate with a re-drawn weight
 MAX_CANDIDATES = 64  # nominal matches checked per weight
@@ -35,16 +36,6 @@ MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
 FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
 ZERO_WEIGHT = 1e-9  # |beta_ij| * norm ratio below which a weight is structurally zero
 UNDRAWABLE = (MechanismError, np.linalg.LinAlgError)  # a geometry where W cannot be had: draw another
-
-
-@dataclass
-class Term:
-    parameter: str
-    weight: sp.Expr  # symbolic, or the number itself when status is numeric
-    value: float  # the numeric weight at the nominal geometry
-    dimension: int | None
-    status: str  # verified | nominal-only | numeric
-    rejected: list[str] = field(default_factory=list)  # candidates that failed, and why
 
 
 @dataclass
@@ -200,7 +191,7 @@ def _widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: 
 
 
 def resolve_weight(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
-                   engine: str, alpha_factors: int, scale: float = 0.0) -> Term | None:
+                   options: AnalysisOptions, scale: float = 0.0) -> Term | None:
     """The simplest monomial that matches the weight at the nominal and every re-drawn geometry,
     as a Term without its parameter name; None if there is none. `scale` is the size below
     which a target counts as zero (a weight that vanishes at one of the geometries)."""
@@ -215,23 +206,24 @@ def resolve_weight(value: float, dimension: int | None, targets: list[tuple[dict
         levels.append(levels[0] + 2)
     for length_factors in levels:
         for factor in STRUCTURAL_FACTORS:  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
-            kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, engine,
-                                    alpha_factors, length_factors, inverted, factor, rejected, seen, scale)
+            kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, options,
+                                    length_factors, inverted, factor, rejected, seen, scale)
             if kept is not None:
                 status = "verified" if targets or not geometry.values else "nominal-only"
                 return Term("", kept, value, dimension, status, rejected)
     return Term("", sp.Float(value, 12), value, dimension, "numeric", rejected) if rejected else None
 
 
-def _first_surviving(target, dimension, targets, geometry: Geometry, engine, alpha_factors, length_factors,
+def _first_surviving(target, dimension, targets, geometry: Geometry, options: AnalysisOptions, length_factors,
                      inverted, factor, rejected: list[str], seen: set, scale: float) -> sp.Expr | None:
     """The simplest nominal match that also matches at every re-drawn geometry; every other
     candidate goes into `rejected` with the reason."""
     lengths, angles = geometry.arrays(geometry.values)
     li, ai = geometry.searchable()
     found = [_widen(m, li, ai, len(lengths), len(angles))
-             for m in find_monomials(target, dimension, lengths[li], angles[ai], engine=engine,
-                                     alpha_factors=alpha_factors, length_factors=length_factors if li else None)]
+             for m in find_monomials(target, dimension, lengths[li], angles[ai], engine=options.engine,
+                                     alpha_factors=options.alpha_factors,
+                                     length_factors=length_factors if li else None)]
     kept = None
     for m in found[:MAX_CANDIDATES]:  # simplest first; all are checked so that the rejects are listed
         if (factor, m) in seen:
@@ -358,13 +350,14 @@ def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Ca
 
 
 def symbolic_weights(beta: np.ndarray, nonzero: np.ndarray, dimensions: np.ndarray, geometry: Geometry,
-                     beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator, *, redraws: int = 3,
-                     engine: str = "indexed", alpha_factors: int = 4, sums: bool = True,
-                     wide_fits: bool = True) -> tuple[dict[tuple[int, int], Term], list[str]]:
+                     beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
+                     options: AnalysisOptions = AnalysisOptions(), *, wide_fits: bool = True
+                     ) -> tuple[dict[tuple[int, int], Term], list[str]]:
     """A Term (without its parameter name) for every non-zero weight beta[a, b], and warnings.
     wide_fits: draw every re-drawn geometry wide (see Geometry.redraw), which exposes small
     terms and keeps sum fits well conditioned; off for closed loops, which may not assemble."""
     pool = RedrawnWeights(geometry, beta_at, rng, wide=wide_fits)
+    redraws, sums = options.redraws, options.sums
     checks = pool.take(redraws)
     warnings = []
     if geometry.values and len(checks) < redraws:
@@ -379,7 +372,7 @@ def symbolic_weights(beta: np.ndarray, nonzero: np.ndarray, dimensions: np.ndarr
     size = np.maximum(np.abs(beta), redrawn_size)  # below it a value counts as zero
     for a, b in zip(*np.nonzero(nonzero)):
         targets = [(g, B[a, b]) for g, B in checks]
-        term = resolve_weight(beta[a, b], dimensions[a, b], targets, geometry, engine, alpha_factors, size[a, b])
+        term = resolve_weight(beta[a, b], dimensions[a, b], targets, geometry, options, size[a, b])
         if (term is None or term.status == "numeric") and sums and checks and dimensions[a, b] is not None:
             if relevant is None:  # around a wide re-drawn geometry when there is one: no length is tiny there
                 base = (geometry.at(checks[0][0]), checks[0][1]) if wide_fits else (geometry, beta)
@@ -388,12 +381,12 @@ def symbolic_weights(beta: np.ndarray, nonzero: np.ndarray, dimensions: np.ndarr
                              scale=size[a, b])
         terms[a, b] = term or Term("", sp.Float(beta[a, b], 12), beta[a, b], dimensions[a, b], "numeric")
     terms.update(_weights_zero_at_nominal(beta, moved, redrawn_size, dimensions, geometry, checks, pool, beta_at,
-                                          engine, alpha_factors, sums))
+                                          options))
     return terms, warnings
 
 
-def _weights_zero_at_nominal(beta, moved, scale, dimensions, geometry: Geometry, checks, pool, beta_at, engine,
-                             alpha_factors, sums) -> dict[tuple[int, int], Term]:
+def _weights_zero_at_nominal(beta, moved, scale, dimensions, geometry: Geometry, checks, pool, beta_at,
+                             options: AnalysisOptions) -> dict[tuple[int, int], Term]:
     """Weights that vanish at the nominal geometry only (a named angle at pi/2, say) are
     searched at the first re-drawn geometry and checked at the others and at the nominal
     one (where they must vanish): otherwise their expressions would be missing."""
@@ -405,8 +398,8 @@ def _weights_zero_at_nominal(beta, moved, scale, dimensions, geometry: Geometry,
     for a, b in zip(*np.nonzero(moved)):
         ab = (a, b)
         targets = [(g, B[ab]) for g, B in rest] + [(geometry.values, beta[ab])]
-        term = resolve_weight(B1[ab], dimensions[ab], targets, shifted, engine, alpha_factors, scale[ab])
-        if (term is None or term.status == "numeric") and sums and dimensions[ab] is not None:
+        term = resolve_weight(B1[ab], dimensions[ab], targets, shifted, options, scale[ab])
+        if (term is None or term.status == "numeric") and options.sums and dimensions[ab] is not None:
             relevant = relevant if relevant is not None else relevant_constants(shifted, B1, beta_at)
             term = _sum_term(B1[ab], dimensions[ab], ab, relevant, shifted, pool, term,
                              extra_checks=[(geometry.values, beta[ab])], scale=scale[ab])
@@ -437,6 +430,6 @@ def _sum_term(value, dimension, ab, relevant, geometry: Geometry, pool: RedrawnW
             expr, why = fit_sum(value, dimension, rel, geometry, [(g, B[ab]) for g, B in fit],
                                 [(g, B[ab]) for g, B in fresh] + list(extra_checks), D, scale, trig_degree)
             if expr is not None:
-                return Term("", expr, value, dimension, "verified", term.rejected if term else [])
-    rejected = (term.rejected if term else []) + [f"sum of monomials (over monomial denominators): {why}"]
+                return Term("", expr, value, dimension, "verified", term.rejected if term else ())
+    rejected = list(term.rejected if term else ()) + [f"sum of monomials (over monomial denominators): {why}"]
     return Term("", sp.Float(value, 12), value, dimension, "numeric", rejected)

@@ -18,7 +18,7 @@ from .errors import InputError, MechanismError
 from .mechanism import Mechanism
 from .base import no_effect_columns
 from .dimensions import column_scales
-from .pipeline import observe
+from .observation import observe
 from .symbolic import Geometry, RedrawnWeights
 
 RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions

@@ -33,7 +33,7 @@ def _cross_check(mech, expected: int | None = None):
     assert closed.n_base == len(closed.base_parameters) == rank
     if expected is not None:
         assert rank == expected
-    assert closed.warnings == []  # the count and the row space of W at the nominal geometry
+    assert not closed.warnings  # the count and the row space of W at the nominal geometry
     report = check_result(mech, _data(closed))
     assert report.ok, report.lines()
     eq = dimsym.equivalence(dimsym.analyze(mech), closed, mech)

@@ -108,7 +108,7 @@ def test_every_open_case_is_fully_verified_and_a_correct_set(case):
         assert result.n_base == REFERENCE_COUNTS[case]
     counts = result.status_counts()
     assert counts["nominal-only"] == counts["numeric"] == 0, result.unresolved
-    report = check_result(result.mechanism, json.loads(json.dumps(result.to_json())))
+    report = check_result(result.mechanism, json.loads(result.to_json()))
     assert report.ok, report.lines()
 
 
@@ -124,12 +124,12 @@ def test_a_forced_dependent_set_is_honoured(write_case):
     L1, M2 = S("L1 M2")
     assert "ZZ1" not in {p.lead for p in result.base_parameters}
     assert got["MR2"] == S("M2") + S("ZZ1") / L1**2  # the weight of m^-2, found by inversion
-    assert check_result(result.mechanism, result.to_json()).ok
+    assert check_result(result.mechanism, result.to_dict()).ok
 
 
 def test_check_names_a_wrong_expression():
     mech = dimsym.load(CASES / "planar2r.yaml")
-    data = dimsym.analyze(mech).to_json()
+    data = dimsym.analyze(mech).to_dict()
     data["base_parameters"][0]["expression"] = "ZZ1 + L1*M2"  # a dimensionally wrong weight
     report = check_result(mech, data)
     assert not report.ok
@@ -169,7 +169,7 @@ def test_massless_bodies_have_no_parameters(write_case):
     assert not any(n.endswith("2") for n in result.mechanism.parameter_names)
     # with no parameters on body 2 to take it, the mass of body 3 stays a base parameter alone
     assert expressions(result) == {n: S(n) for n in ("ZZ1", "MX1", "MY1", "ZZ3", "MX3", "MY3", "M3")}
-    assert check_result(result.mechanism, result.to_json()).ok
+    assert check_result(result.mechanism, result.to_dict()).ok
 
 
 def test_without_redraws_a_match_is_nominal_only():
@@ -184,7 +184,7 @@ def test_a_weight_of_structural_numbers_stays_numeric(write_case):
     assert {(u["base"], u["parameter"]) for u in result.unresolved} == {("ZZR1", "M2"), ("MXR1", "M2")}
     value = {u["base"]: u["value"] for u in result.unresolved}
     assert value["ZZR1"] == pytest.approx(0.37**2, rel=1e-12) and value["MXR1"] == pytest.approx(0.37, rel=1e-12)
-    assert check_result(result.mechanism, result.to_json()).ok
+    assert check_result(result.mechanism, result.to_dict()).ok
 
 
 def test_coincident_lengths_are_decided_at_redrawn_geometries_and_listed():
@@ -219,7 +219,7 @@ def test_every_closed_case_is_a_correct_set(case):
     result = dimsym.analyze(CASES / f"{case}.yaml")
     counts = result.status_counts()
     assert counts["nominal-only"] == counts["numeric"] == 0, result.unresolved
-    report = check_result(result.mechanism, result.to_json())
+    report = check_result(result.mechanism, result.to_dict())
     assert report.ok, report.lines()
 
 
@@ -236,7 +236,7 @@ def test_a_simpler_split_replaces_the_classical_one_when_weights_stay_numeric(mo
     assert chosen.settings["split"] != "classical"
     assert chosen.status_counts()["numeric"] < classical.status_counts()["numeric"]
     assert chosen.n_base == classical.n_base == 36
-    assert check_result(chosen.mechanism, chosen.to_json()).ok
+    assert check_result(chosen.mechanism, chosen.to_dict()).ok
 
 
 def test_a_single_joint_pendulum(write_case):
@@ -280,7 +280,7 @@ bodies:
     got = result.expressions
     assert set(got) == set(rules)
     assert all(sp.simplify(got[k] - rules[k]) == 0 for k in rules)
-    assert check_result(result.mechanism, result.to_json()).ok
+    assert check_result(result.mechanism, result.to_dict()).ok
 
 
 MIXED_SCALES = """\
@@ -317,7 +317,7 @@ bodies:
 """)
     for sums in (False, True):
         result = dimsym.analyze(path, sums=sums)
-        assert not check_result(result.mechanism, result.to_json()).wrong
+        assert not check_result(result.mechanism, result.to_dict()).wrong
 
 
 def test_a_length_of_1e5_loses_no_parameter(write_case):
@@ -335,7 +335,7 @@ bodies:
   - {name: "1", parent: "0",  joint: revolute, alpha: 0, a: 0, theta: q, d: 0}
 """)
     result = dimsym.analyze(path)  # ZZ1 alone; with the axis tilted, MX1 and MY1 appear
-    report = check_result(result.mechanism, result.to_json())
+    report = check_result(result.mechanism, result.to_dict())
     assert not report.ok
     assert any("ranks not those of a base set" in line for line in report.lines())
 
@@ -354,5 +354,5 @@ def test_check_keeps_numeric_rows_to_the_nominal_geometry_even_when_rational():
         path.write_text(text)
         result = dimsym.analyze(path, sums=False)
         assert result.status_counts()["numeric"] > 0
-        report = check_result(result.mechanism, result.to_json())
+        report = check_result(result.mechanism, result.to_dict())
         assert report.ok and report.numeric_only

@@ -1,0 +1,179 @@
+"""The one home of the result types and of the analysis options.
+
+`Status` of a weight, `Term` (one dependent parameter and its weight), `BaseParameter`,
+`Result` (what `analyze` returns) and `AnalysisOptions` (how it analyses, validated once
+when built). The renderings of a `Result` are `report`'s; its methods call them.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields
+from enum import Enum
+from typing import TYPE_CHECKING
+
+import sympy as sp
+
+from . import latex, report
+from .search import ENGINES
+
+METHODS = ("iriarte", "mlc1994")  # how the base parameters are found (AnalysisOptions.method)
+
+if TYPE_CHECKING:
+    from .base import NumericBase
+    from .mechanism import Mechanism
+
+
+class Status(str, Enum):
+    """How far a weight is confirmed; serialised as its value."""
+
+    VERIFIED = "verified"  # matched at the nominal and at every re-drawn geometry
+    NOMINAL_ONLY = "nominal-only"  # matched at the nominal geometry only (re-draws could not be evaluated)
+    NUMERIC = "numeric"  # no symbolic form found: the number, valid at the nominal geometry
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Term:
+    """One parameter of a base parameter with its weight (`parameter` is empty while the
+    symbolic stage works on index pairs)."""
+
+    parameter: str
+    weight: sp.Expr  # symbolic, or the number itself when status is numeric
+    value: float  # the numeric weight at the nominal geometry
+    dimension: int | None  # length exponent of the weight; None with friction
+    status: Status
+    rejected: tuple[str, ...] = ()  # candidates that failed, and why
+
+    def __post_init__(self):
+        object.__setattr__(self, "status", Status(self.status))
+        object.__setattr__(self, "rejected", tuple(self.rejected))
+
+
+@dataclass(frozen=True)
+class BaseParameter:
+    name: str  # the lead parameter, with R (Khalil's "regrouped") when others join it: ZZR1
+    lead: str
+    terms: tuple[Term, ...]  # the lead first (weight 1), then the dependent parameters
+
+    def __post_init__(self):
+        object.__setattr__(self, "terms", tuple(self.terms))
+
+    @property
+    def expression(self) -> sp.Expr:
+        return sp.Add(*[t.weight * sp.Symbol(t.parameter) for t in self.terms])
+
+
+class OptionError(ValueError):
+    """An analysis option out of its range; `option` names it."""
+
+    def __init__(self, option: str, expected: str, got):
+        self.option = option
+        super().__init__(f"{option} must be {expected}, got {got!r}")
+
+
+def _whole(name: str, value, minimum: int, optional: bool = False) -> None:
+    if optional and value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise OptionError(name, f"a whole number >= {minimum}" + (" or None" if optional else ""), value)
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """How `analyze` works; every value is checked here, once (ValueError naming the option).
+
+    method: 'iriarte' (default: numeric base, dimensional search) or 'mlc1994' (the closed
+    form of Theorem 5 for serial chains, dimsym/mlc1994.py; the search options unused);
+    engine: 'indexed' (default) or 'enumerate' (the published search); alpha_factors: how
+    many sin/cos factors a monomial may have; sums: fit non-monomial weights as sums;
+    redraws: geometries at which each weight is re-checked (K >= 3 advised); samples: random
+    states stacked in W (None: rows >= 4x columns); seed: of every random draw.
+    """
+
+    engine: str = "indexed"
+    alpha_factors: int = 4
+    sums: bool = True
+    redraws: int = 3
+    samples: int | None = None
+    seed: int = 0
+    method: str = "iriarte"
+
+    def __post_init__(self):
+        if self.engine not in ENGINES:
+            raise OptionError("engine", f"one of {', '.join(ENGINES)}", self.engine)
+        if self.method not in METHODS:
+            raise OptionError("method", f"one of {', '.join(METHODS)}", self.method)
+        if not isinstance(self.sums, bool):
+            raise OptionError("sums", "True or False", self.sums)
+        _whole("alpha_factors", self.alpha_factors, 0)
+        _whole("redraws", self.redraws, 0)
+        _whole("samples", self.samples, 0, optional=True)
+        _whole("seed", self.seed, 0)
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))
+
+
+@dataclass(frozen=True)
+class Result:
+    """What `analyze` found: the base parameters with their weights, and how it got them."""
+
+    mechanism: Mechanism
+    n_standard: int
+    n_base: int
+    base_parameters: tuple[BaseParameter, ...]
+    no_effect: tuple[str, ...]  # standard parameters with no effect on the motion at all
+    numeric: NumericBase
+    timings: dict[str, float]
+    warnings: tuple[str, ...] = ()
+    settings: dict = field(default_factory=dict)
+    options: AnalysisOptions = AnalysisOptions()
+
+    def __post_init__(self):
+        for name in ("base_parameters", "no_effect", "warnings"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+
+    @property
+    def expressions(self) -> dict[str, sp.Expr]:
+        return {p.name: p.expression for p in self.base_parameters}
+
+    @property
+    def unresolved(self) -> list[dict]:
+        return [{"base": p.name, "parameter": t.parameter, "value": t.value}
+                for p in self.base_parameters for t in p.terms if t.status is Status.NUMERIC]
+
+    def status_counts(self) -> dict[str, int]:
+        counts = {s.value: 0 for s in Status}
+        for p in self.base_parameters:
+            for t in p.terms[1:]:
+                counts[t.status.value] += 1
+        return counts
+
+    def to_dict(self) -> dict:
+        """The contract's result as a dict (see report.to_dict)."""
+        return report.to_dict(self)
+
+    def to_json(self, indent: int | None = 1) -> str:
+        """The contract's result file, as text."""
+        return json.dumps(self.to_dict(), indent=indent) + "\n"
+
+    def to_markdown(self) -> str:
+        return report.to_markdown(self)
+
+    def to_latex(self) -> str:
+        """A booktabs table of the base parameters grouped by body (latex.to_latex_table)."""
+        return latex.to_latex_table(self)
+
+    def __str__(self) -> str:
+        return report.to_text(self)
+
+    def __repr__(self) -> str:
+        counts = " ".join(f"{k}={v}" for k, v in self.status_counts().items())
+        return (f"<Result {self.mechanism.name}: n_standard={self.n_standard} n_base={self.n_base} "
+                f"weights {counts}>")
+
+    def _repr_latex_(self) -> str:
+        return report.to_latex_math(self)

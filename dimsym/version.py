@@ -1,0 +1,2 @@
+"""The package version (its own module, so that any stage can name it without importing the package)."""
+__version__ = "0.1.0"

@@ -1,0 +1,87 @@
+"""Result types and analysis options: validation once, and the renderings round-trip."""
+import json
+
+import pytest
+import sympy as sp
+
+import dimsym
+from dimsym.cli import main
+from dimsym.types import AnalysisOptions, OptionError, Status, Term
+from dimsym.verify import check_result
+
+from conftest import CASES
+
+
+@pytest.mark.parametrize("bad", [dict(redraws=-2), dict(alpha_factors=-1), dict(engine="fastest"),
+                                 dict(samples=-1), dict(seed=-3), dict(redraws=2.5), dict(redraws=True),
+                                 dict(sums="no")])
+def test_invalid_options_are_refused_when_built(bad):
+    with pytest.raises(OptionError, match=next(iter(bad))):
+        AnalysisOptions(**bad)
+
+
+@pytest.mark.parametrize("bad", [dict(redraws=-2), dict(alpha_factors=-1), dict(engine="fastest"),
+                                 dict(samples=-1), dict(colour="red")])
+def test_analyze_refuses_invalid_options_before_any_work(bad, monkeypatch):
+    from dimsym import pipeline
+    monkeypatch.setattr(pipeline, "load", lambda m: pytest.fail("the file was read before the options were checked"))
+    with pytest.raises(ValueError):
+        dimsym.analyze("never-read.yaml", **bad)
+
+
+def test_options_are_frozen_and_overrides_replace_fields():
+    o = AnalysisOptions(redraws=5)
+    with pytest.raises(AttributeError):
+        o.redraws = 1
+    from dimsym.pipeline import make_options
+    assert make_options(o, seed=2) == AnalysisOptions(redraws=5, seed=2)
+    assert make_options(None) == AnalysisOptions()
+
+
+def test_cli_option_error_names_the_flag(monkeypatch, capsys):
+    """A value argparse lets through but the options refuse becomes exit 2 naming the flag."""
+    import dimsym.cli as cli
+    monkeypatch.setattr(cli, "_count", int)  # let a negative count through argparse
+    assert main(["run", str(CASES / "planar2r.yaml"), "--redraws=-2"]) == 2
+    err = capsys.readouterr().err
+    assert "--redraws" in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_term_status_is_the_enum_and_serialises_as_its_string():
+    t = Term("M2", sp.Symbol("L1"), 0.5, 1, "verified", ["x"])
+    assert t.status is Status.VERIFIED and t.rejected == ("x",)
+    assert json.dumps(t.status) == '"verified"' and str(t.status) == "verified"
+    with pytest.raises(ValueError):
+        Term("M2", sp.Integer(1), 1.0, 0, "guessed")
+    with pytest.raises(AttributeError):
+        t.value = 1.0
+
+
+def test_result_dict_json_text_round_trip_and_check():
+    result = dimsym.analyze(CASES / "planar2r.yaml")
+    d = result.to_dict()
+    assert json.loads(result.to_json()) == d  # the text is the dict
+    assert [p["name"] for p in d["base_parameters"]] == [p.name for p in result.base_parameters]
+    assert {t["status"] for p in d["base_parameters"] for t in p["terms"]} <= {s.value for s in Status}
+    assert check_result(result.mechanism, json.loads(result.to_json())).ok  # independent: rank of [W; M]
+
+
+def test_result_repr_str_and_latex():
+    result = dimsym.analyze(CASES / "planar2r.yaml")
+    c = result.status_counts()
+    r = repr(result)
+    assert r.count("\n") == 0 and result.mechanism.name in r
+    assert f"n_base={result.n_base}" in r and f"verified={c['verified']}" in r
+    text = str(result)
+    assert all(p.name in text for p in result.base_parameters) and text.splitlines()[0].startswith(result.mechanism.name)
+    latex = result._repr_latex_()
+    assert latex.startswith("$$") and latex.endswith("$$") and latex.count("&=") == result.n_base
+    with pytest.raises(AttributeError):
+        result.n_base = 1
+
+
+def test_cli_json_output_is_to_json(tmp_path):
+    out = tmp_path / "r.json"
+    assert main(["run", str(CASES / "planar2r.yaml"), "--json", str(out)]) == 0
+    assert json.loads(out.read_text()) == {**dimsym.analyze(CASES / "planar2r.yaml").to_dict(),
+                                           "timings": json.loads(out.read_text())["timings"]}

@@ -55,6 +55,12 @@ def _unit_columns(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return W / np.where(norms > 0, norms, 1.0), norms
 
 
+def compressed(W: np.ndarray) -> np.ndarray:
+    """R of W = QR when W has more rows than columns: the same column norms, angles, ranks and
+    beta (R^T R = W^T W) at a fraction of the cost of the split on a tall W."""
+    return np.linalg.qr(W, mode="r") if W.shape[0] > W.shape[1] else W
+
+
 def no_effect_columns(W: np.ndarray, scales: np.ndarray | None = None) -> list[int]:
     """Columns that are zero next to the others. `scales` (L^dimension of each parameter, L a
     characteristic length) puts columns of inertias, first moments and masses on one footing,

@@ -14,6 +14,7 @@ from pathlib import Path
 from .errors import InputError, MechanismError
 from .files import write_output
 from .mechanism import load, read_document
+from .observation import OBSERVATIONS, PARTS, resolve_observation
 from .pipeline import analyze, numeric_stage
 from .search import ENGINES
 from .types import METHODS, AnalysisOptions, OptionError
@@ -43,13 +44,33 @@ def _analysis_options(p: argparse.ArgumentParser) -> None:
                         "form for serial chains)")
 
 
-def _options(args) -> AnalysisOptions:
-    """The analysis options of the command line; one that AnalysisOptions refuses is an input error."""
+def _observation_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--observation", choices=OBSERVATIONS, default=None,
+                   help="dynamic: inverse dynamics at random states (default); hg: inertia matrix and gravity load "
+                        "at random configurations (same base set)")
+    p.add_argument("--part", choices=PARTS, default="full",
+                   help="full (default), inertia (H alone) or gravity (tau_g alone: what static poses reveal); "
+                        "a part uses the hg observation")
+
+
+def _options(args, **more) -> AnalysisOptions:
+    """The analysis options of the command line (observation and part where the command has
+    them); one that AnalysisOptions refuses is an input error."""
+    if hasattr(args, "part"):
+        more.update(observation=args.observation, part=args.part)
     try:
         return AnalysisOptions(engine=args.engine, redraws=args.redraws, samples=args.samples, seed=args.seed,
-                               alpha_factors=args.alpha_factors, sums=not args.no_sums, method=args.method)
+                               alpha_factors=args.alpha_factors, sums=not args.no_sums, method=args.method, **more)
     except OptionError as exc:
         raise InputError(None, "--" + exc.option.replace("_", "-"), str(exc)) from None
+
+
+def _observation(args) -> str:
+    """The observation of rank and check (a part with --observation dynamic: exit 2)."""
+    try:
+        return resolve_observation(args.observation, args.part)
+    except ValueError as exc:
+        raise InputError(None, "--observation", str(exc)) from None
 
 
 def cmd_run(args) -> int:
@@ -57,7 +78,18 @@ def cmd_run(args) -> int:
     targets = [Path(t).resolve() for t in (args.json, args.markdown, args.latex) if t]
     if len(set(targets)) < len(targets):
         raise InputError(None, "--json/--markdown/--latex", "expected a different file for each report")
-    result = analyze(load(case), _options(args))
+    if args.plot_spectrum and not args.identifiability:
+        raise InputError(None, "--plot-spectrum", "expected --identifiability with it")
+    if args.plot_spectrum and Path(args.plot_spectrum).resolve() in targets:
+        raise InputError(None, "--plot-spectrum", "expected a file of its own")
+    if args.nominal and not args.identifiability:
+        raise InputError(None, "--nominal", "expected --identifiability with it")
+    mech = load(case)
+    nominal = _nominal_values(args.nominal, mech.parameter_names) if args.nominal else None
+    result = analyze(mech, _options(args, identifiability=args.identifiability, nominal=nominal))
+    if args.plot_spectrum:
+        from .plot import plot_spectrum
+        plot_spectrum(result, Path(args.plot_spectrum), protected=(case,))
     printed = result
     if args.factor:
         from .latex import factored_result
@@ -70,6 +102,21 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _nominal_values(path: str, names: list[str]) -> dict[str, float]:
+    """A mapping of standard parameter names to numbers (YAML/JSON/TOML), for relative std."""
+    data, _ = read_document(path)
+    if not isinstance(data, dict):
+        raise InputError(path, None, "expected a mapping of standard parameter names to values (M2: 4.8)")
+    out = {}
+    for key, value in data.items():
+        if key not in names:
+            raise InputError(path, str(key)[:40], "expected a standard parameter name of the mechanism (XX1, M2, ...)")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) < 1e12:
+            raise InputError(path, key, f"expected a finite number, got {str(value)[:40]!r}")
+        out[key] = float(value)
+    return out
+
+
 def cmd_batch(args) -> int:
     from .batch import run_batch
     if args.jobs is not None and args.jobs < 1:
@@ -78,9 +125,11 @@ def cmd_batch(args) -> int:
 
 
 def cmd_rank(args) -> int:
+    observation = _observation(args)
     mech = load(args.case)
-    nb, _ = numeric_stage(mech, args.samples, args.seed)
-    print(f"{mech.name}: n_standard={len(nb.names)} n_base={nb.rank}")
+    nb, _ = numeric_stage(mech, args.samples, args.seed, observation, args.part)
+    part = "" if args.part == "full" else f" [{args.part}]"
+    print(f"{mech.name}{part}: n_standard={len(nb.names)} n_base={nb.rank}")
     print("no effect: " + (", ".join(nb.names[k] for k in nb.no_effect) or "none"))
     return 0
 
@@ -91,7 +140,8 @@ def cmd_check(args) -> int:
     data, _ = read_document(args.result)
     if not isinstance(data, dict):
         raise InputError(args.result, None, "expected a result file (a mapping with base_parameters)")
-    report = check_result(mech, data, args.result, redraws=args.redraws, seed=args.seed, samples=args.samples)
+    report = check_result(mech, data, args.result, redraws=args.redraws, seed=args.seed, samples=args.samples,
+                          observation=_observation(args), part=args.part)
     print("\n".join(report.lines()))
     return 0 if report.ok else 1
 
@@ -162,7 +212,14 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--latex", help="write a LaTeX table (booktabs, grouped by body) here")
     run.add_argument("--factor", action="store_true",
                      help="print the weights factored (sympy.factor) in the table, Markdown and LaTeX")
+    run.add_argument("--identifiability", action="store_true",
+                     help="singular values, condition number and standard deviations of the base regressor")
+    run.add_argument("--plot-spectrum", metavar="FILE.png",
+                     help="with --identifiability: plot the singular values (needs matplotlib: extra 'plot')")
+    run.add_argument("--nominal", metavar="FILE",
+                     help="with --identifiability: values of standard parameters (M2: 4.8, ...) for relative std")
     _analysis_options(run)
+    _observation_options(run)
     batch = sub.add_parser("batch", help="every mechanism file of a folder")
     batch.add_argument("folder")
     batch.add_argument("--out", required=True, help="folder for one .result.json and one .md per case")
@@ -170,6 +227,7 @@ def parser() -> argparse.ArgumentParser:
     batch.add_argument("--scheduler", help="address of a Dask distributed scheduler to run the cases on")
     batch.add_argument("--resume", action="store_true", help="skip cases whose outputs are already written")
     _analysis_options(batch)
+    _observation_options(batch)
     gen = sub.add_parser("codegen", help="code mapping standard to base parameters (and back)")
     gen.add_argument("case")
     gen.add_argument("--lang", choices=("python", "c", "matlab", "julia"), required=True)
@@ -190,12 +248,14 @@ def parser() -> argparse.ArgumentParser:
     rank.add_argument("case")
     rank.add_argument("--samples", type=_count, default=None)
     rank.add_argument("--seed", type=_count, default=0)
+    _observation_options(rank)
     check = sub.add_parser("check", help="check a result file's expressions at re-drawn geometries")
     check.add_argument("case")
     check.add_argument("result")
     check.add_argument("--redraws", type=_count, default=3)
     check.add_argument("--seed", type=_count, default=0)
     check.add_argument("--samples", type=_count, default=None)
+    _observation_options(check)
     equiv = sub.add_parser("equiv", help="are two result files the same base set (b = M a, M constant)?")
     equiv.add_argument("case")
     equiv.add_argument("a", help="result file of the set a")

@@ -5,6 +5,17 @@ with mass, then IA/FV/FC of each joint that has them. A floating base adds the s
 equations of its free-flyer joint (rows of W, no columns). For closed loops every
 sample is projected on the actuated coordinates, W = G^T W_tree; couplings of an open
 tree are projected the same way, with a constant G.
+
+Two observations (Theorems 2 and 3 of the 1994 MLC paper say they have the same base set):
+- `dynamic`: the inverse dynamics at random (q, qd, qdd);
+- `hg`: at random q, the upper-triangular entries of the inertia matrix H(q) (reduced to
+  G^T H G for loops) and the gravity load tau_g(q) (G^T tau_g), as linear maps of the
+  parameters. Armature is inertia (IA_k adds to H_kk); friction is neither, so its rows are
+  appended from the samples' velocities (FV qd + FC sign(qd) at each joint) and the base set
+  of `hg` is the dynamic one for every mechanism.
+A `part` keeps one block of `hg`: `inertia` (the H rows: Theorem 3's MLCs of the inertial
+part) or `gravity` (the tau_g rows: what a static identification from poses at rest can reveal,
+Theorem 4). Friction has no effect on either part.
 """
 from __future__ import annotations
 
@@ -18,19 +29,36 @@ from .mechanism import Mechanism
 from .model import Model, Samples, build_model
 
 
-def _rows_per_sample(model: Model) -> int:
+OBSERVATIONS = ("dynamic", "hg")
+PARTS = ("full", "inertia", "gravity")
+PART_QUANTITY = {"full": "the motion", "inertia": "the inertia matrix", "gravity": "the gravity load"}
+FEWEST_SAMPLES = {"dynamic": 30, "hg": 10}  # hg samples are whole matrices: fewer configurations suffice
+
+
+def coordinates(model: Model) -> int:
+    """The independent coordinates: the actuated ones of a closed loop, every joint of a tree."""
     mech = model.mechanism
     return len(mech.actuated) if mech.closures else len(model.free_velocities)
 
 
-def default_sample_count(model: Model) -> int:
-    """Enough samples for rows >= 4x columns, at least 30."""
-    return max(30, math.ceil(4 * len(model.mechanism.parameter_names) / _rows_per_sample(model)))
+def rows_per_sample(model: Model, observation: str = "dynamic", part: str = "full") -> int:
+    """Rows one sample adds to W: n torques, or n(n+1)/2 entries of H, n of tau_g and the friction rows."""
+    n = coordinates(model)
+    if observation == "dynamic":
+        return n
+    friction = n if {"FV", "FC"} & set(model.mechanism.joint_parameter_kinds) else 0
+    return {"full": n * (n + 1) // 2 + n + friction, "inertia": n * (n + 1) // 2, "gravity": n}[part]
 
 
-def minimum_sample_count(model: Model) -> int:
+def default_sample_count(model: Model, observation: str = "dynamic", part: str = "full") -> int:
+    """Enough samples for rows >= 4x columns, at least 30 states (10 configurations for hg)."""
+    rows = rows_per_sample(model, observation, part)
+    return max(FEWEST_SAMPLES[observation], math.ceil(4 * len(model.mechanism.parameter_names) / rows))
+
+
+def minimum_sample_count(model: Model, observation: str = "dynamic", part: str = "full") -> int:
     """Fewer samples than this (rows < 2x columns) could hide dependencies in W."""
-    return math.ceil(2 * len(model.mechanism.parameter_names) / _rows_per_sample(model))
+    return math.ceil(2 * len(model.mechanism.parameter_names) / rows_per_sample(model, observation, part))
 
 
 def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
@@ -78,13 +106,57 @@ def sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, dat
     return np.hstack([Y @ model.parameter_map, _joint_columns(model, v, a)])
 
 
-def observation_matrix(model: Model, samples: Samples) -> np.ndarray:
+def hg_sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, G: np.ndarray | None = None, part: str = "full",
+                     data=None) -> np.ndarray:
+    """The `hg` rows of one configuration: the upper-triangular entries of G^T H G column by
+    column (h_11, h_12, h_22, h_13, ...), then G^T tau_g, then the friction torques at velocity v
+    (G = identity for a tree). Column j of H G is W(q, 0, G e_j) - W(q, 0, 0): the torques of a
+    unit acceleration along the coordinate without velocity or gravity; the armature adds
+    IA_k a_k at joint k."""
+    data = model.pin_model.createData() if data is None else data
+    pm, nv = model.pin_model, model.pin_model.nv
+    tree, G = G is None, np.eye(nv) if G is None else G
+    zero = np.zeros(nv)
+    n_joint = len(model.mechanism.joint_parameter_kinds) * len(model.mechanism.joint_parameter_bodies)
+
+    def regressor(a):  # pinocchio's parameters, in the contract's below (one product for all columns)
+        return pin.computeJointTorqueRegressor(pm, data, q, zero, a).reshape(nv, -1).copy()
+
+    gravity = regressor(zero)
+    blocks = []
+    if part in ("full", "inertia"):
+        unit_armature = _joint_columns(model, zero, np.ones(nv))  # 1 at (k, IA_k); FV, FC vanish at v = 0
+        if tree:  # H itself: only rows i <= j of column j are needed (halves the product with the map)
+            H = np.vstack([(regressor(G[:, j]) - gravity)[:j + 1] for j in range(nv)]) @ model.parameter_map
+            armature = np.vstack([(G[:, j][:, None] * unit_armature)[:j + 1] for j in range(nv)])
+            blocks.append(np.hstack([H, armature]))
+        else:
+            HG = np.vstack([regressor(G[:, j]) - gravity for j in range(G.shape[1])]) @ model.parameter_map
+            for j in range(G.shape[1]):
+                column = np.hstack([HG[j * nv:(j + 1) * nv], G[:, j][:, None] * unit_armature])
+                blocks.append(G[:, :j + 1].T @ column)  # rows i <= j of column j
+    if part in ("full", "gravity"):
+        blocks.append(G.T @ np.hstack([gravity @ model.parameter_map, np.zeros((nv, n_joint))]))
+    if part == "full" and {"FV", "FC"} & set(model.mechanism.joint_parameter_kinds):
+        friction = _joint_columns(model, v, zero)  # IA columns vanish at zero acceleration
+        blocks.append(G.T @ np.hstack([np.zeros((nv, model.parameter_map.shape[1])), friction]))
+    return np.vstack(blocks)
+
+
+def observation_matrix(model: Model, samples: Samples, observation: str = "dynamic", part: str = "full") -> np.ndarray:
     """W stacked over the samples (projected on the actuated coordinates for loops)."""
+    if observation not in OBSERVATIONS or part not in PARTS or (part != "full" and observation != "hg"):
+        raise ValueError(f"observation {observation!r} with part {part!r}: expected one of {OBSERVATIONS}, "
+                         f"a part of {PARTS}, and a part other than 'full' only with 'hg'")
     data = model.pin_model.createData()
     blocks = []
     for k in range(len(samples)):
+        G = None if samples.projection is None else samples.projection[k]
+        if observation == "hg":
+            blocks.append(hg_sample_matrix(model, samples.q[k], samples.v[k], G, part, data))
+            continue
         Wk = sample_matrix(model, samples.q[k], samples.v[k], samples.a[k], data)
-        blocks.append(Wk if samples.projection is None else samples.projection[k].T @ Wk)
+        blocks.append(Wk if G is None else G.T @ Wk)
     return np.vstack(blocks)
 
 
@@ -96,13 +168,27 @@ def draw_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
     return random_samples(model, n, rng)
 
 
-def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int) -> np.ndarray:
+def resolve_observation(observation: str | None, part: str = "full") -> str:
+    """The observation a part needs: `dynamic` by default, `hg` (required) for a part; ValueError otherwise."""
+    if part not in PARTS:
+        raise ValueError(f"part must be one of {', '.join(PARTS)}, got {part!r}")
+    if observation is None:
+        return "dynamic" if part == "full" else "hg"
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got {observation!r}")
+    if part != "full" and observation != "hg":
+        raise ValueError(f"part {part!r} is a block of the 'hg' observation, not of {observation!r}")
+    return observation
+
+
+def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int,
+            observation: str = "dynamic", part: str = "full") -> np.ndarray:
     """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
     seeded random states; too few samples for the columns is an input error."""
     model = build_model(mech, geometry)
-    n = default_sample_count(model) if n_samples is None else n_samples
-    if n < minimum_sample_count(model):
+    fewest, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
+    n = default if n_samples is None else n_samples
+    if n < fewest:
         raise InputError(mech.path, "samples", f"{n} samples give too few rows for {len(mech.parameter_names)} "
-                                               f"parameters: at least {minimum_sample_count(model)} are needed "
-                                               f"(default {default_sample_count(model)})")
-    return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)))
+                                               f"parameters: at least {fewest} are needed (default {default})")
+    return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)), observation, part)

@@ -8,20 +8,22 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .base import (SPLIT_ORDER, NumericBase, beta_qr, greedy_split, no_effect_columns, numeric_base, numeric_rank,
-                   priority_order)
+from .base import (SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, no_effect_columns, numeric_base,
+                   numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import MechanismError
 from .mechanism import Mechanism, load
-from .observation import observe
+from .identifiability import identifiability_report
+from .observation import PART_QUANTITY, observe, resolve_observation
 from .symbolic import ZERO_WEIGHT, Geometry, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
-def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0) -> tuple[NumericBase, np.ndarray]:
+def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0, observation: str | None = None,
+                  part: str = "full") -> tuple[NumericBase, np.ndarray]:
     """The numeric base of `mech` at its nominal geometry, and the observation matrix."""
-    W = observe(mech, None, samples, seed)
-    return numeric_base(W, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech)), W
+    W = observe(mech, None, samples, seed, resolve_observation(observation, part), part)
+    return numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech)), W
 
 
 def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None = None, **overrides) -> Result:
@@ -41,17 +43,19 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
 
     mech = load(mechanism) if isinstance(mechanism, (str, Path)) else mechanism
     lap("load")
-    nb, W = numeric_stage(mech, options.samples, options.seed)
+    W = observe(mech, None, options.samples, options.seed, options.observation_used, options.part)
+    R = compressed(W)  # the splits and weights need W^T W only
+    nb = numeric_base(R, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     lap("numeric")
     if options.method == "mlc1994":
         return _closed_form(mech, nb, W, options, timings, lap)
-    observed = _RedrawnObservations(mech, nb, options.samples, options.seed)
+    observed = _RedrawnObservations(mech, nb, options)
     best = None
     for k, order in enumerate(candidate_orders(mech)):
-        split = nb if k == 0 else split_by(W, nb, order)
+        split = nb if k == 0 else split_by(R, nb, order)
         if split is None:
             continue
-        weights, warnings = _symbolic_stage(mech, split, W, observed, options)
+        weights, warnings = _symbolic_stage(mech, split, R, observed, options)
         score = _complexity(weights)
         if best is None or score < best[0]:
             best = (score, split, weights, warnings, k)
@@ -66,9 +70,25 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         warnings.append(f"options.dependent: {', '.join(forced)} cannot be dependent (independent of the others)")
     timings["total"] = sum(timings.values())
     settings = {"rows": len(W), "seed": options.seed, "redraws": options.redraws, "engine": options.engine,
-                "alpha_factors": options.alpha_factors, "sums": options.sums, "split": SPLIT_NAMES[chosen]}
+                "alpha_factors": options.alpha_factors, "sums": options.sums, "split": SPLIT_NAMES[chosen],
+                "observation": options.observation_used, "part": options.part}
+    if nb.rank == 0:
+        warnings.append(f"no combination of the parameters has an effect on {PART_QUANTITY[options.part]}: "
+                        "the set is empty (n_base = 0)")
+    report = None
+    if options.identifiability:
+        values = None if options.nominal is None else _nominal_vector(names, options.nominal)
+        report = identifiability_report(W, nb, [p.name for p in params], options.observation_used, values)
     return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings,
-                  settings, options)
+                  settings, options, report)
+
+
+def _nominal_vector(names: list[str], nominal: dict[str, float]) -> np.ndarray:
+    """The nominal values in the standard parameters' order, NaN where none is given."""
+    unknown = sorted(set(nominal) - set(names))
+    if unknown:
+        raise ValueError(f"nominal: unknown parameter(s) {', '.join(unknown[:5])}")
+    return np.array([float(nominal.get(n, np.nan)) for n in names])
 
 
 def make_options(options: AnalysisOptions | None = None, **overrides) -> AnalysisOptions:
@@ -118,16 +138,17 @@ def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParamete
 
 
 class _RedrawnObservations:
-    """W at re-drawn geometries, computed once and shared by every candidate split."""
+    """W at re-drawn geometries (compressed: R of its QR), computed once and shared by every candidate split."""
 
-    def __init__(self, mech: Mechanism, nb: NumericBase, samples: int | None, seed: int):
-        self.mech, self.nb, self.samples, self.seed = mech, nb, samples, seed
+    def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
+        self.mech, self.nb, self.options = mech, nb, options
         self.cache: dict[tuple, np.ndarray] = {}
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
         key = tuple(sorted(geometry.items()))
         if key not in self.cache:
-            Wg = observe(self.mech, geometry, self.samples, self.seed)
+            o = self.options
+            Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part))
             scales = column_scales(self.mech)
             rank = numeric_rank(Wg, scales)[0]
             if no_effect_columns(Wg, scales) != self.nb.no_effect or rank != self.nb.rank:

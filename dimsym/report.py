@@ -5,8 +5,9 @@ Pure renderers: they read a result's attributes and import no stage, so that
 `types.Result` can offer them as methods (`to_dict`, `to_markdown`, `__str__`, ...).
 
 JSON extensions beyond the contract (all optional for readers): `generator`,
-`no_effect`, `warnings`, `settings`, `timings` (seconds per stage) and, on a term,
-`rejected` (candidate expressions that failed at re-drawn geometries, and why).
+`no_effect`, `warnings`, `settings`, `timings` (seconds per stage), `identifiability`
+(when asked for; see dimsym/identifiability.py) and, on a term, `rejected` (candidate
+expressions that failed at re-drawn geometries, and why).
 """
 from __future__ import annotations
 
@@ -82,6 +83,7 @@ def to_dict(result: Result) -> dict:
         "warnings": list(result.warnings),
         "settings": result.settings,
         "timings": {k: round(v, 4) for k, v in result.timings.items()},
+        **({"identifiability": result.identifiability.to_dict()} if result.identifiability else {}),
     }
 
 
@@ -95,7 +97,9 @@ def _term_json(t: Term) -> dict:
 
 def summary_line(result: Result) -> str:
     c = result.status_counts()
-    return (f"{result.mechanism.name}: n_standard={result.n_standard} n_base={result.n_base} "
+    part = result.settings.get("part", "full")
+    return (f"{result.mechanism.name}{'' if part == 'full' else f' [{part}]'}: n_standard={result.n_standard} "
+            f"n_base={result.n_base} "
             f"weights verified={c['verified']} nominal-only={c['nominal-only']} numeric={c['numeric']} "
             f"seconds={result.timings.get('total', 0.0):.2f}")
 
@@ -107,7 +111,7 @@ def to_text(result: Result) -> str:
     for p in result.base_parameters:
         marks = "".join(sorted({STATUS_MARK[t.status] for t in p.terms}))
         lines.append(f"{p.name:<{width}} = {expression_text(p)}{'  ' + marks if marks else ''}")
-    lines += _footnotes(result)
+    lines += _footnotes(result) + identifiability_text(result)
     return "\n".join(lines)
 
 
@@ -119,19 +123,58 @@ def _footnotes(result: Result) -> list[str]:
     if c["numeric"]:
         out.append("* a numeric weight: no symbolic form was found; it holds at the nominal geometry only")
     if result.no_effect:
-        out.append("no effect on the motion: " + ", ".join(result.no_effect))
+        out.append(f"no effect on {_quantity(result)}: " + ", ".join(result.no_effect))
     out += [f"warning: {w}" for w in result.warnings]
     return ([""] if out else []) + out
 
 
+_QUANTITY = {"full": "the motion", "inertia": "the inertia matrix", "gravity": "the gravity load"}  # by part
+
+
+def _quantity(result: Result) -> str:
+    return _QUANTITY[result.settings.get("part", "full")]
+
+
+def _part_title(result: Result) -> str:
+    part = result.settings.get("part", "full")
+    return "" if part == "full" else f" ({part} part: {_quantity(result)} alone)"
+
+
+def identifiability_text(result: Result, markdown: bool = False) -> list[str]:
+    """The identifiability numbers as lines (a Markdown table when `markdown`)."""
+    idf = result.identifiability
+    if idf is None:
+        return []
+    head = (f"identifiability from {idf.rows} rows of the '{idf.observation}' observation (random excitation): "
+            f"condition number {idf.condition:.4g} (unit-norm columns: {idf.scaled_condition:.4g})")
+    spectrum = "singular values: " + ", ".join(f"{v:.4g}" for v in idf.singular_values)
+    scaled = "unit-norm columns: " + ", ".join(f"{v:.4g}" for v in idf.scaled_singular_values)
+    rel = idf.relative_std is not None
+    if markdown:
+        lines = ["", "## Identifiability", "", head, "", spectrum, "", scaled, "",
+                 "| base parameter | std under unit torque noise | inflation |" + (" relative std |" if rel else ""),
+                 "|---|---|---|" + ("---|" if rel else "")]
+        row = "| `{}` | {:.4g} | {:.4g} |"
+    else:
+        lines = ["", head, spectrum, scaled, "std under unit torque noise (inflation):"]
+        row = "  {:<12} {:.4g} ({:.4g})"
+    for k, (n, sd, f) in enumerate(zip(idf.names, idf.std, idf.inflation)):
+        extra = ""
+        if rel:
+            r = idf.relative_std[k]
+            extra = (" {} |" if markdown else " relative {}").format("—" if r is None else f"{r:.3g}")
+        lines.append(row.format(n, sd, f) + extra)
+    return lines
+
+
 def to_markdown(result: Result) -> str:
-    lines = ["<!-- written by dimsym -->", f"# Base parameters of {result.mechanism.name}", "",
+    lines = ["<!-- written by dimsym -->", f"# Base parameters of {result.mechanism.name}{_part_title(result)}", "",
              f"n_standard = {result.n_standard}, n_base = {result.n_base}", "",
              "| base parameter | expression | status |", "|---|---|---|"]
     for p in result.base_parameters:
         statuses = sorted({t.status for t in p.terms[1:]}) or ["—"]
         lines.append(f"| `{p.name}` | `{expression_text(p)}` | {', '.join(statuses)} |")
-    return "\n".join(lines + _footnotes(result)) + "\n"
+    return "\n".join(lines + _footnotes(result) + identifiability_text(result, markdown=True)) + "\n"
 
 
 def _latex_name(name: str) -> str:

@@ -14,12 +14,14 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 from . import latex, report
+from .observation import OBSERVATIONS, PARTS, resolve_observation
 from .search import ENGINES
 
 METHODS = ("iriarte", "mlc1994")  # how the base parameters are found (AnalysisOptions.method)
 
 if TYPE_CHECKING:
     from .base import NumericBase
+    from .identifiability import Identifiability
     from .mechanism import Mechanism
 
 
@@ -89,7 +91,13 @@ class AnalysisOptions:
     engine: 'indexed' (default) or 'enumerate' (the published search); alpha_factors: how
     many sin/cos factors a monomial may have; sums: fit non-monomial weights as sums;
     redraws: geometries at which each weight is re-checked (K >= 3 advised); samples: random
-    states stacked in W (None: rows >= 4x columns); seed: of every random draw.
+    states stacked in W (None: rows >= 4x columns); seed: of every random draw;
+    observation: 'dynamic' (inverse dynamics at random states) or 'hg' (inertia matrix and
+    gravity load at random configurations; same base set); None: 'dynamic', or 'hg' for a
+    part (`observation_used`); part: 'full', 'inertia' (H alone) or 'gravity' (tau_g
+    alone), which need 'hg' and the iriarte method; identifiability: add the singular
+    values and standard deviations of the base regressor; nominal: values of (some of) the
+    standard parameters, for relative standard deviations (with identifiability).
     """
 
     engine: str = "indexed"
@@ -99,6 +107,10 @@ class AnalysisOptions:
     samples: int | None = None
     seed: int = 0
     method: str = "iriarte"
+    observation: str | None = None
+    part: str = "full"
+    identifiability: bool = False
+    nominal: dict | None = None
 
     def __post_init__(self):
         if self.engine not in ENGINES:
@@ -111,6 +123,25 @@ class AnalysisOptions:
         _whole("redraws", self.redraws, 0)
         _whole("samples", self.samples, 0, optional=True)
         _whole("seed", self.seed, 0)
+        if self.part not in PARTS:
+            raise OptionError("part", f"one of {', '.join(PARTS)}", self.part)
+        if self.observation not in (None, *OBSERVATIONS):
+            raise OptionError("observation", f"one of {', '.join(OBSERVATIONS)} or None", self.observation)
+        if self.part != "full" and self.observation == "dynamic":
+            raise OptionError("observation", f"'hg' (or None) with part {self.part!r}", self.observation)
+        if self.method == "mlc1994" and (self.part != "full" or self.identifiability):
+            raise OptionError("method", "'iriarte' for a part or identifiability numbers", self.method)
+        if not isinstance(self.identifiability, bool):
+            raise OptionError("identifiability", "True or False", self.identifiability)
+        if self.nominal is not None and not (isinstance(self.nominal, dict) and all(
+                isinstance(k, str) and isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < 1e12
+                for k, v in self.nominal.items())):
+            raise OptionError("nominal", "a mapping of parameter names to finite numbers", self.nominal)
+
+    @property
+    def observation_used(self) -> str:
+        """The observation the analysis builds: `observation`, or its default for the part."""
+        return resolve_observation(self.observation, self.part)
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
@@ -131,6 +162,7 @@ class Result:
     warnings: tuple[str, ...] = ()
     settings: dict = field(default_factory=dict)
     options: AnalysisOptions = AnalysisOptions()
+    identifiability: Identifiability | None = None  # with AnalysisOptions.identifiability
 
     def __post_init__(self):
         for name in ("base_parameters", "no_effect", "warnings"):

@@ -16,9 +16,9 @@ import sympy as sp
 from . import expressions
 from .errors import InputError, MechanismError
 from .mechanism import Mechanism
-from .base import no_effect_columns
+from .base import compressed, no_effect_columns
 from .dimensions import column_scales
-from .observation import observe
+from .observation import observe, resolve_observation
 from .symbolic import Geometry, RedrawnWeights
 
 RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions
@@ -46,6 +46,7 @@ class CheckReport:
     numeric_only: list[str]  # expressions with decimal weights, checked at the nominal geometry alone
     redraws_wanted: int = 0  # re-drawn geometries the symbolic expressions must be checked at
     checks: list[GeometryCheck] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def redraws_done(self) -> int:
@@ -81,6 +82,7 @@ class CheckReport:
             out.append(f"n_base says {self.n_base_claimed} but the file has {self.n_expressions} expressions")
         if self.numeric_only:
             out.append("checked at the nominal geometry only (numeric weights): " + ", ".join(self.numeric_only))
+        out += self.notes
         if self.redraws_done < self.redraws_wanted:
             out.append(f"only {self.redraws_done} of {self.redraws_wanted} re-drawn geometries could be evaluated "
                        "(loops that do not close, or a rank that changes): the symbolic expressions are unchecked")
@@ -94,8 +96,11 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
     params = {n: sp.Symbol(n) for n in mech.parameter_names}
     local = {**{n: sp.Symbol(n) for n in mech.geometry}, **params}
     rows = data.get("base_parameters")
+    if rows == [] and data.get("n_base") == 0:  # an empty set (a part nothing affects) is claimed explicitly
+        return [], [], []
     if not isinstance(rows, list) or not rows:
-        raise InputError(path, "base_parameters", "expected a non-empty list of base parameters")
+        raise InputError(path, "base_parameters", "expected a non-empty list of base parameters "
+                                                  "(an empty one only with n_base: 0)")
     if len(rows) > len(params):
         raise InputError(path, "base_parameters", f"expected at most {len(params)} base parameters (the "
                                                   f"mechanism has {len(params)} standard ones), got {len(rows)}")
@@ -155,9 +160,11 @@ def _linear_coefficients(expr: sp.Expr, params: dict[str, sp.Symbol]) -> list[sp
     return coef
 
 
-def _coefficient_function(coefs, names: list[str]):
+def _coefficient_function(coefs, names: list[str], n_columns: int = 0):
     """geometry -> the coefficient matrix (lambdified once, not a substitution per entry);
     a MechanismError where some coefficient is not a finite real number."""
+    if not coefs:
+        return lambda g: np.zeros((0, n_columns))
     f = sp.lambdify([sp.Symbol(n) for n in names], sp.Matrix(coefs), modules="numpy")
     shape = (len(coefs), len(coefs[0]) if coefs else 0)
 
@@ -186,8 +193,9 @@ def _rank(A: np.ndarray) -> int:
     return int(np.sum(s > RANK_TOL * s[0])) if s[0] > 0 else 0
 
 
-def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed) -> GeometryCheck:
-    W = observe(mech, geometry, samples, seed)
+def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, observation="dynamic",
+              part="full") -> GeometryCheck:
+    W = compressed(observe(mech, geometry, samples, seed, observation, part))  # the same row space, fewer rows
     norms = np.linalg.norm(W, axis=0)
     zero = no_effect_columns(W, column_scales(mech))
     D = np.where(np.isin(np.arange(len(norms)), zero), 1.0, norms)
@@ -202,10 +210,13 @@ def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed) -
 
 
 def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws: int = 3, seed: int = 0,
-                 samples: int | None = None) -> CheckReport:
-    """Check a result file's expressions against W at the nominal and re-drawn geometries."""
+                 samples: int | None = None, observation: str | None = None, part: str = "full") -> CheckReport:
+    """Check a result file's expressions against W at the nominal and re-drawn geometries.
+    part: 'inertia' or 'gravity' checks a set of that part against the rows of H or tau_g
+    alone (the 'hg' observation); observation: 'dynamic' (default) or 'hg' for a full set."""
+    observation = resolve_observation(observation, part)
     names, coefs, symbolic = coefficient_rows(mech, data, path)
-    coefficients = _coefficient_function(coefs, list(mech.geometry))
+    coefficients = _coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
     try:
         coefficients(mech.geometry)
     except NotFinite as exc:
@@ -218,9 +229,15 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     report = CheckReport(claimed if isinstance(claimed, int) else None, len(names),
                          [n for n, s in zip(names, symbolic) if not s],
                          redraws if geometry.values and keep else 0)
+    settings = data.get("settings")
+    claimed_part = settings.get("part") if isinstance(settings, dict) else None
+    if isinstance(claimed_part, str) and claimed_part != part:
+        report.notes.append(f"the file's settings say part {claimed_part[:20]!r}; checked here as part {part!r} "
+                            f"(dimsym check --part {claimed_part[:20]} checks it as such)")
     report.checks.append(_check_at("nominal geometry", mech, coefficients, names, list(range(len(names))),
-                                   mech.geometry, samples, seed))
-    pool = RedrawnWeights(geometry, lambda g: _check_at("", mech, coefficients, names, keep, g, samples, seed),
+                                   mech.geometry, samples, seed, observation, part))
+    pool = RedrawnWeights(geometry, lambda g: _check_at("", mech, coefficients, names, keep, g, samples, seed,
+                                                        observation, part),
                           np.random.default_rng(seed + 7), wide=not mech.closures)
     for k, (_, check) in enumerate(pool.take(report.redraws_wanted)):
         check.label = f"re-drawn geometry {k + 1}"

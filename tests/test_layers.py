@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "dimsym"
 # -> search -> symbolic -> pipeline -> report/verify -> cli). `report` renders a Result from its
 # attributes alone, so it sits below `types`, whose Result offers the renderings as methods.
 LAYERS = ["errors", "version", "expressions", "mechanism", "model", "loops", "observation", "base",
-          "dimensions", "search", "report", "latex", "types", "symbolic", "pipeline", "verify", "cli", "__init__"]
+          "identifiability", "dimensions", "search", "report", "latex", "types", "plot", "symbolic", "pipeline", "verify", "cli", "__init__"]
 
 
 def _modules() -> list[str]:

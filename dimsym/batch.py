@@ -12,10 +12,12 @@ so there the cap is threadpoolctl's (when installed) around each case.
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
+import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import InputError, MechanismError
@@ -31,6 +33,7 @@ class Outcome:
     case: str  # file name
     ok: bool
     line: str  # the line printed for it
+    record: dict = field(default_factory=dict)  # its `--jsonl` line: path, status, summary or error
 
 
 def cases_in(folder: Path) -> list[Path]:
@@ -84,12 +87,25 @@ def run_case(case: str, out: str, stem: str, options: dict) -> Outcome:
         json_path, md_path = outputs(Path(out), stem)
         write_output(json_path, result_json(result), (path,))
         write_output(md_path, result.to_markdown(), (path,))
-        return Outcome(path.name, True, f"ok     {path.name}: {summary_line(result)}")
+        record = {**_summary(result), "path": str(path), "status": "ok", "result": str(json_path)}
+        return Outcome(path.name, True, f"ok     {path.name}: {summary_line(result)}", _timed(record, start))
     except (InputError, MechanismError) as exc:
-        return Outcome(path.name, False, f"FAILED {path.name}: {exc} ({time.perf_counter() - start:.2f} s)")
+        return Outcome(path.name, False, f"FAILED {path.name}: {exc} ({time.perf_counter() - start:.2f} s)",
+                       _timed({"path": str(path), "status": "failed", "error": str(exc)}, start))
     except Exception as exc:  # a bug must not stop the batch; it is reported as one
-        return Outcome(path.name, False, f"FAILED {path.name}: internal error {type(exc).__name__}: {exc} "
-                                         "(please report it)")
+        message = f"internal error {type(exc).__name__}: {exc} (please report it)"
+        return Outcome(path.name, False, f"FAILED {path.name}: {message}",
+                       _timed({"path": str(path), "status": "failed", "error": message}, start))
+
+
+def _summary(result) -> dict:
+    """The summary fields of a result, for its `--jsonl` line."""
+    return {"mechanism": result.mechanism.name, "n_standard": result.n_standard, "n_base": result.n_base,
+            "weights": result.status_counts(), "nominal_configuration": result.nominal_configuration}
+
+
+def _timed(record: dict, start: float) -> dict:
+    return {**record, "seconds": round(time.perf_counter() - start, 4)}
 
 
 class _thread_cap:
@@ -164,18 +180,24 @@ def _collect(args, get) -> Outcome:
         return get()
     except Exception as exc:
         name = Path(args[0]).name
-        return Outcome(name, False, f"FAILED {name}: internal error {type(exc).__name__}: {exc} (worker lost)")
+        message = f"internal error {type(exc).__name__}: {exc} (worker lost)"
+        return Outcome(name, False, f"FAILED {name}: {message}",
+                       {"path": str(args[0]), "status": "failed", "error": message})
 
 
 def run_batch(folder: Path, out: Path, options: dict, jobs: int | None = None, scheduler: str | None = None,
-              resume: bool = False, echo=print) -> int:
-    """Every case of `folder` (module doc); returns the exit status."""
+              resume: bool = False, echo=print, jsonl: bool = False) -> int:
+    """Every case of `folder` (module doc); returns the exit status. With `jsonl`, stdout gets
+    one JSON line per case as it finishes (its Outcome.record) and the human lines go to stderr."""
+    if jsonl and echo is print:
+        echo = functools.partial(print, file=sys.stderr)
     cases = cases_in(folder)
     todo, outcomes = [], {}
     for case, stem in output_stems(cases).items():
         _remove_stale_temporaries(out, stem)
         if resume and finished(out, stem):
-            outcomes[case.name] = Outcome(case.name, True, f"skip   {case.name}: finished earlier (--resume)")
+            outcomes[case.name] = Outcome(case.name, True, f"skip   {case.name}: finished earlier (--resume)",
+                                          {"path": str(case), "status": "skipped"})
         else:
             todo.append((str(case), str(out), stem, options))
     n = jobs if jobs is not None else (os.cpu_count() or 1)
@@ -190,6 +212,8 @@ def run_batch(folder: Path, out: Path, options: dict, jobs: int | None = None, s
         if case.name not in outcomes:
             outcomes[case.name] = next(pending)
         echo(outcomes[case.name].line, flush=True)
+        if jsonl:
+            print(json.dumps(outcomes[case.name].record), flush=True)
     failed = [c.name for c in cases if not outcomes[c.name].ok]
     echo(f"{len(cases) - len(failed)} of {len(cases)} cases done" + (f"; failed: {', '.join(failed)}" if failed else ""))
     return 1 if failed else 0

@@ -9,6 +9,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import threading
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError, MechanismError
@@ -53,6 +56,58 @@ def _observation_options(p: argparse.ArgumentParser) -> None:
                         "a part uses the hg observation")
 
 
+class TerminalProgress:
+    """The stage of a long run and how far it is, redrawn in place on a terminal's stderr from
+    `delay` seconds on (a short run shows nothing). Called by the pipeline as
+    progress(stage, done, total, detail); `close()` wipes the line."""
+
+    def __init__(self, label: str, stream=None, delay: float = 2.0, tick: float = 0.25):
+        self.label, self.stream, self.delay = label, stream or sys.stderr, delay
+        self.start, self.state, self.shown = time.perf_counter(), "starting", False
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(tick,), daemon=True)
+        self._thread.start()
+
+    def __call__(self, stage: str, done: int, total: int, detail: str = "") -> None:
+        self.state = f"{stage} {done}/{total}" + (f", {detail}" if detail else "")
+
+    def _run(self, tick: float) -> None:
+        while not self._stop.wait(tick):
+            elapsed = time.perf_counter() - self.start
+            if elapsed >= self.delay:
+                self.stream.write(f"\r\033[K{self.label}: {self.state} ({elapsed:.0f} s)")
+                self.stream.flush()
+                self.shown = True
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        if self.shown:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+
+
+@contextmanager
+def _progress(args, label: str):
+    """A TerminalProgress while the block runs, or None: not on a terminal, or --quiet."""
+    if args.quiet or not sys.stderr.isatty():
+        yield None
+        return
+    shown = TerminalProgress(label, sys.stderr)
+    try:
+        yield shown
+    finally:
+        shown.close()
+
+
+def _note(args, result) -> None:
+    """A nominal configuration dimsym chose, on stderr (the table's warnings have it too)."""
+    if result.nominal_configuration is not None and not args.quiet:
+        values = ", ".join(f"{b}: {v:.10g}" for b, v in result.nominal_configuration.items())
+        print(f"dimsym: note: {args.case}: the loops do not close at the rows' q0; nominal configuration "
+              f"taken: {values}", file=sys.stderr)
+
+
 def _options(args, **more) -> AnalysisOptions:
     """The analysis options of the command line (observation and part where the command has
     them); one that AnalysisOptions refuses is an input error."""
@@ -86,7 +141,10 @@ def cmd_run(args) -> int:
         raise InputError(None, "--nominal", "expected --identifiability with it")
     mech = load(case)
     nominal = _nominal_values(args.nominal, mech.parameter_names) if args.nominal else None
-    result = analyze(mech, _options(args, identifiability=args.identifiability, nominal=nominal))
+    with _progress(args, case.name) as progress:
+        result = analyze(mech, _options(args, identifiability=args.identifiability, nominal=nominal),
+                         progress=progress)
+    _note(args, result)
     if args.plot_spectrum:
         from .plot import plot_spectrum
         plot_spectrum(result, Path(args.plot_spectrum), protected=(case,))
@@ -121,7 +179,8 @@ def cmd_batch(args) -> int:
     from .batch import run_batch
     if args.jobs is not None and args.jobs < 1:
         raise InputError(None, "--jobs", f"expected a number of processes >= 1, got {args.jobs}")
-    return run_batch(Path(args.folder), Path(args.out), _options(args), args.jobs, args.scheduler, args.resume)
+    return run_batch(Path(args.folder), Path(args.out), _options(args), args.jobs, args.scheduler, args.resume,
+                     jsonl=args.jsonl)
 
 
 def cmd_rank(args) -> int:
@@ -220,12 +279,16 @@ def parser() -> argparse.ArgumentParser:
                      help="with --identifiability: values of standard parameters (M2: 4.8, ...) for relative std")
     _analysis_options(run)
     _observation_options(run)
+    run.add_argument("--quiet", action="store_true", help="no progress or notes on stderr")
     batch = sub.add_parser("batch", help="every mechanism file of a folder")
     batch.add_argument("folder")
     batch.add_argument("--out", required=True, help="folder for one .result.json and one .md per case")
     batch.add_argument("--jobs", type=_count, default=None, help="parallel processes (default: the CPU count)")
     batch.add_argument("--scheduler", help="address of a Dask distributed scheduler to run the cases on")
     batch.add_argument("--resume", action="store_true", help="skip cases whose outputs are already written")
+    batch.add_argument("--jsonl", action="store_true",
+                       help="one JSON line per finished case on stdout (summary, path, status); the human "
+                            "lines go to stderr")
     _analysis_options(batch)
     _observation_options(batch)
     gen = sub.add_parser("codegen", help="code mapping standard to base parameters (and back)")

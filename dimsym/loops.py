@@ -38,7 +38,7 @@ RANK_TOL = 1e-8  # singular value / largest, dimensionless Jacobian
 BRANCH_MARGIN = 0.1  # a path whose conditioning drops below this fraction of the nominal one is refused
 STEP = 0.05  # continuation step: radians, or this fraction of the characteristic length
 GEOMETRY_STEPS = 8  # a re-drawn geometry is reached from the file's in this many closing steps
-FREED_CONDITIONING = 0.02  # a nominal configuration dimsym chooses keeps this margin from singularities (the Delta file has 0.026)
+FREED_CONDITIONING = 0.05  # a nominal configuration dimsym chooses keeps this margin from singularities
 SPREAD = 0.6  # actuated coordinates are drawn in q0 +- SPREAD (rad, or fraction of L)
 
 
@@ -412,8 +412,9 @@ def _conditioning(loops: LoopConstraints, q: np.ndarray) -> float:
 
 
 def _conditioned_start(loops: LoopConstraints, target: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
-    """A closed configuration near `target` with a conditioning margin: closed from the target,
-    then from deterministic perturbations of it; the best-conditioned if none has the margin."""
+    """A closed configuration near `target` with the conditioning margin: closed from the
+    target (or from deterministic perturbations of it), then, if it is too near a
+    singularity, moved along the manifold up the conditioning until it has the margin."""
     rng, best = np.random.default_rng(0), (None, -1.0)
     for size in (0.0, 0.1, 0.1, 0.3, 0.3, 0.3, 1.0, 1.0, 1.0, 1.0):
         trial = target.copy()
@@ -426,7 +427,40 @@ def _conditioned_start(loops: LoopConstraints, target: np.ndarray, cols: np.ndar
         if c >= FREED_CONDITIONING:
             return q
         best = max(best, (q, c), key=lambda t: t[1])
-    return best[0]
+    return None if best[0] is None else _raise_conditioning(loops, best[0], cols)
+
+
+def _raise_conditioning(loops: LoopConstraints, q: np.ndarray, cols: np.ndarray) -> np.ndarray | None:
+    """Steps along the closed manifold up the passive conditioning (its gradient by finite
+    differences on the tangent directions) until it reaches FREED_CONDITIONING; None if not."""
+    scale, h = loops.col_scale[cols], 1e-5
+    c = _conditioning(loops, q)
+    for _ in range(200):
+        if c >= FREED_CONDITIONING:
+            return q
+        J = loops.scaled(loops.evaluate(q)[1])[:, cols]
+        _, s, Vt = np.linalg.svd(J)
+        tangent = Vt[int(np.sum(s > RANK_TOL * s[0])) if s[0] > 0 else 0:]
+        slopes = []
+        for t in tangent:
+            moved = q.copy()
+            moved[cols] += h * t * scale
+            moved, _ = loops.close(moved, iterations=30, cols=cols)
+            slopes.append((_conditioning(loops, moved) - c) / h)
+        step = np.array(slopes) @ tangent
+        if not np.any(step):
+            return None
+        for size in (STEP, STEP / 4, STEP / 16):
+            trial = q.copy()
+            trial[cols] += size * step / np.abs(step).max() * scale
+            trial, res = loops.close(trial, iterations=30, cols=cols)
+            c_trial = _conditioning(loops, trial) if res <= RESIDUAL_TOL else -1.0
+            if c_trial > c:
+                q, c = trial, c_trial
+                break
+        else:
+            return None
+    return None
 
 
 def _continue(loops: LoopConstraints, q: np.ndarray, target: np.ndarray, floor: float) -> np.ndarray | None:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,9 @@ from .base import (SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, 
                    numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import MechanismError
-from .mechanism import Mechanism, load
 from .identifiability import identifiability_report
+from .loops import freed_nominal
+from .mechanism import Mechanism, load, with_q0
 from .observation import PART_QUANTITY, observe, resolve_observation
 from .symbolic import ZERO_WEIGHT, Geometry, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
@@ -26,13 +28,22 @@ def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0, ob
     return numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech)), W
 
 
-def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None = None, **overrides) -> Result:
+Progress = Callable[..., None]  # progress(stage, done, total, detail=""): see analyze
+
+
+def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None = None, *,
+            progress: Progress | None = None, **overrides) -> Result:
     """Base parameters of a mechanism with symbolic, checked weights.
 
     options: an AnalysisOptions (default: its defaults); overrides: fields of it given by
     name (`analyze(m, redraws=5)`), validated with it. Unknown or invalid ones: ValueError.
+    progress: called as progress(stage, done, total, detail) when a stage starts and as it
+    goes on; stages 'load', 'numeric', 'symbolic' (done/total: candidate splits, detail:
+    the split and the re-drawn geometries observed so far), then ('done', 1, 1). It prints
+    nothing itself; the CLI shows it on a terminal.
     """
     options = make_options(options, **overrides)
+    tell = progress or (lambda *event: None)
     clock, timings = time.perf_counter(), {}
 
     def lap(stage):
@@ -41,17 +52,28 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         timings[stage] = timings.get(stage, 0.0) + now - clock
         clock = now
 
+    tell("load", 0, 1)
     mech = load(mechanism) if isinstance(mechanism, (str, Path)) else mechanism
+    nominal = freed_nominal(mech)
+    if nominal is not None:  # pinned, so that every later stage starts from it
+        mech = with_q0(mech, nominal)
     lap("load")
+    tell("numeric", 0, 1)
     W = observe(mech, None, options.samples, options.seed, options.observation_used, options.part)
     R = compressed(W)  # the splits and weights need W^T W only
     nb = numeric_base(R, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     lap("numeric")
-    if options.method == "mlc1994":
-        return _closed_form(mech, nb, W, options, timings, lap)
+    if options.method == "mlc1994":  # serial chains: no nominal configuration to choose
+        result = _closed_form(mech, nb, W, options, timings, lap)
+        tell("done", 1, 1)
+        return result
+    orders = candidate_orders(mech)
     observed = _RedrawnObservations(mech, nb, options)
     best = None
-    for k, order in enumerate(candidate_orders(mech)):
+    for k, order in enumerate(orders):
+        observed.tell = lambda n, k=k: tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, "
+                                                                         f"re-drawn geometry {n}")
+        tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split")
         split = nb if k == 0 else split_by(R, nb, order)
         if split is None:
             continue
@@ -68,6 +90,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     forced = [n for n in mech.options.dependent if names.index(n) in nb.independent]
     if forced:
         warnings.append(f"options.dependent: {', '.join(forced)} cannot be dependent (independent of the others)")
+    if nominal is not None:
+        warnings.append(nominal_note(mech, nominal))
     timings["total"] = sum(timings.values())
     settings = {"rows": len(W), "seed": options.seed, "redraws": options.redraws, "engine": options.engine,
                 "alpha_factors": options.alpha_factors, "sums": options.sums, "split": SPLIT_NAMES[chosen],
@@ -79,8 +103,9 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     if options.identifiability:
         values = None if options.nominal is None else _nominal_vector(names, options.nominal)
         report = identifiability_report(W, nb, [p.name for p in params], options.observation_used, values)
+    tell("done", 1, 1)
     return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings,
-                  settings, options, report)
+                  settings, options, report, nominal)
 
 
 def _nominal_vector(names: list[str], nominal: dict[str, float]) -> np.ndarray:
@@ -89,6 +114,15 @@ def _nominal_vector(names: list[str], nominal: dict[str, float]) -> np.ndarray:
     if unknown:
         raise ValueError(f"nominal: unknown parameter(s) {', '.join(unknown[:5])}")
     return np.array([float(nominal.get(n, np.nan)) for n in names])
+
+
+def nominal_note(mech: Mechanism, nominal: dict[str, float]) -> str:
+    """What to tell the user about a nominal configuration dimsym chose."""
+    freed = [b for b in mech.actuated if b in nominal]
+    values = ", ".join(f"{b}: {v:.10g}" for b, v in nominal.items())
+    return (f"the loops do not close with the actuated joints at the rows' values, so {', '.join(freed)} "
+            f"were freed; the nominal configuration taken (reached from the rows' values along the closed "
+            f"configurations, keeping a margin from singularities) is {{{values}}}; write these as q0 to pin it")
 
 
 def make_options(options: AnalysisOptions | None = None, **overrides) -> AnalysisOptions:
@@ -143,6 +177,7 @@ class _RedrawnObservations:
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
         self.cache: dict[tuple, np.ndarray] = {}
+        self.tell = lambda n: None  # progress: told the count of geometries observed
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
         key = tuple(sorted(geometry.items()))
@@ -156,6 +191,7 @@ class _RedrawnObservations:
                                      "parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")
             self.cache[key] = Wg
+            self.tell(len(self.cache))
         return self.cache[key]
 
 

@@ -68,7 +68,7 @@ def expression_latex(p: BaseParameter) -> str:
 def to_dict(result: Result) -> dict:
     """The contract's result file as a dict (`Result.to_json()` gives it as text)."""
     mech = result.mechanism
-    return {
+    out = {
         "mechanism": mech.name,
         "generator": GENERATOR,
         "n_standard": result.n_standard,
@@ -85,6 +85,9 @@ def to_dict(result: Result) -> dict:
         "timings": {k: round(v, 4) for k, v in result.timings.items()},
         **({"identifiability": result.identifiability.to_dict()} if result.identifiability else {}),
     }
+    if result.nominal_configuration is not None:
+        out["nominal_configuration"] = dict(result.nominal_configuration)
+    return out
 
 
 def _term_json(t: Term) -> dict:

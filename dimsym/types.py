@@ -163,6 +163,7 @@ class Result:
     settings: dict = field(default_factory=dict)
     options: AnalysisOptions = AnalysisOptions()
     identifiability: Identifiability | None = None  # with AnalysisOptions.identifiability
+    nominal_configuration: dict[str, float] | None = None  # chosen by dimsym when the file's q0 did not close
 
     def __post_init__(self):
         for name in ("base_parameters", "no_effect", "warnings"):

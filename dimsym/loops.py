@@ -21,7 +21,7 @@ dimensionless J (length rows / L, prismatic columns * L).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -126,6 +126,8 @@ class LoopConstraints:
     """The closure constraints of a model: r(q), J(q), J'qd, and the actuated / passive split."""
 
     def __init__(self, model: Model):
+        if model.mechanism.floating:
+            raise ValueError("LoopConstraints works on the fixed-base tree (a floating base moves the loops rigidly)")
         self.model = model
         mech = model.mechanism
         self.name = mech.name
@@ -322,7 +324,7 @@ def freed_nominal(mech: Mechanism) -> dict[str, float] | None:
     no q0 in the file (`closed_nominal`). None when the file's configuration stands."""
     if not mech.closures or all(mech.body(b).pinned for b in mech.actuated):
         return None
-    model = build_model(mech)
+    model = build_model(replace(mech, base="fixed"))  # the joints close as on a fixed base
     q, freed = closed_nominal(LoopConstraints(model))
     if not freed:
         return None

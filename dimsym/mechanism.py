@@ -533,9 +533,6 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     for i, row in enumerate(rows):
         if row.get("q0") is not None and str(row["name"]) in coupled:
             raise ctx.error(("bodies", i, "q0"), "a coupled joint follows its master; give q0 to the master")
-    if closures and base == "floating":
-        raise ctx.error(("base",), "a floating base with closures is not supported yet; fix the base or "
-                                   "open the loops")
     if "actuated" in data:
         actuated = data["actuated"]
         if not isinstance(actuated, list):
@@ -618,8 +615,6 @@ def _couplings(raw, ctx, syms, moving: list[str]) -> tuple[Coupling, ...]:
 
 def floating(mech: Mechanism) -> Mechanism:
     """The same mechanism on a floating base (the frame `base` on a free-flyer joint)."""
-    if mech.closures:
-        raise InputError(mech.path, "base", "a floating base with closures is not supported yet")
     return replace(mech, base="floating")
 
 

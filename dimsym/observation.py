@@ -19,6 +19,7 @@ Theorem 4). Friction has no effect on either part.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -38,7 +39,9 @@ FEWEST_SAMPLES = {"dynamic": 30, "hg": 10}  # hg samples are whole matrices: few
 def coordinates(model: Model) -> int:
     """The independent coordinates: the actuated ones of a closed loop, every joint of a tree."""
     mech = model.mechanism
-    return len(mech.actuated) if mech.closures else len(model.free_velocities)
+    if mech.closures:
+        return len(mech.actuated) + (6 if mech.floating else 0)
+    return len(model.free_velocities)
 
 
 def rows_per_sample(model: Model, observation: str = "dynamic", part: str = "full") -> int:
@@ -74,9 +77,7 @@ def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
             half = math.pi if b.joint == "revolute" else scale
             q[:, model.q_index(b.name)] += rng.uniform(-half, half, n)
     if mech.floating:
-        q[:, :3] = rng.uniform(-scale, scale, (n, 3))
-        quaternion = rng.standard_normal((n, 4))
-        q[:, 3:7] = quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)
+        q[:, :7] = _base_poses(n, scale, rng)
     q = np.array([model.couple(row) for row in q])
     free = len(model.free_velocities)
     v, a = rng.standard_normal((n, free)), rng.standard_normal((n, free))
@@ -162,10 +163,36 @@ def observation_matrix(model: Model, samples: Samples, observation: str = "dynam
 
 def draw_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
     """Random states: free for open trees, on the constraint manifold for closed loops."""
+    if model.mechanism.closures and model.mechanism.floating:
+        return _floating_closed_samples(model, n, rng)
     if model.mechanism.closures:
         from .loops import closed_samples
         return closed_samples(model, n, rng)
     return random_samples(model, n, rng)
+
+
+def _floating_closed_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
+    """Closed loops on a floating base. Every closure joins two bodies of the tree (or a body
+    and the moving frame `base`), so a rigid motion of the whole closes it as well: each
+    constraint in world coordinates is the fixed-base one rotated (positions) or unchanged
+    (axis products, relative orientations), and so are its first and second derivatives on
+    the manifold. The joints therefore move as on a fixed base, and the free-flyer's state is
+    drawn on its own: G = diag(I6, G_fixed)."""
+    from .loops import closed_samples
+    fixed = build_model(dataclasses.replace(model.mechanism, base="fixed"), model.geometry)
+    S = closed_samples(fixed, n, rng)
+    G = np.zeros((n, 6 + fixed.pin_model.nv, 6 + S.projection.shape[2]))
+    G[:, :6, :6] = np.eye(6)
+    G[:, 6:, 6:] = S.projection
+    q = np.hstack([_base_poses(n, model.characteristic_length, rng), S.q])
+    return Samples(q, np.hstack([rng.standard_normal((n, 6)), S.v]), np.hstack([rng.standard_normal((n, 6)), S.a]), G)
+
+
+def _base_poses(n: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+    """Free-flyer configurations: the origin in U(-L, L)^3, a uniformly random orientation
+    (a normalised Gaussian quaternion)."""
+    quaternion = rng.standard_normal((n, 4))
+    return np.hstack([rng.uniform(-scale, scale, (n, 3)), quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)])
 
 
 def resolve_observation(observation: str | None, part: str = "full") -> str:

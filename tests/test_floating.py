@@ -4,6 +4,8 @@ against pinocchio's own free-flyer model of the same robot built from a URDF, an
 the rank of pinocchio's regressor."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,9 +14,12 @@ import yaml
 import dimsym
 from dimsym.base import numeric_rank
 from dimsym.errors import InputError
-from dimsym.mechanism import floating, parse_mechanism
+from dimsym.mechanism import floating, load, parse_mechanism
 from dimsym.model import build_model
-from dimsym.observation import observation_matrix, random_samples
+from dimsym.pipeline import numeric_stage
+from dimsym.observation import draw_samples, observation_matrix, random_samples
+
+from conftest import CASES
 
 FREE_BODY = """\
 name: one free body
@@ -161,10 +166,63 @@ def test_floating_helper_and_refusals(write_case):
     assert build_model(floating(fixed)).pin_model.nv == 8
     with pytest.raises(InputError, match="base.*expected one of fixed, floating"):
         dimsym.load(write_case(FREE_BODY.replace("floating", "flying").replace("GRAVITY", "[0, 0, -9.81]")))
-    fourbar = yaml.safe_load((dimsym.mechanism.Path(__file__).parents[1] / "cases/fourbar.yaml").read_text())
-    fourbar["base"] = "floating"
-    with pytest.raises(InputError, match="floating base with closures is not supported"):
-        dimsym.load(write_case(yaml.safe_dump(fourbar)))
+
+
+def _floating_fourbar():
+    data = yaml.safe_load((CASES / "fourbar.yaml").read_text())
+    data["base"] = "floating"
+    data["bodies"].insert(0, {"name": "frame", "parent": "base", "joint": "fixed", "origin": {"xyz": [0, 0, 0]}})
+    return parse_mechanism(data)
+
+
+def _closure_residual(model, q, v, a):
+    """The four-bar's revolute closure (rocker tip on the pivot at (L0, 0, 0) of the frame
+    `base`) in the floating model, by pinocchio's kinematics alone: the origin gap, its
+    velocity and classical acceleration, and the products x.z, y.z of the two axes."""
+    pm = pin.Model(model.pin_model)
+    L0, L3 = model.geometry["L0"], model.geometry["L3"]
+    tip = pm.addFrame(pin.Frame("tip", model.joint_id["3"], pin.SE3(np.eye(3), np.array([L3, 0, 0])),
+                                pin.FrameType.OP_FRAME))
+    pivot = pm.addFrame(pin.Frame("pivot", model.joint_id["frame"], pin.SE3(np.eye(3), np.array([L0, 0, 0])),
+                                  pin.FrameType.OP_FRAME))
+    d = pm.createData()
+    pin.forwardKinematics(pm, d, q, v, a)
+    pin.updateFramePlacements(pm, d)
+    world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    A, B = d.oMf[tip], d.oMf[pivot]
+    gap = A.translation - B.translation
+    dgap = (pin.getFrameVelocity(pm, d, tip, world).linear - pin.getFrameVelocity(pm, d, pivot, world).linear)
+    ddgap = (pin.getFrameClassicalAcceleration(pm, d, tip, world).linear
+             - pin.getFrameClassicalAcceleration(pm, d, pivot, world).linear)
+    axes = [A.rotation[:, 0] @ B.rotation[:, 2], A.rotation[:, 1] @ B.rotation[:, 2]]
+    return np.concatenate([gap, dgap, ddgap, axes])
+
+
+def test_closed_loops_on_a_floating_base_close_in_the_floating_model():
+    """A floating four-bar: the joints move as on a fixed base and the free-flyer freely; the
+    closure, its velocity and its acceleration vanish in the floating model's own kinematics
+    (pinocchio, world frame), so the rigid-motion argument of the sampler holds."""
+    model = build_model(_floating_fourbar())
+    S = draw_samples(model, 6, np.random.default_rng(3))
+    assert S.projection.shape == (6, 9, 7)  # six base coordinates and the crank
+    assert np.ptp(S.q[:, :3], axis=0).min() > 0.1 and np.abs(S.v[:, :6]).max() > 0.5
+    for q, v, a in zip(S.q, S.v, S.a):
+        np.testing.assert_allclose(_closure_residual(model, q, v, a), 0, atol=1e-9)
+    W = observation_matrix(model, S)
+    assert W.shape == (6 * 7, 40)
+
+
+
+def test_a_floating_loop_does_not_see_gravity():
+    """On a fixed base gravity decides the four-bar's count (8 vertical, 4 horizontal); on a
+    floating one the free-flyer's acceleration, drawn in every direction, absorbs it (as
+    for the free body above), so the count is the same without gravity."""
+    with_g = _floating_fourbar()
+    without_g = dataclasses.replace(with_g, gravity=(0.0, 0.0, 0.0))
+    rank = numeric_stage(without_g)[0].rank
+    result = dimsym.analyze(with_g)
+    assert result.n_base == rank > numeric_stage(load(CASES / "fourbar.yaml"))[0].rank + 10
+    assert result.status_counts()["numeric"] == 0
 
 
 def test_couplings_on_a_floating_base_keep_the_six_base_rows():

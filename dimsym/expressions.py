@@ -70,12 +70,14 @@ def _short(text: Any, width: int = 40) -> str:
 
 
 def parse(text: str, names: Mapping[str, sp.Expr] | None = None, *, max_magnitude: float = MAX_MAGNITUDE,
-          unknown_hint: str = "") -> sp.Expr:
+          unknown_hint: str = "", at: Mapping[str, float] | None = None) -> sp.Expr:
     """The sympy value of `text`, built from the whitelist; ExpressionError otherwise.
 
     names: the names the text may use (besides `pi`), mapped to their sympy objects;
     max_magnitude: bound on every number and constant sub-expression; unknown_hint: added
-    to the message for an unknown name (say which names are known)."""
+    to the message for an unknown name (say which names are known); at: values of the
+    names (the nominal geometry) at which every sub-expression must be real and finite
+    too (`acos(L2)**2` with L2 = 1.3 is refused, although the square is real)."""
     tree = _syntax_tree(text)
     _check_shape(tree)
     names = dict(names or {})
@@ -83,7 +85,8 @@ def parse(text: str, names: Mapping[str, sp.Expr] | None = None, *, max_magnitud
     if unknown:
         raise ExpressionError(f"unknown name(s) {', '.join(unknown)} in {_short(text)}"
                               + (f"; {unknown_hint}" if unknown_hint else ""))
-    return _Builder(names, max_magnitude).build(tree.body).expr
+    values = {names[n]: sp.Float(v) for n, v in (at or {}).items() if n in names}
+    return _Builder(names, max_magnitude, values).build(tree.body).expr
 
 
 def read_expression(text: str, names: Mapping[str, sp.Expr] | None = None, *, file: str | None = None,
@@ -217,8 +220,8 @@ class _Value:
 
 
 class _Builder:
-    def __init__(self, names: dict[str, sp.Expr], max_magnitude: float):
-        self.names, self.bound = names, max_magnitude
+    def __init__(self, names: dict[str, sp.Expr], max_magnitude: float, at: dict | None = None):
+        self.names, self.bound, self.at = names, max_magnitude, at or {}
 
     def build(self, node: ast.AST) -> _Value:
         if isinstance(node, ast.Constant):
@@ -279,6 +282,8 @@ class _Builder:
         if expr.free_symbols:
             if expr.has(sp.I):
                 raise ExpressionError(f"{where()} is not real")
+            if self.at:
+                _real_value(expr.xreplace(self.at), where, " at the nominal geometry")
             return _Value(expr, None, terms)
         value = _real_value(expr, where)
         if abs(value) > self.bound:
@@ -286,19 +291,23 @@ class _Builder:
         return _Value(expr, value, terms)
 
 
-def _real_value(expr: sp.Expr, where: Callable[[], str]) -> float:
+def _real_value(expr: sp.Expr, where: Callable[[], str], at: str = "") -> float:
     """The value of a constant sub-expression; refused when it is not a real number."""
     if isinstance(expr, sp.Number):
+        if not expr.is_finite:
+            raise ExpressionError(f"{where()} is not finite{at}")
         return float(expr)
+    if expr.free_symbols:  # names without values (q at the nominal geometry): nothing to say
+        return 0.0
     try:
         re, im = expr.evalf(30).as_real_imag()
         re, im = float(re), float(im)
     except (TypeError, ValueError, OverflowError, ZeroDivisionError):
-        raise ExpressionError(f"{where()} does not evaluate to a number") from None
+        raise ExpressionError(f"{where()} does not evaluate to a number{at}") from None
     if not math.isfinite(re) or not math.isfinite(im):
-        raise ExpressionError(f"expected a finite value, got {where()}")
+        raise ExpressionError(f"expected a finite value, got {where()}{at}")
     if abs(im) > 1e-12 * max(1.0, abs(re)) or (im != 0 and expr.has(sp.I)):
-        raise ExpressionError(f"{where()} is not real")
+        raise ExpressionError(f"{where()} is not real{at}")
     return re
 
 

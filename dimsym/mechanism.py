@@ -5,7 +5,6 @@ the line where the YAML parser knows it, and what was expected.
 """
 from __future__ import annotations
 
-import json
 import keyword
 import math
 import re
@@ -14,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 import sympy as sp
-import yaml
 
 from . import expressions
 from .errors import InputError
+from .reading import key_text, read_document  # noqa: F401 (read_document: the loader's reader, re-exported)
 
 INERTIAL = ("XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M")
 JOINT_KINDS = ("revolute", "prismatic", "fixed")
@@ -197,81 +196,7 @@ class _Ctx:
             if key[:k] in self.lines:
                 line = self.lines[key[:k]]
                 break
-        return InputError(self.path, _key_str(key), expected, line)
-
-
-def _key_str(key: tuple) -> str:
-    out = ""
-    for k in key:
-        out += f"[{k}]" if isinstance(k, int) else (f".{k}" if out else str(k))
-    return out
-
-
-def _no_duplicates(path: str):
-    """A json object hook that refuses a key given twice, as YAML files are checked."""
-    def hook(pairs):
-        keys = [k for k, _ in pairs]
-        twice = next((k for k in keys if keys.count(k) > 1), None)
-        if twice is not None:
-            raise InputError(path, twice, "this key is given twice")
-        return dict(pairs)
-    return hook
-
-
-class _DuplicateKey(Exception):
-    def __init__(self, key: tuple, line: int):
-        self.key, self.line = key, line
-
-
-def _yaml_with_lines(text: str) -> tuple[Any, dict[tuple, int]]:
-    node = yaml.compose(text, Loader=yaml.SafeLoader)
-    lines: dict[tuple, int] = {}
-
-    def walk(n, key):
-        lines[key] = n.start_mark.line + 1
-        if isinstance(n, yaml.MappingNode):
-            seen = set()
-            for k, v in n.value:
-                if k.value in seen:
-                    raise _DuplicateKey(key + (k.value,), k.start_mark.line + 1)
-                seen.add(k.value)
-                walk(v, key + (k.value,))
-        elif isinstance(n, yaml.SequenceNode):
-            for i, v in enumerate(n.value):
-                walk(v, key + (i,))
-
-    if node is not None:
-        walk(node, ())
-    return yaml.safe_load(text), lines
-
-
-def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
-    """Parse a YAML/JSON/TOML file; returns the data and the line of each key (YAML)."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(str(path), None, f"cannot read the file ({exc.strerror})") from None
-    suffix = path.suffix.lower()
-    try:
-        if suffix == ".json":
-            return json.loads(text, object_pairs_hook=_no_duplicates(str(path))), {}
-        if suffix == ".toml":
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python < 3.11
-                import tomli as tomllib
-            return tomllib.loads(text), {}
-        if suffix in (".yaml", ".yml"):
-            try:
-                return _yaml_with_lines(text)
-            except _DuplicateKey as dup:
-                raise InputError(str(path), _key_str(dup.key), "this key is given twice", dup.line) from None
-    except (yaml.YAMLError, json.JSONDecodeError, ValueError) as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else getattr(exc, "lineno", None)
-        raise InputError(str(path), None, f"not a valid {suffix[1:].upper()} file ({exc})".replace("\n", " "), line) from None
-    raise InputError(str(path), None, "expected a .yaml, .yml, .json or .toml file")
+        return InputError(self.path, key_text(key), expected, line)
 
 
 def parse_expression(text: Any, allowed: dict[str, sp.Symbol], ctx: _Ctx, key: tuple) -> sp.Expr:
@@ -281,13 +206,13 @@ def parse_expression(text: Any, allowed: dict[str, sp.Symbol], ctx: _Ctx, key: t
         raise ctx.error(key, f"expected a number or an expression, got {_short(text)}")
     if isinstance(text, (int, float)):
         if isinstance(text, float) and not math.isfinite(text):
-            raise ctx.error(key, f"expected a finite number, got {text!r}")
+            raise ctx.error(key, f"expected a finite number, got {_short(text)}")
         if isinstance(text, int) and abs(text) > MAX_MAGNITUDE:
             raise ctx.error(key, f"expected numbers below {MAX_MAGNITUDE:g} in size, got {_short(text)}")
         return _checked_magnitude(sp.Integer(text) if isinstance(text, int) else sp.Float(text), text, ctx, key)
     known = ", ".join(n for n in allowed if n != "q") or "none"
     try:
-        expr = expressions.parse(text, allowed, max_magnitude=MAX_MAGNITUDE,
+        expr = expressions.parse(text, allowed, max_magnitude=MAX_MAGNITUDE, at=ctx.geometry,
                                  unknown_hint=f"known: {known} (declare lengths and angles at the top)")
     except expressions.ExpressionError as exc:
         raise ctx.error(key, str(exc)) from None
@@ -295,6 +220,7 @@ def parse_expression(text: Any, allowed: dict[str, sp.Symbol], ctx: _Ctx, key: t
 
 
 MAX_MAGNITUDE = 1e6  # metres, radians, m/s^2: anything larger is a typo or a unit error
+MAX_BODIES = 200  # rows and closures; named lengths and angles: five times as many
 
 
 def _short(text: Any, width: int = 40) -> str:
@@ -328,7 +254,7 @@ def _constant(value: Any, ctx: _Ctx, key: tuple) -> float:
 def _mapping(value, ctx, key, allowed: set, required: set = frozenset()) -> dict:
     if not isinstance(value, dict):
         raise ctx.error(key, f"expected a mapping, got {type(value).__name__}")
-    unknown = sorted(set(value) - allowed)
+    unknown = sorted(set(value) - allowed, key=str)
     if unknown:
         raise ctx.error(key + (unknown[0],), f"unknown key; expected one of {', '.join(sorted(allowed))}")
     missing = sorted(required - set(value))
@@ -341,13 +267,15 @@ def _name(value, ctx, key) -> str:
     if isinstance(value, int) and not isinstance(value, bool):
         value = str(value)
     if not isinstance(value, str) or not NAME_RE.fullmatch(value):
-        raise ctx.error(key, f"expected a name of letters, digits and _, got {value!r}")
+        raise ctx.error(key, f"expected a name of letters, digits and _, got {_short(value)}")
     return value
 
 
 def _symbol_table(data, ctx, section) -> dict[str, float]:
     raw = data.get(section) or {}
     raw = _mapping(raw, ctx, (section,), set(raw) if isinstance(raw, dict) else set())
+    if len(raw) > 5 * MAX_BODIES:
+        raise ctx.error((section,), f"expected at most {5 * MAX_BODIES} named {section}, got {len(raw)}")
     out = {}
     for name, value in raw.items():
         if not isinstance(name, str) or not SYMBOL_RE.fullmatch(name) or name in RESERVED or name.startswith("__"):
@@ -408,7 +336,7 @@ def _frame(value, ctx, key, syms, body_names) -> Frame:
 
 def _triple(value, ctx, key, syms):
     if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ctx.error(key, f"expected a list of three values, got {value!r}")
+        raise ctx.error(key, f"expected a list of three values, got {_short(value)}")
     return tuple(parse_expression(v, syms, ctx, key + (i,)) for i, v in enumerate(value))
 
 
@@ -424,7 +352,7 @@ def _body(row, i, ctx, convention, syms) -> Body:
     parent = _name(row["parent"], ctx, key + ("parent",))
     joint = row["joint"]
     if joint not in JOINT_KINDS:
-        raise ctx.error(key + ("joint",), f"expected one of {', '.join(JOINT_KINDS)}, got {joint!r}")
+        raise ctx.error(key + ("joint",), f"expected one of {', '.join(JOINT_KINDS)}, got {_short(joint)}")
     if "origin" in row:
         dh_keys = sorted(set(row) & {"alpha", "a", "theta", "d", "gamma", "b"})
         if dh_keys:
@@ -437,7 +365,7 @@ def _body(row, i, ctx, convention, syms) -> Body:
         placement, offset = _dh_body_transform(row, ctx, key, convention, syms)
     massless = row.get("massless", False)
     if not isinstance(massless, bool):
-        raise ctx.error(key + ("massless",), f"expected true or false, got {massless!r}")
+        raise ctx.error(key + ("massless",), f"expected true or false, got {_short(massless)}")
     q0 = _constant(row.get("q0", 0), ctx, key + ("q0",))
     if joint == "fixed" and "q0" in row:
         raise ctx.error(key + ("q0",), "a fixed joint has no variable to set")
@@ -473,16 +401,16 @@ def _options(data, ctx) -> Options:
     if friction is False or friction is None:
         friction = []
     if not isinstance(friction, list) or any(f not in FRICTION_KINDS for f in friction):
-        raise ctx.error(("options", "friction"), f"expected a list of {', '.join(FRICTION_KINDS)}, got {friction!r}")
+        raise ctx.error(("options", "friction"), f"expected a list of {', '.join(FRICTION_KINDS)}, got {_short(friction)}")
     armature = raw.get("armature", False)
     if not isinstance(armature, bool):
-        raise ctx.error(("options", "armature"), f"expected true or false, got {armature!r}")
+        raise ctx.error(("options", "armature"), f"expected true or false, got {_short(armature)}")
     jp = raw.get("joint_parameters", "actuated")
     if jp not in ("actuated", "all"):
-        raise ctx.error(("options", "joint_parameters"), f"expected actuated or all, got {jp!r}")
+        raise ctx.error(("options", "joint_parameters"), f"expected actuated or all, got {_short(jp)}")
     dependent = raw.get("dependent", [])
     if not isinstance(dependent, list) or not all(isinstance(d, str) for d in dependent):
-        raise ctx.error(("options", "dependent"), f"expected a list of parameter names, got {dependent!r}")
+        raise ctx.error(("options", "dependent"), f"expected a list of parameter names, got {_short(dependent)}")
     ordered = tuple(f for f in FRICTION_KINDS if f in friction)
     return Options(ordered, armature, jp, tuple(dependent))
 
@@ -494,13 +422,13 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
                                     "closures", "actuated", "options", "base", "couplings"}, {"bodies"})
     base = data.get("base", "fixed")
     if base not in BASE_KINDS:
-        raise ctx.error(("base",), f"expected one of {', '.join(BASE_KINDS)}, got {base!r}")
+        raise ctx.error(("base",), f"expected one of {', '.join(BASE_KINDS)}, got {_short(base)}")
     convention = data.get("convention", "mdh")
     if convention not in ("mdh", "dh"):
-        raise ctx.error(("convention",), f"expected mdh or dh, got {convention!r}")
+        raise ctx.error(("convention",), f"expected mdh or dh, got {_short(convention)}")
     gravity = data.get("gravity", [0, 0, -9.81])
     if not isinstance(gravity, list) or len(gravity) != 3:
-        raise ctx.error(("gravity",), f"expected a list of three numbers (m/s^2), got {gravity!r}")
+        raise ctx.error(("gravity",), f"expected a list of three numbers (m/s^2), got {_short(gravity)}")
     gravity = tuple(_constant(g, ctx, ("gravity", i)) for i, g in enumerate(gravity))
     lengths = _symbol_table(data, ctx, "lengths")
     angles = _symbol_table(data, ctx, "angles")
@@ -512,17 +440,22 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     rows = data["bodies"]
     if not isinstance(rows, list) or not rows:
         raise ctx.error(("bodies",), "expected a non-empty list of body rows")
+    if len(rows) > MAX_BODIES:
+        raise ctx.error(("bodies",), f"expected at most {MAX_BODIES} body rows, got {len(rows)} (W has ten "
+                                     "columns a body, and the analysis grows with their square)")
     bodies = _sorted_bodies([_body(r, i, ctx, convention, syms) for i, r in enumerate(rows)], ctx)
     names = [b.name for b in bodies]
     closures_raw = data.get("closures") or []
     if not isinstance(closures_raw, list):
         raise ctx.error(("closures",), "expected a list of closures")
+    if len(closures_raw) > MAX_BODIES:
+        raise ctx.error(("closures",), f"expected at most {MAX_BODIES} closures, got {len(closures_raw)}")
     closures = []
     for i, c in enumerate(closures_raw):
         key = ("closures", i)
         c = _mapping(c, ctx, key, {"joint", "a", "b"}, {"joint", "a", "b"})
         if c["joint"] not in CLOSURE_KINDS:
-            raise ctx.error(key + ("joint",), f"expected one of {', '.join(CLOSURE_KINDS)}, got {c['joint']!r}")
+            raise ctx.error(key + ("joint",), f"expected one of {', '.join(CLOSURE_KINDS)}, got {_short(c['joint'])}")
         a, b = (_frame(c[s], ctx, key + (s,), syms, names) for s in ("a", "b"))
         if a.body == b.body:
             raise ctx.error(key, f"a closure joins two different bodies, got '{a.body}' twice")
@@ -538,6 +471,8 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
         if not isinstance(actuated, list):
             raise ctx.error(("actuated",), "expected a list of body names")
         actuated = [_name(a, ctx, ("actuated", i)) for i, a in enumerate(actuated)]
+        if not actuated and moving:
+            raise ctx.error(("actuated",), f"expected at least one actuated body, one of {', '.join(moving)}")
         for i, a in enumerate(actuated):
             if a not in moving:
                 raise ctx.error(("actuated", i), f"'{a}' is not a body with a moving joint; expected one of {', '.join(moving)}")

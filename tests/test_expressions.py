@@ -95,6 +95,13 @@ def test_read_expression_names_the_file_and_the_key():
     assert str(info.value).startswith("robot.yaml:7: bodies[2].a: not allowed in an expression: attribute access")
 
 
+def test_sub_expressions_must_be_real_at_the_nominal_geometry():
+    assert parse("acos(L2)**2", NAMES) == sp.acos(L2) ** 2  # no values: nothing to say
+    for text in ("acos(L2)**2", "sqrt(L1 - 1)**2", "log(L1 - 0.7318)", "1/(L1 - 0.7318)"):
+        with pytest.raises(ExpressionError, match="at the nominal geometry"):
+            parse(text, NAMES, at=VALUES)
+
+
 def test_q_only_where_the_caller_allows_it():
     assert parse("q + 1", NAMES) == Q + 1
     with pytest.raises(ExpressionError, match="unknown name"):
@@ -131,9 +138,18 @@ def _leaf(text: str, v_of) -> Trusted:
     return Trusted(text, fn, leaf=True)
 
 
+class IllConditioned(Exception):
+    """Floating point cannot tell which side of a domain boundary the exact value is on."""
+
+
+BOUNDARIES = {"sqrt": (0.0,), "log": (0.0,), "asin": (-1.0, 1.0), "acos": (-1.0, 1.0)}
+
+
 def _unary(name: str, f, a: Trusted) -> Trusted:
     def fn(env):
         x, scale, ill = a.value(env)
+        if any(abs(x - b) < 1e-9 * max(1.0, scale) for b in BOUNDARIES.get(name, ())):
+            raise IllConditioned
         v = f(x)
         if isinstance(v, complex):
             raise ValueError("complex")
@@ -157,11 +173,14 @@ def _binary(op: str, a: Trusted, b: Trusted) -> Trusted:
             v = x / y
             ill = ill or abs(y) < 1e-6 * max(1.0, scale)
         elif op == "**":
+            if abs(x) < 1e-9 * max(1.0, scale) or (x < 0 and 0 < abs(y - round(y)) < 1e-9):
+                raise IllConditioned  # which side of 0, or whether the exponent is a whole number
             v = math.pow(x, y)
             ill = ill or (x != 0 and abs(x) < 1e-6 and y < 0)
         else:
+            if abs(x) < 1e-9 * max(1.0, scale) and y <= 0:  # at the branch cut (-0.0 gives -pi)
+                raise IllConditioned
             v = math.atan2(x, y)
-            ill = ill or (abs(x) < 1e-9 and abs(y) < 1e-9)
         return v, max(scale, abs(v)), ill
     text = f"atan2({a.text}, {b.text})" if op == "atan2" else f"({a.text}) {op} ({b.text})"
     return Trusted(text, fn)
@@ -197,11 +216,13 @@ def _sympy_value(expr: sp.Expr) -> complex:
 @given(whitelisted)
 def test_a_whitelisted_expression_reads_as_its_trusted_value_or_is_refused(tree):
     try:
-        expr = parse(tree.text, NAMES)
+        expr = parse(tree.text, NAMES, at=VALUES)
     except ExpressionError:
         return  # a refusal (a limit, a constant that is not real) is always allowed
     try:
         value, scale, ill = tree.value(VALUES)
+    except IllConditioned:
+        return
     except (ValueError, ZeroDivisionError, OverflowError):  # math refuses: the reader's value is not real
         with pytest.raises((TypeError, ValueError, OverflowError)):
             v = _sympy_value(expr)
@@ -227,7 +248,10 @@ plain = st.recursive(
 def test_plain_polynomials_are_always_read(tree):
     """The refusals above are not the whole story: sums and products of small numbers and
     names are never refused, and read as their value."""
-    value, scale, _ = tree.value(VALUES)
+    try:
+        value, scale, _ = tree.value(VALUES)
+    except IllConditioned:
+        return
     got = _sympy_value(parse(tree.text, NAMES))
     assert got.real == pytest.approx(value, rel=1e-9, abs=1e-9 * max(1.0, scale))
 

@@ -19,9 +19,9 @@ import yaml
 
 from .errors import InputError
 
-MAX_FILE_BYTES = 4 * 1024 * 1024
+MAX_FILE_BYTES = 2 * 1024 * 1024
 MAX_DEPTH = 32  # nested mappings/lists
-MAX_VALUES = 200_000  # values of the document, aliases expanded
+MAX_VALUES = 50_000  # values of the document (YAML: events; aliases expanded)
 MAX_ALIASES = 100
 SUFFIXES = (".yaml", ".yml", ".json", ".toml")
 
@@ -31,8 +31,8 @@ def read_text(path: str | Path) -> str:
     path = Path(path)
     try:
         if not path.is_file():
-            what = "a folder" if path.is_dir() else "not a regular file" if path.exists() else "no such file"
-            raise InputError(str(path), None, f"expected a readable file, got {what}")
+            what = "it is a folder" if path.is_dir() else "not a regular file" if path.exists() else "no such file"
+            raise InputError(str(path), None, f"cannot read the file ({what})")
         with path.open("rb") as f:
             raw = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
@@ -126,44 +126,38 @@ def _check_size(data: Any, path: str) -> None:
 
 
 # ---------------------------------------------------------------- YAML
-class _BoundedLoader(yaml.SafeLoader):
-    """The safe loader, refusing deep nesting and more than MAX_ALIASES aliases while it composes."""
-
-    def __init__(self, text: str, path: str):
-        super().__init__(text)
-        self.path, self.depth, self.aliases = path, 0, 0
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.AliasEvent):
-            self.aliases += 1
-            if self.aliases > MAX_ALIASES:
-                raise InputError(self.path, None, f"expected at most {MAX_ALIASES} YAML aliases (*name)",
-                                 self.peek_event().start_mark.line + 1)
-        self.depth += 1
-        try:
-            if self.depth > MAX_DEPTH:
-                raise InputError(self.path, None, f"expected data nested at most {MAX_DEPTH} deep",
-                                 self.peek_event().start_mark.line + 1)
-            return super().compose_node(parent, index)
-        finally:
-            self.depth -= 1
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml where it is installed: ten times faster
 
 
-class _DuplicateKey(Exception):
-    def __init__(self, key: tuple, line: int):
-        self.key, self.line = key, line
+def _check_events(text: str, path: str) -> None:
+    """One streaming pass over the YAML events (no recursion, nothing built): refuses a
+    document of more than MAX_VALUES events, nested deeper than MAX_DEPTH or with more
+    than MAX_ALIASES aliases, before anything recursive reads it."""
+    depth = aliases = 0
+    for count, event in enumerate(yaml.parse(text, Loader=_Loader)):
+        line = event.start_mark.line + 1
+        if count > MAX_VALUES:
+            raise InputError(path, None, f"expected at most {MAX_VALUES} values in the file (a mechanism has at "
+                                         "most a few hundred body rows)", line)
+        if isinstance(event, yaml.AliasEvent):
+            aliases += 1
+            if aliases > MAX_ALIASES:
+                raise InputError(path, None, f"expected at most {MAX_ALIASES} YAML aliases (*name)", line)
+        elif isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise InputError(path, None, f"expected data nested at most {MAX_DEPTH} deep", line)
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
 
 
 def _yaml_with_lines(text: str, path: str) -> tuple[Any, dict[tuple, int]]:
-    loader = _BoundedLoader(text, path)
-    try:
-        node = loader.get_single_node()
-        if node is None:
-            return None, {}
-        lines = _key_lines(node, path)
-        return loader.construct_document(node), lines
-    finally:
-        loader.dispose()
+    _check_events(text, path)
+    node = yaml.compose(text, Loader=_Loader)
+    if node is None:
+        return None, {}
+    lines = _key_lines(node, path)
+    return yaml.SafeLoader("").construct_document(node), lines
 
 
 def _expanded_size(root: yaml.Node, path: str) -> int:

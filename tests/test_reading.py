@@ -15,11 +15,12 @@ def _bomb(levels: int = 9) -> str:
 
 
 @pytest.mark.parametrize("name, text, words", [
-    ("bomb.yaml", _bomb(), "at most 200000 values"),
+    ("bomb.yaml", _bomb(), "at most 50000 values"),
     ("recursive.yaml", "bodies: &a [*a]\n", "refers to the value that contains it"),
     ("recursive_map.yaml", "bodies:\n  - &r {name: a, sub: [*r]}\n", "bodies[0].sub[0]"),
     ("aliases.yaml", "a: &a 1\nb: [" + ", ".join(["*a"] * 101) + "]\n", "at most 100 YAML aliases"),
-    ("deep.yaml", "bodies: " + "[" * 5000 + "]" * 5000 + "\n", "nested at most 32 deep"),
+    ("deep.yaml", "bodies: " + "[" * 100 + "]" * 100 + "\n", "nested at most 32 deep"),
+    ("deeper.yaml", "bodies: " + "[" * 5000 + "]" * 5000 + "\n", "nesting depth"),
     ("deep_block.yaml", "".join("  " * i + "- \n" for i in range(40)), "nested at most 32 deep"),
     ("deep.json", '{"bodies": ' + "[" * 100_000 + "]" * 100_000 + "}", "nested at most 32 deep"),
     ("deep.toml", "a = " + "[" * 5000 + "]" * 5000 + "\n", "nested at most 32 deep"),
@@ -57,13 +58,13 @@ def test_files_that_are_not_utf8_text_or_too_large(tmp_path):
     assert read_document(bom)[0] == {"name": "robot"}
     big = tmp_path / "big.yaml"
     big.write_bytes(b"#" * (reading.MAX_FILE_BYTES + 1))
-    with pytest.raises(InputError, match="at most 4 MiB"):
+    with pytest.raises(InputError, match="at most 2 MiB"):
         read_document(big)
 
 
 def test_folders_and_missing_files(tmp_path):
     (tmp_path / "dir.yaml").mkdir()
-    with pytest.raises(InputError, match="got a folder"):
+    with pytest.raises(InputError, match=r"cannot read the file \(it is a folder\)"):
         read_document(tmp_path / "dir.yaml")
-    with pytest.raises(InputError, match="no such file"):
+    with pytest.raises(InputError, match=r"cannot read the file \(no such file\)"):
         read_document(tmp_path / "none.yaml")

@@ -1,11 +1,26 @@
-"""dimsym: symbolic base inertial parameters by dimensional analysis."""
+"""dimsym: symbolic base inertial parameters by dimensional analysis.
+
+The public names are imported on first use (PEP 562), so that `import dimsym.cli` and
+`dimsym --help` do not import sympy, pinocchio or numba.
+"""
 from .errors import InputError, MechanismError
-from .mechanism import Mechanism, load
-from .pipeline import analyze
-from .regressor import base_regressor
-from .equivalence import Equivalence, equivalence
-from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 from .version import __version__
 
+_LAZY = {"Mechanism": "mechanism", "load": "mechanism", "analyze": "pipeline", "base_regressor": "regressor",
+         "Equivalence": "equivalence", "equivalence": "equivalence", "AnalysisOptions": "types",
+         "BaseParameter": "types", "Result": "types", "Status": "types", "Term": "types"}
 __all__ = ["AnalysisOptions", "BaseParameter", "Equivalence", "InputError", "Mechanism", "MechanismError", "Result",
            "Status", "Term", "analyze", "base_regressor", "equivalence", "load", "__version__"]
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'dimsym' has no attribute {name!r}")
+    import importlib
+    value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

@@ -15,13 +15,18 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError, MechanismError
-from .files import write_output
-from .mechanism import load, read_document
-from .observation import OBSERVATIONS, PARTS, resolve_observation
-from .pipeline import analyze, numeric_stage
-from .search import ENGINES
-from .types import METHODS, AnalysisOptions, OptionError
+from .files import check_folder, check_output, write_output
 
+# Only the standard library and the light modules are imported here: `--help`, `--version`
+# and a file that does not parse are answered before sympy, pinocchio and numba are
+# imported (each import is in the function that needs it).
+CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml")
+# search.ENGINES, types.METHODS, observation.OBSERVATIONS and PARTS (a test keeps them equal),
+# named here to keep --help light
+ENGINES = ("indexed", "enumerate")
+METHODS = ("iriarte", "mlc1994")
+OBSERVATIONS = ("dynamic", "hg")
+PARTS = ("full", "inertia", "gravity")
 
 
 def _count(text: str) -> int:
@@ -108,9 +113,10 @@ def _note(args, result) -> None:
               f"taken: {values}", file=sys.stderr)
 
 
-def _options(args, **more) -> AnalysisOptions:
+def _options(args, **more):
     """The analysis options of the command line (observation and part where the command has
     them); one that AnalysisOptions refuses is an input error."""
+    from .types import AnalysisOptions, OptionError
     if hasattr(args, "part"):
         more.update(observation=args.observation, part=args.part)
     try:
@@ -122,10 +128,23 @@ def _options(args, **more) -> AnalysisOptions:
 
 def _observation(args) -> str:
     """The observation of rank and check (a part with --observation dynamic: exit 2)."""
+    from .observation import resolve_observation
     try:
         return resolve_observation(args.observation, args.part)
     except ValueError as exc:
         raise InputError(None, "--observation", str(exc)) from None
+
+
+def load_case(path: str | Path):
+    """The mechanism of a file. A mechanism file is read (and refused if it does not parse)
+    before sympy is imported; other kinds go through mechanism.load."""
+    if Path(path).suffix.lower() in CASE_SUFFIXES:
+        from .reading import read_document
+        data, lines = read_document(path)
+        from .mechanism import parse_mechanism
+        return parse_mechanism(data, str(path), lines)
+    from .mechanism import load
+    return load(path)
 
 
 def cmd_run(args) -> int:
@@ -139,8 +158,12 @@ def cmd_run(args) -> int:
         raise InputError(None, "--plot-spectrum", "expected a file of its own")
     if args.nominal and not args.identifiability:
         raise InputError(None, "--nominal", "expected --identifiability with it")
-    mech = load(case)
+    mech = load_case(case)
+    for target in (args.json, args.markdown, args.latex):
+        if target:
+            check_output(Path(target), protected=(case,))
     nominal = _nominal_values(args.nominal, mech.parameter_names) if args.nominal else None
+    from .pipeline import analyze
     with _progress(args, case.name) as progress:
         result = analyze(mech, _options(args, identifiability=args.identifiability, nominal=nominal),
                          progress=progress)
@@ -162,6 +185,7 @@ def cmd_run(args) -> int:
 
 def _nominal_values(path: str, names: list[str]) -> dict[str, float]:
     """A mapping of standard parameter names to numbers (YAML/JSON/TOML), for relative std."""
+    from .reading import read_document
     data, _ = read_document(path)
     if not isinstance(data, dict):
         raise InputError(path, None, "expected a mapping of standard parameter names to values (M2: 4.8)")
@@ -179,13 +203,18 @@ def cmd_batch(args) -> int:
     from .batch import run_batch
     if args.jobs is not None and args.jobs < 1:
         raise InputError(None, "--jobs", f"expected a number of processes >= 1, got {args.jobs}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(str(out), "--out", "is a file; expected a folder for the reports")
+    check_folder(out, str(out))  # before any case is analysed
     return run_batch(Path(args.folder), Path(args.out), _options(args), args.jobs, args.scheduler, args.resume,
                      jsonl=args.jsonl)
 
 
 def cmd_rank(args) -> int:
     observation = _observation(args)
-    mech = load(args.case)
+    mech = load_case(args.case)
+    from .pipeline import numeric_stage
     nb, _ = numeric_stage(mech, args.samples, args.seed, observation, args.part)
     part = "" if args.part == "full" else f" [{args.part}]"
     print(f"{mech.name}{part}: n_standard={len(nb.names)} n_base={nb.rank}")
@@ -194,11 +223,12 @@ def cmd_rank(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .verify import check_result
-    mech = load(args.case)
+    from .reading import read_document
     data, _ = read_document(args.result)
     if not isinstance(data, dict):
         raise InputError(args.result, None, "expected a result file (a mapping with base_parameters)")
+    mech = load_case(args.case)
+    from .verify import check_result
     report = check_result(mech, data, args.result, redraws=args.redraws, seed=args.seed, samples=args.samples,
                           observation=_observation(args), part=args.part)
     print("\n".join(report.lines()))
@@ -207,20 +237,28 @@ def cmd_check(args) -> int:
 
 def _analyze(case: Path, args):
     """The analysis of a case with the command line's options."""
-    return analyze(load(case), _options(args))
+    mech = load_case(case)
+    from .pipeline import analyze
+    return analyze(mech, _options(args))
 
 
 def cmd_codegen(args) -> int:
     from .codegen import generate
     case, folder = Path(args.case), Path(args.out)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(str(folder), "--out", "is a file; expected a folder for the generated code")
+    check_folder(folder, str(folder))
     result = _analyze(case, args)
     files = generate(result, args.lang, args.constants)
     existing = [name for name in files if (folder / name).exists()]
     if existing and not args.force:
         raise InputError(str(folder / existing[0]), None, "exists; not overwriting generated code (use --force)")
-    folder.mkdir(parents=True, exist_ok=True)
-    for name, text in files.items():
-        (folder / name).write_text(text)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, text in files.items():
+            (folder / name).write_text(text)
+    except OSError as exc:
+        raise InputError(str(folder), None, f"cannot write the generated code ({exc.strerror or exc})") from None
     print(f"{result.mechanism.name}: wrote {', '.join(str(folder / n) for n in files)}")
     return 0
 
@@ -231,6 +269,13 @@ def cmd_identify(args) -> int:
     targets = [Path(t).resolve() for t in (args.json, args.markdown, args.plot) if t]
     if len(set(targets)) < len(targets):
         raise InputError(None, "--json/--markdown/--plot", "expected a different file for each output")
+    for target in (args.json, args.markdown):
+        if target:
+            check_output(Path(target), protected=(case, data))
+    if args.plot:
+        if Path(args.plot).is_dir():
+            raise InputError(args.plot, None, "is a folder; expected a file name for the plot")
+        check_folder(Path(args.plot).parent, args.plot)
     result = _analyze(case, args)
     estimate = ident.identify(result, data, weighted=args.weighted)
     name = result.mechanism.name
@@ -247,8 +292,10 @@ def cmd_identify(args) -> int:
 
 
 def cmd_equiv(args) -> int:
+    mech = load_case(args.case)
+    if args.json and args.json != "-":
+        check_output(Path(args.json), protected=(Path(args.case), Path(args.a), Path(args.b)))
     from .equivalence import equivalence
-    mech = load(args.case)
     result = equivalence(args.a, args.b, mech, redraws=args.redraws, seed=args.seed, samples=args.samples)
     if args.json == "-":
         print(result.to_json(), end="")

@@ -6,6 +6,7 @@ class InputError(Exception):
     """Bad user input: names the file, the key (and line when known) and what was expected."""
 
     def __init__(self, file: str | None, key: str | None, expected: str, line: int | None = None):
+        key, expected = (None if key is None else " ".join(str(key).split())), " ".join(expected.split())  # one line
         self.file, self.key, self.expected, self.line = file, key, expected, line
         where = file or "<input>"
         if line is not None:

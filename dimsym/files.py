@@ -12,7 +12,8 @@ MARKERS = ('"generator": "dimsym', "<!-- written by dimsym -->", "% written by d
 
 def written_by_dimsym(path: Path) -> bool:
     """True when the file starts like one of dimsym's reports."""
-    head = path.read_text(errors="replace")[:400]
+    with path.open("rb") as f:  # the head only: the file may be large
+        head = f.read(400).decode("utf-8", errors="replace")
     return any(m in head for m in MARKERS)
 
 
@@ -29,11 +30,41 @@ def atomic_write(path: Path, text: str) -> None:
         raise
 
 
-def write_output(path: Path, text: str, protected: tuple[Path, ...] = ()) -> None:
-    """Write a report atomically; an existing file is replaced only if dimsym wrote it."""
+def check_output(path: Path, protected: tuple[Path, ...] = ()) -> None:
+    """Refuse a report path that cannot be written (said before any work): which and why."""
     if any(path.resolve() == p.resolve() for p in protected):
         raise InputError(str(path), None, "refusing to write a report over an input file")
-    if path.exists() and not written_by_dimsym(path):
-        raise InputError(str(path), None, "exists and was not written by dimsym; not overwriting it "
-                                          "(remove it or choose another name)")
-    atomic_write(path, text)
+    if path.is_dir():
+        raise InputError(str(path), None, "is a folder; expected a file name for the report")
+    if path.exists():
+        try:
+            ours = written_by_dimsym(path)
+        except OSError as exc:
+            raise InputError(str(path), None, f"cannot read the existing file ({exc.strerror or exc})") from None
+        if not ours:
+            raise InputError(str(path), None, "exists and was not written by dimsym; not overwriting it "
+                                              "(remove it or choose another name)")
+    check_folder(path.parent, str(path))
+
+
+def check_folder(folder: Path, what: str) -> None:
+    """The folder is writable, or the nearest existing one above it is (it will be created)."""
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(what, None, f"cannot be created: {existing} is not a folder")
+    try:  # a real probe: access bits say nothing for root, nor on a read-only file system
+        tempfile.TemporaryFile(dir=existing).close()
+    except OSError as exc:
+        raise InputError(what, None, f"cannot be written: the folder {existing} is not writable "
+                                     f"({exc.strerror or exc})") from None
+
+
+def write_output(path: Path, text: str, protected: tuple[Path, ...] = ()) -> None:
+    """Write a report atomically; an existing file is replaced only if dimsym wrote it."""
+    check_output(path, protected)
+    try:
+        atomic_write(path, text)
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot write the report ({exc.strerror or exc})") from None

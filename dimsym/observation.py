@@ -195,6 +195,17 @@ def _base_poses(n: int, scale: float, rng: np.random.Generator) -> np.ndarray:
     return np.hstack([rng.uniform(-scale, scale, (n, 3)), quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)])
 
 
+MAX_W_BYTES = 2 * 2**30  # the observation matrix a sample count may ask for
+
+
+def maximum_sample_count(model: Model, observation: str = "dynamic") -> int:
+    """More samples than this could need more than MAX_W_BYTES for W (hg: a sample is a
+    whole inertia matrix and gravity vector, at most c(c+1)/2 + c rows)."""
+    c = coordinates(model)
+    rows = c * (c + 1) // 2 + c if observation == "hg" else c
+    return MAX_W_BYTES // (8 * max(1, len(model.mechanism.parameter_names)) * max(1, rows))
+
+
 def resolve_observation(observation: str | None, part: str = "full") -> str:
     """The observation a part needs: `dynamic` by default, `hg` (required) for a part; ValueError otherwise."""
     if part not in PARTS:
@@ -218,4 +229,8 @@ def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int |
     if n < fewest:
         raise InputError(mech.path, "samples", f"{n} samples give too few rows for {len(mech.parameter_names)} "
                                                f"parameters: at least {fewest} are needed (default {default})")
+    most = maximum_sample_count(model, observation)
+    if n > most:
+        raise InputError(mech.path, "samples", f"{n} samples would need {MAX_W_BYTES * n / most / 2**30:,.1f} GiB "
+                                               f"for the observation matrix; expected at most {most}")
     return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)), observation, part)

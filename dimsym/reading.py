@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -82,6 +83,7 @@ def key_text(key: tuple) -> str:
     """A key path as messages name it: bodies[2].theta."""
     out = ""
     for k in key:
+        k = k if isinstance(k, int) or re.fullmatch(r"[A-Za-z0-9_]+", str(k)) else _shorten(repr(k), 60)
         out += f"[{k}]" if isinstance(k, int) else (f".{k}" if out else str(k))
     return out
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -12,12 +13,12 @@ import sympy as sp
 from .base import (SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, no_effect_columns, numeric_base,
                    numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
-from .errors import MechanismError
+from .errors import InputError, MechanismError
 from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, with_q0
 from .observation import PART_QUANTITY, observe, resolve_observation
-from .symbolic import ZERO_WEIGHT, Geometry, symbolic_weights
+from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Geometry, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
@@ -63,10 +64,11 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     R = compressed(W)  # the splits and weights need W^T W only
     nb = numeric_base(R, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     lap("numeric")
+    special = special_geometry(mech, nb, options) if options.redraws else []
     if options.method == "mlc1994":  # serial chains: no nominal configuration to choose
         result = _closed_form(mech, nb, W, options, timings, lap)
         tell("done", 1, 1)
-        return result
+        return dataclasses.replace(result, warnings=(*special, *result.warnings)) if special else result
     orders = candidate_orders(mech)
     observed = _RedrawnObservations(mech, nb, options)
     best = None
@@ -85,6 +87,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
             break
     lap("symbolic")
     _, nb, weights, warnings, chosen = best
+    warnings = special + warnings
     names = mech.parameter_names
     params = _assemble(mech, nb, weights)
     forced = [n for n in mech.options.dependent if names.index(n) in nb.independent]
@@ -169,6 +172,49 @@ def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParamete
     P = P / norms
     P /= np.maximum(np.linalg.norm(P, axis=1, keepdims=True), 1e-300)
     return [p.name for p, row in zip(params, P) if np.linalg.norm(row - (row @ V.T) @ V) > 1e-7]
+
+
+def special_geometry(mech: Mechanism, nb: NumericBase, options: AnalysisOptions) -> list[str]:
+    """Compare W at a re-drawn geometry with the nominal one. The same rank and parameters
+    with no effect: nothing to say. A different rank (a named length at 0 aligning two axes)
+    is refused: the set would be a base set at the nominal geometry alone. The same rank but
+    other parameters with no effect: a warning that the result holds at the nominal
+    geometry only, as `dimsym check` then finds."""
+    geometry = Geometry(dict(mech.lengths), dict(mech.angles), mech.structural_angles)
+    if not geometry.values:
+        return []
+    rng, scales = np.random.default_rng(options.seed + 5), column_scales(mech)
+    for attempt in range(4):
+        g = geometry.redraw(rng, spread=0.8 ** attempt, wide=not mech.closures)
+        try:
+            Wg = compressed(observe(mech, g, options.samples, options.seed, options.observation_used, options.part))
+            break
+        except UNDRAWABLE:
+            continue
+    else:
+        return []  # no geometry near the nominal one can be evaluated: the symbolic stage says so
+    rank, zero = numeric_rank(Wg, scales)[0], no_effect_columns(Wg, scales)
+    if rank == nb.rank and zero == nb.no_effect:
+        return []
+    suspects = [(f"lengths.{n}", f"{n} = 0") for n, v in mech.lengths.items() if v == 0] + \
+               [(f"angles.{n}", f"{n} = {v:g}") for n, v in mech.angles.items()
+                if min(abs(math.sin(v)), abs(math.cos(v))) < 1e-12]
+    where = ", ".join(s for _, s in suspects) or "the nominal values of the named lengths and angles"
+    if rank != nb.rank:
+        key = suspects[0][0] if len(suspects) == 1 else "lengths/angles"
+        raise InputError(mech.path, key, f"the nominal geometry is special ({where}): W has rank {nb.rank} there "
+                                         f"but {rank} at a re-drawn geometry, so its base parameters would hold "
+                                         "there alone; give the named constants generic values (a value meant to "
+                                         "stay fixed is written as a bare number in the rows)")
+    names = mech.parameter_names
+    gained = [names[k] for k in nb.no_effect if k not in zero]
+    lost = [names[k] for k in zero if k not in nb.no_effect]
+    which = gained or lost
+    verb = "has" if len(which) == 1 else "have"
+    what = (f"{', '.join(gained)} {verb} no effect there but an effect at a re-drawn geometry" if gained else
+            f"{', '.join(lost)} {verb} an effect there but none at a re-drawn geometry")
+    return [f"the nominal geometry is special ({where}): {what}; the result holds at the nominal geometry "
+            "only (dimsym check does not confirm it elsewhere)"]
 
 
 class _RedrawnObservations:

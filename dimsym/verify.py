@@ -18,8 +18,6 @@ from .errors import InputError, MechanismError
 from .mechanism import Mechanism
 from .base import compressed, no_effect_columns
 from .dimensions import column_scales
-from .observation import observe, resolve_observation
-from .symbolic import Geometry, RedrawnWeights
 
 RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions
 RANK_TOL = 1e-9  # singular value / largest; a unit row of M is outside W's row space past RANK_TOL * |W|
@@ -59,6 +57,13 @@ class CheckReport:
                 or not all(c.consistent(self.n_expressions) for c in self.checks))
 
     @property
+    def nominal_only(self) -> bool:
+        """Right at the nominal geometry, wrong at a re-drawn one (a special nominal geometry)."""
+        nominal, redrawn = self.checks[0], self.checks[1:]
+        return (not nominal.outside and nominal.consistent(self.n_expressions)
+                and any(c.outside or not c.consistent(self.n_expressions) for c in redrawn))
+
+    @property
     def ok(self) -> bool:
         return not self.wrong and self.redraws_done >= self.redraws_wanted
 
@@ -66,6 +71,8 @@ class CheckReport:
     def verdict(self) -> str:
         if self.ok:
             return "correct set of base parameters"
+        if self.wrong and self.nominal_only:
+            return "NOT a correct set of base parameters: it holds at the nominal geometry only"
         if self.wrong:
             return "NOT a correct set of base parameters"
         return "not confirmed: correct at the nominal geometry, but not checked at re-drawn geometries"
@@ -195,6 +202,7 @@ def _rank(A: np.ndarray) -> int:
 
 def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, observation="dynamic",
               part="full") -> GeometryCheck:
+    from .observation import observe  # here, not at the top: a bad result file is refused before pinocchio loads
     W = compressed(observe(mech, geometry, samples, seed, observation, part))  # the same row space, fewer rows
     norms = np.linalg.norm(W, axis=0)
     zero = no_effect_columns(W, column_scales(mech))
@@ -214,8 +222,9 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     """Check a result file's expressions against W at the nominal and re-drawn geometries.
     part: 'inertia' or 'gravity' checks a set of that part against the rows of H or tau_g
     alone (the 'hg' observation); observation: 'dynamic' (default) or 'hg' for a full set."""
+    names, coefs, symbolic = coefficient_rows(mech, data, path)  # a bad file is refused before pinocchio loads
+    from .observation import resolve_observation
     observation = resolve_observation(observation, part)
-    names, coefs, symbolic = coefficient_rows(mech, data, path)
     coefficients = _coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
     try:
         coefficients(mech.geometry)
@@ -224,6 +233,7 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
         raise InputError(path, f"base_parameters[{k}].expression", "expected coefficients that are finite real "
                                                                    "numbers at the nominal geometry") from None
     claimed = data.get("n_base")
+    from .symbolic import Geometry, RedrawnWeights  # (numba) once the file has been read
     geometry = Geometry(dict(mech.lengths), dict(mech.angles))
     keep = [k for k, s in enumerate(symbolic) if s]
     report = CheckReport(claimed if isinstance(claimed, int) else None, len(names),

@@ -1,0 +1,55 @@
+"""Time the corpus of hostile inputs (tests/hostile_corpus.py) through `dimsym.cli.main`.
+
+Prints the total, the exit statuses seen, and the slowest cases. Run from the repository
+root: `python scripts/bench_hostile.py` (one process; the first case pays the imports).
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+
+from dimsym.cli import main  # noqa: E402
+from hostile_corpus import CORPUS  # noqa: E402
+from test_hostile import prepare  # noqa: E402
+
+
+def time_case(case) -> tuple[float, int, str]:
+    with tempfile.TemporaryDirectory() as tmp:
+        argv, _ = prepare(case, Path(tmp))
+        err = io.StringIO()
+        start = time.perf_counter()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+        seconds = time.perf_counter() - start
+        for p in Path(tmp).rglob("*"):
+            if p.is_dir():
+                p.chmod(0o755)
+    return seconds, code, err.getvalue().strip()
+
+
+def main_bench() -> None:
+    import dimsym.mechanism  # noqa: F401  (sympy) imported before the clock, as a session would
+    rows = []
+    start = time.perf_counter()
+    for case in CORPUS:
+        if case.root_can and os.geteuid() == 0:
+            continue
+        rows.append((case.id, *time_case(case)))
+    total = time.perf_counter() - start
+    codes = sorted({r[2] for r in rows})
+    print(f"{len(rows)} hostile inputs in {total:.2f} s (mean {total / len(rows) * 1e3:.0f} ms); exit statuses {codes}")
+    print("slowest:")
+    for name, seconds, code, message in sorted(rows, key=lambda r: -r[1])[:8]:
+        print(f"  {seconds * 1e3:8.0f} ms  {name:32s} {message[:90]}")
+
+
+if __name__ == "__main__":
+    main_bench()

@@ -84,16 +84,18 @@ def test_a_real_process_exits_2_without_a_traceback(case_id, tmp_path):
     assert len(proc.stderr.splitlines()) == 1 and not marker.exists()
 
 
-HEAVY = ("sympy", "pinocchio", "numba")
-
-
-@pytest.mark.parametrize("args, code", [(["--help"], 0), (["--version"], 0), (["run", "{tmp}/bad.yaml"], 2),
-                                        (["rank", "{tmp}/none.yaml"], 2)])
-def test_help_version_and_broken_files_do_not_import_the_heavy_modules(args, code, tmp_path):
+@pytest.mark.parametrize("args, code, absent", [
+    (["--help"], 0, ("sympy", "pinocchio", "numba")), (["--version"], 0, ("sympy", "pinocchio", "numba")),
+    (["run", "{tmp}/bad.yaml"], 2, ("sympy", "pinocchio", "numba")),
+    (["rank", "{tmp}/none.yaml"], 2, ("sympy", "pinocchio", "numba")),
+    (["run", "{tmp}/evil.yaml"], 2, ("pinocchio", "numba")),  # validation needs sympy, not the rest
+    (["check", "{tmp}/evil.yaml", "{tmp}/bad.yaml"], 2, ("sympy", "pinocchio", "numba"))])
+def test_help_version_and_bad_files_do_not_import_the_heavy_modules(args, code, absent, tmp_path):
     (tmp_path / "bad.yaml").write_text("bodies: [\n")
+    (tmp_path / "evil.yaml").write_text(TWO_R.replace("a: L1,", "a: L1.__class__,"))
     argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
     probe = ("import sys\nfrom dimsym.cli import main\ntry:\n    code = main(%r)\nexcept SystemExit as e:\n"
-             "    code = e.code\nprint(code, *[m for m in %r if m in sys.modules])\n") % (argv, HEAVY)
+             "    code = e.code\nprint(code, *[m for m in %r if m in sys.modules])\n") % (argv, absent)
     proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT)
     assert proc.stdout.split()[-1:] == [str(code)], proc.stdout + proc.stderr
 
@@ -106,7 +108,7 @@ def test_batch_calls_a_bad_file_a_bad_file(tmp_path, capsys):
     shutil.copy(ROOT / "cases" / "planar2r.yaml", folder / "good.yaml")
     (folder / "latin.yaml").write_bytes("name: caf\xe9\n".encode("latin-1") + TWO_R.encode())
     (folder / "evil.yaml").write_text(TWO_R.replace("a: L1,", f"a: \"__import__('os').system('touch {tmp_path}/m')\","))
-    assert main(["batch", str(folder), "--out", str(tmp_path / "out")]) == 1
+    assert main(["batch", str(folder), "--out", str(tmp_path / "out"), "--jobs", "1"]) == 1
     out = capsys.readouterr().out
     assert "ok     good.yaml" in out and "FAILED latin.yaml" in out and "FAILED evil.yaml" in out
     assert "internal error" not in out and "UTF-8" in out

@@ -264,10 +264,12 @@ TOKENS = ["1", "9", "0", "10", "2.5", "1e308", "L1", "q", "pi", "x", "sin", "ata
 @settings(max_examples=300, deadline=2000)
 @given(st.one_of(st.lists(st.sampled_from(TOKENS), max_size=40).map("".join), st.text(max_size=60)))
 def test_any_text_is_read_or_refused_never_anything_else(text):
+    """Read, or refused with an InputError of one line; never another exception (the
+    deadline bounds the time of each example)."""
     try:
-        expr = parse(text, NAMES)
-    except ExpressionError as exc:
-        assert "\n" not in str(exc)
+        expr = read_expression(text, NAMES, file="f.yaml", key="k")
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith("f.yaml: k: ")
         return
     assert isinstance(expr, sp.Expr)
 

@@ -169,7 +169,7 @@ def _linear_coefficients(expr: sp.Expr, params: dict[str, sp.Symbol]) -> list[sp
 
 def _coefficient_function(coefs, names: list[str], n_columns: int = 0):
     """geometry -> the coefficient matrix (lambdified once, not a substitution per entry);
-    a MechanismError where some coefficient is not a finite real number."""
+    nan where a coefficient is not a finite real number there (sqrt of a negative)."""
     if not coefs:
         return lambda g: np.zeros((0, n_columns))
     f = sp.lambdify([sp.Symbol(n) for n in names], sp.Matrix(coefs), modules="numpy")
@@ -178,19 +178,8 @@ def _coefficient_function(coefs, names: list[str], n_columns: int = 0):
     def at(g):
         with np.errstate(all="ignore"):
             M = np.array(f(*(g[n] for n in names)), dtype=complex).reshape(shape)
-        bad = ~np.all(np.isfinite(M) & (M.imag == 0), axis=1)
-        if bad.any():
-            raise NotFinite(np.flatnonzero(bad))
-        return M.real
+        return np.where(np.isfinite(M) & (M.imag == 0), M.real, np.nan)
     return at
-
-
-class NotFinite(MechanismError):
-    """Coefficients of result expressions that are not finite real numbers at a geometry."""
-
-    def __init__(self, rows):
-        self.rows = list(rows)
-        super().__init__(f"the coefficients of {len(self.rows)} expression(s) are not finite real numbers here")
 
 
 def _rank(A: np.ndarray) -> int:
@@ -209,6 +198,8 @@ def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, o
     D = np.where(np.isin(np.arange(len(norms)), zero), 1.0, norms)
     Wn = W / D
     M = coefficients(geometry)[keep] / D  # rows of M in the scaled coordinates
+    if not np.isfinite(M).all():  # a coefficient not real here: this geometry cannot judge the set
+        raise MechanismError("the coefficients of an expression are not finite real numbers at this geometry")
     M /= np.maximum(np.linalg.norm(M, axis=1, keepdims=True), 1e-300)
     _, s, Vt = np.linalg.svd(Wn, full_matrices=False)
     r = int(np.sum(s > RANK_TOL * s[0]))
@@ -226,12 +217,10 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     from .observation import resolve_observation
     observation = resolve_observation(observation, part)
     coefficients = _coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
-    try:
-        coefficients(mech.geometry)
-    except NotFinite as exc:
-        k = exc.rows[0]
-        raise InputError(path, f"base_parameters[{k}].expression", "expected coefficients that are finite real "
-                                                                   "numbers at the nominal geometry") from None
+    bad = np.flatnonzero(~np.isfinite(coefficients(mech.geometry)).all(axis=1))
+    if bad.size:
+        raise InputError(path, f"base_parameters[{bad[0]}].expression", "expected coefficients that are finite "
+                                                                       "real numbers at the nominal geometry")
     claimed = data.get("n_base")
     from .symbolic import Geometry, RedrawnWeights  # (numba) once the file has been read
     geometry = Geometry(dict(mech.lengths), dict(mech.angles))

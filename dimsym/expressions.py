@@ -24,6 +24,7 @@ from __future__ import annotations
 import ast
 import math
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -46,6 +47,7 @@ FUNCTIONS: dict[str, tuple[Callable, int]] = {
 CONSTANTS = {"pi": sp.pi}
 RESERVED_NAMES = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | {"q"}
 Q = sp.Symbol("q")
+_RECURSION_LOCK = threading.Lock()
 
 _FORBIDDEN = {  # the words of the refusal for constructs that are not in the grammar
     ast.Attribute: "attribute access", ast.Subscript: "subscripts", ast.Lambda: "lambdas",
@@ -124,18 +126,19 @@ def _syntax_tree(text: str) -> ast.Expression:
         raise ExpressionError("expected an expression, got empty text")
     if "\x00" in text:
         raise ExpressionError("expected an expression, got a NUL character")
-    limit = sys.getrecursionlimit()  # ast construction recurses once per operator of a chain a + b + ...,
-    sys.setrecursionlimit(limit + MAX_LENGTH)  # from the current depth: give it room for MAX_LENGTH
-    try:
-        with warnings.catch_warnings():  # "invalid decimal literal" and the like: the refusal says it
-            warnings.simplefilter("ignore")
-            return ast.parse(text.strip(), mode="eval")
-    except SyntaxError as exc:
-        raise ExpressionError(f"cannot read the expression {_short(text)} ({exc.msg})") from None
-    except (RecursionError, MemoryError, ValueError):
-        raise ExpressionError(f"cannot read the expression {_short(text)} (too deeply nested)") from None
-    finally:
-        sys.setrecursionlimit(limit)
+    with _RECURSION_LOCK:  # threads (a Dask worker) must not restore each other's limit
+        limit = sys.getrecursionlimit()  # ast construction recurses once per operator of a chain a + b + ...,
+        sys.setrecursionlimit(limit + MAX_LENGTH)  # from the current depth: give it room for MAX_LENGTH
+        try:
+            with warnings.catch_warnings():  # "invalid decimal literal" and the like: the refusal says it
+                warnings.simplefilter("ignore")
+                return ast.parse(text.strip(), mode="eval")
+        except SyntaxError as exc:
+            raise ExpressionError(f"cannot read the expression {_short(text)} ({exc.msg})") from None
+        except (RecursionError, MemoryError, ValueError):
+            raise ExpressionError(f"cannot read the expression {_short(text)} (too deeply nested)") from None
+        finally:
+            sys.setrecursionlimit(limit)
 
 
 def _names_used(tree: ast.AST) -> list[str]:

@@ -212,8 +212,8 @@ def cmd_batch(args) -> int:
 
 
 def cmd_rank(args) -> int:
-    observation = _observation(args)
     mech = load_case(args.case)
+    observation = _observation(args)
     from .pipeline import numeric_stage
     nb, _ = numeric_stage(mech, args.samples, args.seed, observation, args.part)
     part = "" if args.part == "full" else f" [{args.part}]"

@@ -116,5 +116,6 @@ def test_batch_calls_a_bad_file_a_bad_file(tmp_path, capsys):
 
 
 def test_engines_and_methods_of_the_light_cli_are_the_pipeline_ones():
-    from dimsym import cli, search, types
+    from dimsym import cli, observation, search, types
     assert cli.ENGINES == tuple(search.ENGINES) and cli.METHODS == tuple(types.METHODS)
+    assert cli.OBSERVATIONS == tuple(observation.OBSERVATIONS) and cli.PARTS == tuple(observation.PARTS)

@@ -9,6 +9,7 @@ import sympy as sp
 
 import dimsym
 from dimsym.base import beta_svd
+from dimsym.errors import InputError
 from dimsym.pipeline import numeric_stage
 from dimsym.verify import check_result
 
@@ -334,7 +335,9 @@ bodies:
   - {name: "0", parent: base, joint: fixed, alpha: tilt, a: 0, theta: 0, d: 0, massless: true}
   - {name: "1", parent: "0",  joint: revolute, alpha: 0, a: 0, theta: q, d: 0}
 """)
-    result = dimsym.analyze(path)  # ZZ1 alone; with the axis tilted, MX1 and MY1 appear
+    with pytest.raises(InputError, match="angles.tilt: the nominal geometry is special"):
+        dimsym.analyze(path)  # run refuses it: the rank changes away from tilt = 0 (tests/test_special_geometry.py)
+    result = dimsym.analyze(path, redraws=0)  # no re-drawn geometry asked for: ZZ1 alone; tilted, MX1 and MY1 appear
     report = check_result(result.mechanism, result.to_dict())
     assert not report.ok
     assert any("ranks not those of a base set" in line for line in report.lines())

@@ -53,7 +53,7 @@ class Closure:
 @dataclass(frozen=True)
 class Body:
     """One row. The body frame relative to its parent's frame is
-    `placement * Joint(q) * offset`, with the joint about (or along) z."""
+    `placement * Joint(q) * offset`, with the joint about (or along) `axis` (z by default)."""
 
     name: str
     parent: str
@@ -63,6 +63,7 @@ class Body:
     massless: bool = False
     q0: float = 0.0
     pinned: bool = False  # the file gives q0 (a joint without may be freed to close the loops)
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)  # unit vector of the joint in the joint frame
 
 
 @dataclass(frozen=True)
@@ -342,7 +343,7 @@ def _triple(value, ctx, key, syms):
 
 def _body(row, i, ctx, convention, syms) -> Body:
     key = ("bodies", i)
-    allowed = {"name", "parent", "joint", "alpha", "a", "theta", "d", "origin", "massless", "q0"}
+    allowed = {"name", "parent", "joint", "alpha", "a", "theta", "d", "origin", "massless", "q0", "axis"}
     if convention == "mdh":
         allowed |= {"gamma", "b"}
     row = _mapping(row, ctx, key, allowed, {"name", "parent", "joint"})
@@ -369,8 +370,28 @@ def _body(row, i, ctx, convention, syms) -> Body:
     q0 = _constant(row.get("q0", 0), ctx, key + ("q0",))
     if joint == "fixed" and "q0" in row:
         raise ctx.error(key + ("q0",), "a fixed joint has no variable to set")
+    axis = _axis(row, joint, ctx, key)
     return Body(name, parent, joint, sp.ImmutableMatrix(placement), sp.ImmutableMatrix(offset), massless, q0,
-                "q0" in row)
+                "q0" in row, axis)
+
+
+def _axis(row, joint, ctx, key) -> tuple[float, float, float]:
+    """The row's joint axis: a unit vector of constants in the joint frame (default z)."""
+    if "axis" not in row:
+        return (0.0, 0.0, 1.0)
+    if joint == "fixed":
+        raise ctx.error(key + ("axis",), "a fixed joint has no axis")
+    value = row["axis"]
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ctx.error(key + ("axis",), f"expected a list of three numbers (a unit vector), got {_short(value)}")
+    axis = tuple(_constant(v, ctx, key + ("axis", i)) for i, v in enumerate(value))
+    norm = math.sqrt(sum(v * v for v in axis))
+    if abs(norm - 1) > AXIS_TOL:
+        raise ctx.error(key + ("axis",), f"expected a unit vector, got {_short(value)} (length {norm:.6g})")
+    return tuple(v / norm for v in axis)
+
+
+AXIS_TOL = 1e-6  # how far from 1 the length of a written axis may be (rounding of printed unit vectors)
 
 
 def _sorted_bodies(bodies: list[Body], ctx) -> tuple[Body, ...]:

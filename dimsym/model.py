@@ -139,6 +139,21 @@ def _inertial_map(T: np.ndarray) -> np.ndarray:
     return out
 
 
+_ALIGNED = {"revolute": (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ),
+            "prismatic": (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ)}
+
+
+def joint_model(kind: str, axis: tuple[float, float, float]):
+    """Pinocchio's joint for a revolute or prismatic joint about (along) a unit axis: the
+    aligned models for +x, +y, +z, the unaligned ones for any other direction (as
+    pinocchio's own URDF reader chooses)."""
+    for k, unit in enumerate(np.eye(3)):
+        if np.array_equal(np.asarray(axis, dtype=float), unit):
+            return _ALIGNED[kind][k]()
+    unaligned = pin.JointModelRevoluteUnaligned if kind == "revolute" else pin.JointModelPrismaticUnaligned
+    return unaligned(np.asarray(axis, dtype=float))
+
+
 def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Model:
     """The pinocchio tree of `mech` at `geometry` (default: the nominal one)."""
     geometry = dict(mech.geometry if geometry is None else geometry)
@@ -154,8 +169,7 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
             joint_id[b.name] = joint_id[b.parent]
             body_in_joint[b.name] = to_joint @ offset
         else:
-            kind = pin.JointModelRZ() if b.joint == "revolute" else pin.JointModelPZ()
-            joint_id[b.name] = model.addJoint(joint_id[b.parent], kind, _se3(to_joint), b.name)
+            joint_id[b.name] = model.addJoint(joint_id[b.parent], joint_model(b.joint, b.axis), _se3(to_joint), b.name)
             body_in_joint[b.name] = offset
         model.addFrame(pin.Frame(b.name, joint_id[b.name], _se3(body_in_joint[b.name]), pin.FrameType.OP_FRAME))
     massive = [b for b in mech.bodies if not b.massless]

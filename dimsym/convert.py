@@ -1,0 +1,155 @@
+"""Robot descriptions (URDF, MJCF) -> the mechanism document, the dict the YAML loader gives.
+
+Both readers produce rows with numeric origins; this module names their constants:
+- a translation component within `ZERO_LENGTH` of 0 is 0; any other is a named length
+  `L_<row>_<x|y|z>`;
+- an rpy angle within `SNAP_ANGLE` of a multiple of pi/12 is snapped to it and written as
+  an expression of pi (structural, never re-drawn); any other is a named angle
+  `A_<row>_<roll|pitch|yaw>`;
+- with `merge_equal`, lengths of equal magnitude share one symbol (the first one's name,
+  with a minus sign where the value is negative), and so do equal angles.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+ZERO_LENGTH = 1e-9  # metres: below this a translation is 0
+SNAP_ANGLE = 1e-3  # radians: URDFs write pi/2 as 1.5708, 1.57079632, even 1.57
+MERGE_TOL = 1e-12  # relative: two values are "equal" for merge_equal
+MAX_SIZE = 16 * 1024 * 1024  # bytes: a robot description larger than this is refused
+AXIS_NAMES, RPY_NAMES = ("x", "y", "z"), ("roll", "pitch", "yaw")
+
+
+def sanitised(name: str) -> str:
+    """A name of the format's alphabet `[A-Za-z_][A-Za-z0-9_]*` from any URDF/MJCF name."""
+    out = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    return out if re.match(r"[A-Za-z_]", out) else "_" + out
+
+
+def unique_names(names: list[str], taken: set[str] = frozenset()) -> list[str]:
+    """Sanitised names, made distinct (a suffix _2, _3, ...) and different from `taken`."""
+    seen, out = set(taken), []
+    for raw in names:
+        base = sanitised(raw)
+        name, k = base, 2
+        while name in seen:
+            name, k = f"{base}_{k}", k + 1
+        seen.add(name)
+        out.append(name)
+    return out
+
+
+def pi_multiple(value: float, tol: float = SNAP_ANGLE) -> str | None:
+    """`value` written as a multiple of pi/12 (`pi/2`, `-5*pi/12`, `0`) when it is one within tol."""
+    k = round(value / (math.pi / 12))
+    if abs(value - k * math.pi / 12) > tol:
+        return None
+    f = Fraction(k, 12)
+    if f == 0:
+        return "0"
+    num = {1: "pi", -1: "-pi"}.get(f.numerator, f"{f.numerator}*pi")
+    return num if f.denominator == 1 else f"{num}/{f.denominator}"
+
+
+def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    if abs(math.cos(pitch)) < 1e-12:  # gimbal lock: put the whole turn in yaw
+        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+    return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])
+
+
+@dataclass
+class Symbols:
+    """Named lengths and angles of a converted robot, in the order they were met."""
+
+    merge_equal: bool = False
+    lengths: dict[str, float] = field(default_factory=dict)
+    angles: dict[str, float] = field(default_factory=dict)
+
+    def length(self, name: str, value: float):
+        """0, or the named length (an existing one of equal magnitude if merging)."""
+        if abs(value) < ZERO_LENGTH:
+            return 0
+        if self.merge_equal:
+            for other, v in self.lengths.items():
+                if abs(abs(value) - v) <= MERGE_TOL * max(abs(value), v):
+                    return other if value > 0 else f"-{other}"
+            name = self._fresh(name)
+            self.lengths[name] = abs(value)
+            return name if value > 0 else f"-{name}"
+        name = self._fresh(name)
+        self.lengths[name] = value
+        return name
+
+    def angle(self, name: str, value: float):
+        """A multiple of pi/12 written with pi, or the named angle (merged when asked)."""
+        snapped = pi_multiple(value)
+        if snapped is not None:
+            return 0 if snapped == "0" else snapped
+        if self.merge_equal:
+            for other, v in self.angles.items():
+                if abs(value - v) <= MERGE_TOL * max(abs(value), abs(v)):
+                    return other
+        name = self._fresh(name)
+        self.angles[name] = value
+        return name
+
+    def _fresh(self, name: str) -> str:
+        name, k, base = sanitised(name), 2, sanitised(name)
+        while name in self.lengths or name in self.angles:
+            name, k = f"{base}_{k}", k + 1
+        return name
+
+    def origin(self, row: str, xyz, rpy) -> dict:
+        """The `origin` of a row: named or zero translations, snapped or named angles."""
+        return {"xyz": [self.length(f"L_{row}_{a}", float(v)) for a, v in zip(AXIS_NAMES, xyz)],
+                "rpy": [self.angle(f"A_{row}_{a}", float(v)) for a, v in zip(RPY_NAMES, rpy)]}
+
+    def frame(self, row: str, T: np.ndarray) -> dict:
+        """The origin of a row whose placement is the numeric 4x4 transform T."""
+        return self.origin(row, T[:3, 3], rpy_from_matrix(T[:3, :3]))
+
+
+def unit_axis(values, what: str) -> list[float]:
+    """A joint axis normalised (a zero vector raises ValueError, worded with `what`)."""
+    v = np.asarray(values, dtype=float)
+    norm = float(np.linalg.norm(v))
+    if not math.isfinite(norm) or norm < 1e-12:
+        raise ValueError(f"{what}: expected a non-zero axis, got {list(values)}")
+    v = v / norm
+    return [float(c) if abs(c) > 1e-15 else 0.0 for c in v]
+
+
+def document_text(doc: dict, source: str) -> str:
+    """The mechanism document as an editable YAML file (rows one per line)."""
+    import yaml
+
+    def flow(value):
+        return yaml.safe_dump(value, default_flow_style=True, width=10_000, sort_keys=False).strip()
+
+    lines = [f"# Imported by dimsym from {source}.",
+             "# Lengths L_<row>_<x|y|z> are the non-zero translations of the joint origins, angles",
+             "# A_<row>_<roll|pitch|yaw> the rotations that are not multiples of pi/12 (those are",
+             "# written with pi and are structural). Rename, merge or fix them as you see fit.",
+             f"name: {flow(doc['name'])}"]
+    for key in ("convention", "base", "gravity"):
+        if key in doc:
+            lines.append(f"{key}: {flow(doc[key])}")
+    for key in ("lengths", "angles"):
+        if doc.get(key):
+            lines.append(f"{key}:")
+            lines += [f"  {n}: {flow(v)}" for n, v in doc[key].items()]
+    for key in ("bodies", "closures", "couplings"):
+        if doc.get(key):
+            lines.append(f"{key}:")
+            lines += [f"  - {flow(row)}" for row in doc[key]]
+    for key in ("actuated", "options"):
+        if key in doc:
+            lines.append(f"{key}: {flow(doc[key])}")
+    return "\n".join(lines) + "\n"

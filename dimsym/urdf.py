@@ -1,0 +1,186 @@
+"""Stage 1 for URDF files: robot.urdf -> the mechanism document -> a `Mechanism`.
+
+The XML is read with the standard library, hardened against untrusted input: a file
+above `convert.MAX_SIZE` or one that declares a DOCTYPE or an ENTITY (the way to
+billion-laughs and external-entity attacks) is refused before parsing. Each joint
+becomes a row whose `origin` is the joint's (named by `convert.Symbols`) and whose
+`axis` is the joint's; the row's body is the joint's child link, so the body frame is
+the URDF link frame. `continuous` is revolute. A link below a `fixed` joint is lumped
+into its parent by default (a massless welded row: the parent's parameters are those
+of the composite, as in pinocchio's model); `keep_fixed` gives it its own parameters.
+`<mimic>` on a moving joint becomes a `couplings` entry. The URDF's inertial values
+play no part: base parameters depend on the kinematics only.
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from .convert import MAX_SIZE, Symbols, unique_names, unit_axis
+from .errors import InputError
+from .mechanism import MAX_MAGNITUDE, Mechanism, parse_mechanism
+
+JOINT_KINDS = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
+
+
+def read_xml(path: str | Path) -> ET.Element:
+    """The root element of an XML file, refusing huge files and DTD declarations."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_SIZE:
+            raise InputError(str(path), None, f"the file is {size} bytes; expected at most {MAX_SIZE}")
+        text = path.read_bytes()
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot read the file ({exc.strerror})") from None
+    upper = text.upper()
+    if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
+        raise InputError(str(path), None, "DOCTYPE and ENTITY declarations are refused (untrusted XML)")
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError(str(path), None, f"not a valid XML file ({exc})", exc.position[0]) from None
+
+
+class _Reader:
+    """Attribute access on URDF elements, every failure an InputError naming the element."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def error(self, where: str, expected: str) -> InputError:
+        return InputError(self.path, where, expected)
+
+    def attr(self, element: ET.Element, name: str, where: str) -> str:
+        value = element.get(name)
+        if value is None or not value.strip():
+            raise self.error(where, f"missing attribute '{name}'")
+        return value.strip()
+
+    def child_attr(self, element: ET.Element, tag: str, name: str, where: str) -> str:
+        child = element.find(tag)
+        if child is None:
+            raise self.error(where, f"missing <{tag}>")
+        return self.attr(child, name, f"{where}.{tag}")
+
+    def numbers(self, text: str | None, count: int, where: str, default: tuple) -> tuple[float, ...]:
+        if text is None:
+            return default
+        parts = text.split()
+        try:
+            values = tuple(float(p) for p in parts)
+        except ValueError:
+            values = ()
+        if len(values) != count or not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
+            raise self.error(where, f"expected {count} finite numbers below {MAX_MAGNITUDE:g} in size, got {text!r}")
+        return values
+
+
+def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False) -> dict:
+    """The mechanism document (as the YAML loader gives it) of a URDF file."""
+    path = str(path)
+    root, rd = read_xml(path), _Reader(path)
+    if root.tag != "robot":
+        raise rd.error(root.tag, "expected a URDF file (a <robot> element at the top)")
+    links = [rd.attr(link, "name", "link") for link in root.findall("link")]
+    joints = root.findall("joint")
+    child_of, rows_in = {}, []
+    for element in joints:
+        name = rd.attr(element, "name", "joint")
+        where = f"joint[{name}]"
+        kind = rd.attr(element, "type", where)
+        if kind not in JOINT_KINDS:
+            raise rd.error(f"{where}.type", f"expected revolute, continuous, prismatic or fixed, got {kind!r} "
+                                            "(planar and floating joints are not supported)")
+        parent, child = (rd.child_attr(element, t, "link", where) for t in ("parent", "child"))
+        for link in (parent, child):
+            if link not in links:
+                raise rd.error(where, f"unknown link '{link}'")
+        if child in child_of:
+            raise rd.error(where, f"the link '{child}' is already the child of joint '{child_of[child]}'")
+        child_of[child] = name
+        rows_in.append((element, name, JOINT_KINDS[kind], parent, child))
+    roots = [link for link in links if link not in child_of]
+    if len(roots) != 1:
+        raise rd.error("link", f"expected one root link (the fixed base), found {len(roots)}: {', '.join(roots[:5])}")
+    body = dict(zip(links, unique_names(links, taken={"base"})))
+    body[roots[0]] = "base"
+    symbols = Symbols(merge_equal)
+    joint_rows = dict(zip([r[1] for r in rows_in], unique_names([r[1] for r in rows_in])))
+    rows, mimics = [], []
+    ordered = _tree_order(rows_in, roots[0], rd)
+    if not keep_fixed:  # a massless welded leaf (a tool frame, a sensor) carries nothing
+        ordered = _without_bare_leaves(ordered)
+    for element, name, kind, parent, child in ordered:
+        where, origin = f"joint[{name}]", element.find("origin")
+        xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, f"{where}.origin.xyz", (0.0, 0.0, 0.0))
+        rpy = rd.numbers(None if origin is None else origin.get("rpy"), 3, f"{where}.origin.rpy", (0.0, 0.0, 0.0))
+        row = {"name": body[child], "parent": body[parent], "joint": kind,
+               "origin": symbols.origin(joint_rows[name], xyz, rpy)}
+        if kind == "fixed":
+            row["massless"] = not keep_fixed
+        else:
+            axis_element = element.find("axis")
+            axis = rd.numbers(None if axis_element is None else axis_element.get("xyz"), 3, f"{where}.axis.xyz",
+                              (1.0, 0.0, 0.0))  # the URDF default
+            try:
+                axis = unit_axis(axis, f"{where}.axis.xyz")
+            except ValueError as exc:
+                raise rd.error(f"{where}.axis.xyz", str(exc).split(": ", 1)[1]) from None
+            if axis != [0.0, 0.0, 1.0]:
+                row["axis"] = axis
+            mimic = element.find("mimic")
+            if mimic is not None:
+                mimics.append((name, body[child], mimic))
+        rows.append(row)
+    couplings = _couplings(mimics, {r[1]: r for r in rows_in}, body, rd)
+    doc = {"name": root.get("name") or Path(path).stem, "gravity": [0, 0, -9.81],
+           "lengths": symbols.lengths, "angles": symbols.angles, "bodies": rows}
+    if couplings:
+        doc["couplings"] = couplings
+    return doc
+
+
+def _tree_order(rows_in: list[tuple], root: str, rd: _Reader) -> list[tuple]:
+    """The joints, each after the joint of its parent link (file order otherwise)."""
+    by_parent: dict[str, list[tuple]] = {}
+    for r in rows_in:
+        by_parent.setdefault(r[3], []).append(r)
+    order, stack = [], [root]
+    while stack:
+        link = stack.pop()
+        children = by_parent.get(link, [])
+        order += children
+        stack += [r[4] for r in reversed(children)]
+    if len(order) != len(rows_in):
+        raise rd.error("joint", "the joints do not form a tree below the root link (a loop of links?)")
+    return order
+
+
+def _without_bare_leaves(ordered: list[tuple]) -> list[tuple]:
+    """The joints that have a moving joint at or below them (fixed leaves dropped)."""
+    keep: set[str] = set()  # links whose joint stays
+    for element, name, kind, parent, child in reversed(ordered):
+        if kind != "fixed" or child in keep:
+            keep |= {child, parent}
+    return [r for r in ordered if r[4] in keep]
+
+
+def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd: _Reader) -> list[dict]:
+    """`q_B = multiplier * q_A + offset` for each mimic joint B of a moving joint A."""
+    out = []
+    for name, child_body, mimic in mimics:
+        where = f"joint[{name}].mimic"
+        master = rd.attr(mimic, "joint", where)
+        if master not in joints or joints[master][2] == "fixed":
+            raise rd.error(f"{where}.joint", f"expected a moving joint of the robot, got {master!r}")
+        ratio, = rd.numbers(mimic.get("multiplier"), 1, f"{where}.multiplier", (1.0,))
+        offset, = rd.numbers(mimic.get("offset"), 1, f"{where}.offset", (0.0,))
+        out.append({"body": child_body, "master": body[joints[master][4]], "ratio": ratio, "offset": offset})
+    return out
+
+
+def load_urdf(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False) -> Mechanism:
+    """Read a URDF file into a validated `Mechanism` (see `urdf_document` for the rules)."""
+    return parse_mechanism(urdf_document(path, merge_equal, keep_fixed), str(path))

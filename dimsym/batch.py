@@ -23,7 +23,7 @@ from pathlib import Path
 from .errors import InputError, MechanismError
 from .files import write_output, written_by_dimsym
 
-CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml")
+CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml", ".urdf", ".xml")  # robots with default import options
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
                     "VECLIB_MAXIMUM_THREADS")
 

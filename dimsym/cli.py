@@ -28,7 +28,6 @@ METHODS = ("iriarte", "mlc1994")
 OBSERVATIONS = ("dynamic", "hg")
 PARTS = ("full", "inertia", "gravity")
 
-
 def _count(text: str) -> int:
     """A whole number >= 0, for --samples, --seed, --redraws, --alpha-factors."""
     try:
@@ -50,6 +49,18 @@ def _analysis_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", choices=METHODS, default="iriarte",
                    help="iriarte (default: numeric base and dimensional search) or mlc1994 (Theorem 5's closed "
                         "form for serial chains)")
+
+
+def _import_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("URDF and MJCF files")
+    g.add_argument("--merge-equal", action="store_true", help="one symbol for equal lengths (and equal angles)")
+    g.add_argument("--keep-fixed", action="store_true",
+                   help="links below fixed joints keep their own parameters (default: lumped into the parent)")
+    g.add_argument("--floating-base", action="store_true", help="the root link moves on a free-flyer joint")
+
+
+def _robot_options(args) -> dict:
+    return {"merge_equal": args.merge_equal, "keep_fixed": args.keep_fixed, "floating_base": args.floating_base}
 
 
 def _observation_options(p: argparse.ArgumentParser) -> None:
@@ -135,16 +146,17 @@ def _observation(args) -> str:
         raise InputError(None, "--observation", str(exc)) from None
 
 
-def load_case(path: str | Path):
+def load_case(path: str | Path, args=None):
     """The mechanism of a file. A mechanism file is read (and refused if it does not parse)
-    before sympy is imported; other kinds go through mechanism.load."""
+    before sympy is imported; other kinds (URDF, MJCF) go through mechanism.load, with the
+    command's import options."""
     if Path(path).suffix.lower() in CASE_SUFFIXES:
         from .reading import read_document
         data, lines = read_document(path)
         from .mechanism import parse_mechanism
         return parse_mechanism(data, str(path), lines)
     from .mechanism import load
-    return load(path)
+    return load(path, **(_robot_options(args) if hasattr(args, "merge_equal") else {}))
 
 
 def cmd_run(args) -> int:
@@ -158,7 +170,7 @@ def cmd_run(args) -> int:
         raise InputError(None, "--plot-spectrum", "expected a file of its own")
     if args.nominal and not args.identifiability:
         raise InputError(None, "--nominal", "expected --identifiability with it")
-    mech = load_case(case)
+    mech = load_case(case, args)
     for target in (args.json, args.markdown, args.latex):
         if target:
             check_output(Path(target), protected=(case,))
@@ -211,8 +223,29 @@ def cmd_batch(args) -> int:
                      jsonl=args.jsonl)
 
 
+def cmd_import(args) -> int:
+    from .convert import document_text
+    from .mechanism import ROBOT_SUFFIXES, parse_mechanism, robot_document
+    source, target = Path(args.robot), Path(args.output)
+    if source.suffix.lower() not in ROBOT_SUFFIXES:
+        raise InputError(str(source), None, "expected a URDF (.urdf) or MJCF (.xml) file")
+    if target.suffix.lower() not in (".yaml", ".yml"):
+        raise InputError(str(target), None, "expected a .yaml or .yml file to write")
+    if target.resolve() == source.resolve():
+        raise InputError(str(target), None, "is the input file")
+    if target.exists() and not args.force:
+        raise InputError(str(target), None, "exists; not overwriting it (give --force to replace it)")
+    doc = robot_document(source, **_robot_options(args))
+    mech = parse_mechanism(doc, str(source))  # refuse before writing anything the loader would refuse
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(document_text(doc, source.name))
+    print(f"{target}: {len(mech.bodies)} bodies, {len(mech.moving_joints)} moving joints, "
+          f"{len(mech.lengths)} named lengths, {len(mech.angles)} named angles")
+    return 0
+
+
 def cmd_rank(args) -> int:
-    mech = load_case(args.case)
+    mech = load_case(args.case, args)
     observation = _observation(args)
     from .pipeline import numeric_stage
     nb, _ = numeric_stage(mech, args.samples, args.seed, observation, args.part)
@@ -227,7 +260,7 @@ def cmd_check(args) -> int:
     data, _ = read_document(args.result)
     if not isinstance(data, dict):
         raise InputError(args.result, None, "expected a result file (a mapping with base_parameters)")
-    mech = load_case(args.case)
+    mech = load_case(args.case, args)
     from .verify import check_result
     report = check_result(mech, data, args.result, redraws=args.redraws, seed=args.seed, samples=args.samples,
                           observation=_observation(args), part=args.part)
@@ -327,6 +360,7 @@ def parser() -> argparse.ArgumentParser:
     _analysis_options(run)
     _observation_options(run)
     run.add_argument("--quiet", action="store_true", help="no progress or notes on stderr")
+    _import_options(run)
     batch = sub.add_parser("batch", help="every mechanism file of a folder")
     batch.add_argument("folder")
     batch.add_argument("--out", required=True, help="folder for one .result.json and one .md per case")
@@ -354,11 +388,17 @@ def parser() -> argparse.ArgumentParser:
     idf.add_argument("--weighted", action="store_true", help="weighted least squares (per-joint noise, Gautier)")
     idf.add_argument("--plot", help="PNG of measured vs predicted torques (needs matplotlib: extra 'plot')")
     _analysis_options(idf)
+    imp = sub.add_parser("import", help="write the editable mechanism file of a URDF or MJCF robot")
+    imp.add_argument("robot")
+    imp.add_argument("-o", "--output", required=True, help="the .yaml file to write")
+    imp.add_argument("--force", action="store_true", help="replace the output file if it exists")
+    _import_options(imp)
     rank = sub.add_parser("rank", help="n_standard, n_base and the parameters with no effect")
     rank.add_argument("case")
     rank.add_argument("--samples", type=_count, default=None)
     rank.add_argument("--seed", type=_count, default=0)
     _observation_options(rank)
+    _import_options(rank)
     check = sub.add_parser("check", help="check a result file's expressions at re-drawn geometries")
     check.add_argument("case")
     check.add_argument("result")
@@ -366,6 +406,7 @@ def parser() -> argparse.ArgumentParser:
     check.add_argument("--seed", type=_count, default=0)
     check.add_argument("--samples", type=_count, default=None)
     _observation_options(check)
+    _import_options(check)
     equiv = sub.add_parser("equiv", help="are two result files the same base set (b = M a, M constant)?")
     equiv.add_argument("case")
     equiv.add_argument("a", help="result file of the set a")
@@ -379,7 +420,7 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    commands = {"run": cmd_run, "batch": cmd_batch, "rank": cmd_rank, "check": cmd_check,
+    commands = {"run": cmd_run, "batch": cmd_batch, "import": cmd_import, "rank": cmd_rank, "check": cmd_check,
                 "codegen": cmd_codegen, "identify": cmd_identify, "equiv": cmd_equiv}
     try:
         return commands[args.command](args)

@@ -131,7 +131,8 @@ def document_text(doc: dict, source: str) -> str:
     import yaml
 
     def flow(value):
-        return yaml.safe_dump(value, default_flow_style=True, width=10_000, sort_keys=False).strip()
+        text = yaml.safe_dump(value, default_flow_style=True, width=10_000, sort_keys=False)
+        return text.removesuffix("...\n").strip()  # a bare scalar is dumped as a document
 
     lines = [f"# Imported by dimsym from {source}.",
              "# Lengths L_<row>_<x|y|z> are the non-zero translations of the joint origins, angles",

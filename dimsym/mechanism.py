@@ -623,7 +623,23 @@ def structural_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ..
     return tuple(sorted(reduced))
 
 
-def load(path: str | Path) -> Mechanism:
-    """Read and validate a mechanism file."""
+ROBOT_SUFFIXES = (".urdf", ".xml")  # robot descriptions, converted on reading (urdf.py, mjcf.py)
+
+
+def load(path: str | Path, **import_options) -> Mechanism:
+    """Read and validate a mechanism file, or a URDF (.urdf) or MJCF (.xml) robot converted on
+    the way; `import_options` (merge_equal, keep_fixed, floating_base) apply to those."""
+    suffix = Path(path).suffix.lower()
+    if suffix in ROBOT_SUFFIXES:
+        return parse_mechanism(robot_document(path, **import_options), str(path))
     data, lines = read_document(path)
     return parse_mechanism(data, str(path), lines)
+
+
+def robot_document(path: str | Path, **import_options) -> dict:
+    """The mechanism document of a URDF or MJCF file (the dict a YAML file would give)."""
+    if Path(path).suffix.lower() == ".urdf":
+        from .urdf import urdf_document
+        return urdf_document(path, **import_options)
+    from .mjcf import mjcf_document
+    return mjcf_document(path, **import_options)

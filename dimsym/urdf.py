@@ -77,8 +77,10 @@ class _Reader:
         return values
 
 
-def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False) -> dict:
-    """The mechanism document (as the YAML loader gives it) of a URDF file."""
+def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,
+                  floating_base: bool = False) -> dict:
+    """The mechanism document (as the YAML loader gives it) of a URDF file; `floating_base`
+    puts the root link on a free-flyer joint (`base: floating`) instead of the fixed base."""
     path = str(path)
     root, rd = read_xml(path), _Reader(path)
     if root.tag != "robot":
@@ -137,6 +139,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     couplings = _couplings(mimics, {r[1]: r for r in rows_in}, body, rd)
     doc = {"name": root.get("name") or Path(path).stem, "gravity": [0, 0, -9.81],
            "lengths": symbols.lengths, "angles": symbols.angles, "bodies": rows}
+    if floating_base:
+        doc["base"] = "floating"
     if couplings:
         doc["couplings"] = couplings
     return doc
@@ -181,6 +185,6 @@ def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd:
     return out
 
 
-def load_urdf(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False) -> Mechanism:
+def load_urdf(path: str | Path, **options) -> Mechanism:
     """Read a URDF file into a validated `Mechanism` (see `urdf_document` for the rules)."""
-    return parse_mechanism(urdf_document(path, merge_equal, keep_fixed), str(path))
+    return parse_mechanism(urdf_document(path, **options), str(path))

@@ -1,0 +1,141 @@
+"""MJCF through the mujoco package: the arm's inverse dynamics are MuJoCo's own (mj_inverse
+with the model's inertias equals W phi), the MJCF four-bar gives cases/fourbar.yaml's set,
+equalities become closures and couplings, and what cannot be read is refused clearly."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from dimsym.errors import InputError
+from dimsym.mechanism import INERTIAL, load
+from dimsym.model import build_model
+from dimsym.observation import sample_matrix
+
+mujoco = pytest.importorskip("mujoco", reason="the MJCF reader needs the optional extra dimsym[mjcf]")
+
+from dimsym.mjcf import _rotation, mjcf_document  # noqa: E402  (after the skip)
+
+ROOT = Path(__file__).resolve().parent.parent
+MJCF = ROOT / "cases" / "mjcf"
+
+
+def body_parameters(m, b: int) -> np.ndarray:
+    """[XX XY XZ YY YZ ZZ MX MY MZ M] of MuJoCo body b about its frame origin, in its frame."""
+    mass, c = m.body_mass[b], m.body_ipos[b]
+    R = _rotation(m.body_iquat[b])
+    J = R @ np.diag(m.body_inertia[b]) @ R.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
+    return np.array([J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2], *(mass * c), mass])
+
+
+def lumped(m, b: int, child: int) -> np.ndarray:
+    """Body b's parameters with a welded child's added (the child placed by body_pos/quat)."""
+    p, R = m.body_pos[child], _rotation(m.body_quat[child])
+    mass, c = m.body_mass[child], p + R @ m.body_ipos[child]
+    Rc = R @ _rotation(m.body_iquat[child])
+    J = Rc @ np.diag(m.body_inertia[child]) @ Rc.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
+    extra = np.array([J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2], *(mass * c), mass])
+    return body_parameters(m, b) + extra
+
+
+def test_arm_inverse_dynamics_are_mujocos():
+    path = MJCF / "arm.xml"
+    m, mech = mujoco.MjModel.from_xml_path(str(path)), load(path)
+    d, model = mujoco.MjData(m), build_model(mech)
+    name = lambda i: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i)
+    ids = {name(i): i for i in range(m.nbody)}
+    massive = [b.name for b in mech.bodies if not b.massless]
+    assert massive == ["turret", "upper", "fore", "slider", "wrist"]  # the welded tool lumped into the wrist
+    phi = np.concatenate([lumped(m, ids[n], ids["tool"]) if n == "wrist" else body_parameters(m, ids[n])
+                          for n in massive])
+    moving = [b.name for b in mech.bodies if b.joint != "fixed"]
+    assert len(moving) == m.njnt
+    order = [model.q_index(n) for n in moving]  # dimsym's index of MuJoCo joint j
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        q, v, a = rng.uniform(-1, 1, m.nv), rng.standard_normal(m.nv), rng.standard_normal(m.nv)
+        d.qpos[:], d.qvel[:], d.qacc[:] = m.qpos0 + q, v, a
+        mujoco.mj_inverse(m, d)
+        qo, vo, ao = np.zeros(m.nv), np.zeros(m.nv), np.zeros(m.nv)
+        qo[order], vo[order], ao[order] = q, v, a
+        tau = sample_matrix(model, qo, vo, ao) @ phi
+        np.testing.assert_allclose(tau[order], d.qfrc_inverse, rtol=1e-9, atol=1e-9)
+
+
+def test_fourbar_gives_fourbar_yaml_set():
+    """Same expressions once bodies and lengths are renamed (crank 1, coupler 2, rocker 3)."""
+    from dimsym.pipeline import analyze
+    mj, ref = analyze(load(MJCF / "fourbar.xml"), redraws=2), analyze(load(ROOT / "cases" / "fourbar.yaml"), redraws=2)
+    assert mj.n_base == ref.n_base == 8
+    rename = {"L_coupler_x": "L1", "L_rocker_x": "L2", "L_pin_a_x": "L3", "L_pin_b_x": "L0"}
+    bodies = {"crank": "1", "coupler": "2", "rocker": "3"}
+    rename |= {p + b: p + n for b, n in bodies.items() for p in INERTIAL}
+    ours = {}
+    for name, expr in mj.expressions.items():
+        for b, n in bodies.items():
+            name = name.replace(b, n)
+        ours[name] = expr.xreplace({sp.Symbol(k): sp.Symbol(v) for k, v in rename.items()})
+    assert set(ours) == set(ref.expressions)
+    for name, expr in ref.expressions.items():
+        assert sp.simplify(ours[name] - expr) == 0, name
+
+
+EQUALITIES = """<mujoco model="eq">
+  <worldbody>
+    <body name="a"><joint name="ja" axis="0 0 1"/><geom size="0.05" mass="1"/>
+      <body name="b" pos="0.3 0 0"><joint name="jb" axis="0 0 1"/><geom size="0.05" mass="1"/></body></body>
+    <body name="c" pos="0 0.2 0" euler="0 0 0.5"><joint name="jc" axis="0 0 1"/><geom size="0.05" mass="1"/></body>
+  </worldbody>
+  <equality>
+    <connect name="pin" body1="b" body2="c" anchor="0.2 0 0"/>
+    <weld name="glue" body1="a" body2="c"/>
+    <joint name="gear" joint1="jc" joint2="ja" polycoef="0.1 -2 0 0 0"/>
+  </equality>
+  <actuator><motor joint="ja"/></actuator>
+</mujoco>"""
+
+
+def test_equalities(tmp_path):
+    path = tmp_path / "eq.xml"
+    path.write_text(EQUALITIES)
+    doc = mjcf_document(path)
+    pin_, glue = doc["closures"]
+    assert pin_["joint"] == "spherical" and pin_["a"]["body"] == "b" and pin_["b"]["body"] == "c"
+    assert [doc["lengths"][n] for n in pin_["a"]["xyz"] if n] == [0.2]
+    # the anchor on c is where b's anchor is in the reference pose: (0.5, 0) seen from c at (0, 0.2) turned 0.5 rad
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    world = d.xpos[2] + d.xmat[2].reshape(3, 3) @ [0.2, 0, 0]
+    on_c = d.xmat[3].reshape(3, 3).T @ (world - d.xpos[3])
+    got = [doc["lengths"].get(v, 0) if isinstance(v, str) else v for v in pin_["b"]["xyz"]]
+    np.testing.assert_allclose(got, on_c, atol=1e-12)
+    assert glue["joint"] == "weld" and glue["a"]["body"] == "a" and glue["b"]["body"] == "c"
+    assert doc["couplings"] == [{"body": "c", "master": "a", "ratio": -2.0, "offset": 0.1}]
+    assert doc["actuated"] == ["a"]
+
+
+@pytest.mark.parametrize("body, expected", [
+    ('<body name="a"><joint type="ball"/><geom size="0.1"/></body>', "ball joints are not supported"),
+    ('<body name="a"><freejoint/><geom size="0.1"/></body>', "free (a floating body) joints"),
+    ('<site name="g" pos="1 0 0"/><body name="a"><joint name="j" axis="0 0 1"/><geom size="0.1"/><site name="s"/>'
+     '</body></worldbody><equality><connect site1="s" site2="g"/></equality><worldbody>', "must name its actuated"),
+    ('<body name="a"><joint name="j" axis="0 0 1"/><geom size="0.1"/>'
+     '<body name="b"><joint name="k" axis="0 0 1"/><geom size="0.1"/></body></body>'
+     '</worldbody><equality><joint joint1="k" joint2="j" polycoef="0 1 0.5 0 0"/></equality><worldbody>',
+     "expected a linear coupling"),
+    ('<body name="a"><joint axis="0 0 1"/></body>', "MuJoCo cannot compile it"),
+])
+def test_bad_mjcf(tmp_path, body, expected):
+    path = tmp_path / "bad.xml"
+    path.write_text(f'<mujoco><worldbody>{body}</worldbody></mujoco>')
+    with pytest.raises(InputError) as err:
+        mjcf_document(path)
+    assert expected in str(err.value) and str(path) in str(err.value)
+
+
+def test_hostile_mjcf_refused(tmp_path):
+    path = tmp_path / "bomb.xml"
+    path.write_text('<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco>&a;</mujoco>')
+    with pytest.raises(InputError, match="DOCTYPE and ENTITY"):
+        mjcf_document(path)

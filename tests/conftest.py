@@ -2,6 +2,19 @@ from pathlib import Path
 
 import pytest
 
+def pytest_addoption(parser):
+    parser.addoption("--robots", action="store_true", help="run the tests marked robots (the whole robot collection)")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--robots"):
+        return
+    skip = pytest.mark.skip(reason="the whole robot collection: run with --robots (pip install -e '.[robots]')")
+    for item in items:
+        if "robots" in item.keywords:
+            item.add_marker(skip)
+
+
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "cases"
 

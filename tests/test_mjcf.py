@@ -62,6 +62,7 @@ def test_arm_inverse_dynamics_are_mujocos():
         np.testing.assert_allclose(tau[order], d.qfrc_inverse, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_fourbar_gives_fourbar_yaml_set():
     """Same expressions once bodies and lengths are renamed (crank 1, coupler 2, rocker 3)."""
     from dimsym.pipeline import analyze
@@ -78,6 +79,10 @@ def test_fourbar_gives_fourbar_yaml_set():
     assert set(ours) == set(ref.expressions)
     for name, expr in ref.expressions.items():
         assert sp.simplify(ours[name] - expr) == 0, name
+    from dimsym.verify import check_result
+    data = mj.to_dict() if hasattr(mj, "to_dict") else mj.to_json()
+    report = check_result(mj.mechanism, data, "<result>", redraws=1)
+    assert report.ok, "\n".join(report.lines())
 
 
 EQUALITIES = """<mujoco model="eq">

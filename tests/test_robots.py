@@ -186,3 +186,5 @@ def test_run_and_batch_take_urdf(tmp_path, capsys):
     assert "ok     ur5.urdf: " in out and "n_base=36" in out and "FAILED broken.urdf" in out
     assert main(["rank", str(folder / "ur5.urdf")]) == 0
     assert "n_standard=60 n_base=36" in capsys.readouterr().out
+    result = tmp_path / "out" / "ur5.result.json"
+    assert main(["check", str(folder / "ur5.urdf"), str(result), "--redraws", "1"]) == 0

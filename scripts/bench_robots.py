@@ -3,7 +3,7 @@ stage: reading the XML into the mechanism document (parse), validating it into a
 (convert), the numeric base, the symbolic stage, the whole analysis; and the status of the
 weights. Each robot in a fresh Python process (imports not counted).
 
-    python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection] [--save FILE]
+    python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection] [--merge-equal] [--save FILE]
 
 `--collection` adds every URDF of the installed example-robot-data (pip install -e '.[robots]').
 All numbers come from one run on this machine (2 cores shared with other work): compare
@@ -27,7 +27,7 @@ from dimsym.mechanism import parse_mechanism, robot_document
 from dimsym.pipeline import analyze
 path = sys.argv[1]
 t0 = time.perf_counter()
-doc = robot_document(path)
+doc = robot_document(path, merge_equal=sys.argv[2] == "1")
 t1 = time.perf_counter()
 mech = parse_mechanism(doc, path)
 t2 = time.perf_counter()
@@ -53,10 +53,10 @@ def collection() -> list[Path]:
     return sorted(Path(dist.locate_file(f)) for f in dist.files or [] if str(f).endswith(".urdf"))
 
 
-def measure(path: Path, timeout: float) -> dict:
+def measure(path: Path, timeout: float, merge_equal: bool = False) -> dict:
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     try:
-        out = subprocess.run([sys.executable, "-c", CHILD, str(path)], env=env, capture_output=True, text=True,
+        out = subprocess.run([sys.executable, "-c", CHILD, str(path), "1" if merge_equal else "0"], env=env, capture_output=True, text=True,
                              timeout=timeout, cwd=ROOT)
     except subprocess.TimeoutExpired:
         return {"error": f"over {timeout:.0f} s"}
@@ -71,19 +71,20 @@ def main() -> None:
     parser.add_argument("--robots", nargs="*", help="vendored robot stems (default: all vendored)")
     parser.add_argument("--collection", action="store_true", help="every URDF of example-robot-data too")
     parser.add_argument("--timeout", type=float, default=300, help="seconds per robot before giving up")
+    parser.add_argument("--merge-equal", action="store_true", help="import with one symbol for equal lengths")
     parser.add_argument("--save", help="also write the table to this file")
     args = parser.parse_args()
     robots = [p for p in VENDORED if not args.robots or p.stem in args.robots]
     if args.collection:
         robots += collection()
     lines = [f"bench_robots: python {sys.version.split()[0]}, {os.cpu_count()} CPUs, BLAS threads 1; seconds of "
-             "one run, fresh process each (imports excluded)",
+             "one run, fresh process each (imports excluded)" + (", --merge-equal" if args.merge_equal else ""),
              f"| {'robot':<28} | joints | coupled | n_std | n_base | parse s | convert s | numeric s | symbolic s "
              "| analysis s | verified | nominal-only | numeric |",
              "|" + "---|" * 13]
     print(*lines, sep="\n", flush=True)
     for path in robots:
-        r = measure(path, args.timeout)
+        r = measure(path, args.timeout, args.merge_equal)
         if "error" in r:
             line = f"| {path.stem:<28} | " + f"error: {r['error']}"[:200] + " |"
         else:

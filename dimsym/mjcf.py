@@ -46,8 +46,10 @@ def compile_model(path: str | Path):
         raise InputError(str(path), None, f"cannot read the file ({exc.strerror})") from None
     if size > MAX_SIZE:
         raise InputError(str(path), None, f"the file is {size} bytes; expected at most {MAX_SIZE}")
-    head = path.read_bytes()[:4096].upper()
-    if b"<!DOCTYPE" in head or b"<!ENTITY" in head:
+    text = path.read_bytes().upper()
+    if b"\0" in text:
+        raise InputError(str(path), None, "expected a UTF-8 (or ASCII) XML file")
+    if b"<!DOCTYPE" in text or b"<!ENTITY" in text:
         raise InputError(str(path), None, "DOCTYPE and ENTITY declarations are refused (untrusted XML)")
     try:
         return mujoco.MjModel.from_xml_path(str(path))

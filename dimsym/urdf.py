@@ -34,6 +34,8 @@ def read_xml(path: str | Path) -> ET.Element:
         text = path.read_bytes()
     except OSError as exc:
         raise InputError(str(path), None, f"cannot read the file ({exc.strerror})") from None
+    if b"\0" in text:  # UTF-16/32 would hide the declarations from the check below
+        raise InputError(str(path), None, "expected a UTF-8 (or ASCII) XML file")
     upper = text.upper()
     if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
         raise InputError(str(path), None, "DOCTYPE and ENTITY declarations are refused (untrusted XML)")

@@ -182,6 +182,13 @@ def test_bad_urdf(tmp_path, text, expected):
     assert expected in str(err.value) and str(path) in str(err.value)
 
 
+def test_utf16_urdf_refused(tmp_path):
+    path = tmp_path / "wide.urdf"
+    path.write_text('<!DOCTYPE r [<!ENTITY a "aaaa">]><robot name="x">&a;</robot>', encoding="utf-16")
+    with pytest.raises(InputError, match="UTF-8"):
+        urdf_document(path)
+
+
 def test_huge_urdf_refused_before_parsing(tmp_path, monkeypatch):
     monkeypatch.setattr("dimsym.urdf.MAX_SIZE", 100)
     path = tmp_path / "big.urdf"

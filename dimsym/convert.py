@@ -22,6 +22,7 @@ ZERO_LENGTH = 1e-9  # metres: below this a translation is 0
 SNAP_ANGLE = 1e-3  # radians: URDFs write pi/2 as 1.5708, 1.57079632, even 1.57
 MERGE_TOL = 1e-12  # relative: two values are "equal" for merge_equal
 MAX_SIZE = 16 * 1024 * 1024  # bytes: a robot description larger than this is refused
+MAX_VALUE = 1e6  # metres, radians: the mechanism loader's bound on the values of a file
 AXIS_NAMES, RPY_NAMES = ("x", "y", "z"), ("roll", "pitch", "yaw")
 
 

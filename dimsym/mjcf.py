@@ -1,4 +1,4 @@
-"""Stage 1 for MuJoCo models: robot.xml -> the mechanism document -> a `Mechanism`.
+"""Stage 1 for MuJoCo models: robot.xml -> the mechanism document (`mechanism.load` validates it).
 
 The model is compiled by the `mujoco` package (optional extra `mjcf`), which resolves
 defaults, `fromto`, euler/axis-angle orientations and includes exactly as MuJoCo does,
@@ -22,7 +22,6 @@ import numpy as np
 
 from .convert import MAX_SIZE, Symbols, unique_names, unit_axis
 from .errors import InputError
-from .mechanism import Mechanism, parse_mechanism
 
 HINGE, SLIDE, BALL, FREE = 3, 2, 1, 0  # mjtJoint
 CONNECT, WELD, JOINT = 0, 1, 2  # mjtEq
@@ -186,7 +185,3 @@ def _equalities(m, mujoco, path, body_names, joint_names, joint_row, symbols) ->
         closures.append({"joint": "spherical" if kind == CONNECT else "weld", "a": frames[0], "b": frames[1]})
     return closures, couplings
 
-
-def load_mjcf(path: str | Path, **options) -> Mechanism:
-    """Read an MJCF file into a validated `Mechanism` (see `mjcf_document` for the rules)."""
-    return parse_mechanism(mjcf_document(path, **options), str(path))

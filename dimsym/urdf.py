@@ -1,4 +1,4 @@
-"""Stage 1 for URDF files: robot.urdf -> the mechanism document -> a `Mechanism`.
+"""Stage 1 for URDF files: robot.urdf -> the mechanism document (`mechanism.load` validates it).
 
 The XML is read with the standard library, hardened against untrusted input: a file
 above `convert.MAX_SIZE` or one that declares a DOCTYPE or an ENTITY (the way to
@@ -17,9 +17,8 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from .convert import MAX_SIZE, Symbols, unique_names, unit_axis
+from .convert import MAX_SIZE, MAX_VALUE, Symbols, unique_names, unit_axis
 from .errors import InputError
-from .mechanism import MAX_MAGNITUDE, Mechanism, parse_mechanism
 
 JOINT_KINDS = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
 
@@ -74,8 +73,8 @@ class _Reader:
             values = tuple(float(p) for p in parts)
         except ValueError:
             values = ()
-        if len(values) != count or not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
-            raise self.error(where, f"expected {count} finite numbers below {MAX_MAGNITUDE:g} in size, got {text!r}")
+        if len(values) != count or not all(math.isfinite(v) and abs(v) <= MAX_VALUE for v in values):
+            raise self.error(where, f"expected {count} finite numbers below {MAX_VALUE:g} in size, got {text!r}")
         return values
 
 
@@ -186,7 +185,3 @@ def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd:
         out.append({"body": child_body, "master": body[joints[master][4]], "ratio": ratio, "offset": offset})
     return out
 
-
-def load_urdf(path: str | Path, **options) -> Mechanism:
-    """Read a URDF file into a validated `Mechanism` (see `urdf_document` for the rules)."""
-    return parse_mechanism(urdf_document(path, **options), str(path))

@@ -203,6 +203,7 @@ class Identification:
     chosen: str  # OLS | WLS
     measured: np.ndarray  # (N, n_act)
     predicted: np.ndarray  # (N, n_act), of the chosen estimate
+    t: np.ndarray | None = None  # the samples' times, when the file has them
 
     @property
     def estimate(self) -> Estimate:
@@ -253,7 +254,7 @@ def estimate(result: "Result", data: Trajectory, weighted: bool = False, source:
     names = list(Wb.names)
     return Identification(names, data.coordinates, ordinary, weighted_est, float(s[0] / s[-1]),
                           dict(zip(data.coordinates, map(float, rms))), dict(zip(data.coordinates, map(float, noise))),
-                          N, data.derived, chosen.method, data.tau, predicted)
+                          N, data.derived, chosen.method, data.tau, predicted, data.t)
 
 
 def identify(result: "Result", csv_path: str | Path, weighted: bool = False) -> Identification:
@@ -333,12 +334,13 @@ def plot(ident: Identification, path: str | Path) -> None:
         raise InputError(None, "--plot", "needs matplotlib (pip install 'dimsym[plot]')") from None
     n = len(ident.coordinates)
     fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n), sharex=True, squeeze=False)
+    x = np.arange(ident.samples) if ident.t is None else ident.t
     for k, (b, ax) in enumerate(zip(ident.coordinates, axes[:, 0])):
-        ax.plot(ident.measured[:, k], label="measured", lw=1)
-        ax.plot(ident.predicted[:, k], label=f"predicted ({ident.chosen})", lw=1, ls="--")
+        ax.plot(x, ident.measured[:, k], label="measured", lw=1)
+        ax.plot(x, ident.predicted[:, k], label=f"predicted ({ident.chosen})", lw=1, ls="--")
         ax.set_ylabel(f"tau_{b}")
     axes[0, 0].legend(loc="upper right")
-    axes[-1, 0].set_xlabel("sample")
+    axes[-1, 0].set_xlabel("sample" if ident.t is None else "t (s)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -60,7 +60,7 @@ def squashed(text: str) -> str:
     return re.sub(r"\s+", "", text)
 
 
-@pytest.mark.parametrize("case", ["puma560.yaml", "humanoid.yaml"])
+@pytest.mark.parametrize("case", ["puma560.yaml", "torso_two_arms_friction.yaml"])
 def test_long_expressions_are_broken_without_losing_a_term(case):
     result = analysed(case)
     broken = 0

@@ -56,7 +56,7 @@ def main() -> None:
     except ImportError:
         rows.append(("dask 2 workers", None, None))
     else:
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                           host="127.0.0.1") as cluster:
             dask_s, on_dask = timed_batch(folder, None, cluster.scheduler_address)
         rows.append(("dask 2 workers", dask_s, on_dask == serial))

@@ -62,7 +62,7 @@ def test_parallel_processes_give_what_a_serial_batch_gives(folder, tmp_path):
 def test_a_dask_cluster_gives_what_a_serial_batch_gives(folder, tmp_path):
     distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] not installed (extra 'dask')")
     serial = run(folder, tmp_path / "serial", 1)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                                   host="127.0.0.1") as cluster:
         on_dask = run(folder, tmp_path / "dask", None, cluster.scheduler_address)
     assert serial == on_dask

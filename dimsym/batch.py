@@ -19,9 +19,13 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import InputError, MechanismError
 from .files import write_output, written_by_dimsym
+
+if TYPE_CHECKING:
+    from .types import AnalysisOptions
 
 CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml", ".urdf", ".xml")  # robots with default import options
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
@@ -69,13 +73,7 @@ def _remove_stale_temporaries(out: Path, stem: str) -> None:
             temp.unlink(missing_ok=True)
 
 
-def result_json(result) -> str:
-    """The result file's text (Result.to_dict() once the result types have it, to_json() before)."""
-    data = result.to_dict() if hasattr(result, "to_dict") else result.to_json()
-    return json.dumps(data, indent=1) + "\n"
-
-
-def run_case(case: str, out: str, stem: str, options: dict) -> Outcome:
+def run_case(case: str, out: str, stem: str, options: "AnalysisOptions") -> Outcome:
     """Analyse one case and write its outputs; never raises (a failure is an Outcome)."""
     from .mechanism import load
     from .pipeline import analyze
@@ -83,9 +81,9 @@ def run_case(case: str, out: str, stem: str, options: dict) -> Outcome:
     path, start = Path(case), time.perf_counter()
     try:
         with _thread_cap():
-            result = analyze(load(path), **options) if isinstance(options, dict) else analyze(load(path), options)
+            result = analyze(load(path), options)
         json_path, md_path = outputs(Path(out), stem)
-        write_output(json_path, result_json(result), (path,))
+        write_output(json_path, result.to_json(), (path,))
         write_output(md_path, result.to_markdown(), (path,))
         record = {**_summary(result), "path": str(path), "status": "ok", "result": str(json_path)}
         return Outcome(path.name, True, f"ok     {path.name}: {summary_line(result)}", _timed(record, start))
@@ -185,8 +183,8 @@ def _collect(args, get) -> Outcome:
                        {"path": str(args[0]), "status": "failed", "error": message})
 
 
-def run_batch(folder: Path, out: Path, options: dict, jobs: int | None = None, scheduler: str | None = None,
-              resume: bool = False, echo=print, jsonl: bool = False) -> int:
+def run_batch(folder: Path, out: Path, options: "AnalysisOptions", jobs: int | None = None,
+              scheduler: str | None = None, resume: bool = False, echo=print, jsonl: bool = False) -> int:
     """Every case of `folder` (module doc); returns the exit status. With `jsonl`, stdout gets
     one JSON line per case as it finishes (its Outcome.record) and the human lines go to stderr."""
     if jsonl and echo is print:

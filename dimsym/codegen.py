@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 from sympy.printing.pycode import pycode
 
-from . import __version__
+from .version import __version__
 
 if TYPE_CHECKING:
     from .types import Result

@@ -275,7 +275,7 @@ def _rows(ident: Identification, est: Estimate) -> list[dict]:
 
 def to_dict(ident: Identification, mechanism_name: str) -> dict:
     """The JSON of `dimsym identify`: base_parameters of the chosen method, both estimates."""
-    from . import __version__
+    from .version import __version__
     return {
         "mechanism": mechanism_name,
         "generator": f"dimsym {__version__}",

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from dimsym.batch import run_batch
+from dimsym.types import AnalysisOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,7 +27,7 @@ def timed_batch(folder: Path, jobs: int | None, scheduler: str | None = None):
     lines = []
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        code = run_batch(folder, Path(out), {}, jobs, scheduler,
+        code = run_batch(folder, Path(out), AnalysisOptions(), jobs, scheduler,
                          echo=lambda line, **_: lines.append(re.sub(r"seconds=\S+|\(\d+\.\d+ s\)", "", line)))
         seconds = time.perf_counter() - start
         files = {}

@@ -11,6 +11,7 @@ import sys
 import pytest
 
 from dimsym.batch import run_batch
+from dimsym.types import AnalysisOptions
 from dimsym.cli import main
 from dimsym.files import atomic_write
 
@@ -36,7 +37,7 @@ def untimed(text: str) -> str:
 
 def run(folder, out, *extra) -> tuple[int, list[str], dict[str, str]]:
     lines = []
-    code = run_batch(folder, out, {"seed": 0}, *extra, echo=lambda line, **_: lines.append(untimed(line)))
+    code = run_batch(folder, out, AnalysisOptions(seed=0), *extra, echo=lambda line, **_: lines.append(untimed(line)))
     files = {}
     for p in sorted(out.iterdir()):
         text = p.read_text()

@@ -10,8 +10,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "dimsym"
 # Upstream first (the brief's order: file -> model -> observation -> numeric base -> dimensions
 # -> search -> symbolic -> pipeline -> report/verify -> cli). `report` renders a Result from its
 # attributes alone, so it sits below `types`, whose Result offers the renderings as methods.
-LAYERS = ["errors", "version", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops", "observation", "base",
-          "identifiability", "dimensions", "search", "report", "latex", "types", "plot", "symbolic", "pipeline", "verify", "cli", "__init__"]
+LAYERS = ["errors", "version", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops", "observation",
+          "base", "identifiability", "dimensions", "search", "report", "latex", "types", "plot", "symbolic", "pipeline",
+          "regressor", "codegen", "identify", "verify", "files", "batch", "cli", "__init__"]
 
 
 def _modules() -> list[str]:

@@ -108,10 +108,15 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     if len(roots) != 1:
         raise rd.error("link", f"expected one root link (the fixed base), found {len(roots)}: {', '.join(roots[:5])}")
     body = dict(zip(links, unique_names(links, taken={"base"})))
-    body[roots[0]] = "base"
+    rows = []
+    if floating_base:  # the root link is the floating body, with its own parameters
+        rows.append({"name": body[roots[0]], "parent": "base", "joint": "fixed",
+                     "origin": {"xyz": [0, 0, 0], "rpy": [0, 0, 0]}})
+    else:
+        body[roots[0]] = "base"
     symbols = Symbols(merge_equal)
     joint_rows = dict(zip([r[1] for r in rows_in], unique_names([r[1] for r in rows_in])))
-    rows, mimics = [], []
+    mimics = []
     ordered = _tree_order(rows_in, roots[0], rd)
     if not keep_fixed:  # a massless welded leaf (a tool frame, a sensor) carries nothing
         ordered = _without_bare_leaves(ordered)

@@ -188,3 +188,21 @@ def test_run_and_batch_take_urdf(tmp_path, capsys):
     assert "n_standard=60 n_base=36" in capsys.readouterr().out
     result = tmp_path / "out" / "ur5.result.json"
     assert main(["check", str(folder / "ur5.urdf"), str(result), "--redraws", "1"]) == 0
+
+
+def test_floating_base_flag_is_pinocchios_free_flyer():
+    """--floating-base: the root link rides the free flyer with its own parameters; the rank of W
+    equals that of pinocchio's regressor of the URDF on a free flyer."""
+    path = ROBOTS / "ur5_robot.urdf"
+    mech = load(path, floating_base=True)
+    assert mech.base == "floating"
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+    data, rng = model.createData(), np.random.default_rng(4)
+    blocks = []
+    for _ in range(30):
+        q = pin.randomConfiguration(model, -np.pi * np.ones(model.nq), np.pi * np.ones(model.nq))
+        blocks.append(pin.computeJointTorqueRegressor(model, data, q, rng.standard_normal(model.nv),
+                                                      rng.standard_normal(model.nv)))
+    W = np.vstack(blocks)
+    W = W[:, np.linalg.norm(W, axis=0) > 1e-9]
+    assert numeric_stage(mech)[0].rank == np.linalg.matrix_rank(W / np.linalg.norm(W, axis=0), 1e-9)

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MechanismError
+from .linalg import rank, unit_columns
 
 ZERO_COLUMN_TOL = 1e-10  # column norm / largest column norm
-RANK_TOL = 1e-9  # singular value / largest, on unit-norm columns
 SPLIT_TOL = 1e-7  # residual of a unit-norm column after projection on the independent ones
 SPLIT_ORDER = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "M", "IA", "FV", "FC")
 
@@ -50,11 +50,6 @@ def priority_order(parameters: list[tuple[str, str]], bodies: list[str], last: t
     return order
 
 
-def _unit_columns(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    norms = np.linalg.norm(W, axis=0)
-    return W / np.where(norms > 0, norms, 1.0), norms
-
-
 def compressed(W: np.ndarray) -> np.ndarray:
     """R of W = QR when W has more rows than columns: the same column norms, angles, ranks and
     beta (R^T R = W^T W) at a fraction of the cost of the split on a tall W."""
@@ -75,15 +70,15 @@ def numeric_rank(W: np.ndarray, scales: np.ndarray | None = None) -> tuple[int, 
     keep = [k for k in range(W.shape[1]) if k not in zero]
     if not keep:
         return 0, np.zeros(0)
-    R = np.linalg.qr(_unit_columns(W[:, keep])[0], mode="r")  # same singular values, far fewer rows
+    R = np.linalg.qr(unit_columns(W[:, keep])[0], mode="r")  # same singular values, far fewer rows
     s = np.linalg.svd(R, compute_uv=False)
-    return int(np.sum(s > RANK_TOL * s[0])), s
+    return rank(s), s
 
 
 def greedy_split(W: np.ndarray, order: list[int]) -> tuple[list[int], list[int]]:
     """Independent / dependent columns, visiting `order`: a column is dependent when its
     residual after projection on the independent ones before it is below SPLIT_TOL."""
-    U, _ = _unit_columns(W)
+    U, _ = unit_columns(W)
     basis = np.zeros((W.shape[0], 0))
     independent, dependent = [], []
     for k in order:
@@ -102,7 +97,7 @@ def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.n
     """beta with W2 = W1 beta, by least squares (QR) on unit-norm columns."""
     if not dependent:
         return np.zeros((len(independent), 0))
-    U, norms = _unit_columns(W)
+    U, norms = unit_columns(W)
     Q, R = np.linalg.qr(U[:, independent])
     b = np.linalg.solve(R, Q.T @ U[:, dependent])
     return b / norms[independent][:, None] * norms[dependent][None, :]
@@ -113,7 +108,7 @@ def beta_svd(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.
     if not dependent:
         return np.zeros((len(independent), 0))
     cols = independent + dependent
-    U, norms = _unit_columns(W[:, cols])
+    U, norms = unit_columns(W[:, cols])
     _, _, Vt = np.linalg.svd(U)
     V2 = Vt[len(independent):].T  # null space: the last n - r right singular vectors
     V21, V22 = V2[:len(independent)], V2[len(independent):]

@@ -28,13 +28,13 @@ import pinocchio as pin
 import sympy as sp
 
 from .errors import MechanismError
+from .linalg import RANK_TOL, rank
 from .mechanism import Mechanism
 from .model import Model, Samples, build_model, evaluate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 RESIDUAL_TOL = 1e-10  # every sample closes to this (metres / radians)
 NEWTON_TOL = 1e-13
-RANK_TOL = 1e-8  # singular value / largest, dimensionless Jacobian
 BRANCH_MARGIN = 0.1  # a path whose conditioning drops below this fraction of the nominal one is refused
 STEP = 0.05  # continuation step: radians, or this fraction of the characteristic length
 GEOMETRY_STEPS = 8  # a re-drawn geometry is reached from the file's in this many closing steps
@@ -195,7 +195,7 @@ class LoopConstraints:
         s = np.linalg.svd(Jp, compute_uv=False)
         if s[0] == 0:
             return 0, 0.0
-        return int(np.sum(s > RANK_TOL * s[0])), float(s[min(len(s), Jp.shape[1]) - 1] / s[0])
+        return rank(s), float(s[min(len(s), Jp.shape[1]) - 1] / s[0])
 
     # -- solves
     def _passive_solve(self, J: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -270,10 +270,9 @@ class LoopConstraints:
                 f"the motion at the nominal configuration: the loop constraints fix only {rank_p} of the "
                 f"{n_p} passive joint velocities (under-actuated, or a singular nominal configuration)")
         Js = self.scaled(J)
-        s = np.linalg.svd(Js, compute_uv=False)
-        rank = int(np.sum(s > RANK_TOL * s[0])) if len(s) and s[0] > 0 else 0
-        if rank > rank_p:
-            dof = self.pm.nv - rank
+        full = rank(np.linalg.svd(Js, compute_uv=False))
+        if full > rank_p:
+            dof = self.pm.nv - full
             raise MechanismError(
                 f"{self.name}: the actuated set over-determines the motion: {len(self.actuated)} actuated "
                 f"joints but the closed mechanism has {dof} degree(s) of freedom at the nominal configuration")

@@ -98,7 +98,7 @@ class Mechanism:
     actuated: tuple[str, ...] = ()
     options: Options = field(default_factory=Options)
     path: str | None = None
-    structural_angles: tuple[float, ...] = ()  # bare angles of the rows, reduced to (0, pi/4)
+    bare_angles: tuple[float, ...] = ()  # constant angles of the rows (the search decides which it uses)
     base: str = "fixed"  # fixed | floating (the frame `base` moves on a free-flyer joint)
     couplings: tuple[Coupling, ...] = ()
 
@@ -515,7 +515,7 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     options = _options(data, ctx)
     name = data.get("name") or (Path(path).stem if path else "mechanism")
     mech = Mechanism(str(name), convention, gravity, lengths, angles, bodies, tuple(closures),
-                     tuple(actuated), options, path, structural_angles(data, syms), base, couplings)
+                     tuple(actuated), options, path, bare_angles(data, syms), base, couplings)
     names = mech.parameter_names
     if not names:
         raise ctx.error(("bodies",), "every body is massless and no joint parameters are enabled: nothing to identify")
@@ -583,19 +583,10 @@ def with_q0(mech: Mechanism, values: dict[str, float]) -> Mechanism:
 ANGLE_SLOTS = ("alpha", "theta", "gamma")
 
 
-def _reduced_angle(value: float) -> float | None:
-    """The representative in (0, pi/4] whose sin and cos give +-sin, +-cos of `value`; None
-    when those are already covered by the search's rational, sqrt(2) and sqrt(3) factors."""
-    t = value % (math.pi / 2)
-    t = min(t, math.pi / 2 - t)
-    covered = (0.0, math.pi / 4, math.pi / 6)
-    return None if any(abs(t - c) < 1e-12 for c in covered) else t
-
-
-def structural_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
+def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
     """Bare angles of a validated document: constant DH angles and rpy entries, and the
-    constant arguments of sin/cos/tan in any expression of the rows and closures. Their
-    sines and cosines join the search as fixed factors (they are not re-drawn)."""
+    constant arguments of sin/cos/tan in any expression of the rows and closures (which of
+    them the search uses is the symbolic stage's decision: symbolic.structural_angles)."""
     found = set()
     names = {**syms, "q": Q}
 
@@ -619,8 +610,7 @@ def structural_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ..
             visit(v, False)
         for v in frame.get("rpy", []):
             visit(v, True)
-    reduced = {round(t, 12) for t in (_reduced_angle(v) for v in found) if t is not None}
-    return tuple(sorted(reduced))
+    return tuple(sorted({round(v, 12) for v in found}))
 
 
 ROBOT_SUFFIXES = (".urdf", ".xml")  # robot descriptions, converted on reading (urdf.py, mjcf.py)

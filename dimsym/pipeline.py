@@ -14,14 +14,16 @@ from .base import (SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, 
                    numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import InputError, MechanismError
+from .linalg import column_norms, with_capped_blas_threads
 from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, with_q0
 from .observation import PART_QUANTITY, observe, resolve_observation
-from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Geometry, symbolic_weights
+from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Geometry, structural_angles, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
+@with_capped_blas_threads
 def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0, observation: str | None = None,
                   part: str = "full") -> tuple[NumericBase, np.ndarray]:
     """The numeric base of `mech` at its nominal geometry, and the observation matrix."""
@@ -32,6 +34,7 @@ def numeric_stage(mech: Mechanism, samples: int | None = None, seed: int = 0, ob
 Progress = Callable[..., None]  # progress(stage, done, total, detail=""): see analyze
 
 
+@with_capped_blas_threads
 def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None = None, *,
             progress: Progress | None = None, **overrides) -> Result:
     """Base parameters of a mechanism with symbolic, checked weights.
@@ -243,11 +246,11 @@ class _RedrawnObservations:
 
 def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions):
     """Symbolic weights of one split, checked at the re-drawn geometries."""
-    norms = np.linalg.norm(W, axis=0)
+    norms = column_norms(W)
     dims = parameter_dimensions(mech)
     dim = np.array([[weight_dimension(dims[i], dims[j]) for j in nb.dependent] for i in nb.independent], dtype=object)
-    scaled = np.abs(nb.beta) * norms[nb.independent][:, None] / np.maximum(norms[nb.dependent][None, :], 1e-300)
-    geometry = Geometry(dict(mech.lengths), dict(mech.angles), mech.structural_angles)
+    scaled = np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]  # beta of unit columns
+    geometry = Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles))
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), geometry,
                             lambda g: beta_qr(observed(g), nb.independent, nb.dependent),
                             np.random.default_rng(options.seed + 1), options, wide_fits=not mech.closures)

@@ -17,6 +17,7 @@ import itertools
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from collections.abc import Iterable
 from typing import Callable
 
 import numpy as np
@@ -30,6 +31,7 @@ from .types import AnalysisOptions, Term
 MATCH_TOL = 1e-6  # relative agreement of a candidate with a re-drawn weight
 MAX_CANDIDATES = 64  # nominal matches checked per weight
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
+COVERED_ANGLES = (0.0, math.pi / 6, math.pi / 4)  # sin, cos are rationals times STRUCTURAL_FACTORS
 MAX_DENOMINATORS = 40  # monomial denominators tried for a rational weight
 TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (degree 4 over D = 1 only)
 MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
@@ -99,6 +101,19 @@ class Geometry:
             r = sp.nsimplify(t / np.pi, rational=True, tolerance=1e-10)
             fixed.append(r * sp.pi if r.q <= 360 else sp.Float(t))
         return [sp.Symbol(n) for n in self.lengths], [sp.Symbol(n) for n in self.angles] + fixed
+
+
+def structural_angles(bare_angles: Iterable[float]) -> tuple[float, ...]:
+    """The bare angles of a file whose sin and cos join the search as fixed factors (never
+    re-drawn): each reduced to its representative in (0, pi/4], which gives +-sin, +-cos of
+    it; those in COVERED_ANGLES are left out (the structural factors give their values)."""
+    out = set()
+    for value in bare_angles:
+        t = value % (math.pi / 2)
+        t = min(t, math.pi / 2 - t)
+        if not any(abs(t - c) < 1e-12 for c in COVERED_ANGLES):
+            out.add(round(t, 12))
+    return tuple(sorted(out))
 
 
 class RedrawnWeights:

@@ -17,10 +17,10 @@ from . import expressions
 from .errors import InputError, MechanismError
 from .mechanism import Mechanism
 from .base import compressed, no_effect_columns
+from .linalg import RANK_TOL, matrix_rank, rank, unit_columns, with_capped_blas_threads
 from .dimensions import column_scales
 
 RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions
-RANK_TOL = 1e-9  # singular value / largest; a unit row of M is outside W's row space past RANK_TOL * |W|
 
 
 @dataclass
@@ -182,32 +182,25 @@ def _coefficient_function(coefs, names: list[str], n_columns: int = 0):
     return at
 
 
-def _rank(A: np.ndarray) -> int:
-    if A.size == 0:
-        return 0
-    s = np.linalg.svd(A, compute_uv=False)
-    return int(np.sum(s > RANK_TOL * s[0])) if s[0] > 0 else 0
 
 
 def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, observation="dynamic",
               part="full") -> GeometryCheck:
     from .observation import observe  # here, not at the top: a bad result file is refused before pinocchio loads
     W = compressed(observe(mech, geometry, samples, seed, observation, part))  # the same row space, fewer rows
-    norms = np.linalg.norm(W, axis=0)
-    zero = no_effect_columns(W, column_scales(mech))
-    D = np.where(np.isin(np.arange(len(norms)), zero), 1.0, norms)
-    Wn = W / D
+    Wn, D = unit_columns(W, zero=no_effect_columns(W, column_scales(mech)))
     M = coefficients(geometry)[keep] / D  # rows of M in the scaled coordinates
     if not np.isfinite(M).all():  # a coefficient not real here: this geometry cannot judge the set
         raise MechanismError("the coefficients of an expression are not finite real numbers at this geometry")
-    M /= np.maximum(np.linalg.norm(M, axis=1, keepdims=True), 1e-300)
+    M = unit_columns(M.T)[0].T  # unit rows
     _, s, Vt = np.linalg.svd(Wn, full_matrices=False)
-    r = int(np.sum(s > RANK_TOL * s[0]))
+    r = rank(s)
     residual = np.linalg.norm(M - (M @ Vt[:r].T) @ Vt[:r], axis=1)
     outside = [names[k] for k, res in zip(keep, residual) if res > RANK_TOL * s[0]]  # as the rank test
-    return GeometryCheck(label, r, _rank(M), _rank(np.vstack([Wn, M])), outside, len(keep))
+    return GeometryCheck(label, r, matrix_rank(M), matrix_rank(np.vstack([Wn, M])), outside, len(keep))
 
 
+@with_capped_blas_threads
 def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws: int = 3, seed: int = 0,
                  samples: int | None = None, observation: str | None = None, part: str = "full") -> CheckReport:
     """Check a result file's expressions against W at the nominal and re-drawn geometries.

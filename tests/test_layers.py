@@ -10,9 +10,10 @@ PACKAGE = Path(__file__).resolve().parent.parent / "dimsym"
 # Upstream first (the brief's order: file -> model -> observation -> numeric base -> dimensions
 # -> search -> symbolic -> pipeline -> report/verify -> cli). `report` renders a Result from its
 # attributes alone, so it sits below `types`, whose Result offers the renderings as methods.
-LAYERS = ["errors", "version", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops", "observation",
-          "base", "identifiability", "dimensions", "search", "report", "latex", "types", "plot", "symbolic", "pipeline",
-          "regressor", "codegen", "identify", "verify", "files", "batch", "cli", "__init__"]
+LAYERS = ["errors", "version", "linalg", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops",
+          "observation", "base", "identifiability", "dimensions", "kernels", "search", "report", "latex", "types",
+          "plot", "symbolic", "pipeline", "regressor", "codegen", "identify", "verify", "files", "batch", "cli",
+          "__init__"]
 
 
 def _modules() -> list[str]:
@@ -82,3 +83,35 @@ def test_the_reader_sees_every_form_of_import():
     assert "report" in imported("types")  # from . import report
     assert "types" not in imported("report")
     assert {"observation", "symbolic"} <= imported("verify") and "pipeline" not in imported("verify")
+
+
+def _calls(module: str) -> set[str]:
+    tree = ast.parse((PACKAGE / f"{module}.py").read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            f = node.func
+            names.add(f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else "")
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("sympy.parsing"):
+            names.add("sympy.parsing")
+    return names
+
+
+def test_one_expression_reader():
+    """Text becomes a sympy expression in dimsym/expressions.py alone (the safe reader): no other
+    module parses text with sympy or Python."""
+    readers = {"eval", "exec", "sympify", "parse_expr", "S", "sympy.parsing", "literal_eval"}
+    for module in _modules():
+        if module != "expressions":
+            assert not (_calls(module) & readers), f"{module} reads text itself: {_calls(module) & readers}"
+
+
+def test_one_rank_tolerance_and_one_column_scaling():
+    """Ranks are decided by linalg.rank (RANK_TOL) and columns scaled by linalg.unit_columns:
+    no module keeps its own tolerance or counts singular values itself."""
+    for module in _modules():
+        if module == "linalg":
+            continue
+        text = (PACKAGE / f"{module}.py").read_text()
+        assert "RANK_TOL =" not in text and "def _unit_columns" not in text, module
+        assert "np.sum(s >" not in text, f"{module} counts singular values itself"

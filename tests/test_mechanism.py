@@ -105,13 +105,17 @@ def test_a_file_with_nothing_to_identify_is_refused(write_case):
     assert err.key == "bodies" and "nothing to identify" in err.expected
 
 
-def test_bare_angles_are_collected_as_structural_factors(write_case):
-    """pi/12 (in rpy and inside cos of an xyz) reduces to one representative; pi/2, pi/4 and
-    2*pi/3 are covered by rational, sqrt(2) and sqrt(3) factors and are left out."""
+def test_bare_angles_are_collected_and_the_search_keeps_the_uncovered_ones(write_case):
+    """The loader collects every bare angle; the symbolic stage reduces pi/12 and 5*pi/12 (in
+    rpy and inside cos of an xyz) to one representative and leaves out pi/2, pi/4 and 2*pi/3,
+    covered by rational, sqrt(2) and sqrt(3) factors."""
+    from dimsym.symbolic import structural_angles
     text = TWO_R.replace("alpha: 0, a: L1", "alpha: 2*pi/3, a: L1*cos(5*pi/12)") + \
         '  - {name: "3", parent: "2", joint: revolute, origin: {xyz: [L1, 0, 0], rpy: [pi/2, pi/4, -pi/12]}}\n'
     mech = dimsym.load(write_case(text))
-    assert mech.structural_angles == (pytest.approx(math.pi / 12),)
+    assert {round(a, 9) for a in mech.bare_angles} >= {round(a, 9) for a in (2 * math.pi / 3, 5 * math.pi / 12,
+                                                                              math.pi / 2, math.pi / 4, -math.pi / 12)}
+    assert structural_angles(mech.bare_angles) == (pytest.approx(math.pi / 12),)
 
 
 def test_a_huge_integer_is_refused(write_case):

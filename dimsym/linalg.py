@@ -1,0 +1,81 @@
+"""dimsym's numerical conventions, in one place: the rank tolerance, the column scaling and
+the BLAS thread cap.
+
+Every rank (of W, of a result file's coefficient rows, of a loop Jacobian made
+dimensionless) is decided by `rank` on singular values with the one `RANK_TOL`; every
+matrix whose columns have different units is compared with unit-norm columns
+(`unit_columns`), so that tolerances do not depend on the units of the parameters.
+dimsym's matrices are small (hundreds of columns), where a multi-threaded BLAS on a loaded
+machine costs far more than it gains: `capped_blas_threads` runs analyze and check on one
+BLAS thread (environment DIMSYM_BLAS_THREADS=N for N, =off to leave BLAS as it is).
+"""
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Iterable
+from contextlib import contextmanager
+
+import numpy as np
+
+RANK_TOL = 1e-9  # singular value / largest: below it, a direction is numerically absent
+
+
+def rank(singular_values: np.ndarray, tol: float = RANK_TOL) -> int:
+    """The number of singular values above tol times the largest (0 for an empty or zero matrix)."""
+    s = np.asarray(singular_values)
+    return int(np.sum(s > tol * s[0])) if s.size and s[0] > 0 else 0
+
+
+def matrix_rank(A: np.ndarray) -> int:
+    """The numerical rank of A by `rank`."""
+    return rank(np.linalg.svd(A, compute_uv=False)) if A.size else 0
+
+
+def column_norms(W: np.ndarray, zero: Iterable[int] = ()) -> np.ndarray:
+    """The norm of each column of W, with 1 for zero columns and those listed in `zero`
+    (so that dividing by it leaves them as they are)."""
+    norms = np.linalg.norm(W, axis=0)
+    norms[list(zero)] = 1.0
+    return np.where(norms > 0, norms, 1.0)
+
+
+def unit_columns(W: np.ndarray, zero: Iterable[int] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """W with unit-norm columns, and the norms it was divided by (see column_norms)."""
+    norms = column_norms(W, zero)
+    return W / norms, norms
+
+
+BLAS_THREADS_VARIABLE = "DIMSYM_BLAS_THREADS"
+
+
+def blas_thread_cap() -> int | None:
+    """The BLAS threads dimsym's linear algebra may use: 1, DIMSYM_BLAS_THREADS=N, or None (=off)."""
+    text = os.environ.get(BLAS_THREADS_VARIABLE, "1").strip().lower()
+    if text in ("off", "default", "none"):
+        return None
+    try:
+        return max(1, int(text))
+    except ValueError:
+        return 1
+
+
+@contextmanager
+def capped_blas_threads():
+    """Inside: BLAS (numpy's OpenBLAS/MKL) on at most `blas_thread_cap()` threads."""
+    cap = blas_thread_cap()
+    if cap is None:
+        yield
+        return
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=cap, user_api="blas"):
+        yield
+
+
+def with_capped_blas_threads(function):
+    """`function` run inside capped_blas_threads()."""
+    @functools.wraps(function)
+    def capped(*args, **kwargs):
+        with capped_blas_threads():
+            return function(*args, **kwargs)
+    return capped

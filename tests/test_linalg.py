@@ -1,0 +1,70 @@
+"""The one rank rule, the one column scaling and the BLAS thread cap."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dimsym.linalg import RANK_TOL, blas_thread_cap, matrix_rank, rank, unit_columns
+
+
+def test_rank_counts_singular_values_above_the_tolerance():
+    assert rank(np.array([1.0, 0.5, 2 * RANK_TOL, 0.5 * RANK_TOL])) == 3
+    assert rank(np.zeros(3)) == rank(np.zeros(0)) == 0
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((40, 5)) @ rng.standard_normal((5, 9))  # rank 5 by construction
+    assert matrix_rank(A) == 5 and matrix_rank(np.zeros((0, 3))) == 0
+
+
+def test_unit_columns_keep_zero_and_listed_columns_as_they_are():
+    W = np.array([[3.0, 0.0, 1e-20], [4.0, 0.0, 0.0]])
+    U, norms = unit_columns(W, zero=[2])
+    assert np.allclose(U[:, 0], [0.6, 0.8]) and np.all(U[:, 1] == 0) and U[0, 2] == 1e-20
+    assert np.allclose(norms, [5.0, 1.0, 1.0])
+
+
+def test_thread_cap_reads_the_environment(monkeypatch):
+    monkeypatch.delenv("DIMSYM_BLAS_THREADS", raising=False)
+    assert blas_thread_cap() == 1
+    monkeypatch.setenv("DIMSYM_BLAS_THREADS", "3")
+    assert blas_thread_cap() == 3
+    monkeypatch.setenv("DIMSYM_BLAS_THREADS", "off")
+    assert blas_thread_cap() is None
+
+
+PROBE = """
+import json, sys
+from threadpoolctl import threadpool_info
+import numpy as np
+import dimsym
+from dimsym import pipeline
+seen = []
+stage = pipeline.numeric_base
+def spy(*args, **kwargs):
+    seen.append(max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"))
+    return stage(*args, **kwargs)
+pipeline.numeric_base = spy
+before = max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+dimsym.analyze(sys.argv[1], redraws=0, sums=False)
+after = max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+print(json.dumps({"before": before, "inside": seen[0], "after": after}))
+"""
+
+
+@pytest.mark.parametrize("setting, inside", [(None, 1), ("off", "before")])
+def test_analyze_runs_on_one_blas_thread_and_restores_the_pool(setting, inside, tmp_path):
+    """In a fresh interpreter with BLAS free to use every core: 1 thread inside analyze, the
+    pool as it was after it (and untouched with DIMSYM_BLAS_THREADS=off)."""
+    import json
+    from conftest import CASES
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "DIMSYM_BLAS_THREADS")}
+    env["OPENBLAS_NUM_THREADS"] = env["OMP_NUM_THREADS"] = "2"  # a pool of 2 even on a 1-core runner
+    if setting:
+        env["DIMSYM_BLAS_THREADS"] = setting
+    out = subprocess.run([sys.executable, "-c", PROBE, str(CASES / "planar2r.yaml")], env=env, cwd=tmp_path,
+                         capture_output=True, text=True, check=True)
+    got = json.loads(out.stdout)
+    assert got["before"] == got["after"] == 2
+    assert got["inside"] == (got["before"] if inside == "before" else inside)

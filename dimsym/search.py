@@ -35,21 +35,26 @@ every (alpha combination, lambda variation, coefficient) is compared with beta
 (rel_tol + 1e-10); every hit is kept, then canonicalised, de-duplicated and
 confirmed in numpy/Python.  Work per weight: C(4q+Np, Np) * N_lambda^n * N_c.
 
-engine="indexed" (default: meet in the middle in log space)
------------------------------------------------------------
-Two tables are built once per (lengths, d, n) and per (angles, Np, coefficients)
-and kept in an LRU cache, since the pipeline searches many weights with the same
-geometry:
+engine="indexed" (default: the recursive product search, met in the middle, numba)
+-------------------------------------------------------------------------------
+The product c * lambda-part * alpha-part is searched as two halves, each generated
+once per geometry by a numba kernel (dimsym.kernels) and kept in an LRU cache, since
+the pipeline searches many weights with the same geometry:
 
 * L: every canonical lambda monomial (numerator multiset of size k+d, disjoint
-  denominator multiset of size k, k <= (n-d)/2), sorted by log|value|;
+  denominator multiset of size k, k <= (n-d)/2), each product advanced from the
+  previous one by its first changed factor (prefix sums of logs), sorted by log|value|;
 * A: every canonical alpha monomial (the Np-combinations without x and 1/x together)
-  times every coefficient, sorted by log|value|.
+  times every coefficient, generated the same way, sorted by log|value|.
 
-For a weight, each entry y of the smaller table binary-searches (np.searchsorted)
-the window log|beta| - y + [log(1-rel_tol), log(1+rel_tol)] (+-1e-10) in the
-larger one; every hit is then confirmed by the relative comparison above.  Work
-per weight: min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.
+For a weight, a third kernel takes each entry y of the smaller half and binary-searches
+the window log|beta| - y + [log(1-rel_tol), log(1+rel_tol)] (+-1e-10) in the larger
+one; every hit is then confirmed by the relative comparison above.  Work per weight:
+min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  engine="indexed-numpy" is the
+same search written in numpy (searchsorted; the default before the kernels), kept for
+scripts/bench_search.py and for the tests that compare the two.
+
+numba is imported when a kernel first runs, never by importing this module.
 """
 from __future__ import annotations
 
@@ -60,7 +65,6 @@ from dataclasses import dataclass
 from fractions import Fraction
 from functools import lru_cache
 
-import numba
 import numpy as np
 import sympy
 
@@ -68,6 +72,7 @@ DEFAULT_COEFFICIENTS: tuple[Fraction, ...] = tuple(
     Fraction(s) for s in ("1", "2", "3", "4", "1/2", "1/3", "1/4", "2/3", "3/2", "3/4", "4/3")
 )
 ENGINES = ("indexed", "enumerate")
+BENCH_ENGINES = ENGINES + ("indexed-numpy",)  # the numpy form of the indexed engine, for comparison
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
 # Candidate slack (relative, and absolute in log space): far above the rounding of
 # products of a few factors (~1e-15), so no true match is lost before confirmation.
@@ -188,78 +193,10 @@ def _to_monomials(target: float, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_
 
 # ------------------------------------------------ engine="enumerate" (numba)
 
-@numba.njit(cache=True)
-def _next_combination(idx: np.ndarray, n_items: int) -> int:
-    """Advance a non-decreasing index tuple; return the first changed position, -1 at the end."""
-    k = idx.size - 1
-    while k >= 0 and idx[k] == n_items - 1:
-        k -= 1
-    if k < 0:
-        return -1
-    idx[k] += 1
-    for j in range(k + 1, idx.size):
-        idx[j] = idx[k]
-    return k
-
-
-@numba.njit(cache=True)
-def _next_variation(idx: np.ndarray, n_items: int) -> int:
-    """Advance an ordered index tuple (odometer); return the first changed position, -1 at the end."""
-    k = idx.size - 1
-    while k >= 0 and idx[k] == n_items - 1:
-        idx[k] = 0
-        k -= 1
-    if k < 0:
-        return -1
-    idx[k] += 1
-    return k
-
-
-@numba.njit(cache=True)
-def _update_prefix(prefix: np.ndarray, values: np.ndarray, idx: np.ndarray, start: int,
-                   n_mul: int) -> None:
-    """prefix[j+1] = prefix[j] * values[idx[j]] (j < n_mul) or / values[idx[j]], from start on."""
-    for j in range(start, idx.size):
-        if j < n_mul:
-            prefix[j + 1] = prefix[j] * values[idx[j]]
-        else:
-            prefix[j + 1] = prefix[j] / values[idx[j]]
-
-
-@numba.njit(cache=True)
-def _enumerate_kernel(alpha: np.ndarray, n_alpha: int, lam: np.ndarray, n_num: int, n_den: int,
-                      coefs: np.ndarray, target_abs: float, tol: float, out_alpha: np.ndarray,
-                      out_lam: np.ndarray, out_coef: np.ndarray) -> int:
-    """The paper's loop nest: every alpha combination x lambda variation x coefficient.
-
-    Stores up to out_*.shape[0] hits (index tuples) and returns the total number of hits.
-    """
-    n_l = n_num + n_den
-    if n_l > 0 and lam.size == 0:
-        return 0
-    a_idx = np.zeros(n_alpha, np.int64)
-    l_idx = np.zeros(n_l, np.int64)
-    a_pre = np.ones(n_alpha + 1)
-    l_pre = np.ones(n_l + 1)
-    cap, count, ka = out_coef.size, 0, 0
-    while ka >= 0:
-        _update_prefix(a_pre, alpha, a_idx, ka, n_alpha)
-        av = a_pre[n_alpha]
-        l_idx[:] = 0
-        kl = 0
-        while kl >= 0:
-            _update_prefix(l_pre, lam, l_idx, kl, n_num)
-            cand = abs(av * l_pre[n_l])
-            for c in range(coefs.size):
-                if abs(coefs[c] * cand - target_abs) <= tol * target_abs:
-                    if count < cap:
-                        out_alpha[count, :] = a_idx
-                        out_lam[count, :] = l_idx
-                        out_coef[count] = c
-                    count += 1
-            kl = _next_variation(l_idx, lam.size)
-        ka = _next_combination(a_idx, alpha.size)
-    return count
+def _kernels():
+    """dimsym.kernels, imported (numba with it) when a search first needs a kernel."""
+    from . import kernels
+    return kernels
 
 
 def enumerate_candidates(n_lengths: int, n_angles: int, alpha_factors: int, length_factors: int,
@@ -278,8 +215,8 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
     while True:
         oa, ol = np.empty((cap, n_alpha), np.int64), np.empty((cap, n), np.int64)
         oc = np.empty(cap, np.int64)
-        count = _enumerate_kernel(alpha, n_alpha, lengths, n_num, n_den, cvals, abs(target),
-                                  rel_tol + _SLACK, oa, ol, oc)
+        count = _kernels().enumerate_kernel(alpha, n_alpha, lengths, n_num, n_den, cvals, abs(target),
+                                            rel_tol + _SLACK, oa, ol, oc)
         if count <= cap:
             break
         cap = count
@@ -292,7 +229,64 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
     return _to_monomials(target, oc, lam_exp, fun_exp, lengths, angles, coefs, rel_tol)
 
 
-# ------------------------------------------------------ engine="indexed"
+# ------------------------------------------------------ engine="indexed" (numba)
+
+def _length_capacity(N: int, d: int, m: int) -> int:
+    """How many (numerator, denominator) multiset pairs length_half visits at most."""
+    return sum(math.comb(N + k + d - 1, k + d) * math.comb(N + k - 1, k) if N else int(k + d == 0)
+               for k in range(m + 1))
+
+
+@lru_cache(maxsize=8)
+def _length_half(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lambda half, sorted by log|value|: (logs, numerators, denominators), from the kernel."""
+    lengths = np.frombuffer(lengths_bytes, dtype=np.float64)
+    m = (n - d) // 2
+    logs, num, den = _kernels().length_half(np.log(np.abs(lengths)), d, m, _length_capacity(lengths.size, d, m))
+    order = np.argsort(logs, kind="stable")
+    return logs[order], num[order], den[order]
+
+
+@lru_cache(maxsize=8)
+def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The alpha half x coefficients, sorted by log|value|: (logs, exponent rows, row of each
+    entry, coefficient of each entry), from the kernel."""
+    angles = np.frombuffer(angles_bytes, dtype=np.float64)
+    capacity = math.comb(4 * angles.size + n_alpha, n_alpha)
+    log_c = np.log(np.array([float(c) for c in coefs]))
+    logs, exps, index = _kernels().alpha_half(np.log(np.abs(_function_values(angles))), n_alpha, log_c, capacity)
+    order = np.argsort(logs, kind="stable")
+    return logs[order], exps, index[0][order], index[1][order]
+
+
+def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                    n: int, coefs: tuple[Fraction, ...], rel_tol: float
+                    ) -> tuple[list[Monomial], dict[str, int]]:
+    """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits)."""
+    k = _kernels()
+    l_logs, num, den = _length_half(lengths.tobytes(), d, n)
+    a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
+    lo, hi = _log_window(target, rel_tol)
+    if l_logs.size <= a_logs.size:
+        li, ai = k.match_halves(a_logs, l_logs, lo, hi)
+    else:
+        ai, li = k.match_halves(l_logs, a_logs, lo, hi)
+    lam_exp = k.length_exponents(num, den, li, lengths.size)
+    found = _to_monomials(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
+    stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
+             "probes": min(l_logs.size, a_logs.size), "hits": li.size}
+    return found, stats
+
+
+def _log_window(target: float, rel_tol: float) -> tuple[float, float]:
+    """The window of log|m| around log|target| that a candidate must fall in (with slack)."""
+    t = math.log(abs(target))
+    lo = (math.log1p(-rel_tol) if rel_tol < 1 else -math.inf) + t - _SLACK
+    return lo, math.log1p(rel_tol) + t + _SLACK
+
+
+# ------------------------------------------------ engine="indexed-numpy" (the same search in numpy)
 
 def _multisets(n_items: int, size: int) -> np.ndarray:
     """All sorted index tuples of `size` items from range(n_items), shape (N, size)."""
@@ -352,15 +346,13 @@ def _window_hits(big: np.ndarray, small: np.ndarray, lo: float, hi: float
     return i_small, np.repeat(starts, counts) + offsets
 
 
-def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
-                    n: int, coefs: tuple[Fraction, ...], rel_tol: float
-                    ) -> tuple[list[Monomial], dict[str, int]]:
-    """Meet in the middle; also returns the work done (table sizes, probes, hits)."""
+def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                          n: int, coefs: tuple[Fraction, ...], rel_tol: float
+                          ) -> tuple[list[Monomial], dict[str, int]]:
+    """Meet in the middle in numpy (searchsorted); also returns the work done."""
     l_logs, num, den = _length_table(lengths.tobytes(), d, n)
     a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), n_alpha, coefs)
-    t = math.log(abs(target))
-    lo = (math.log1p(-rel_tol) if rel_tol < 1 else -math.inf) + t - _SLACK
-    hi = math.log1p(rel_tol) + t + _SLACK
+    lo, hi = _log_window(target, rel_tol)
     if l_logs.size <= a_logs.size:
         li, ai = _window_hits(a_logs, l_logs, lo, hi)
     else:
@@ -389,7 +381,7 @@ def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: n
     Sorted simplest first (complexity, then dataclass order); at most `max_matches`
     (the simplest ones) are returned.
     """
-    if engine not in ENGINES:
+    if engine not in BENCH_ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
     if isinstance(dimension, bool) or dimension not in DEFAULT_LENGTH_FACTORS:
         raise ValueError(f"dimension must be 0, 1 or 2, not {dimension!r}")
@@ -403,8 +395,8 @@ def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: n
     target = float(target)
     if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
         return []
-    if engine == "enumerate":
-        found = _search_enumerate(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
-    else:
-        found, _ = _search_indexed(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
+    search = {"enumerate": _search_enumerate, "indexed": _search_indexed,
+              "indexed-numpy": _search_indexed_numpy}[engine]
+    found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
+    found = found[0] if isinstance(found, tuple) else found
     return sorted(found, key=lambda m: (m.complexity, m))[:max_matches]

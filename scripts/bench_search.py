@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
-"""Benchmark of dimsym.search: the paper's enumeration against the indexed engine.
+"""Benchmark of dimsym.search: the paper's enumeration, the indexed engine (numba: what
+`analyze` runs) and the same indexed search in numpy (searchsorted; the former default).
 
-Both engines run in this process on the same inputs (random lengths in [0.05, 2],
-random angles, targets that are random monomials of the search space).  Times are
-per weight with a warm JIT; "cold" for the indexed engine is the first weight of a
-new geometry (its tables are built then), "warm" the following weights.  Rows where
+All run in this process on the same inputs (random lengths in [0.05, 2], random
+angles, targets that are random monomials of the search space).  Times are per weight
+with the kernels loaded; "cold" for an indexed engine is the first weight of a new
+geometry (its two halves are built then), "warm" the following weights.  Rows where
 the enumeration would take more than --limit seconds are not run: their time is
 extrapolated from the candidate count at the measured enumeration rate (marked ~).
 
@@ -20,11 +21,15 @@ import time
 from fractions import Fraction
 from pathlib import Path
 
+import sys
+
 import numba
 import numpy as np
 
-from dimsym.search import (DEFAULT_COEFFICIENTS, DEFAULT_LENGTH_FACTORS, Monomial, _enumerate_kernel,
-                           _search_indexed, enumerate_candidates, find_monomials)
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the dimsym of this checkout
+from dimsym import kernels  # noqa: E402
+from dimsym.search import (DEFAULT_COEFFICIENTS, DEFAULT_LENGTH_FACTORS, Monomial,  # noqa: E402
+                           _search_indexed, _search_indexed_numpy, enumerate_candidates, find_monomials)
 
 KEY = (12, 3, 4, 4)
 OUT = Path(__file__).with_name("bench_search.txt")
@@ -81,18 +86,24 @@ def bench_row(rng, n_lengths: int, q: int, n_alpha: int, n: int, rate: float, li
     targets = [m.value(lam, ang) for m in monos]
     (first, stats), t_cold = timed(_search_indexed, targets[0], d, lam, ang, n_alpha, n,
                                    DEFAULT_COEFFICIENTS, 1e-9)
-    found_idx, work = [], []
+    _, t_np_cold = timed(_search_indexed_numpy, targets[0], d, lam, ang, n_alpha, n, DEFAULT_COEFFICIENTS, 1e-9)
+    found_idx, found_np, work = [], [], []
     t0 = time.perf_counter()
     for t in targets[1:]:
         found_idx.append(search("indexed", t, d, lam, ang, n_alpha, n))
     t_warm = (time.perf_counter() - t0) / n_warm
+    t0 = time.perf_counter()
+    for t in targets[1:]:
+        found_np.append(search("indexed-numpy", t, d, lam, ang, n_alpha, n))
+    t_np_warm = (time.perf_counter() - t0) / n_warm
     for t in targets[1:]:
         _, s = _search_indexed(t, d, lam, ang, n_alpha, n, DEFAULT_COEFFICIENTS, 1e-9)
         work.append(s["probes"] + s["hits"])
     cand = enumerate_candidates(n_lengths, q, n_alpha, n, len(DEFAULT_COEFFICIENTS))
     est = cand / rate
     row = dict(n_lengths=n_lengths, q=q, n_alpha=n_alpha, n=n, cand=cand, tables=stats,
-               work=float(np.mean(work)), t_cold=t_cold, t_warm=t_warm,
+               work=float(np.mean(work)), t_cold=t_cold, t_warm=t_warm, t_np_cold=t_np_cold,
+               t_np_warm=t_np_warm, same_np=found_np == found_idx,
                found=all(m in f for m, f in zip(monos[1:], found_idx)))
     if est > limit:
         row.update(t_enum=est, extrapolated=True, same=None)
@@ -119,33 +130,38 @@ def format_row(r: dict) -> str:
     tables = f'{r["tables"]["length_table"]}x{r["tables"]["alpha_table"]}'
     return (f'{r["n_lengths"]:>3} {r["q"]:>2} {r["n_alpha"]:>2} {r["n"]:>2} | {r["cand"]:>10.3g} '
             f'{tilde}{r["t_enum"]:>9.3g} | {tables:>15} {r["work"]:>8.0f} {r["t_cold"]:>9.2e} '
-            f'{r["t_warm"]:>9.2e} | {tilde}{ratio(r["t_enum"], r["t_warm"]):>8} {tilde}'
-            f'{ratio(r["t_enum"], r["t_cold"]):>7} | {same:>4} {"yes" if r["found"] else "NO":>5}'
-            + ("  <- key" if key else ""))
+            f'{r["t_warm"]:>9.2e} | {r["t_np_cold"]:>9.2e} {r["t_np_warm"]:>9.2e} '
+            f'{ratio(r["t_np_warm"], r["t_warm"]):>6} | {tilde}{ratio(r["t_enum"], r["t_warm"]):>8} {tilde}'
+            f'{ratio(r["t_enum"], r["t_cold"]):>7} | {same:>4} {"yes" if r["same_np"] else "NO":>4} '
+            f'{"yes" if r["found"] else "NO":>5}' + ("  <- key" if key else ""))
 
 
-HEADER = ("  Nl  q Np  n |  enum cand   enum s/w | tables LxA      idx work idx cold  idx warm"
-          " |  x(warm)  x(cold) | same found")
+HEADER = ("  Nl  q Np  n |  enum cand   enum s/w | tables LxA      idx work  jit cold  jit warm"
+          " |   np cold   np warm np/jit |  x(warm)  x(cold) | same   np found")
 
 
 def big_case(rng, n_weights: int) -> list[str]:
-    """60 named lengths, 4 angles, weights of mixed dimension, indexed engine, default limits."""
+    """60 named lengths, 4 angles, weights of mixed dimension, default limits: the indexed
+    engine (numba) and its numpy form on the same weights."""
     lam, ang = random_geometry(rng, 60, 4)
     dims = [i % 3 for i in range(n_weights)]
     monos = [random_monomial(rng, 60, 4, d, 4, DEFAULT_LENGTH_FACTORS[d]) for d in dims]
-    t0, found, n_matches = time.perf_counter(), 0, 0
-    per_d = dict.fromkeys((0, 1, 2), 0.0)
-    for d, m in zip(dims, monos):
-        res, dt = timed(find_monomials, m.value(lam, ang), d, lam, ang)
-        per_d[d] += dt
-        found += m in res
-        n_matches += len(res)
-    total = time.perf_counter() - t0
-    return [f"60 lengths, 4 angles, {n_weights} weights (d = 0/1/2 mixed), indexed, Np = 4, "
-            f"n = 2/3/4: {total:.2f} s in total (tables included; "
-            f"d0 {per_d[0]:.2f} s, d1 {per_d[1]:.2f} s, d2 {per_d[2]:.2f} s); "
-            f"generating monomial found {found}/{n_weights}; "
-            f"{n_matches / n_weights:.1f} matches per weight on average"]
+    out = []
+    for engine in ("indexed", "indexed-numpy"):
+        t0, found, n_matches = time.perf_counter(), 0, 0
+        per_d = dict.fromkeys((0, 1, 2), 0.0)
+        for d, m in zip(dims, monos):
+            res, dt = timed(find_monomials, m.value(lam, ang), d, lam, ang, engine=engine)
+            per_d[d] += dt
+            found += m in res
+            n_matches += len(res)
+        total = time.perf_counter() - t0
+        out.append(f"60 lengths, 4 angles, {n_weights} weights (d = 0/1/2 mixed), {engine}, Np = 4, "
+                   f"n = 2/3/4: {total:.2f} s in total (halves included; "
+                   f"d0 {per_d[0]:.2f} s, d1 {per_d[1]:.2f} s, d2 {per_d[2]:.2f} s); "
+                   f"generating monomial found {found}/{n_weights}; "
+                   f"{n_matches / n_weights:.1f} matches per weight on average")
+    return out
 
 
 def configs(quick: bool) -> list[tuple[int, int, int, int]]:
@@ -173,18 +189,24 @@ def main() -> None:
     emit(f"bench_search{' --quick' if args.quick else ''}: python {platform.python_version()}, "
          f"numpy {np.__version__}, numba {numba.__version__}, {os.cpu_count()} CPUs, single thread")
     lam, ang = random_geometry(np.random.default_rng(2), 4, 1)
+    t_import = timed(lambda: kernels.enumerate_kernel)[1]
     _, t_e = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="enumerate")
-    jit = "numba cache load" if _enumerate_kernel.stats.cache_hits else "JIT compile"
+    jit = "numba cache load" if kernels.enumerate_kernel.stats.cache_hits else "JIT compile"
     _, t_i = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed")
-    emit(f"cold first call: enumerate {t_e:.3f} s ({jit}), indexed {t_i:.3f} s")
+    jit_i = "numba cache load" if kernels.length_half.stats.cache_hits else "JIT compile"
+    _, t_n = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed-numpy")
+    emit(f"cold first call: enumerate {t_e:.3f} s ({jit}), indexed (numba) {t_i:.3f} s ({jit_i}), "
+         f"indexed numpy {t_n:.3f} s; kernels {'cached' if kernels.CACHED else 'UNCACHED'}")
     rate = measure_rate()
     emit(f"enumeration rate (warm): {rate:.3g} candidates/s; rows above {limit:g} s are "
          f"extrapolated from their candidate count (~)")
     emit("columns: Nl lengths, q angles, Np alpha factors, n length factors (d = 1 for n = 3, "
          "d = 2 for n = 4); enum cand = C(4q+Np, Np) Nl^n 11; s/w = seconds per weight; tables = "
          "canonical length x alpha*coefficient entries; idx work = probes + window hits per weight; "
-         "x = speed-up enumerate time / indexed time; same = identical match sets; found = the "
-         "generating monomial is among the indexed matches")
+         "jit = indexed engine (numba kernels), np = the same search in numpy, np/jit = numpy time / "
+         "numba time (warm); x = speed-up enumerate time / indexed (numba) time; same = identical match "
+         "sets enumerate vs indexed, np = numpy vs numba; found = the generating monomial is among the "
+         "indexed matches")
     emit(HEADER)
     rng = np.random.default_rng(args.seed)
     key = None

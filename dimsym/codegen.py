@@ -83,7 +83,7 @@ def _forms(result: "Result", lang: str, constants: str) -> _Forms:
 
 def _used(f: _Forms, exprs) -> list[sp.Symbol]:
     """Input symbols the expressions use, in input order."""
-    free = set().union(*(sp.sympify(e).free_symbols for e in exprs)) if exprs else set()
+    free = set().union(*(e.free_symbols for e in exprs if isinstance(e, sp.Basic))) if exprs else set()
     free |= {s for _, e in f.replacements for s in e.free_symbols}
     return [s for s in f.inputs if s in free]
 

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import linalg
 from .errors import InputError
 
 if TYPE_CHECKING:
@@ -236,7 +237,7 @@ def estimate(result: "Result", data: Trajectory, weighted: bool = False, source:
     N, n_act, n_base = blocks.shape
     W, y = blocks.reshape(N * n_act, n_base), data.tau.reshape(N * n_act)
     s = np.linalg.svd(W, compute_uv=False)
-    rank = int(np.sum(s > s[0] * max(W.shape) * np.finfo(float).eps * 10)) if s[0] > 0 else 0
+    rank = linalg.rank(s, tol=max(W.shape) * np.finfo(float).eps * 10)  # measured data: numpy's own threshold
     if rank < n_base or N * n_act <= n_base:
         raise InputError(source, None, f"the samples excite {rank} of the {n_base} base parameters "
                                        f"({N * n_act} equations): expected a richer trajectory")

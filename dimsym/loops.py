@@ -383,7 +383,7 @@ def _nearest_closed(loops: LoopConstraints, target: np.ndarray, cols: np.ndarray
             break
         J = loops.scaled(loops.evaluate(q)[1])[:, cols]
         _, s, Vt = np.linalg.svd(J)
-        null = Vt[int(np.sum(s > RANK_TOL * s[0])) if s[0] > 0 else 0:]
+        null = Vt[rank(s):]
         step = null.T @ (null @ ((target - q)[cols] / scale))
         if np.linalg.norm(step) < 1e-12:
             break

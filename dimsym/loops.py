@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -29,7 +30,7 @@ import sympy as sp
 
 from .errors import MechanismError
 from .linalg import RANK_TOL, rank
-from .mechanism import Mechanism
+from .mechanism import Frame, Mechanism
 from .model import Model, Samples, build_model, evaluate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -40,6 +41,7 @@ STEP = 0.05  # continuation step: radians, or this fraction of the characteristi
 GEOMETRY_STEPS = 8  # a re-drawn geometry is reached from the file's in this many closing steps
 FREED_CONDITIONING = 0.05  # a nominal configuration dimsym chooses keeps this margin from singularities
 SPREAD = 0.6  # actuated coordinates are drawn in q0 +- SPREAD (rad, or fraction of L)
+LOOP_CACHES = True  # keep what re-drawn geometries share (off only to measure: scripts/bench_loops.py)
 
 
 @dataclass
@@ -57,11 +59,19 @@ class _FrameState:
     Jw: np.ndarray
 
 
-def _frame_state(pm: pin.Model, data: pin.Data, fid: int) -> _FrameState:
+_AT_REST = np.zeros(3)
+
+
+def _frame_state(pm: pin.Model, data: pin.Data, fid: int, moving: bool = True) -> _FrameState:
+    """The frame's state; at rest (`moving` False: velocities and accelerations zero, not
+    computed) when only r and J are wanted, as in every closing iteration."""
     M = data.oMf[fid]
+    J = pin.getFrameJacobian(pm, data, fid, LWA)
+    if not moving:
+        return _FrameState(M.rotation.copy(), M.translation.copy(), _AT_REST, _AT_REST, _AT_REST, _AT_REST,
+                           J[:3].copy(), J[3:].copy())
     vel = pin.getFrameVelocity(pm, data, fid, LWA)
     acc = pin.getFrameClassicalAcceleration(pm, data, fid, LWA)
-    J = pin.getFrameJacobian(pm, data, fid, LWA)
     return _FrameState(M.rotation.copy(), M.translation.copy(), vel.angular.copy(), vel.linear.copy(),
                        acc.angular.copy(), acc.linear.copy(), J[:3].copy(), J[3:].copy())
 
@@ -136,8 +146,7 @@ class LoopConstraints:
         for k, c in enumerate(mech.closures):
             fids = []
             for side, frame in (("a", c.a), ("b", c.b)):
-                jid, placement = model.frame_in_joint(frame.body, evaluate(sp.ImmutableMatrix(frame.transform()),
-                                                                           model.geometry))
+                jid, placement = model.frame_in_joint(frame.body, evaluate(_frame_matrix(frame), model.geometry))
                 fids.append(self.pm.addFrame(pin.Frame(f"closure{k}_{side}", jid, placement,
                                                        pin.FrameType.OP_FRAME)))
             self.frames.append((c.joint, *fids))
@@ -153,13 +162,15 @@ class LoopConstraints:
 
     # -- evaluation
     def _parts(self, q: np.ndarray, v: np.ndarray | None) -> list:
-        v = np.zeros(self.pm.nv) if v is None else v
-        pin.computeJointJacobians(self.pm, self.data, q)
-        pin.forwardKinematics(self.pm, self.data, q, v, np.zeros(self.pm.nv))
+        pin.computeJointJacobians(self.pm, self.data, q)  # also the joint placements
+        if v is not None:  # velocities and accelerations (at qdd = 0) only for the bias J'v
+            pin.forwardKinematics(self.pm, self.data, q, v, np.zeros(self.pm.nv))
         pin.updateFramePlacements(self.pm, self.data)
+        moving = v is not None
         parts = []
         for kind, fa, fb in self.frames:
-            parts += _rows(kind, _frame_state(self.pm, self.data, fa), _frame_state(self.pm, self.data, fb))
+            parts += _rows(kind, _frame_state(self.pm, self.data, fa, moving),
+                           _frame_state(self.pm, self.data, fb, moving))
         return parts + [self._coupling_row(q, *c) for c in self.model.resolved_couplings]
 
     def _coupling_row(self, q: np.ndarray, body: str, master: str, ratio: float, offset: float):
@@ -305,7 +316,7 @@ def nominal_configuration(loops: LoopConstraints) -> np.ndarray:
     mech, geometry = loops.model.mechanism, loops.model.geometry
     if geometry == mech.geometry:
         return _nominal_at_file_geometry(loops)
-    q = _nominal_at_file_geometry(LoopConstraints(build_model(mech)))
+    q = file_nominal(mech)[0]
     for t in np.linspace(0, 1, GEOMETRY_STEPS + 1)[1:]:
         step = {k: v + t * (geometry[k] - v) for k, v in mech.geometry.items()}
         at = loops if t == 1 else LoopConstraints(build_model(mech, step))
@@ -331,7 +342,39 @@ def freed_nominal(mech: Mechanism) -> dict[str, float] | None:
 
 
 def _nominal_at_file_geometry(loops: LoopConstraints) -> np.ndarray:
-    return closed_nominal(loops)[0]
+    return file_nominal(loops.model.mechanism, loops)[0]
+
+
+_FILE_NOMINAL: dict[int, tuple[Mechanism, np.ndarray, tuple[str, ...]]] = {}
+
+
+def file_nominal(mech: Mechanism, loops: LoopConstraints | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
+    """closed_nominal at the file's geometry (`loops`, if given, must be at it), computed once
+    per mechanism: every re-drawn geometry starts from it."""
+    hit = _FILE_NOMINAL.get(id(mech))
+    if hit is None or hit[0] is not mech or not LOOP_CACHES:
+        q, freed = closed_nominal(loops or LoopConstraints(build_model(mech)))
+        if len(_FILE_NOMINAL) >= 16:
+            _FILE_NOMINAL.pop(next(iter(_FILE_NOMINAL)))
+        hit = _FILE_NOMINAL[id(mech)] = (mech, q, freed)  # holding mech keeps its id from being reused
+    return hit[1].copy(), hit[2]
+
+
+@lru_cache(maxsize=512)
+def _cached_frame_matrix(frame: Frame) -> sp.ImmutableMatrix:
+    return sp.ImmutableMatrix(frame.transform())
+
+
+def _frame_matrix(frame: Frame) -> sp.ImmutableMatrix:
+    """A closure frame's transform as a symbolic matrix of the named constants, built once per
+    frame (sympy takes longer to build it than pinocchio to use it at a geometry)."""
+    return _cached_frame_matrix(frame) if LOOP_CACHES else sp.ImmutableMatrix(frame.transform())
+
+
+def clear_caches() -> None:
+    """Forget what the loops keep between geometries (for measurements)."""
+    _FILE_NOMINAL.clear()
+    _cached_frame_matrix.cache_clear()
 
 
 def closed_nominal(loops: LoopConstraints) -> tuple[np.ndarray, tuple[str, ...]]:

@@ -1,0 +1,96 @@
+"""Closed loops: what caching the geometry-independent work saves, one run per setting.
+
+    python scripts/bench_loops.py [cases ...] [--before CHECKOUT] [--save]
+
+For each case, `analyze` with dimsym.loops' caches off (every re-drawn geometry closes the
+file's loops again and builds its LoopConstraints from sympy transforms) and on, in this
+order, in one process after a warm-up; prints the seconds of each stage, the number of
+LoopConstraints built, and the ratio. The results must be the same (asserted). With
+--before, the same analysis by the dimsym of another checkout (e.g. a worktree of the
+commit before these changes), in a fresh process after a warm-up, for the whole change.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # the dimsym of this checkout
+
+import dimsym  # noqa: E402
+from dimsym import loops  # noqa: E402
+
+OUT = Path(__file__).with_name("bench_loops.txt")
+CASES = ("delta", "gough_stewart")
+
+
+def run(case: Path, cached: bool) -> tuple[dict, int, dict]:
+    loops.LOOP_CACHES = cached
+    loops.clear_caches()
+    built = [0]
+    init = loops.LoopConstraints.__init__
+
+    def counting(self, model):
+        built[0] += 1
+        init(self, model)
+
+    loops.LoopConstraints.__init__ = counting
+    try:
+        start = time.perf_counter()
+        result = dimsym.analyze(case)
+        timings = dict(result.timings, wall=time.perf_counter() - start)
+    finally:
+        loops.LoopConstraints.__init__ = init
+    return timings, built[0], result.to_dict()["base_parameters"]
+
+
+BEFORE = """
+import json, sys, time
+sys.path.insert(0, sys.argv[1])
+import dimsym
+dimsym.analyze(sys.argv[2].replace(sys.argv[3], "fourbar"))
+start = time.perf_counter()
+result = dimsym.analyze(sys.argv[2])
+print(json.dumps(dict(result.timings, wall=time.perf_counter() - start)))
+"""
+
+
+def before(checkout: str, case: Path) -> dict:
+    out = subprocess.run([sys.executable, "-c", BEFORE, checkout, str(case), case.stem], capture_output=True,
+                         text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    args = sys.argv[1:]
+    checkout = args[args.index("--before") + 1] if "--before" in args else None
+    names = [a for a in args if not a.startswith("--") and a != checkout] or CASES
+    lines = [f"bench_loops: {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}; seconds of one run each"]
+    dimsym.analyze(ROOT / "cases" / "fourbar.yaml")  # warm-up: imports, numba kernels
+    lines.append(f"{'case':<15} {'caches':<7} {'load':>6} {'numeric':>8} {'symbolic':>9} {'total':>7} {'loops built':>12}")
+    for name in names:
+        case = ROOT / "cases" / f"{name}.yaml"
+        rows = {}
+        for cached in (False, True):
+            t, n, params = rows[cached] = run(case, cached)
+            lines.append(f"{name:<15} {'on' if cached else 'off':<7} {t['load']:>6.2f} {t['numeric']:>8.2f} "
+                         f"{t['symbolic']:>9.2f} {t['total']:>7.2f} {n:>12}")
+        if checkout:
+            t = before(checkout, case)
+            lines.append(f"{name:<15} {'before':<7} {t['load']:>6.2f} {t['numeric']:>8.2f} {t['symbolic']:>9.2f} "
+                         f"{t['total']:>7.2f}   ({checkout})")
+            lines.append(f"{name:<15} before/now total {t['total'] / rows[True][0]['total']:.2f}x")
+        assert rows[False][2] == rows[True][2], f"{name}: the caches changed the result"
+        lines.append(f"{name:<15} off/on  total {rows[False][0]['total'] / rows[True][0]['total']:.2f}x, "
+                     f"LoopConstraints built {rows[False][1]} -> {rows[True][1]}; same base parameters")
+    print("\n".join(lines))
+    if "--save" in sys.argv:
+        OUT.write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()

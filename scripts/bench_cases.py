@@ -20,21 +20,27 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 CHILD = """
 import json, sys, time
+sys.path.insert(0, sys.argv[2])
 t0 = time.perf_counter()
 import dimsym
 t1 = time.perf_counter()
-result = dimsym.analyze(sys.argv[1])
+from dimsym import search
+search.find_monomials(0.35, 2, [0.5, 0.7], [0.3])  # numba imported, the kernels loaded (or compiled)
 t2 = time.perf_counter()
-print(json.dumps({"imports": t1 - t0, "analyze": t2 - t1, "stages": result.timings,
-                  "n_base": result.n_base, "counts": result.status_counts()}))
+result = dimsym.analyze(sys.argv[1])
+t3 = time.perf_counter()
+text = result.to_json() + str(result)
+t4 = time.perf_counter()
+print(json.dumps({"imports": t1 - t0, "numba": t2 - t1, "analyze": t3 - t2, "output": t4 - t3,
+                  "stages": result.timings, "n_base": result.n_base, "counts": result.status_counts()}))
 """
 
 
 def run_child(case: Path, cache_dir: str) -> dict:
     env = {**os.environ, "NUMBA_CACHE_DIR": cache_dir}
     start = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", CHILD, str(case)], env=env, capture_output=True, text=True,
-                         check=True)
+    out = subprocess.run([sys.executable, "-c", CHILD, str(case), str(ROOT)], env=env, capture_output=True,
+                         text=True, check=True)
     data = json.loads(out.stdout.strip().splitlines()[-1])
     data["process"] = time.perf_counter() - start
     return data
@@ -47,25 +53,29 @@ def main() -> None:
     args = parser.parse_args()
     cases = [ROOT / "cases" / f"{c}.yaml" for c in args.cases] if args.cases else sorted((ROOT / "cases").glob("*.yaml"))
     lines = [f"bench_cases: python {sys.version.split()[0]}, {os.cpu_count()} CPUs; seconds of one run, fresh process each; "
-             "the default (indexed) engine compiles no numba kernel, so cold ~ warm (the enumerate engine's "
-             "compile is in bench_search.txt)",
+             "cold = empty numba cache (the kernels compile), warm = cached; imports = import dimsym "
+             "(numba not yet), numba = importing it and loading (cold: compiling) the kernels, analyze = "
+             "dimsym.analyze, output = to_json + the table",
              f"{'case':<30} {'n_base':>6} {'cold s':>8} {'warm s':>8} {'cold/warm':>9} {'imports':>8} "
-             f"{'analyze':>8} {'verified':>8} {'numeric':>7}"]
+             f"{'numba':>8} {'analyze':>8} {'verified':>8} {'numeric':>7}"]
     print(lines[0], lines[1], sep="\n", flush=True)
     for case in cases:
         with tempfile.TemporaryDirectory() as cache:
             cold = run_child(case, cache)
             warm = run_child(case, cache)
         line = (f"{case.stem:<30} {warm['n_base']:>6} {cold['process']:>8.2f} {warm['process']:>8.2f} "
-                f"{cold['process'] / warm['process']:>9.2f} {warm['imports']:>8.2f} {warm['analyze']:>8.2f} "
+                f"{cold['process'] / warm['process']:>9.2f} {warm['imports']:>8.2f} {warm['numba']:>8.2f} {warm['analyze']:>8.2f} "
                 f"{warm['counts']['verified']:>8} {warm['counts']['numeric']:>7}")
         lines.append(line)
         print(line, flush=True)
         if case.stem == "puma560":
             stages = ", ".join(f"{k} {v:.2f}" for k, v in warm["stages"].items())
-            split = (f"warm dimsym run cases/puma560.yaml: process {warm['process']:.2f} s = imports "
-                     f"{warm['imports']:.2f} s ({warm['imports'] / warm['process']:.0%}) + analyze "
-                     f"{warm['analyze']:.2f} s ({warm['analyze'] / warm['process']:.0%}) + interpreter start; "
+            p = warm["process"]
+            parts = " + ".join(f"{k} {warm[k]:.2f} s ({warm[k] / p:.0%})" for k in ("imports", "numba", "analyze",
+                                                                                     "output"))
+            rest = p - sum(warm[k] for k in ("imports", "numba", "analyze", "output"))
+            split = (f"PUMA 560 end to end (warm, fresh process): {p:.2f} s = {parts} + interpreter start and exit "
+                     f"{rest:.2f} s ({rest / p:.0%}); cold numba (compiling the kernels) {cold['numba']:.2f} s; "
                      f"stages: {stages}")
             lines.append(split)
             print(split, flush=True)

@@ -36,7 +36,7 @@ import sympy as sp
 from .dimensions import column_scales, parameter_dimensions
 from .errors import InputError
 from .mechanism import Mechanism, characteristic_length, read_document
-from .symbolic import UNDRAWABLE, Geometry, RedrawnWeights, symbolic_weights
+from .symbolic import UNDRAWABLE, RedrawnWeights, search_geometry, symbolic_weights
 from .types import AnalysisOptions
 from .verify import CheckReport, _coefficient_function, check_result, coefficient_rows
 
@@ -202,7 +202,7 @@ def equivalence(result_a, result_b, mechanism: Mechanism, *, redraws: int = 3, s
 
 def _redrawn(mech: Mechanism, k: int, seed: int) -> list[dict[str, float]]:
     """k re-drawn geometries (none without named constants)."""
-    geometry = Geometry(dict(mech.lengths), dict(mech.angles), mech.structural_angles)
+    geometry = search_geometry(mech)
     rng = np.random.default_rng(seed + 13)
     return [geometry.redraw(rng, wide=not mech.closures) for _ in range(k)] if geometry.values else []
 
@@ -261,7 +261,7 @@ def _symbolic_M(out: Equivalence, a: _Set, b: _Set, mech: Mechanism, redraws: in
     def M_at(g: dict[str, float]) -> np.ndarray:
         return _solve(a.coefficients(g) * scale, b.coefficients(g) * scale)
 
-    geometry = Geometry(dict(mech.lengths), dict(mech.angles), mech.structural_angles)
+    geometry = search_geometry(mech)
     rng = np.random.default_rng(seed + 11)
     pool = RedrawnWeights(geometry, M_at, rng, wide=not mech.closures)
     points = pool.take(max(redraws, 3)) if geometry.values else []

@@ -14,12 +14,12 @@ from .base import (SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, 
                    numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import InputError, MechanismError
-from .linalg import column_norms, with_capped_blas_threads
+from .linalg import column_norms, rank, unit_columns, with_capped_blas_threads
 from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, with_q0
 from .observation import PART_QUANTITY, observe, resolve_observation
-from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Geometry, structural_angles, symbolic_weights
+from .symbolic import UNDRAWABLE, ZERO_WEIGHT, search_geometry, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
@@ -168,12 +168,10 @@ def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParamete
     for i, p in enumerate(params):
         for t in p.terms:
             P[i, names.index(t.parameter)] = float(t.weight.subs(values))
-    norms = np.linalg.norm(W, axis=0)
-    norms[norms == 0] = 1.0
-    _, s, Vt = np.linalg.svd(W / norms, full_matrices=False)
-    V = Vt[s > 1e-9 * s[0]]
-    P = P / norms
-    P /= np.maximum(np.linalg.norm(P, axis=1, keepdims=True), 1e-300)
+    Wn, norms = unit_columns(W)
+    _, s, Vt = np.linalg.svd(Wn, full_matrices=False)
+    V = Vt[:rank(s)]
+    P = unit_columns((P / norms).T)[0].T  # unit rows in the scaled coordinates
     return [p.name for p, row in zip(params, P) if np.linalg.norm(row - (row @ V.T) @ V) > 1e-7]
 
 
@@ -250,7 +248,7 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     dims = parameter_dimensions(mech)
     dim = np.array([[weight_dimension(dims[i], dims[j]) for j in nb.dependent] for i in nb.independent], dtype=object)
     scaled = np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]  # beta of unit columns
-    geometry = Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles))
+    geometry = search_geometry(mech)
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), geometry,
                             lambda g: beta_qr(observed(g), nb.independent, nb.dependent),
                             np.random.default_rng(options.seed + 1), options, wide_fits=not mech.closures)

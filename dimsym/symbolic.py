@@ -116,6 +116,12 @@ def structural_angles(bare_angles: Iterable[float]) -> tuple[float, ...]:
     return tuple(sorted(out))
 
 
+def search_geometry(mech) -> Geometry:
+    """The geometry the search works in for a mechanism: its named constants, and the bare
+    angles of its rows that join the search (structural_angles)."""
+    return Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles))
+
+
 class RedrawnWeights:
     """The weights beta recomputed at re-drawn geometries, drawn on demand and shared by all
     weights of a mechanism. A geometry at which `beta_at` fails (a loop that does not

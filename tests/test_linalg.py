@@ -61,6 +61,7 @@ def test_analyze_runs_on_one_blas_thread_and_restores_the_pool(setting, inside, 
     env = {k: v for k, v in os.environ.items()
            if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "DIMSYM_BLAS_THREADS")}
     env["OPENBLAS_NUM_THREADS"] = env["OMP_NUM_THREADS"] = "2"  # a pool of 2 even on a 1-core runner
+    env["PYTHONPATH"] = str(CASES.parent)  # this checkout's dimsym
     if setting:
         env["DIMSYM_BLAS_THREADS"] = setting
     out = subprocess.run([sys.executable, "-c", PROBE, str(CASES / "planar2r.yaml")], env=env, cwd=tmp_path,

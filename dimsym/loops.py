@@ -484,7 +484,7 @@ def _raise_conditioning(loops: LoopConstraints, q: np.ndarray, cols: np.ndarray)
             return q
         J = loops.scaled(loops.evaluate(q)[1])[:, cols]
         _, s, Vt = np.linalg.svd(J)
-        tangent = Vt[int(np.sum(s > RANK_TOL * s[0])) if s[0] > 0 else 0:]
+        tangent = Vt[rank(s):]
         slopes = []
         for t in tangent:
             moved = q.copy()

@@ -181,7 +181,7 @@ def special_geometry(mech: Mechanism, nb: NumericBase, options: AnalysisOptions)
     is refused: the set would be a base set at the nominal geometry alone. The same rank but
     other parameters with no effect: a warning that the result holds at the nominal
     geometry only, as `dimsym check` then finds."""
-    geometry = Geometry(dict(mech.lengths), dict(mech.angles), mech.structural_angles)
+    geometry = search_geometry(mech)
     if not geometry.values:
         return []
     rng, scales = np.random.default_rng(options.seed + 5), column_scales(mech)

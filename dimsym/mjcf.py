@@ -50,10 +50,35 @@ def compile_model(path: str | Path):
         raise InputError(str(path), None, "expected a UTF-8 (or ASCII) XML file")
     if b"<!DOCTYPE" in text or b"<!ENTITY" in text:
         raise InputError(str(path), None, "DOCTYPE and ENTITY declarations are refused (untrusted XML)")
+    _check_file_references(path)
     try:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
         raise InputError(str(path), None, f"MuJoCo cannot compile it: {str(exc).strip()}".replace("\n", " ")) from None
+
+
+def _check_file_references(path: Path) -> None:
+    """MuJoCo reads every file an MJCF names (`<include>`, meshes, textures, height fields):
+    an untrusted model may name only regular files of bounded size inside its own folder,
+    so it can neither read elsewhere on the machine nor hang on a device such as /dev/zero."""
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise InputError(str(path), None, f"not a valid XML file ({exc})") from None
+    folder = path.resolve().parent
+    for element in root.iter():
+        for attribute in ("meshdir", "texturedir", "assetdir"):
+            if element.get(attribute) is not None:
+                raise InputError(str(path), f"{element.tag}.{attribute}", "asset folders are refused; keep the "
+                                 "files beside the model and name them relative to it")
+        name = element.get("file")
+        if name is None:
+            continue
+        target = (folder / name).resolve()
+        if folder not in target.parents or not target.is_file() or target.stat().st_size > MAX_SIZE:
+            raise InputError(str(path), f"{element.tag}.file", f"{name!r}: expected a regular file of at most "
+                             f"{MAX_SIZE} bytes inside the model's folder")
 
 
 def _rotation(quat) -> np.ndarray:

@@ -144,3 +144,17 @@ def test_hostile_mjcf_refused(tmp_path):
     path.write_text('<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco>&a;</mujoco>')
     with pytest.raises(InputError, match="DOCTYPE and ENTITY"):
         mjcf_document(path)
+
+
+@pytest.mark.parametrize("reference", ['<include file="/etc/hostname"/>', '<include file="../outside.xml"/>',
+                                       '<asset><mesh name="m" file="/dev/zero"/></asset>',
+                                       '<compiler meshdir="/etc"/>'])
+def test_files_outside_the_model_folder_are_never_read(tmp_path, reference):
+    """MuJoCo would read any file an MJCF names; an untrusted model names only its own."""
+    path = tmp_path / "model" / "robot.xml"
+    path.parent.mkdir()
+    (tmp_path / "outside.xml").write_text("<mujoco/>")
+    path.write_text(f'<mujoco>{reference}<worldbody><body><joint type="hinge"/><geom size="0.1"/></body>'
+                    '</worldbody></mujoco>')
+    with pytest.raises(InputError, match="inside the model's folder|asset folders"):
+        mjcf_document(path)

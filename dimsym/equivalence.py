@@ -36,7 +36,8 @@ import sympy as sp
 from .dimensions import column_scales, parameter_dimensions
 from .errors import InputError
 from .mechanism import Mechanism, characteristic_length, read_document
-from .symbolic import UNDRAWABLE, RedrawnWeights, search_geometry, symbolic_weights
+from .geometry import search_geometry
+from .symbolic import UNDRAWABLE, RedrawnWeights, Space, symbolic_weights
 from .types import AnalysisOptions
 from .verify import CheckReport, _coefficient_function, check_result, coefficient_rows
 
@@ -296,7 +297,7 @@ def _symbolic_M(out: Equivalence, a: _Set, b: _Set, mech: Mechanism, redraws: in
     if search.any():
         at_nominal = search & (np.abs(out.values) / units > ZERO_ENTRY * rel.max(axis=1, keepdims=True))
         terms, _ = symbolic_weights(np.where(search, out.values, 0.0), at_nominal, np.where(search, dims, None),
-                                    geometry, lambda g: np.where(search, M_at(g), 0.0),
+                                    Space(geometry, lambda g: np.where(search, M_at(g), 0.0)),
                                     np.random.default_rng(seed + 12),
                                     AnalysisOptions(redraws=redraws, engine=engine), wide_fits=not mech.closures)
         for (i, j), t in terms.items():

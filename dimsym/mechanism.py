@@ -64,6 +64,8 @@ class Body:
     q0: float = 0.0
     pinned: bool = False  # the file gives q0 (a joint without may be freed to close the loops)
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)  # unit vector of the joint in the joint frame
+    slot_placement: sp.ImmutableMatrix | None = None  # placement and offset with each slot's own symbol
+    slot_offset: sp.ImmutableMatrix | None = None
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,19 @@ class Coupling:
     master: str
     ratio: sp.Expr
     offset: sp.Expr
+
+
+@dataclass(frozen=True)
+class Slot:
+    """A row value that is neither a bare named constant nor structural (0, a multiple of pi/2):
+    `d: -(D3 + sin(aa)/sin(2*aa)*D4)`, an offset `q + th1 - pi/2`, `xyz: [L1 + L2, ...]`, a bare
+    number `d: 0.109`. The symbolic search takes it as a length or angle of its own (Iriarte's
+    lambda and alpha are the quantities the rows are written in) and substitutes `expression`
+    (in the named constants, exact) for display."""
+
+    name: str  # _<key>_<body>: never a name of the file (those start with a letter)
+    kind: str  # length | angle
+    expression: sp.Expr
 
 
 @dataclass(frozen=True)
@@ -110,6 +125,7 @@ class Mechanism:
     def coupled(self) -> tuple[str, ...]:
         """Bodies whose joint follows another's through a coupling."""
         return tuple(c.body for c in self.couplings)
+    slots: tuple[Slot, ...] = ()  # row values the symbolic search takes as quantities of their own
 
     @property
     def symbols(self) -> dict[str, sp.Symbol]:
@@ -123,6 +139,23 @@ class Mechanism:
 
     def body(self, name: str) -> Body:
         return next(b for b in self.bodies if b.name == name)
+
+    def path_rows(self, a: str, b: str) -> list[set[str]]:
+        """The names in each row on the tree path between bodies a and b (their own rows
+        included), in path order: the quantities through which the regrouping moves a
+        parameter from one body to the other."""
+        def chain(n):
+            out = []
+            while n != "base":
+                out.append(n)
+                n = self.body(n).parent
+            return out
+
+        ca, cb = chain(a), chain(b)
+        common = set(ca) & set(cb)
+        rows = [n for n in ca if n not in common or n == a] + [n for n in reversed(cb) if n not in common or n == b]
+        rows = list(dict.fromkeys(rows))
+        return [{str(s) for m in (self.body(n).placement, self.body(n).offset) for s in m.free_symbols} for n in rows]
 
     @property
     def moving_joints(self) -> tuple[str, ...]:
@@ -297,7 +330,8 @@ def _q_slot(expr: sp.Expr, ctx, key) -> sp.Expr:
     return offset
 
 
-def _dh_body_transform(row, ctx, key, convention, syms) -> tuple[sp.Matrix, sp.Matrix]:
+def _dh_body_transform(row, ctx, key, convention, syms, freed) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+    """Placement and offset of a DH row, and the same with each slot value as `slot` gives it."""
     keys = {"alpha", "a", "theta", "d"} | ({"gamma", "b"} if convention == "mdh" else set())
     allowed = {**syms, "q": Q}
     vals = {}
@@ -318,6 +352,11 @@ def _dh_body_transform(row, ctx, key, convention, syms) -> tuple[sp.Matrix, sp.M
         raise ctx.error(key + (slot,), f"a {joint} joint needs its variable q in '{slot}' (e.g. q or q - pi/2)")
     if slot:
         vals[slot] = _q_slot(vals[slot], ctx, key + (slot,))
+    return (*_dh_transforms(vals, convention), *_dh_transforms(
+        {k: freed(k, v, "angle" if k in ANGLE_SLOTS else "length") for k, v in vals.items()}, convention))
+
+
+def _dh_transforms(vals: dict[str, sp.Expr], convention: str) -> tuple[sp.Matrix, sp.Matrix]:
     al, a, th, d = vals["alpha"], vals["a"], vals["theta"], vals["d"]
     if convention == "mdh":
         placement = rot_z(vals["gamma"]) * translation(0, 0, vals["b"]) * rot_x(al) * translation(a, 0, 0) \
@@ -341,7 +380,7 @@ def _triple(value, ctx, key, syms):
     return tuple(parse_expression(v, syms, ctx, key + (i,)) for i, v in enumerate(value))
 
 
-def _body(row, i, ctx, convention, syms) -> Body:
+def _body(row, i, ctx, convention, syms, slots: list[Slot]) -> Body:
     key = ("bodies", i)
     allowed = {"name", "parent", "joint", "alpha", "a", "theta", "d", "origin", "massless", "q0", "axis"}
     if convention == "mdh":
@@ -354,16 +393,23 @@ def _body(row, i, ctx, convention, syms) -> Body:
     joint = row["joint"]
     if joint not in JOINT_KINDS:
         raise ctx.error(key + ("joint",), f"expected one of {', '.join(JOINT_KINDS)}, got {_short(joint)}")
+
+    def freed(slot_key: str, value: sp.Expr, kind: str) -> sp.Expr:
+        return _slot_value(value, kind, f"_{slot_key}_{name}", slots)
+
     if "origin" in row:
         dh_keys = sorted(set(row) & {"alpha", "a", "theta", "d", "gamma", "b"})
         if dh_keys:
             raise ctx.error(key + (dh_keys[0],), "a row gives either DH keys or origin, not both")
         frame = _mapping(row["origin"], ctx, key + ("origin",), {"xyz", "rpy"})
-        placement = translation(*_triple(frame.get("xyz", [0, 0, 0]), ctx, key + ("origin", "xyz"), syms)) \
-            * rpy_rotation(*_triple(frame.get("rpy", [0, 0, 0]), ctx, key + ("origin", "rpy"), syms))
-        offset = sp.eye(4)
+        xyz = _triple(frame.get("xyz", [0, 0, 0]), ctx, key + ("origin", "xyz"), syms)
+        rpy = _triple(frame.get("rpy", [0, 0, 0]), ctx, key + ("origin", "rpy"), syms)
+        placement, offset = translation(*xyz) * rpy_rotation(*rpy), sp.eye(4)
+        free_placement = translation(*(freed(k, v, "length") for k, v in zip("xyz", xyz))) \
+            * rpy_rotation(*(freed(k, v, "angle") for k, v in zip(("roll", "pitch", "yaw"), rpy)))
+        free_offset = offset
     else:
-        placement, offset = _dh_body_transform(row, ctx, key, convention, syms)
+        placement, offset, free_placement, free_offset = _dh_body_transform(row, ctx, key, convention, syms, freed)
     massless = row.get("massless", False)
     if not isinstance(massless, bool):
         raise ctx.error(key + ("massless",), f"expected true or false, got {_short(massless)}")
@@ -372,7 +418,7 @@ def _body(row, i, ctx, convention, syms) -> Body:
         raise ctx.error(key + ("q0",), "a fixed joint has no variable to set")
     axis = _axis(row, joint, ctx, key)
     return Body(name, parent, joint, sp.ImmutableMatrix(placement), sp.ImmutableMatrix(offset), massless, q0,
-                "q0" in row, axis)
+                "q0" in row, axis, sp.ImmutableMatrix(free_placement), sp.ImmutableMatrix(free_offset))
 
 
 def _axis(row, joint, ctx, key) -> tuple[float, float, float]:
@@ -392,6 +438,29 @@ def _axis(row, joint, ctx, key) -> tuple[float, float, float]:
 
 
 AXIS_TOL = 1e-6  # how far from 1 the length of a written axis may be (rounding of printed unit vectors)
+
+
+def _slot_value(value: sp.Expr, kind: str, name: str, slots: list[Slot]) -> sp.Expr:
+    """`value` itself when it is a bare named constant (or minus one), or structural (0; an angle
+    that is a multiple of pi/2, which decides which axes are parallel, or such a multiple plus
+    or minus a named angle), else the symbol of a new Slot."""
+    if isinstance(value, sp.Symbol) or value == 0 or (-value).is_Symbol:
+        return value
+    if kind == "angle" and len(value.free_symbols) <= 1:  # +-th + k pi/2: sin, cos are +-those of th
+        (name_symbol,) = value.free_symbols or {None}
+        rest = value if name_symbol is None else value - value.coeff(name_symbol) * name_symbol
+        unit = 1 if name_symbol is None else value.coeff(name_symbol)
+        if unit in (1, -1) and not rest.free_symbols and abs(math.remainder(float(rest), math.pi / 2)) < 1e-12:
+            return value
+    slots.append(Slot(name, kind, _exact_decimal(value)))
+    return sp.Symbol(name)
+
+
+def _exact_decimal(value: sp.Expr) -> sp.Expr:
+    """A decimal of the file (0.109) as the exact rational it denotes (109/1000)."""
+    if isinstance(value, sp.Float):
+        return sp.Rational(repr(float(value)))
+    return value.xreplace({f: sp.Rational(repr(float(f))) for f in value.atoms(sp.Float)})
 
 
 def _sorted_bodies(bodies: list[Body], ctx) -> tuple[Body, ...]:
@@ -464,7 +533,8 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     if len(rows) > MAX_BODIES:
         raise ctx.error(("bodies",), f"expected at most {MAX_BODIES} body rows, got {len(rows)} (W has ten "
                                      "columns a body, and the analysis grows with their square)")
-    bodies = _sorted_bodies([_body(r, i, ctx, convention, syms) for i, r in enumerate(rows)], ctx)
+    slots: list[Slot] = []
+    bodies = _sorted_bodies([_body(r, i, ctx, convention, syms, slots) for i, r in enumerate(rows)], ctx)
     names = [b.name for b in bodies]
     closures_raw = data.get("closures") or []
     if not isinstance(closures_raw, list):
@@ -515,7 +585,7 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     options = _options(data, ctx)
     name = data.get("name") or (Path(path).stem if path else "mechanism")
     mech = Mechanism(str(name), convention, gravity, lengths, angles, bodies, tuple(closures),
-                     tuple(actuated), options, path, bare_angles(data, syms), base, couplings)
+                     tuple(actuated), options, path, bare_angles(data, syms), base, couplings, tuple(slots))
     names = mech.parameter_names
     if not names:
         raise ctx.error(("bodies",), "every body is massless and no joint parameters are enabled: nothing to identify")
@@ -586,7 +656,7 @@ ANGLE_SLOTS = ("alpha", "theta", "gamma")
 def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
     """Bare angles of a validated document: constant DH angles and rpy entries, and the
     constant arguments of sin/cos/tan in any expression of the rows and closures (which of
-    them the search uses is the symbolic stage's decision: symbolic.structural_angles)."""
+    them the search uses is the symbolic stage's decision: geometry.structural_angles)."""
     found = set()
     names = {**syms, "q": Q}
 
@@ -611,6 +681,22 @@ def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
         for v in frame.get("rpy", []):
             visit(v, True)
     return tuple(sorted({round(v, 12) for v in found}))
+
+
+def slot_mechanism(mech: Mechanism) -> Mechanism | None:
+    """`mech` with its rows written in slot symbols, each slot a named constant of its own at its
+    nominal value: the geometry the weights are searched in. None when there is no slot, or
+    when there are closures (a loop holds only at related values, so slots cannot move alone)."""
+    if not mech.slots or mech.closures:
+        return None
+    bodies = tuple(replace(b, placement=b.slot_placement, offset=b.slot_offset) for b in mech.bodies)
+    used = {str(s) for b in bodies for m in (b.placement, b.offset) for s in m.free_symbols}
+    nominal = {s.name: float(s.expression.subs(mech.geometry)) for s in mech.slots}
+    lengths = {**{n: v for n, v in mech.lengths.items() if n in used},
+               **{s.name: nominal[s.name] for s in mech.slots if s.kind == "length"}}
+    angles = {**{n: v for n, v in mech.angles.items() if n in used},
+              **{s.name: nominal[s.name] for s in mech.slots if s.kind == "angle"}}
+    return replace(mech, lengths=lengths, angles=angles, bodies=bodies, bare_angles=(), slots=())
 
 
 ROBOT_SUFFIXES = (".urdf", ".xml")  # robot descriptions, converted on reading (urdf.py, mjcf.py)

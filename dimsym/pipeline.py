@@ -17,9 +17,10 @@ from .errors import InputError, MechanismError
 from .linalg import column_norms, rank, unit_columns, with_capped_blas_threads
 from .identifiability import identifiability_report
 from .loops import freed_nominal
-from .mechanism import Mechanism, load, with_q0
+from .mechanism import Mechanism, load, slot_mechanism, with_q0
 from .observation import PART_QUANTITY, observe, resolve_observation
-from .symbolic import UNDRAWABLE, ZERO_WEIGHT, search_geometry, symbolic_weights
+from .geometry import Geometry, search_geometry
+from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
@@ -74,6 +75,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         return dataclasses.replace(result, warnings=(*special, *result.warnings)) if special else result
     orders = candidate_orders(mech)
     observed = _RedrawnObservations(mech, nb, options)
+    slotted = slot_mechanism(mech)
+    slot_observed = None if slotted is None else (slotted, _RedrawnObservations(slotted, nb, options))
     best = None
     for k, order in enumerate(orders):
         observed.tell = lambda n, k=k: tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, "
@@ -82,7 +85,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         split = nb if k == 0 else split_by(R, nb, order)
         if split is None:
             continue
-        weights, warnings = _symbolic_stage(mech, split, R, observed, options)
+        weights, warnings = _symbolic_stage(mech, split, R, observed, options, slot_observed)
         score = _complexity(weights)
         if best is None or score < best[0]:
             best = (score, split, weights, warnings, k)
@@ -242,16 +245,38 @@ class _RedrawnObservations:
         return self.cache[key]
 
 
-def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions):
-    """Symbolic weights of one split, checked at the re-drawn geometries."""
+def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions, slot_observed=None):
+    """Symbolic weights of one split, checked at the re-drawn geometries. `observed` is the W
+    at re-drawn geometries; `slot_observed` the slot mechanism and its own, when the rows have slots."""
     norms = column_norms(W)
     dims = parameter_dimensions(mech)
     dim = np.array([[weight_dimension(dims[i], dims[j]) for j in nb.dependent] for i in nb.independent], dtype=object)
     scaled = np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]  # beta of unit columns
-    geometry = search_geometry(mech)
-    return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), geometry,
-                            lambda g: beta_qr(observed(g), nb.independent, nb.dependent),
-                            np.random.default_rng(options.seed + 1), options, wide_fits=not mech.closures)
+    slots = None
+    if slot_observed is not None:
+        slotted, at_slots = slot_observed
+        slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles)),
+                      lambda g: beta_qr(at_slots(g), nb.independent, nb.dependent), _paths(slotted, nb),
+                      {sp.Symbol(s.name): s.expression for s in mech.slots})
+    named = Space(search_geometry(mech),
+                  lambda g: beta_qr(observed(g), nb.independent, nb.dependent), _paths(mech, nb))
+    return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), named,
+                            np.random.default_rng(options.seed + 1), options, slots=slots,
+                            wide_fits=not mech.closures)
+
+
+def _paths(mech: Mechanism, nb: NumericBase):
+    """(a, b) -> the constants of each row between the bodies of phi1_a and phi2_b."""
+    body = [b for _, b in mech.parameters]
+    cache: dict[tuple[str, str], list[set[str]]] = {}
+
+    def path(a: int, b: int) -> list[set[str]]:
+        key = (body[nb.independent[a]], body[nb.dependent[b]])
+        if key not in cache:
+            cache[key] = mech.path_rows(*key)
+        return cache[key]
+
+    return path
 
 
 def _complexity(weights: dict[tuple[int, int], Term]) -> tuple[int, int, int, int]:

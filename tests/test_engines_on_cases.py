@@ -8,7 +8,7 @@ import dimsym
 from dimsym.dimensions import parameter_dimensions, weight_dimension
 from dimsym.pipeline import numeric_stage
 from dimsym.search import find_monomials
-from dimsym.symbolic import Geometry
+from dimsym.geometry import Geometry
 
 from conftest import CASES
 

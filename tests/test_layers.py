@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "dimsym"
 # attributes alone, so it sits below `types`, whose Result offers the renderings as methods.
 LAYERS = ["errors", "version", "linalg", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops",
           "observation", "base", "identifiability", "dimensions", "kernels", "search", "report", "latex", "types",
-          "plot", "symbolic", "pipeline", "regressor", "codegen", "identify", "verify", "files", "batch", "cli",
+          "plot", "geometry", "monomials", "fitting", "symbolic", "pipeline", "regressor", "codegen", "identify", "verify", "files", "batch", "cli",
           "__init__"]
 
 
@@ -82,7 +82,7 @@ def test_the_reader_sees_every_form_of_import():
     assert "loops" in imported("observation")  # imported inside draw_samples
     assert "report" in imported("types")  # from . import report
     assert "types" not in imported("report")
-    assert {"observation", "symbolic"} <= imported("verify") and "pipeline" not in imported("verify")
+    assert {"observation", "geometry"} <= imported("verify") and "pipeline" not in imported("verify")
 
 
 def _calls(module: str) -> set[str]:

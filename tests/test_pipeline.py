@@ -146,8 +146,25 @@ def test_searched_expressions_equal_khalils_closed_form_rules(case):
     numeric base and no search: every searched expression must equal its rule."""
     from khalil import regrouped_base
     mech = dimsym.load(CASES / f"{case}.yaml")
-    rules = {k: sp.expand(v) for k, v in regrouped_base(mech).items()}
-    assert expressions(dimsym.analyze(mech)) == rules
+    rules = regrouped_base(mech)
+    got = dimsym.analyze(mech).expressions
+    assert sorted(got) == sorted(rules)
+    for key, rule in rules.items():
+        assert identical(got[key], rule, mech.angles), (key, got[key], rule)
+
+
+def identical(a: sp.Expr, b: sp.Expr, angles) -> bool:
+    """a == b as functions (sin^2 + cos^2 = 1 allowed): with sin t = 2u/(1+u^2) and
+    cos t = (1-u^2)/(1+u^2) for each named angle t, a - b cancels to 0."""
+    d = sp.expand(a - b)
+    if d == 0:
+        return True
+    half = {}
+    for t in angles:
+        u = sp.Symbol(f"u_{t}")
+        half[sp.sin(sp.Symbol(t))] = 2 * u / (1 + u**2)
+        half[sp.cos(sp.Symbol(t))] = (1 - u**2) / (1 + u**2)
+    return sp.cancel(sp.together(d.xreplace(half))) == 0
 
 
 def test_origin_rows_give_the_same_base_set_as_mdh(write_case):
@@ -178,13 +195,16 @@ def test_without_redraws_a_match_is_nominal_only():
     assert result.status_counts() == {"verified": 0, "nominal-only": 2, "numeric": 0}
 
 
-def test_a_weight_of_structural_numbers_stays_numeric(write_case):
-    """Bare numbers are structural: 0.37 is no named length, so L^2-weights have no symbol."""
+def test_a_bare_number_is_a_structural_constant_written_as_given(write_case):
+    """Bare numbers are structural: a: 0.37 is no named length, so by the hand derivation
+    ZZR1 = ZZ1 + 0.37^2 M2 and MXR1 = MX1 + 0.37 M2, with 0.37^2 written exactly (0.1369)."""
     text = (CASES / "planar2r.yaml").read_text().replace("a: L1", "a: 0.37")
     result = dimsym.analyze(write_case(text))
-    assert {(u["base"], u["parameter"]) for u in result.unresolved} == {("ZZR1", "M2"), ("MXR1", "M2")}
-    value = {u["base"]: u["value"] for u in result.unresolved}
-    assert value["ZZR1"] == pytest.approx(0.37**2, rel=1e-12) and value["MXR1"] == pytest.approx(0.37, rel=1e-12)
+    assert result.status_counts()["numeric"] == 0
+    got = result.expressions
+    assert got["ZZR1"] == S("ZZ1") + sp.Float("0.1369", 15) * S("M2")
+    assert got["MXR1"] == S("MX1") + sp.Float("0.37", 15) * S("M2")
+    assert "0.1369*M2" in sp.sstr(got["ZZR1"])
     assert check_result(result.mechanism, result.to_dict()).ok
 
 

@@ -1,0 +1,498 @@
+"""Structured fitting of the weights that are no monomial.
+
+Open chains (the separated fit): a weight of length dimension d >= 0 is a polynomial of
+degree d in the lengths of its path (the rows between the two parameters' bodies) whose
+coefficients are functions of the angles, because the regrouping moves a parameter body to
+body through the rows' transforms. At a few fixed angle sets the lengths alone are
+re-drawn and one least-squares solve per (dimension, path) group gives the coefficient of
+every length monomial of every weight of the group; each coefficient is then matched by the
+monomial search over the angles at the first set and checked at the others; the assembled
+sum is verified at the fresh geometries of the monomial checks. The work is bounded (basis
+sizes, angle factors) so that a weight that fits nothing costs a few solves.
+
+Closed loops (the rational path): N / D, N a sum of admissible monomials with small rational
+coefficients and D a monomial, over more re-drawn geometries (the 3-PRS has
+lm^2 (1 + sin a)^2 / lr).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections import defaultdict
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Callable
+
+import numpy as np
+import sympy as sp
+
+from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees
+from .monomials import safe_value
+from .search import Monomial, find_monomials
+
+ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
+MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)
+FIT_TOL = 1e-7  # relative residual of an exact fit
+TRIG_FACTORS = (4, 6, 8)  # sin/cos factors of a coefficient, tried in turn (8 only over few angles)
+COEFFICIENT_TOL = 1e-7  # relative agreement of a searched coefficient
+TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
+MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
+MAX_SPARSE_BASIS = 400  # length monomials a sparse fit picks its few from
+
+
+@dataclass
+class Unresolved:
+    """A weight the monomial search left, with what the fit needs to know about it."""
+
+    ab: tuple[int, int]
+    dimension: int
+    lengths: list[int]  # indices into geometry.lengths: the lengths of its path
+    angles: list[int]  # indices into geometry.angles: the named angles of its path
+    scale: float  # below it a value counts as zero
+    checks: list[tuple[dict, float]] = field(default_factory=list)  # (geometry, weight) it must match
+    rows: list[list[int]] = field(default_factory=list)  # the lengths of each row of its path, in path order
+
+
+def length_basis(dimension: int, lengths: list[int], n_lengths: int) -> list[tuple[int, ...]]:
+    """Exponent tuples of the monomials of degree `dimension` in `lengths`."""
+    out = []
+    for combo in itertools.combinations_with_replacement(lengths, dimension):
+        e = [0] * n_lengths
+        for k in combo:
+            e[k] += 1
+        out.append(tuple(e))
+    return out
+
+
+def _length_values(basis: list[tuple[int, ...]], lengths: np.ndarray) -> np.ndarray:
+    return np.array([np.prod(lengths ** np.array(e)) for e in basis])
+
+
+def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, ...]], tuple[int, ...]]]:
+    """(numerator monomials, denominator exponents) tried for a weight, in turn, each basis at
+    most MAX_LENGTH_BASIS: for d = 2 the squares and the products within a row, then also the
+    products of neighbouring rows, then every monomial of degree d of its path (the regrouping
+    moves a parameter one row at a time, so the short forms are the common ones); then, over a
+    length of the two end rows (standard DH frames sit at a link's far end), every numerator of
+    degree d + 1."""
+    none = (0,) * n_lengths
+    full = length_basis(it.dimension, it.lengths, n_lengths)
+    tiers = [(full, none)]
+    if it.dimension == 2:
+        def product(k, l):
+            e = [0] * n_lengths
+            e[k] += 1
+            e[l] += 1
+            return tuple(e)
+        within = list(dict.fromkeys(product(k, l) for r in it.rows for i, k in enumerate(r) for l in r[i:]))
+        near = list(dict.fromkeys(within + [product(k, l) for r, s in zip(it.rows, it.rows[1:]) for k in r for l in s]))
+        tiers = [(within, none), (near, none), (full, none)]
+    ends = dict.fromkeys((it.rows[0] + it.rows[-1]) if it.rows else [])
+    over = length_basis(it.dimension + 1, it.lengths, n_lengths)
+    for k in ends:
+        tiers.append((over, tuple(int(i == k) for i in range(n_lengths))))
+    out = []
+    for basis, den in tiers:
+        if len(basis) <= MAX_LENGTH_BASIS and (not out or den != none or len(basis) > len(out[-1][0])):
+            out.append((basis, den))
+    return out
+
+
+def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable[[dict], np.ndarray],
+                  rng: np.random.Generator, engine: str = "indexed") -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+    """(expression, 'verified') or (None, why not) for each item (see the module doc)."""
+    out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
+    n_l = len(geometry.lengths)
+    groups: dict[tuple, list[Unresolved]] = defaultdict(list)
+    for it in items:
+        if it.dimension < 0:
+            out[it.ab] = (None, "a negative length dimension is no polynomial")
+        elif not length_bases(it, n_l):
+            out[it.ab] = (None, f"more than {MAX_LENGTH_BASIS} length monomials on its path")
+        else:
+            groups[(it.dimension, tuple(it.lengths), tuple(map(tuple, it.rows)))].append(it)
+    if not groups:
+        return out
+    named_angles = list(geometry.angles)
+    n_sets = ANGLE_SETS if any(it.angles for g in groups.values() for it in g) else 1  # no angle: one set
+    angle_sets = [{n: v for n, v in geometry.redraw(rng, wide=True).items() if n in geometry.angles}
+                  for _ in range(n_sets)]
+    pools = [RedrawnWeights(geometry, beta_at, rng, wide=True, angles=A, signs=True) for A in angle_sets]
+    joint = RedrawnWeights(geometry, beta_at, rng, wide=True)  # lengths and angles together
+    for group in groups.values():
+        pending = list(group)
+        for basis, den in length_bases(group[0], n_l):
+            points = [p.take(len(basis) + 3) for p in pools]
+            if any(len(p) < len(basis) + 3 for p in points):
+                break
+            coefficients = [_solve(basis, den, pending, geometry, p) for p in points]
+            still = []
+            for j, it in enumerate(pending):
+                per_set = [c[j] for c in coefficients]
+                if any(c is None for c in per_set):
+                    still.append(it)
+                else:
+                    out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
+                                           joint)
+            pending = still
+            if not pending:
+                break
+        pending = _sparse(pending, pools, geometry, angle_sets, named_angles, engine, joint, out)
+        for it in pending:
+            out[it.ab] = (None, "no polynomial of its dimension in the lengths of its path (within "
+                                f"{MAX_LENGTH_BASIS} monomials, over at most one length of its end rows), "
+                                "or its lengths could not be re-drawn alone")
+    return out
+
+
+def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, named_angles, engine, joint,
+            out: dict) -> list[Unresolved]:
+    """Weights whose path has too many length monomials for a full solve: the few monomials of
+    the full basis that reproduce the weight exactly (orthogonal matching pursuit on the
+    geometries drawn already), solved again at every angle set; the weights left."""
+    n_l = len(geometry.lengths)
+    still = []
+    for it in pending:
+        full = length_basis(it.dimension, it.lengths, n_l)
+        points = [p.points for p in pools]
+        n = min(len(p) for p in points)
+        if len(full) <= MAX_LENGTH_BASIS or n < 8 or len(full) > MAX_SPARSE_BASIS:
+            still.append(it)
+            continue
+        support = _pursuit(full, it, geometry, points[0][:n], max_terms=n - 4)
+        if support is None:
+            still.append(it)
+            continue
+        basis = [full[k] for k in support]
+        den = (0,) * n_l
+        per_set = [_solve(basis, den, [it], geometry, p[:n])[0] for p in points]
+        if any(c is None for c in per_set):
+            still.append(it)
+        else:
+            out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine, joint)
+    return still
+
+
+def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) -> list[int] | None:
+    """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None."""
+    X = np.array([_length_values(basis, geometry.arrays(g)[0]) for g, _ in points])
+    y = np.array([B[it.ab] for _, B in points])
+    X = X / np.linalg.norm(X, axis=0)
+    chosen: list[int] = []
+    r = y.copy()
+    for _ in range(max_terms):
+        k = int(np.argmax(np.abs(X.T @ r)))
+        if k in chosen:
+            return None
+        chosen.append(k)
+        c, *_ = np.linalg.lstsq(X[:, chosen], y, rcond=None)
+        r = y - X[:, chosen] @ c
+        if np.linalg.norm(r) <= FIT_TOL * np.linalg.norm(y):
+            return chosen
+    return None
+
+
+def _solve(basis, den, group: list[Unresolved], geometry: Geometry, points) -> list[np.ndarray | None]:
+    """Coefficients of the length monomials of each weight of the group times the denominator,
+    at one angle set (None for a weight the fit does not reproduce exactly)."""
+    lengths = [geometry.arrays(g)[0] for g, _ in points]
+    X = np.array([_length_values(basis, x) for x in lengths])
+    Y = np.array([[B[it.ab] for it in group] for _, B in points]) * np.array([np.prod(x ** np.array(den))
+                                                                             for x in lengths])[:, None]
+    norms = np.linalg.norm(X, axis=0)
+    C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)
+    C = C / norms[:, None]
+    residual = np.linalg.norm(X @ C - Y, axis=0)
+    size = np.maximum(np.linalg.norm(Y, axis=0), 1e-300)
+    return [C[:, j] if residual[j] <= FIT_TOL * size[j] else None for j in range(len(group))]
+
+
+def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
+              joint: RedrawnWeights) -> tuple[sp.Expr | None, str]:
+    """The sum of (monomial in the angles) * (length monomial), verified at the item's checks;
+    when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums)."""
+    typical = max(abs(v) for v in geometry.lengths.values()) if geometry.lengths else 1.0
+    idx = list(it.angles) + list(range(len(named_angles), geometry.n_angles))
+    den = np.array(den)
+    support = [(k, e) for k, e in enumerate(basis)
+               if max(abs(c[k]) for c in per_set) * typical ** (it.dimension + den.sum()) > 1e-9 * max(it.scale, 1e-300)]
+    if not support:
+        return None, "the fit is zero"
+    terms = []  # (monomial in the angles idx, length exponents)
+    for k, e in support:
+        trig = _angle_function([c[k] for c in per_set], idx, angle_sets, geometry, named_angles, engine)
+        if trig is None:
+            return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
+        terms.append((trig, np.array(e) - den))
+    angle_part = terms
+    why = _verify(it, geometry, lambda lengths, angles: sum(m.value(np.zeros(0), angles[idx]) * _power(lengths, e)
+                                                            for m, e in angle_part))
+    if why:
+        return None, why
+    _, asyms = geometry.symbols
+    return sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(geometry.symbols[0], e)
+                    for m, e in angle_part]), "verified"
+
+
+def _power(lengths: np.ndarray, e: np.ndarray) -> float:
+    return float(np.prod(lengths ** e))
+
+
+def _verify(it: Unresolved, geometry: Geometry, value_at) -> str | None:
+    """None if value_at(lengths, angles) matches the weight at each of the item's checks."""
+    for k, (g, target) in enumerate(it.checks):
+        lengths, angles = geometry.arrays(g)
+        try:
+            v = value_at(lengths, angles)
+        except ZeroDivisionError:
+            v = math.nan
+        if not agrees(v, target, it.scale):
+            return f"the fitted sum differs at check geometry {k + 1}: {v:.6g} vs {target:.6g}"
+    return None
+
+
+def _product_columns(cols, angle_idx: list[int], geometry: Geometry, points: list[dict]) -> np.ndarray:
+    """Values of length monomial * sin/cos monomial (cols of (e, s, c)) at each geometry."""
+    L = np.array([geometry.arrays(g)[0] for g in points])
+    A = np.array([geometry.arrays(g)[1][angle_idx] for g in points]).reshape(len(points), len(angle_idx))
+    S, C = np.sin(A), np.cos(A)
+    out = np.empty((len(points), len(cols)))
+    for k, (e, s, c) in enumerate(cols):
+        out[:, k] = np.prod(L ** e, axis=1) * np.prod(S ** np.array(s), axis=1) * np.prod(C ** np.array(c), axis=1)
+    return out
+
+
+def _verify_columns(it: Unresolved, geometry: Geometry, cols, weights: np.ndarray, den) -> str | None:
+    """None if sum(weights * cols) / den matches the weight at each of the item's checks."""
+    at = [g for g, _ in it.checks]
+    D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, geometry, at)[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        values = (_product_columns(cols, it.angles, geometry, at) @ weights) / D
+    for k, (v, (_, target)) in enumerate(zip(values, it.checks)):
+        if not agrees(v, target, it.scale):
+            return f"the fitted sum differs at check geometry {k + 1}: {v:.6g} vs {target:.6g}"
+    return None
+
+
+def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry, joint: RedrawnWeights
+                  ) -> tuple[sp.Expr | None, str]:
+    """The weight as sum over its length monomials of (sum of sin/cos monomials of the path's
+    named angles, small rational coefficients), over 1 or a sin/cos monomial of one of them
+    (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
+    together: trig degree 2, then 4, at most MAX_JOINT_BASIS unknowns; the denominators are
+    tried on the same geometries."""
+    why = "its angle coefficients need more than a few sin/cos monomials"
+    n_a = len(it.angles)
+    none = ((0,) * n_a, (0,) * n_a)
+    dens = [none] + [(tuple(int(k == a) * i for k in range(n_a)), tuple(int(k == a) * j for k in range(n_a)))
+                     for a in range(n_a) for i, j in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))] if n_a <= 3 else [none]
+    for degree in TRIG_SUM_DEGREES:
+        trig = _trig_monomials(n_a, degree)
+        cols = [(e, s, c) for e in support for s, c in trig]
+        if len(cols) > MAX_JOINT_BASIS:
+            break
+        points = joint.take(len(cols) + 4)
+        if len(points) < len(cols) + 4:
+            return None, "lengths and angles could not be re-drawn"
+        X = _product_columns(cols, it.angles, geometry, [g for g, _ in points])
+        norms = np.linalg.norm(X, axis=0)
+        Q = X / norms
+        for den in dens:
+            D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, geometry,
+                                 [g for g, _ in points])[:, 0]
+            y = np.array([B[it.ab] for _, B in points]) * D
+            coef, *_ = np.linalg.lstsq(Q, y, rcond=None)
+            coef = coef / norms
+            if np.linalg.norm(X @ coef - y) > FIT_TOL * np.linalg.norm(y):
+                continue
+            kept = []
+            for (e, s, c), v in zip(cols, coef):
+                if abs(v) * norms.max() <= 1e-9 * np.linalg.norm(y):
+                    continue
+                r = _rational(v)
+                if r is None:
+                    why = f"a coefficient {v:.6g} is no small rational"
+                    kept = None
+                    break
+                kept.append((r, e, s, c))
+            if not kept:
+                continue
+            weights = np.array([float(r) for r, *_ in kept])
+            why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
+            if why is None:
+                lsyms, asyms = geometry.symbols
+                names = [asyms[k] for k in it.angles]
+
+                def trig_of(s, c):
+                    return sp.Mul(*[sp.sin(t) ** i * sp.cos(t) ** j for t, i, j in zip(names, s, c)])
+
+                numerator = sp.Add(*[sp.Rational(r.numerator, r.denominator) * _length_monomial(lsyms, e)
+                                     * trig_of(s, c) for r, e, s, c in kept])
+                expr = numerator / trig_of(*den) if den != none else numerator
+                return min((expr, sp.factor(expr)), key=sp.count_ops), "verified"
+    return None, why
+
+
+def _length_monomial(symbols, exponents) -> sp.Expr:
+    return sp.Mul(*[s ** int(n) for s, n in zip(symbols, exponents) if n])
+
+
+def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, named_angles, engine
+                    ) -> Monomial | None:
+    """A monomial in the sin/cos of the angles idx (named ones of the path, then the
+    structural ones) with the given values at the angle sets, or None."""
+    def at(A):
+        return np.array([A[n] for n in named_angles] + list(geometry.structural), dtype=float)[idx]
+
+    A0 = at(angle_sets[0])
+    if any(abs(math.sin(a)) <= 1e-9 or abs(math.cos(a)) <= 1e-9 for a in A0):
+        return None
+    if not idx:  # a constant: a small rational
+        r = Fraction(values[0]).limit_denominator(12)
+        return Monomial(r, (), (), ()) if abs(float(r) - values[0]) <= 1e-7 * abs(values[0]) else None
+    for factors in TRIG_FACTORS:
+        if factors > 4 and len(idx) > {6: 5, 8: 3}[factors]:
+            break
+        for m in find_monomials(values[0], 0, np.zeros(0), A0, engine=engine, alpha_factors=factors,
+                                rel_tol=COEFFICIENT_TOL, max_matches=64):
+            if all(abs(m.value(np.zeros(0), at(A)) - v) <= 1e-6 * max(abs(v), 1e-300)
+                   for A, v in zip(angle_sets[1:], values[1:])):
+                return m
+    return None
+
+
+# ---------------------------------------------------------------- the rational path (closed loops)
+MAX_DENOMINATORS = 40  # monomial denominators tried for a rational weight
+TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (degree 4 over D = 1 only)
+MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
+
+
+def _trig_monomials(n_angles: int, max_degree: int = 2) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """(sin exponents, cos exponents) with sin^2 + cos^2 = 1 used to keep them independent:
+    per angle s^i c^j with j <= 1 (c^2 = 1 - s^2), total degree <= max_degree."""
+    per_angle = [(i, j) for j in (0, 1) for i in range(max_degree + 1 - j)]
+    out = []
+    for combo in itertools.product(per_angle, repeat=n_angles):
+        if sum(s + c for s, c in combo) <= max_degree:
+            out.append((tuple(s for s, _ in combo), tuple(c for _, c in combo)))
+    return out
+
+
+def sum_basis(dimension: int, length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int,
+              trig_degree: int = 2) -> list[Monomial]:
+    """Polynomial monomials of length degree `dimension` in the relevant lengths, times trig
+    monomials of the relevant angles: the admissible terms of a serial-chain weight."""
+    basis = []
+    for lens in itertools.combinations_with_replacement(length_idx, dimension):
+        le = [0] * n_lengths
+        for k in lens:
+            le[k] += 1
+        for s_rel, c_rel in _trig_monomials(len(angle_idx), trig_degree):
+            se, ce = [0] * n_angles, [0] * n_angles
+            for a, s, c in zip(angle_idx, s_rel, c_rel):
+                se[a], ce[a] = s, c
+            basis.append(Monomial(Fraction(1), tuple(le), tuple(se), tuple(ce)))
+    return basis
+
+
+def _rational(x: float) -> Fraction | None:
+    f = Fraction(x).limit_denominator(12)
+    return f if abs(float(f) - x) <= 1e-7 * max(1.0, abs(x)) else None
+
+
+def denominators(length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int) -> list[Monomial]:
+    """Monomial denominators tried for a rational weight N/D, simplest first: 1, then up to
+    two relevant lengths times up to two sin/cos factors of one relevant angle."""
+    trig = [None] + [(a, s, c) for a in angle_idx for s, c in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))]
+    out = []
+    for k in range(3):
+        for lens in itertools.combinations_with_replacement(length_idx, k):
+            for t in trig:
+                le, se, ce = [0] * n_lengths, [0] * n_angles, [0] * n_angles
+                for i in lens:
+                    le[i] += 1
+                if t is not None:
+                    se[t[0]], ce[t[0]] = t[1], t[2]
+                out.append(Monomial(Fraction(1), tuple(le), tuple(se), tuple(ce)))
+    return sorted(set(out), key=lambda m: (m.complexity, m))
+
+
+def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]], geometry: Geometry,
+            points: list[tuple[dict, float]], fresh: list[tuple[dict, float]],
+            denominator: Monomial | None = None, scale: float = 0.0, trig_degree: int = 2
+            ) -> tuple[sp.Expr, str] | tuple[None, str]:
+    """N / D: N a sum of admissible monomials with small rational coefficients, D a monomial
+    (default 1), that reproduces the weight at `points` (fit), at `fresh` (check) and at the
+    nominal geometry."""
+    n_l, n_a = len(geometry.lengths), geometry.n_angles
+    D = denominator or Monomial(Fraction(1), (0,) * n_l, (0,) * n_a, (0,) * n_a)
+    degree = dimension + sum(D.lengths)
+    if degree < 0:
+        return None, "no numerator of negative length degree"
+    basis = sum_basis(degree, relevant[0], relevant[1], n_l, n_a, trig_degree)
+    if not basis or len(points) < len(basis) + 2:
+        return None, f"a basis of {len(basis)} terms needs more re-drawn geometries"
+    A = np.array([[safe_value(m, geometry, g) for m in basis] for g, _ in points])
+    y = np.array([t * safe_value(D, geometry, g) for g, t in points])
+    if not (np.isfinite(A).all() and np.isfinite(y).all()):
+        return None, "the denominator vanishes at a fit geometry"
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    terms = []
+    for m, c in zip(basis, coef):
+        if abs(c) < 1e-8:
+            continue
+        r = _rational(c)
+        if r is None:
+            return None, f"coefficient {c:.6g} of {sp.sstr(m.to_sympy(*geometry.symbols))} is no small rational"
+        terms.append(Monomial(r, m.lengths, m.sines, m.cosines))
+    if not terms:
+        return None, "the fit is zero"
+    for g, target in fresh + [(geometry.values, value)]:
+        d = safe_value(D, geometry, g)
+        v = sum(safe_value(t, geometry, g) for t in terms) / d if d else math.nan
+        if not agrees(v, target, scale):
+            return None, f"the fitted sum differs at a check geometry: {v:.6g} vs {target:.6g}"
+    numerator = sp.Add(*[t.to_sympy(*geometry.symbols) for t in terms])
+    if denominator is None or D.complexity == 0:
+        return numerator, "verified"
+    return sp.factor(numerator) / D.to_sympy(*geometry.symbols), "verified"
+
+
+def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[dict], np.ndarray]
+                       ) -> dict[str, np.ndarray]:
+    """For each named constant, a mask of the weights that change when it alone changes."""
+    out = {}
+    for name, v in geometry.values.items():
+        g = dict(geometry.values)
+        g[name] = v * 1.1 if name in geometry.lengths and v != 0 else v + 0.1
+        try:
+            b = beta_at(g)
+        except UNDRAWABLE:
+            out[name] = np.ones_like(beta_nominal, dtype=bool)  # cannot tell: keep it
+            continue
+        out[name] = np.abs(b - beta_nominal) > 1e-7 * np.maximum(np.abs(beta_nominal), np.abs(b))
+    return out
+
+
+def fit_rational(value, dimension, ab, relevant, geometry: Geometry, pool: RedrawnWeights,
+                 extra_checks: list[tuple[dict, float]] = (), scale: float = 0.0) -> tuple[sp.Expr | None, str]:
+    """A sum of monomials, then sums over monomial denominators, for one weight."""
+    n_l, n_a = len(geometry.lengths), geometry.n_angles
+    rel = ([k for k, n in enumerate(geometry.lengths) if relevant[n][ab]],
+           [k for k, n in enumerate(geometry.angles) if relevant[n][ab]])
+    why = "no admissible denominator"
+    for trig_degree in TRIG_DEGREES:
+        tried = denominators(*rel, n_l, n_a)[:MAX_DENOMINATORS if trig_degree == TRIG_DEGREES[0] else 1]
+        for D in tried:
+            degree = dimension + sum(D.lengths)
+            size = len(sum_basis(degree, *rel, n_l, n_a, trig_degree)) if degree >= 0 else 0
+            if degree < 0 or size > MAX_BASIS:
+                why = f"a basis of {size} terms is larger than {MAX_BASIS}" if degree >= 0 else why
+                continue
+            points = pool.take(size + 8)
+            fit, fresh = points[3:], points[:3]  # the first three were the monomial checks
+            expr, why = fit_sum(value, dimension, rel, geometry, [(g, B[ab]) for g, B in fit],
+                                [(g, B[ab]) for g, B in fresh] + list(extra_checks), D, scale, trig_degree)
+            if expr is not None:
+                return expr, "verified"
+    return None, f"sum of monomials (over monomial denominators): {why}"

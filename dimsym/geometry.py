@@ -1,0 +1,149 @@
+"""The geometry of the symbolic stage: the named constants (or slot quantities) with their
+nominal values, random re-draws of them, and a pool of weights recomputed at re-drawn
+geometries (through a `beta_at` callable handed in: this module never calls the numeric
+stages itself)."""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import sympy as sp
+
+from .errors import MechanismError
+from .mechanism import characteristic_length
+
+MATCH_TOL = 1e-6  # relative agreement of a candidate with a re-drawn weight
+UNDRAWABLE = (MechanismError, np.linalg.LinAlgError)  # a geometry where W cannot be had: draw another
+COVERED_ANGLES = (0.0, math.pi / 6, math.pi / 4)  # sin, cos are rationals times the structural factors
+
+
+def agrees(a: float, b: float, scale: float) -> bool:
+    """a and b agree to MATCH_TOL, relative to |b| or to `scale` (below which a value is zero)."""
+    return abs(a - b) <= MATCH_TOL * max(abs(b), scale)
+
+
+@dataclass
+class Geometry:
+    """The named constants (lengths, then angles) with their nominal values, and the bare
+    angles of the file, whose sin/cos are fixed factors of the search (never re-drawn)."""
+
+    lengths: dict[str, float]
+    angles: dict[str, float]
+    structural: tuple[float, ...] = ()
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The named constants only: what a re-drawn geometry changes."""
+        return {**self.lengths, **self.angles}
+
+    @property
+    def n_angles(self) -> int:
+        return len(self.angles) + len(self.structural)
+
+    def arrays(self, values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Lengths, and named angles followed by the structural ones, at a geometry."""
+        return (np.array([values[n] for n in self.lengths], dtype=float),
+                np.array([values[n] for n in self.angles] + list(self.structural), dtype=float))
+
+    def redraw(self, rng: np.random.Generator, spread: float = 1.0, wide: bool = False,
+               angles: dict[str, float] | None = None, signs: bool = False) -> dict[str, float]:
+        """A random geometry. Narrow (closed loops, which must still assemble): lengths scaled
+        by U(0.6, 1.6), angles moved by U(-0.4, 0.4) rad. Wide (open chains): every length
+        drawn anew, log-uniform within a decade below the largest one, so that no length is
+        negligible next to another (a term e^2 beside L^2 with e = L/10^4 would hide), and
+        angles anywhere. `spread` narrows both when a geometry cannot be evaluated; `angles`,
+        when given, are kept as they are (only the lengths move); `signs` gives each length a
+        random sign (a polynomial fit is then better conditioned)."""
+        largest = characteristic_length(self.lengths.values())
+        out = {}
+        for n, v in self.lengths.items():
+            if wide:
+                drawn = largest * 10 ** rng.uniform(-1, 0)
+                sign = rng.choice((-1.0, 1.0)) if signs else (np.sign(v) or 1.0)
+                out[n] = sign * (abs(v) ** (1 - spread) * drawn ** spread)
+            else:
+                out[n] = v * (1 + spread * rng.uniform(-0.4, 0.6)) if v != 0 else spread * rng.uniform(0.05, 0.5)
+        turn = np.pi if wide else 0.4
+        for n, v in self.angles.items():
+            out[n] = angles[n] if angles is not None else v + spread * rng.uniform(-turn, turn)
+        return out
+
+    def at(self, values: dict[str, float]) -> "Geometry":
+        """The same constants with `values` as their nominal values."""
+        return Geometry({n: values[n] for n in self.lengths}, {n: values[n] for n in self.angles}, self.structural)
+
+    def searchable(self) -> tuple[list[int], list[int]]:
+        """Constants the search can use at the nominal geometry: non-zero lengths, angles
+        with non-zero sine and cosine (a weight cannot show a factor that is zero there)."""
+        lengths, angles = self.arrays(self.values)
+        return ([k for k, v in enumerate(lengths) if v != 0],
+                [k for k, a in enumerate(angles) if abs(np.sin(a)) > 1e-12 and abs(np.cos(a)) > 1e-12])
+
+    @property
+    def symbols(self) -> tuple[list[sp.Symbol], list[sp.Expr]]:
+        """Symbols of the named constants; the structural angles as exact multiples of pi."""
+        fixed = []
+        for t in self.structural:
+            r = sp.nsimplify(t / np.pi, rational=True, tolerance=1e-10)
+            fixed.append(r * sp.pi if r.q <= 360 else sp.Float(t))
+        return [sp.Symbol(n) for n in self.lengths], [sp.Symbol(n) for n in self.angles] + fixed
+
+
+class RedrawnWeights:
+    """The weights beta recomputed at re-drawn geometries, drawn on demand and shared by all
+    weights of a mechanism. A geometry at which `beta_at` fails (a loop that does not
+    assemble) is replaced by a nearer one. With `angles`, only the lengths are re-drawn."""
+
+    def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
+                 wide: bool = False, angles: dict[str, float] | None = None, signs: bool = False):
+        self.geometry, self.beta_at, self.rng = geometry, beta_at, rng
+        self.wide = wide  # draw every geometry wide (see Geometry.redraw)
+        self.angles, self.signs = angles, signs
+        self.points: list[tuple[dict[str, float], np.ndarray]] = []
+        self.failures: list[str] = []
+
+    @property
+    def possible(self) -> bool:
+        return bool(self.geometry.values)
+
+    def take(self, k: int) -> list[tuple[dict[str, float], np.ndarray]]:
+        """At least k re-drawn geometries with their weights (fewer only if none can be drawn)."""
+        while self.possible and len(self.points) < k:
+            point = self._draw()
+            if point is None:
+                break
+            self.points.append(point)
+        return self.points[:k]
+
+    def _draw(self):
+        for attempt in range(12):
+            g = self.geometry.redraw(self.rng, spread=0.8 ** attempt, wide=self.wide, angles=self.angles,
+                                     signs=self.signs)
+            try:
+                return g, self.beta_at(g)
+            except UNDRAWABLE as exc:
+                self.failures.append(str(exc))
+        return None
+
+
+
+def structural_angles(bare_angles: Iterable[float]) -> tuple[float, ...]:
+    """The bare angles of a file whose sin and cos join the search as fixed factors (never
+    re-drawn): each reduced to its representative in (0, pi/4], which gives +-sin, +-cos of
+    it; those in COVERED_ANGLES are left out (the structural factors give their values)."""
+    out = set()
+    for value in bare_angles:
+        t = value % (math.pi / 2)
+        t = min(t, math.pi / 2 - t)
+        if not any(abs(t - c) < 1e-12 for c in COVERED_ANGLES):
+            out.add(round(t, 12))
+    return tuple(sorted(out))
+
+
+def search_geometry(mech) -> Geometry:
+    """The geometry the search works in for a mechanism: its named constants, and the bare
+    angles of its rows that join the search (structural_angles)."""
+    return Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles))

@@ -7,7 +7,7 @@ from .errors import InputError, MechanismError
 from .version import __version__
 
 _LAZY = {"Mechanism": "mechanism", "load": "mechanism", "analyze": "pipeline", "base_regressor": "regressor",
-         "Equivalence": "equivalence", "equivalence": "equivalence", "AnalysisOptions": "types",
+         "Equivalence": "equiv", "equivalence": "equiv", "AnalysisOptions": "types",
          "BaseParameter": "types", "Result": "types", "Status": "types", "Term": "types"}
 __all__ = ["AnalysisOptions", "BaseParameter", "Equivalence", "InputError", "Mechanism", "MechanismError", "Result",
            "Status", "Term", "analyze", "base_regressor", "equivalence", "load", "__version__"]

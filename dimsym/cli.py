@@ -328,7 +328,7 @@ def cmd_equiv(args) -> int:
     mech = load_case(args.case)
     if args.json and args.json != "-":
         check_output(Path(args.json), protected=(Path(args.case), Path(args.a), Path(args.b)))
-    from .equivalence import equivalence
+    from .equiv import equivalence
     result = equivalence(args.a, args.b, mech, redraws=args.redraws, seed=args.seed, samples=args.samples)
     if args.json == "-":
         print(result.to_json(), end="")

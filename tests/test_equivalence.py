@@ -147,3 +147,11 @@ def test_entries_of_numeric_rows_stay_numeric_and_are_said_to_be(puma):
     assert {b for b, _ in eq.numeric_entries} == numeric_rows
     text = "\n".join(eq.lines())
     assert "[x] a numeric entry" in text and "numeric in part" in text
+
+
+def test_the_python_api_is_the_function_even_after_its_module_is_imported():
+    """`dimsym.equivalence` is the function, whatever was imported before (a module of the
+    same name would shadow it)."""
+    import importlib
+    importlib.import_module("dimsym.equiv")
+    assert callable(dimsym.equivalence) and dimsym.equivalence.__name__ == "equivalence"

@@ -10,9 +10,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "dimsym"
 # Upstream first (the brief's order: file -> model -> observation -> numeric base -> dimensions
 # -> search -> symbolic -> pipeline -> report/verify -> cli). `report` renders a Result from its
 # attributes alone, so it sits below `types`, whose Result offers the renderings as methods.
-LAYERS = ["errors", "version", "linalg", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops",
+LAYERS = ["errors", "version", "reading", "linalg", "expressions", "convert", "urdf", "mjcf", "mechanism", "model", "loops",
           "observation", "base", "identifiability", "dimensions", "kernels", "search", "report", "latex", "types",
-          "plot", "geometry", "monomials", "fitting", "symbolic", "pipeline", "regressor", "codegen", "identify", "verify", "files", "batch", "cli",
+          "plot", "mlc1994", "geometry", "monomials", "fitting", "symbolic", "pipeline", "regressor", "codegen", "identify", "verify", "equiv", "files", "batch", "cli",
           "__init__"]
 
 
@@ -49,6 +49,10 @@ def imported(module: str) -> set[str]:
 @pytest.mark.parametrize("module", _modules())
 def test_every_module_imports(module):
     importlib.import_module("dimsym" if module == "__init__" else f"dimsym.{module}")
+
+
+def test_every_module_has_its_place_in_the_layers():
+    assert sorted(set(_modules()) - set(LAYERS)) == []
 
 
 @pytest.mark.parametrize("module", [m for m in _modules() if m in LAYERS])

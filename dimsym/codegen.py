@@ -112,11 +112,11 @@ def _python(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
     out = [f'"""{doc}\n"""', "import math", "", "import numpy as np", "",
            f"STANDARD = {tuple(f.standard)!r}", f"BASE = {tuple(f.base)!r}", f"CONSTANTS = {tuple(f.constants)!r}",
            "", "", f"def base_parameters({args}):", '    """phi_b from phi (STANDARD order)."""']
-    out += _python_unpack(f, f.phi_b)
+    out += _unpack(f, f.phi_b, False, prefix="    ", first=0, brackets="[]")
     out += [f"    {sp.Symbol(str(s))} = {pycode(_renamed(e, f))}" for s, e in f.replacements]
     out += ["    return np.array([" + ", ".join(pycode(_renamed(e, f)) for e in f.phi_b) + "], dtype=float)", "", ""]
     out += [f"def coefficient_matrix({kargs}):", '    """K with phi_b = K phi."""']
-    out += _python_unpack(f, list(f.K), matrix=True)
+    out += _unpack(f, list(f.K), True, prefix="    ", first=0, brackets="[]")
     rows = ["[" + ", ".join(pycode(_renamed(e, f)) for e in f.K.row(i)) + "]" for i in range(f.K.rows)]
     out += ["    return np.array([", *(f"        {r}," for r in rows), "    ], dtype=float)", "", ""]
     out += [f"def standard_from_base({'phi_b, c' if f.constants else 'phi_b'}):",
@@ -124,16 +124,6 @@ def _python(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
             f"    K = coefficient_matrix({kargs})",
             "    return K.T @ np.linalg.solve(K @ K.T, np.asarray(phi_b, dtype=float))", ""]
     return {"base_parameters.py": "\n".join(out)}
-
-
-def _python_unpack(f: _Forms, exprs, matrix: bool = False) -> list[str]:
-    lines = []
-    for s in _used(f, exprs if matrix else f.phi_b):
-        if str(s) in f.standard and not matrix:
-            lines.append(f"    {f.inputs[s]} = phi[{f.standard.index(str(s))}]")
-        elif str(s) in f.constants:
-            lines.append(f"    {f.inputs[s]} = c[{f.constants.index(str(s))}]")
-    return lines
 
 
 # ---------------------------------------------------------------- C
@@ -162,12 +152,7 @@ def _c(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
 
 
 def _c_unpack(f: _Forms, exprs, matrix: bool = False) -> list[str]:
-    lines = []
-    for s in _used(f, exprs if matrix else f.phi_b):
-        if str(s) in f.standard and not matrix:
-            lines.append(f"    const double {f.inputs[s]} = phi[{f.standard.index(str(s))}];")
-        elif str(s) in f.constants:
-            lines.append(f"    const double {f.inputs[s]} = c[{f.constants.index(str(s))}];")
+    lines = _unpack(f, exprs, matrix, prefix="    const double ", first=0, end=";", brackets="[]")
     if matrix:
         lines.insert(0, f"    for (int k = 0; k < {len(f.base) * len(f.standard)}; k++) K[k] = 0.0;")
     return lines
@@ -219,13 +204,17 @@ int standard_from_base(const double *phi_b{c_arg}, double *phi)
 
 
 # ---------------------------------------------------------------- MATLAB / Octave and Julia
-def _one_based_unpack(f: _Forms, exprs, matrix: bool, end: str, brackets: str = "()") -> list[str]:
+def _unpack(f: _Forms, exprs, matrix: bool, *, prefix: str = "  ", first: int = 1, end: str = "",
+            brackets: str = "()") -> list[str]:
+    """The lines that take each symbol the expressions use from its input vector: `phi` (the
+    standard parameters, not used by the matrix K) or `c` (the named constants), indexed from
+    `first` in the target language's brackets; `prefix` starts each line (indent, C type)."""
     lines, (o, c) = [], brackets
     for s in _used(f, exprs if matrix else f.phi_b):
         if str(s) in f.standard and not matrix:
-            lines.append(f"  {f.inputs[s]} = phi{o}{f.standard.index(str(s)) + 1}{c}{end}")
+            lines.append(f"{prefix}{f.inputs[s]} = phi{o}{f.standard.index(str(s)) + first}{c}{end}")
         elif str(s) in f.constants:
-            lines.append(f"  {f.inputs[s]} = c{o}{f.constants.index(str(s)) + 1}{c}{end}")
+            lines.append(f"{prefix}{f.inputs[s]} = c{o}{f.constants.index(str(s)) + first}{c}{end}")
     return lines
 
 
@@ -235,13 +224,13 @@ def _matlab(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
     k_arg = "c" if f.constants else ""
     nb, ns = len(f.base), len(f.standard)
     bp = [f"function phib = base_parameters(phi{c_arg})", *comment, "  % phi_b from phi (standard order)"]
-    bp += _one_based_unpack(f, f.phi_b, False, ";")
+    bp += _unpack(f, f.phi_b, False, end=";")
     bp += [f"  {s} = {sp.octave_code(_renamed(e, f))};" for s, e in f.replacements]
     bp += [f"  phib = zeros({nb}, 1);"]
     bp += [f"  phib({i + 1}) = {sp.octave_code(_renamed(e, f))};" for i, e in enumerate(f.phi_b)]
     bp += ["end", ""]
     km = [f"function K = coefficient_matrix({k_arg})", *comment, "  % K with phi_b = K phi"]
-    km += _one_based_unpack(f, list(f.K), True, ";")
+    km += _unpack(f, list(f.K), True, end=";")
     km += [f"  K = zeros({nb}, {ns});"]
     km += [f"  K({i + 1}, {j + 1}) = {sp.octave_code(_renamed(f.K[i, j], f))};"
            for i in range(nb) for j in range(ns) if f.K[i, j] != 0]
@@ -260,12 +249,12 @@ def _julia(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
     nb, ns = len(f.base), len(f.standard)
     out = [*comment, "module DimsymBaseParameters", "", "export base_parameters, coefficient_matrix, standard_from_base",
            "", f"\"phi_b from phi (standard order)\"", f"function base_parameters(phi{c_arg})"]
-    out += _one_based_unpack(f, f.phi_b, False, "", "[]")
+    out += _unpack(f, f.phi_b, False, brackets="[]")
     out += [f"  {s} = {sp.julia_code(_renamed(e, f))}" for s, e in f.replacements]
     out += [f"  phib = zeros({nb})"]
     out += [f"  phib[{i + 1}] = {sp.julia_code(_renamed(e, f))}" for i, e in enumerate(f.phi_b)]
     out += ["  return phib", "end", "", "\"K with phi_b = K phi\"", f"function coefficient_matrix({k_arg})"]
-    out += _one_based_unpack(f, list(f.K), True, "", "[]")
+    out += _unpack(f, list(f.K), True, brackets="[]")
     out += [f"  K = zeros({nb}, {ns})"]
     out += [f"  K[{i + 1}, {j + 1}] = {sp.julia_code(_renamed(f.K[i, j], f))}"
             for i in range(nb) for j in range(ns) if f.K[i, j] != 0]

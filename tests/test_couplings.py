@@ -11,9 +11,10 @@ import yaml
 
 import dimsym
 from dimsym.errors import InputError
-from dimsym.mechanism import INERTIAL, parse_mechanism
+from dimsym.mechanism import parse_mechanism
 from dimsym.model import build_model
 from dimsym.observation import observation_matrix, random_samples
+from test_loops import _physical_parameters
 
 COUPLED_2R = """\
 name: planar 2R, joint 2 geared to joint 1, vertical plane
@@ -77,18 +78,6 @@ couplings:
 """
 
 
-def _physical_phi(mech, rng) -> np.ndarray:
-    phi = []
-    for _ in mech.bodies:
-        m, c = rng.uniform(0.5, 2.0), rng.uniform(-0.2, 0.2, 3)
-        A = rng.standard_normal((3, 3)) * 0.1
-        J = A @ A.T + 0.01 * np.eye(3) + m * (c @ c * np.eye(3) - np.outer(c, c))
-        values = {"XX": J[0, 0], "XY": J[0, 1], "XZ": J[0, 2], "YY": J[1, 1], "YZ": J[1, 2], "ZZ": J[2, 2],
-                  "MX": m * c[0], "MY": m * c[1], "MZ": m * c[2], "M": m}
-        phi += [values[k] for k in INERTIAL]
-    return np.array(phi)
-
-
 def _derivative(f, h: float):
     """Sixth-order central first derivative at 0."""
     return (f(3 * h) - 9 * f(2 * h) + 45 * f(h) - 45 * f(-h) + 9 * f(-2 * h) - f(-3 * h)) / (60 * h)
@@ -101,7 +90,7 @@ def test_free_torques_balance_the_energy(text):
     mech = parse_mechanism(yaml.safe_load(text))
     model = build_model(mech)
     rng = np.random.default_rng(4)
-    phi = _physical_phi(mech, rng)
+    phi = _physical_parameters(model, rng)
     pm = pin.Model(model.pin_model)
     inertial = model.parameter_map @ phi
     for j in range(1, pm.njoints):

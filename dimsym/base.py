@@ -70,7 +70,8 @@ def numeric_rank(W: np.ndarray, scales: np.ndarray | None = None) -> tuple[int, 
     keep = [k for k in range(W.shape[1]) if k not in zero]
     if not keep:
         return 0, np.zeros(0)
-    R = np.linalg.qr(unit_columns(W[:, keep])[0], mode="r")  # same singular values, far fewer rows
+    U = unit_columns(W[:, keep])[0]
+    R = np.linalg.qr(U, mode="r") if U.shape[0] > U.shape[1] else U  # same singular values, fewer rows
     s = np.linalg.svd(R, compute_uv=False)
     return rank(s), s
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from typing import Callable
 
@@ -51,6 +51,39 @@ class Unresolved:
     scale: float  # below it a value counts as zero
     checks: list[tuple[dict, float]] = field(default_factory=list)  # (geometry, weight) it must match
     rows: list[list[int]] = field(default_factory=list)  # the lengths of each row of its path, in path order
+    divisor: "Divisor | None" = None  # the weight is a polynomial over this one (fit_over_divisors)
+
+    @property
+    def degree(self) -> int:
+        """Length degree of the polynomial fitted: the weight's, or its numerator's over the divisor."""
+        return self.dimension + (self.divisor.degree if self.divisor else 0)
+
+    def target(self, lengths: np.ndarray, weight: float) -> float:
+        """What the polynomial fit reproduces at a geometry: the weight, times the divisor there."""
+        return weight * self.divisor.value(lengths) if self.divisor else weight
+
+
+@dataclass(frozen=True)
+class Divisor:
+    """A polynomial in the lengths (rational coefficients) that a weight is a polynomial over."""
+
+    exponents: tuple[tuple[int, ...], ...]
+    coefficients: tuple[Fraction, ...]
+
+    @property
+    def degree(self) -> int:
+        return sum(self.exponents[0])
+
+    @property
+    def lengths(self) -> list[int]:
+        return sorted({k for e in self.exponents for k, n in enumerate(e) if n})
+
+    def value(self, lengths: np.ndarray) -> float:
+        return float(_length_values(list(self.exponents), lengths) @ np.array([float(c) for c in self.coefficients]))
+
+    def to_sympy(self, symbols) -> sp.Expr:
+        return sp.Add(*[sp.Rational(c.numerator, c.denominator) * _length_monomial(symbols, e)
+                        for e, c in zip(self.exponents, self.coefficients)])
 
 
 def length_basis(dimension: int, lengths: list[int], n_lengths: int) -> list[tuple[int, ...]]:
@@ -65,7 +98,12 @@ def length_basis(dimension: int, lengths: list[int], n_lengths: int) -> list[tup
 
 
 def _length_values(basis: list[tuple[int, ...]], lengths: np.ndarray) -> np.ndarray:
-    return np.array([np.prod(lengths ** np.array(e)) for e in basis])
+    """Each length monomial of `basis` at the lengths of one geometry (a row) or of several
+    (a matrix, one geometry a row)."""
+    L = np.atleast_2d(lengths)
+    E = np.array(basis, dtype=int).reshape(len(basis), L.shape[1])
+    out = np.prod(L[:, None, :] ** E[None, :, :], axis=2)
+    return out[0] if np.ndim(lengths) == 1 else out
 
 
 def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, ...]], tuple[int, ...]]]:
@@ -76,9 +114,9 @@ def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, .
     length of the two end rows (standard DH frames sit at a link's far end), every numerator of
     degree d + 1."""
     none = (0,) * n_lengths
-    full = length_basis(it.dimension, it.lengths, n_lengths)
+    full = length_basis(it.degree, it.lengths, n_lengths)
     tiers = [(full, none)]
-    if it.dimension == 2:
+    if it.degree == 2:
         def product(k, l):
             e = [0] * n_lengths
             e[k] += 1
@@ -88,8 +126,8 @@ def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, .
         near = list(dict.fromkeys(within + [product(k, l) for r, s in zip(it.rows, it.rows[1:]) for k in r for l in s]))
         tiers = [(within, none), (near, none), (full, none)]
     ends = dict.fromkeys((it.rows[0] + it.rows[-1]) if it.rows else [])
-    over = length_basis(it.dimension + 1, it.lengths, n_lengths)
-    for k in ends:
+    over = length_basis(it.degree + 1, it.lengths, n_lengths)
+    for k in ends if it.divisor is None else ():
         tiers.append((over, tuple(int(i == k) for i in range(n_lengths))))
     out = []
     for basis, den in tiers:
@@ -98,9 +136,31 @@ def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, .
     return out
 
 
+class FitPools:
+    """The re-drawn geometries of the separated fits of one search, shared by all of them:
+    pools of signed lengths at fixed angle sets (drawn when first needed) and one pool of
+    lengths and angles together."""
+
+    def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator):
+        self.geometry, self.beta_at, self.rng = geometry, beta_at, rng
+        self.angle_sets: list[dict[str, float]] = []
+        self.pools: list[RedrawnWeights] = []
+        self.joint = RedrawnWeights(geometry, beta_at, rng, wide=True)
+
+    def sets(self, n: int) -> tuple[list[dict[str, float]], list[RedrawnWeights]]:
+        """The first n angle sets and their pools of re-drawn lengths."""
+        while len(self.pools) < n:
+            A = {k: v for k, v in self.geometry.redraw(self.rng, wide=True).items() if k in self.geometry.angles}
+            self.angle_sets.append(A)
+            self.pools.append(RedrawnWeights(self.geometry, self.beta_at, self.rng, wide=True, angles=A, signs=True))
+        return self.angle_sets[:n], self.pools[:n]
+
+
 def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable[[dict], np.ndarray],
-                  rng: np.random.Generator, engine: str = "indexed") -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
-    """(expression, 'verified') or (None, why not) for each item (see the module doc)."""
+                  rng: np.random.Generator, engine: str = "indexed", pools: FitPools | None = None
+                  ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+    """(expression, 'verified') or (None, why not) for each item (see the module doc); `pools`:
+    re-drawn geometries to share with other fits (default: drawn for this call)."""
     out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
     n_l = len(geometry.lengths)
     groups: dict[tuple, list[Unresolved]] = defaultdict(list)
@@ -110,15 +170,14 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
         elif not length_bases(it, n_l):
             out[it.ab] = (None, f"more than {MAX_LENGTH_BASIS} length monomials on its path")
         else:
-            groups[(it.dimension, tuple(it.lengths), tuple(map(tuple, it.rows)))].append(it)
+            groups[(it.dimension, tuple(it.lengths), tuple(map(tuple, it.rows)), it.divisor)].append(it)
     if not groups:
         return out
     named_angles = list(geometry.angles)
     n_sets = ANGLE_SETS if any(it.angles for g in groups.values() for it in g) else 1  # no angle: one set
-    angle_sets = [{n: v for n, v in geometry.redraw(rng, wide=True).items() if n in geometry.angles}
-                  for _ in range(n_sets)]
-    pools = [RedrawnWeights(geometry, beta_at, rng, wide=True, angles=A, signs=True) for A in angle_sets]
-    joint = RedrawnWeights(geometry, beta_at, rng, wide=True)  # lengths and angles together
+    shared = pools or FitPools(geometry, beta_at, rng)
+    angle_sets, pools = shared.sets(n_sets)
+    joint = shared.joint  # lengths and angles together
     for group in groups.values():
         pending = list(group)
         for basis, den in length_bases(group[0], n_l):
@@ -145,6 +204,73 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
     return out
 
 
+MAX_DIVISOR_BASIS = 60  # unknowns of the linearised fit w D = N that finds a divisor
+DIVISOR_SEEDS = 2  # weights of one column a divisor is sought from
+
+
+def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Divisor | None:
+    """A polynomial D of degree 1 in the lengths of the item's path such that the weight
+    times D is a polynomial N of degree d + 1 there: the linearised fit w D - N = 0 over
+    re-drawn lengths, whose solutions must form one line (D is then unique up to a factor),
+    scaled to small rational coefficients. None if there is none (or the path has named angles)."""
+    if it.angles or it.dimension < 0:
+        return None
+    n_l = len(geometry.lengths)
+    numerator, denominator = length_basis(it.dimension + 1, it.lengths, n_l), length_basis(1, it.lengths, n_l)
+    unknowns = len(numerator) + len(denominator)
+    if len(denominator) < 2 or unknowns > MAX_DIVISOR_BASIS:
+        return None
+    points = pool.take(unknowns + 6)
+    if len(points) < unknowns + 6:
+        return None
+    L = np.array([geometry.arrays(g)[0] for g, _ in points])
+    y = np.array([B[it.ab] for _, B in points])
+    A = np.hstack([_length_values(numerator, L), -y[:, None] * _length_values(denominator, L)])
+    norms = np.linalg.norm(A, axis=0)
+    if not norms.all():
+        return None
+    _, sv, Vt = np.linalg.svd(A / norms, full_matrices=False)
+    if len(sv) < unknowns or sv[-1] > FIT_TOL * sv[0] or sv[-2] <= 1e3 * sv[-1]:
+        return None  # no exact quotient, or no unique one
+    d = (Vt[-1] / norms)[len(numerator):]
+    keep = np.abs(d) > 1e-9 * np.abs(d).max()
+    if keep.sum() < 2:
+        return None  # a monomial divisor: the polynomial fit tries those
+    coefficients = [_rational(x) for x in d[keep] / np.abs(d[keep]).min()]
+    if any(c is None for c in coefficients):
+        return None
+    return Divisor(tuple(e for e, k in zip(denominator, keep) if k), tuple(coefficients))
+
+
+def fit_over_divisors(items: list[Unresolved], geometry: Geometry, pools: FitPools, engine: str = "indexed"
+                      ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+    """Weights that are quotients N / D (coupled trees: joints that turn together on different
+    branches regroup parameters through the inverse of a matrix of their placements, as
+    Cramer's rule divides by a determinant). The weights of one dependent parameter share
+    their denominator: D is found from its simplest weight (find_divisor), then each weight
+    of the column is fitted as a polynomial over D (fit_separated) and verified as N / D.
+    Only the weights it finds are returned."""
+    out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
+    by_column: dict[int, list[Unresolved]] = defaultdict(list)
+    for it in items:
+        by_column[it.ab[1]].append(it)
+    _, (pool,) = pools.sets(1)
+    for column in by_column.values():
+        tried: list[Divisor] = []
+        for seed in sorted(column, key=lambda it: (it.dimension, len(it.lengths)))[:DIVISOR_SEEDS]:
+            if seed.ab in out:
+                continue
+            D = find_divisor(seed, geometry, pool)
+            if D is None or D in tried:
+                continue
+            tried.append(D)
+            over = [replace(it, lengths=sorted(set(it.lengths) | set(D.lengths)), rows=it.rows + [D.lengths],
+                            divisor=D) for it in column if it.ab not in out]
+            fits = fit_separated(over, geometry, pools.beta_at, pools.rng, engine, pools)
+            out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
+    return out
+
+
 def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, named_angles, engine, joint,
             out: dict) -> list[Unresolved]:
     """Weights whose path has too many length monomials for a full solve: the few monomials of
@@ -153,7 +279,7 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
     n_l = len(geometry.lengths)
     still = []
     for it in pending:
-        full = length_basis(it.dimension, it.lengths, n_l)
+        full = length_basis(it.degree, it.lengths, n_l)
         points = [p.points for p in pools]
         n = min(len(p) for p in points)
         if len(full) <= MAX_LENGTH_BASIS or n < 8 or len(full) > MAX_SPARSE_BASIS:
@@ -175,8 +301,9 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
 
 def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) -> list[int] | None:
     """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None."""
-    X = np.array([_length_values(basis, geometry.arrays(g)[0]) for g, _ in points])
-    y = np.array([B[it.ab] for _, B in points])
+    L = np.array([geometry.arrays(g)[0] for g, _ in points])
+    X = _length_values(basis, L)
+    y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(L, points)])
     X = X / np.linalg.norm(X, axis=0)
     chosen: list[int] = []
     r = y.copy()
@@ -196,9 +323,9 @@ def _solve(basis, den, group: list[Unresolved], geometry: Geometry, points) -> l
     """Coefficients of the length monomials of each weight of the group times the denominator,
     at one angle set (None for a weight the fit does not reproduce exactly)."""
     lengths = [geometry.arrays(g)[0] for g, _ in points]
-    X = np.array([_length_values(basis, x) for x in lengths])
-    Y = np.array([[B[it.ab] for it in group] for _, B in points]) * np.array([np.prod(x ** np.array(den))
-                                                                             for x in lengths])[:, None]
+    X = _length_values(basis, np.array(lengths))
+    Y = np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points)]) * \
+        np.array([np.prod(x ** np.array(den)) for x in lengths])[:, None]
     norms = np.linalg.norm(X, axis=0)
     C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)
     C = C / norms[:, None]
@@ -215,23 +342,30 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
     idx = list(it.angles) + list(range(len(named_angles), geometry.n_angles))
     den = np.array(den)
     support = [(k, e) for k, e in enumerate(basis)
-               if max(abs(c[k]) for c in per_set) * typical ** (it.dimension + den.sum()) > 1e-9 * max(it.scale, 1e-300)]
+               if max(abs(c[k]) for c in per_set) * typical ** (it.degree + den.sum())
+               > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
     if not support:
         return None, "the fit is zero"
     terms = []  # (monomial in the angles idx, length exponents)
     for k, e in support:
         trig = _angle_function([c[k] for c in per_set], idx, angle_sets, geometry, named_angles, engine)
         if trig is None:
+            if it.divisor is not None:
+                return None, "a coefficient of its numerator is no monomial in the angles"
             return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
         terms.append((trig, np.array(e) - den))
     angle_part = terms
+    divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: sum(m.value(np.zeros(0), angles[idx]) * _power(lengths, e)
-                                                            for m, e in angle_part))
+                                                            for m, e in angle_part) / divisor(lengths))
     if why:
         return None, why
-    _, asyms = geometry.symbols
-    return sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(geometry.symbols[0], e)
-                    for m, e in angle_part]), "verified"
+    lsyms, asyms = geometry.symbols
+    expr = sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e) for m, e in angle_part])
+    if it.divisor is None:
+        return expr, "verified"
+    return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
+               key=sp.count_ops), "verified"
 
 
 def _power(lengths: np.ndarray, e: np.ndarray) -> float:

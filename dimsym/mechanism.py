@@ -143,7 +143,18 @@ class Mechanism:
     def path_rows(self, a: str, b: str) -> list[set[str]]:
         """The names in each row on the tree path between bodies a and b (their own rows
         included), in path order: the quantities through which the regrouping moves a
-        parameter from one body to the other."""
+        parameter from one body to the other. A coupled body moves with its master, so the
+        rows from it to its master (down chains of couplings) follow."""
+        rows = self._tree_path(a, b)
+        master = {c.body: c.master for c in self.couplings}
+        for n in rows:  # grows while it runs: the masters' paths, and their masters'
+            if n in master:
+                rows += [m for m in self._tree_path(n, master[n]) if m not in rows]
+        return [{str(s) for m in (self.body(n).placement, self.body(n).offset) for s in m.free_symbols} for n in rows]
+
+    def _tree_path(self, a: str, b: str) -> list[str]:
+        """The bodies on the tree path from a to b, both included (not their common ancestor
+        unless it is one of them)."""
         def chain(n):
             out = []
             while n != "base":
@@ -154,8 +165,7 @@ class Mechanism:
         ca, cb = chain(a), chain(b)
         common = set(ca) & set(cb)
         rows = [n for n in ca if n not in common or n == a] + [n for n in reversed(cb) if n not in common or n == b]
-        rows = list(dict.fromkeys(rows))
-        return [{str(s) for m in (self.body(n).placement, self.body(n).offset) for s in m.free_symbols} for n in rows]
+        return list(dict.fromkeys(rows))
 
     @property
     def moving_joints(self) -> tuple[str, ...]:
@@ -690,7 +700,8 @@ def slot_mechanism(mech: Mechanism) -> Mechanism | None:
     if not mech.slots or mech.closures:
         return None
     bodies = tuple(replace(b, placement=b.slot_placement, offset=b.slot_offset) for b in mech.bodies)
-    used = {str(s) for b in bodies for m in (b.placement, b.offset) for s in m.free_symbols}
+    used = {str(s) for b in bodies for m in (b.placement, b.offset) for s in m.free_symbols} | \
+           {str(s) for c in mech.couplings for e in (c.ratio, c.offset) for s in e.free_symbols}
     nominal = {s.name: float(s.expression.subs(mech.geometry)) for s in mech.slots}
     lengths = {**{n: v for n, v in mech.lengths.items() if n in used},
                **{s.name: nominal[s.name] for s in mech.slots if s.kind == "length"}}

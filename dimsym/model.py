@@ -71,13 +71,19 @@ class Model:
     def resolved_couplings(self) -> list[tuple[str, str, float, float]]:
         """(body, master, ratio, offset) at this geometry, each master before the bodies it drives."""
         pending = {c.body: c for c in self.mechanism.couplings}
-        value = {sp.Symbol(n): self.geometry[n] for n in self.mechanism.geometry}
         out = []
         while pending:  # the parser refused cycles
             body = next(b for b, c in pending.items() if c.master not in pending)
             c = pending.pop(body)
-            out.append((body, c.master, float(c.ratio.subs(value)), float(c.offset.subs(value))))
+            out.append((body, c.master, self._value(c.ratio), self._value(c.offset)))
         return out
+
+    def _value(self, expr: sp.Expr) -> float:
+        """A constant expression of the named constants at this geometry (a bare number,
+        as most couplings are, without substitution: models are built for every re-draw)."""
+        if not expr.free_symbols:
+            return float(expr)
+        return float(expr.subs({s: self.geometry[s.name] for s in expr.free_symbols}))
 
     def frame_in_joint(self, body: str, local: np.ndarray) -> tuple[int, pin.SE3]:
         """The joint carrying `body` and a frame given in body coordinates, placed in that joint."""

@@ -206,6 +206,15 @@ def special_geometry(mech: Mechanism, nb: NumericBase, options: AnalysisOptions)
     where = ", ".join(s for _, s in suspects) or "the nominal values of the named lengths and angles"
     if rank != nb.rank:
         key = suspects[0][0] if len(suspects) == 1 else "lengths/angles"
+        tied = _equal_values_that_keep_the_rank(mech, nb, geometry, options) if not suspects else None
+        if tied:
+            names = "; ".join(" = ".join(group) for group in tied[:4]) + (f"; ... ({len(tied)} groups)"
+                                                                         if len(tied) > 4 else "")
+            raise InputError(mech.path, "lengths/angles",
+                             f"the nominal geometry is special: W has rank {nb.rank} there but {rank} at a re-drawn "
+                             f"geometry, and {nb.rank} again when named constants of equal value stay equal ({names}):"
+                             " those are one quantity of the design (coaxial joints, a symmetric part), so give each "
+                             "group one symbol (for a URDF or MJCF file: --merge-equal)")
         raise InputError(mech.path, key, f"the nominal geometry is special ({where}): W has rank {nb.rank} there "
                                          f"but {rank} at a re-drawn geometry, so its base parameters would hold "
                                          "there alone; give the named constants generic values (a value meant to "
@@ -219,6 +228,56 @@ def special_geometry(mech: Mechanism, nb: NumericBase, options: AnalysisOptions)
             f"{', '.join(lost)} {verb} an effect there but none at a re-drawn geometry")
     return [f"the nominal geometry is special ({where}): {what}; the result holds at the nominal geometry "
             "only (dimsym check does not confirm it elsewhere)"]
+
+
+def equal_value_groups(mech: Mechanism) -> list[list[str]]:
+    """Named lengths of equal magnitude (relative 1e-12, as --merge-equal compares them), and
+    named angles of equal value: the groups of two or more, in file order."""
+    groups: list[list[str]] = []
+    for values, magnitude in ((mech.lengths, abs), (mech.angles, lambda v: v)):
+        for name, v in values.items():
+            if v == 0:
+                continue
+            group = next((g for g in groups if g[0] in values and
+                          abs(magnitude(values[g[0]]) - magnitude(v)) <= 1e-12 * abs(v)), None)
+            if group is None:
+                groups.append([name])
+            else:
+                group.append(name)
+    return [g for g in groups if len(g) > 1]
+
+
+def _tied(g: dict[str, float], mech: Mechanism, groups: list[list[str]]) -> dict[str, float]:
+    """A re-drawn geometry with each group equal again (a length keeps its own sign)."""
+    g = dict(g)
+    for first, *rest in groups:
+        for name in rest:
+            g[name] = math.copysign(abs(g[first]), mech.lengths[name]) if name in mech.lengths else g[first]
+    return g
+
+
+def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry: Geometry,
+                                     options: AnalysisOptions) -> list[list[str]] | None:
+    """When W at re-drawn geometries that keep equal named values equal has the nominal rank:
+    the groups of equal values that must stay equal for it (each untied alone raises the
+    rank; all of them when no single one does). None when tying does not keep the rank."""
+    groups = equal_value_groups(mech)
+    if not groups:
+        return None
+    rng, scales = np.random.default_rng(options.seed + 6), column_scales(mech)
+
+    def rank_with(tied_groups):
+        g = _tied(geometry.redraw(rng, wide=not mech.closures), mech, tied_groups)
+        try:
+            W = compressed(observe(mech, g, options.samples, options.seed, options.observation_used, options.part))
+        except UNDRAWABLE:
+            return None
+        return numeric_rank(W, scales)[0]
+
+    if rank_with(groups) != nb.rank:
+        return None
+    needed = [g for k, g in enumerate(groups) if rank_with(groups[:k] + groups[k + 1:]) not in (nb.rank, None)]
+    return needed or groups
 
 
 class _RedrawnObservations:
@@ -257,9 +316,10 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
         slotted, at_slots = slot_observed
         slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles)),
                       lambda g: beta_qr(at_slots(g), nb.independent, nb.dependent), _paths(slotted, nb),
-                      {sp.Symbol(s.name): s.expression for s in mech.slots})
+                      bool(mech.couplings), {sp.Symbol(s.name): s.expression for s in mech.slots})
     named = Space(search_geometry(mech),
-                  lambda g: beta_qr(observed(g), nb.independent, nb.dependent), _paths(mech, nb))
+                  lambda g: beta_qr(observed(g), nb.independent, nb.dependent), _paths(mech, nb),
+                  bool(mech.couplings))
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), named,
                             np.random.default_rng(options.seed + 1), options, slots=slots,
                             wide_fits=not mech.closures)

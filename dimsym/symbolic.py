@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .fitting import Unresolved, fit_rational, fit_separated, relevant_constants
+from .fitting import FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, relevant_constants
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
 from .monomials import resolve_monomial
 from .types import AnalysisOptions, Status, Term
@@ -30,11 +30,13 @@ RELEVANCE_BUDGET = 24  # constants moved one by one to find a weight's (one re-d
 @dataclass
 class Space:
     """Where weights are searched: a geometry, the weights at any of its geometries, and the
-    constants of each row on the path of each weight (None: found by moving each constant alone)."""
+    constants of each row on the path of each weight (None: found by moving each constant alone).
+    quotients: weights may be quotients of polynomials (a tree with couplings)."""
 
     geometry: Geometry
     beta_at: Callable[[dict], np.ndarray]
     path: Callable[[int, int], list[set[str]]] | None = None
+    quotients: bool = False
 
 
 @dataclass
@@ -131,8 +133,11 @@ class _Left:
 def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWeights, engine):
     """The separated fit of every weight left, grouped by dimension and path; the weights it
     leaves are tried once more over the constants that move them (found by moving each alone,
-    when they are few: an unusual split draws on rows beyond the path)."""
+    when they are few: an unusual split draws on rows beyond the path); where weights may be
+    quotients, those are first tried as polynomials over a denominator shared by the weights
+    of one parameter (fit_over_divisors)."""
     geometry = space.geometry
+    pools = FitPools(geometry, space.beta_at, pool.rng)
 
     def item(w: _Left, rows: list[set[str]]) -> Unresolved:
         names = set().union(*rows)
@@ -141,13 +146,16 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
                           [k for k, n in enumerate(geometry.angles) if n in names], float(size[w.ab]),
                           w.targets + [(w.geometry.values, w.value)] + w.extra, [r for r in length_rows if r])
 
-    out = fit_separated([item(w, space.path(*w.ab)) for w in left], geometry, space.beta_at, pool.rng, engine)
+    items = [item(w, space.path(*w.ab)) for w in left]
+    out = fit_separated(items, geometry, space.beta_at, pool.rng, engine, pools)
+    if space.quotients:
+        out.update(fit_over_divisors([it for it in items if out[it.ab][0] is None], geometry, pools, engine))
     again = [w for w in left if out[w.ab][0] is None]
     if again and len(geometry.values) <= RELEVANCE_BUDGET:
         g1, B1 = pool.points[0]
         relevant = relevant_constants(geometry.at(g1), B1, space.beta_at)
         second = fit_separated([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again],
-                               geometry, space.beta_at, pool.rng, engine)
+                               geometry, space.beta_at, pool.rng, engine, pools)
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})
     return out
 

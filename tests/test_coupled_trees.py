@@ -1,0 +1,206 @@
+"""Trees with couplings (URDF mimic joints) take the open-chain route: the weights are fitted
+over the rows of each weight's path and of the masters' paths, and where joints turning
+together on different branches make a weight a quotient (a parallel gripper: Cramer's rule
+over the two pivots), over a denominator shared by the weights of one parameter. Checked
+against pinocchio's own regressor of a hand-built model projected by the coupling matrix G
+(rank and row space at re-drawn geometries), against dimsym check, and, for the Talos
+grippers, against pinocchio's URDF reader."""
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import sympy as sp
+import yaml
+
+import dimsym
+from dimsym.cli import main
+from dimsym.errors import InputError
+from dimsym.mechanism import load, parse_mechanism
+from dimsym.types import Status
+from dimsym.verify import check_result
+
+from conftest import CASES
+
+# A wrist (two joints) carrying the parallel gripper of the Talos in miniature: the motor and
+# the inner link turn together (ratio 1) about parallel x axes through different pivots, the
+# fingertip on the inner link turns back (ratio -1), so it only translates.
+GRIPPER = """\
+name: wrist with a parallel gripper (mimic couplings)
+gravity: [0.3, -0.2, -9.81]
+lengths: {H: 0.12, W: 0.05, YM: 0.021, ZM: -0.031, YI: 0.0061, ZI: -0.057, XF: 0.033, YF: 0.047, ZF: -0.066}
+bodies:
+  - {name: wrist1, parent: base, joint: revolute, origin: {xyz: [0, 0, H]}}
+  - {name: wrist2, parent: wrist1, joint: revolute, origin: {xyz: [W, 0, 0]}, axis: [0, 1, 0]}
+  - {name: motor, parent: wrist2, joint: revolute, origin: {xyz: [0, YM, ZM]}, axis: [1, 0, 0]}
+  - {name: inner, parent: wrist2, joint: revolute, origin: {xyz: [0, YI, ZI]}, axis: [1, 0, 0]}
+  - {name: tip, parent: inner, joint: revolute, origin: {xyz: [XF, YF, ZF]}, axis: [1, 0, 0]}
+couplings:
+  - {body: inner, master: motor, ratio: 1}
+  - {body: tip, master: motor, ratio: -1}
+"""
+PIN_ORDER = ("M", "MX", "MY", "MZ", "XX", "XY", "YY", "XZ", "YZ", "ZZ")  # pinocchio's dynamic parameters
+AXES = {(1, 0, 0): pin.JointModelRX, (0, 1, 0): pin.JointModelRY, (0, 0, 1): pin.JointModelRZ}
+
+
+def _pinocchio_w(doc: dict, geometry: dict[str, float], rng: np.random.Generator, n: int = 40):
+    """G^T Y stacked over random states, from a pinocchio model built here from the document
+    (origin rows, axes x/y/z), and the name of each of its columns (pinocchio's order)."""
+    model, ids, names = pin.Model(), {"base": 0}, []
+    for row in doc["bodies"]:
+        xyz = [float(sp.sympify(str(v)).subs(geometry)) for v in row["origin"]["xyz"]]
+        joint = AXES[tuple(row.get("axis", (0, 0, 1)))]()
+        ids[row["name"]] = model.addJoint(ids[row["parent"]], joint, pin.SE3(np.eye(3), np.array(xyz)), row["name"])
+        model.appendBodyToJoint(ids[row["name"]], pin.Inertia.Random(), pin.SE3.Identity())
+        names += [k + row["name"] for k in PIN_ORDER]
+    model.gravity.linear = np.array(doc["gravity"], dtype=float)
+    free = [b["name"] for b in doc["bodies"] if b["name"] not in {c["body"] for c in doc["couplings"]}]
+    G = np.zeros((model.nv, len(free)))
+    for j, b in enumerate(free):
+        G[model.joints[ids[b]].idx_v, j] = 1
+    for c in doc["couplings"]:  # masters are free here
+        G[model.joints[ids[c["body"]]].idx_v] = c["ratio"] * G[model.joints[ids[c["master"]]].idx_v]
+    data, blocks = model.createData(), []
+    for _ in range(n):
+        t, v, a = rng.uniform(-np.pi, np.pi, len(free)), rng.standard_normal(len(free)), rng.standard_normal(len(free))
+        blocks.append(G.T @ pin.computeJointTorqueRegressor(model, data, G @ t, G @ v, G @ a))
+    return np.vstack(blocks), names
+
+
+def _rank(A: np.ndarray) -> int:
+    A = A[:, np.linalg.norm(A, axis=0) > 1e-12]
+    s = np.linalg.svd(A / np.linalg.norm(A, axis=0), compute_uv=False)
+    return int((s > 1e-8 * s[0]).sum())
+
+
+def _coefficients(result, names: list[str], geometry: dict[str, float]) -> np.ndarray:
+    """The base parameters' coefficient rows at a geometry, in the columns `names`."""
+    values = {sp.Symbol(k): v for k, v in geometry.items()}
+    M = np.zeros((result.n_base, len(names)))
+    for i, p in enumerate(result.base_parameters):
+        for t in p.terms:
+            M[i, names.index(t.parameter)] = float(t.weight.subs(values))
+    return M
+
+
+def _redrawn(mech, rng) -> dict[str, float]:
+    return {k: v * rng.uniform(0.6, 1.6) for k, v in mech.geometry.items()}
+
+
+@pytest.fixture(scope="module")
+def gripper():
+    doc = yaml.safe_load(GRIPPER)
+    return doc, dimsym.analyze(parse_mechanism(doc))
+
+
+def test_the_gripper_has_every_weight_verified_some_of_them_quotients(gripper):
+    _, result = gripper
+    terms = [t for p in result.base_parameters for t in p.terms]
+    assert result.status_counts()["numeric"] == 0 and all(t.status is Status.VERIFIED for t in terms)
+    quotients = [t for t in terms if sp.denom(sp.factor(t.weight)).is_Add]
+    assert quotients, "the parallel gripper regroups through the pivots' offsets (a sum in the denominator)"
+    assert all({"ZI", "ZM"} <= {str(s) for s in sp.denom(sp.factor(t.weight)).free_symbols} for t in quotients)
+
+
+def test_the_gripper_set_is_a_base_set_of_pinocchios_projected_regressor(gripper):
+    """At the nominal and at re-drawn geometries: rank(W) = n_base = rank(M) and every
+    base parameter's coefficient row lies in the row space of W (W from pinocchio, G^T Y)."""
+    doc, result = gripper
+    rng = np.random.default_rng(3)
+    for geometry in (result.mechanism.geometry, _redrawn(result.mechanism, rng), _redrawn(result.mechanism, rng)):
+        W, names = _pinocchio_w(doc, geometry, rng)
+        M = _coefficients(result, names, geometry)
+        assert _rank(W) == result.n_base == _rank(M)
+        assert _rank(np.vstack([W, M])) == result.n_base
+
+
+def test_dimsym_check_confirms_the_gripper_set(gripper):
+    _, result = gripper
+    report = check_result(result.mechanism, result.to_dict())
+    assert report.ok and report.redraws_done == 3
+
+
+GRIPPER_URDF = """<robot name="gripper">
+  <link name="base_link"/><link name="wrist"/><link name="palm"/>
+  <link name="motor"/><link name="inner"/><link name="tip1"/><link name="tip2"/>
+  <joint name="wrist_1" type="revolute"><parent link="base_link"/><child link="wrist"/>
+    <origin xyz="0 0 0.12"/><axis xyz="0 0 1"/></joint>
+  <joint name="wrist_2" type="revolute"><parent link="wrist"/><child link="palm"/>
+    <origin xyz="0.05 0 0"/><axis xyz="0 1 0"/></joint>
+  <joint name="motor_joint" type="revolute"><parent link="palm"/><child link="motor"/>
+    <origin xyz="0 0.021 -0.031"/><axis xyz="1 0 0"/></joint>
+  <joint name="inner_joint" type="revolute"><parent link="palm"/><child link="inner"/>
+    <origin xyz="0 0.0061 -0.057"/><axis xyz="1 0 0"/><mimic joint="motor_joint"/></joint>
+  <joint name="tip1_joint" type="revolute"><parent link="inner"/><child link="tip1"/>
+    <origin xyz="0.033 0.047 -0.066"/><axis xyz="1 0 0"/><mimic joint="motor_joint" multiplier="-1"/></joint>
+  <joint name="tip2_joint" type="revolute"><parent link="inner"/><child link="tip2"/>
+    <origin xyz="-0.033 0.047 -0.066"/><axis xyz="1 0 0"/><mimic joint="motor_joint" multiplier="-1"/></joint>
+</robot>
+"""
+GRIPPER_URDF = GRIPPER_URDF.replace('type="revolute">', 'type="revolute"><limit lower="-3" upper="3" effort="1" '
+                                    'velocity="1"/>')  # urdfdom requires limits
+for _link in ("wrist", "palm", "motor", "inner", "tip1", "tip2"):  # links with mass
+    GRIPPER_URDF = GRIPPER_URDF.replace(f'<link name="{_link}"/>', f'<link name="{_link}"><inertial><mass value="0.1"/>'
+                                        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/>'
+                                        '</inertial></link>')
+
+
+def test_coaxial_fingertips_named_apart_are_refused_with_the_groups_and_merge_equal(tmp_path, capsys):
+    """Two fingertips on one axis (equal y and z, x = +-0.033): W has a lower rank at the
+    nominal geometry than where their lengths differ. run names the groups of equal lengths
+    that keep the rank when tied and suggests --merge-equal; with it the set is verified and
+    its count is the rank of pinocchio's URDF regressor projected by the mimic couplings."""
+    urdf = tmp_path / "gripper.urdf"
+    urdf.write_text(GRIPPER_URDF)
+    assert main(["run", str(urdf), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "nominal geometry is special" in err and "--merge-equal" in err
+    assert "L_tip1_joint_y = L_tip2_joint_y" in err and "L_tip1_joint_z = L_tip2_joint_z" in err
+    assert "L_tip1_joint_x" not in err  # opposite x: moving them apart keeps the rank
+    mech = load(urdf, merge_equal=True)
+    result = dimsym.analyze(mech)
+    assert result.status_counts()["numeric"] == 0
+    assert result.n_base == _urdf_rank(urdf)
+    assert check_result(mech, result.to_dict()).ok
+
+
+def _urdf_rank(path) -> int:
+    """Rank of pinocchio's regressor (buildModelFromUrdf) projected by the file's mimic tags."""
+    model = pin.buildModelFromUrdf(str(path))
+    mimic = {}
+    for joint in ET.parse(path).getroot().iter("joint"):
+        tag = joint.find("mimic")
+        if tag is not None and joint.get("type") != "fixed":
+            mimic[joint.get("name")] = (tag.get("joint"), float(tag.get("multiplier", 1)), float(tag.get("offset", 0)))
+    index = {model.names[j]: model.joints[j].idx_v for j in range(1, model.njoints)}
+    free = [n for n in index if n not in mimic]
+    G = np.zeros((model.nv, len(free)))
+    for j, n in enumerate(free):
+        G[index[n], j] = 1
+    for n, (master, k, _) in mimic.items():  # the masters of these files are free joints
+        G[index[n]] = k * G[index[master]]
+    assert model.nq == model.nv  # revolute joints only
+    offset = np.zeros(model.nq)
+    for n, (_, _, c) in mimic.items():
+        offset[index[n]] = c
+    rng, data, blocks = np.random.default_rng(5), model.createData(), []
+    for _ in range(max(30, 4 * 10 * model.njoints // len(free))):
+        t, v, a = (rng.uniform(-np.pi, np.pi, len(free)), rng.standard_normal(len(free)),
+                   rng.standard_normal(len(free)))
+        blocks.append(G.T @ pin.computeJointTorqueRegressor(model, data, G @ t + offset, G @ v, G @ a))
+    return _rank(np.vstack(blocks))
+
+
+@pytest.mark.slow
+def test_talos_with_its_grippers_merged_is_verified_and_has_pinocchios_rank():
+    """The Talos with its mimic grippers (--merge-equal): every weight verified (the
+    grippers' quotients included), n_base the rank of pinocchio's projected URDF regressor,
+    and dimsym check confirms the set at a re-drawn geometry."""
+    path = CASES / "urdf" / "talos_full_v2.urdf"
+    mech = load(path, merge_equal=True)
+    result = dimsym.analyze(mech)
+    assert result.status_counts()["numeric"] == 0 and result.status_counts()["nominal-only"] == 0
+    assert result.n_base == _urdf_rank(path) == 232
+    assert check_result(mech, result.to_dict(), redraws=1).ok

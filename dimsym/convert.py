@@ -3,6 +3,7 @@
 Both readers produce rows with numeric origins; this module names their constants:
 - a translation component within `ZERO_LENGTH` of 0 is 0; any other is a named length
   `L_<row>_<x|y|z>`;
+- a joint axis component within `SNAP_ANGLE` of 0 is 0 (the axis is then re-normalised);
 - an rpy angle within `SNAP_ANGLE` of a multiple of pi/12 is snapped to it and written as
   an expression of pi (structural, never re-drawn); any other is a named angle
   `A_<row>_<roll|pitch|yaw>`;
@@ -18,7 +19,7 @@ from fractions import Fraction
 
 import numpy as np
 
-ZERO_LENGTH = 1e-9  # metres: below this a translation is 0
+ZERO_LENGTH = 1e-6  # metres: below a micrometre a translation is 0 (CAD exports write 0 as 7.4e-09, -4.7e-10)
 SNAP_ANGLE = 1e-3  # radians: URDFs write pi/2 as 1.5708, 1.57079632, even 1.57
 MERGE_TOL = 1e-12  # relative: two values are "equal" for merge_equal
 MAX_SIZE = 16 * 1024 * 1024  # bytes: a robot description larger than this is refused
@@ -118,13 +119,16 @@ class Symbols:
 
 
 def unit_axis(values, what: str) -> list[float]:
-    """A joint axis normalised (a zero vector raises ValueError, worded with `what`)."""
+    """A joint axis normalised, components within SNAP_ANGLE of 0 made 0 (an axis within
+    1e-3 rad of a coordinate plane is in it, as rpy angles are snapped: URDFs exported from
+    CAD write [0, -1, -4.37114e-08] with rpy 4.6e-08 that the snap makes 0, and keeping
+    one without the other tilts the axis). A zero vector raises ValueError worded with `what`."""
     v = np.asarray(values, dtype=float)
     norm = float(np.linalg.norm(v))
     if not math.isfinite(norm) or norm < 1e-12:
         raise ValueError(f"{what}: expected a non-zero axis, got {list(values)}")
-    v = v / norm
-    return [float(c) if abs(c) > 1e-15 else 0.0 for c in v]
+    v = np.where(np.abs(v / norm) > SNAP_ANGLE, v / norm, 0.0)
+    return [float(c) for c in v / np.linalg.norm(v)]
 
 
 def document_text(doc: dict, source: str) -> str:

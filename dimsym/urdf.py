@@ -87,6 +87,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     if root.tag != "robot":
         raise rd.error(root.tag, "expected a URDF file (a <robot> element at the top)")
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
+    if not links:
+        raise rd.error("robot", "expected at least one <link> (the file describes no robot)")
     joints = root.findall("joint")
     child_of, rows_in = {}, []
     for element in joints:
@@ -107,6 +109,9 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     roots = [link for link in links if link not in child_of]
     if len(roots) != 1:
         raise rd.error("link", f"expected one root link (the fixed base), found {len(roots)}: {', '.join(roots[:5])}")
+    if not floating_base and all(r[2] == "fixed" for r in rows_in):
+        raise rd.error("joint", "expected at least one revolute, continuous or prismatic joint: rigidly joined "
+                                "links on a fixed base have no dynamics (--floating-base analyses them as one free body)")
     body = dict(zip(links, unique_names(links, taken={"base"})))
     rows = []
     if floating_base:  # the root link is the floating body, with its own parameters
@@ -183,8 +188,10 @@ def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd:
     for name, child_body, mimic in mimics:
         where = f"joint[{name}].mimic"
         master = rd.attr(mimic, "joint", where)
-        if master not in joints or joints[master][2] == "fixed":
-            raise rd.error(f"{where}.joint", f"expected a moving joint of the robot, got {master!r}")
+        if master not in joints:
+            raise rd.error(f"{where}.joint", f"expected the name of a joint of the robot, got {master!r} (no such joint)")
+        if joints[master][2] == "fixed":
+            raise rd.error(f"{where}.joint", f"expected a moving joint, got the fixed joint {master!r}")
         ratio, = rd.numbers(mimic.get("multiplier"), 1, f"{where}.multiplier", (1.0,))
         offset, = rd.numbers(mimic.get("offset"), 1, f"{where}.offset", (0.0,))
         out.append({"body": child_body, "master": body[joints[master][4]], "ratio": ratio, "offset": offset})

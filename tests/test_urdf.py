@@ -140,6 +140,33 @@ def test_symbol_rules(tmp_path):
     assert doc["couplings"] == [{"body": "_2", "master": "l_1", "ratio": 2.0, "offset": 0.5}]
 
 
+CAD_NOISE = """<robot name="cad"><link name="a"/><link name="b"/><link name="c"/>
+<joint name="j1" type="continuous"><parent link="a"/><child link="b"/>
+  <origin xyz="0.1 7.4e-09 -4.7e-10" rpy="4.64506e-08 1.06465 7.88574e-08"/><axis xyz="0 -1 -4.37114e-08"/></joint>
+<joint name="j2" type="continuous"><parent link="b"/><child link="c"/>
+  <origin xyz="0.2 0 0.05" rpy="0 0 0"/><axis xyz="0.121869 -0.992546 -4.37114e-08"/></joint>
+</robot>"""
+
+
+def test_cad_noise_is_zero(tmp_path):
+    """Exported noise: translations below 1e-6 m and axis components below 1e-3 are 0, as rpy
+    noise is snapped; the rest of the axis is kept (0.121869 is a 7 degree tilt) and the
+    robot is pinocchio's URDF model with the noise written as 0."""
+    doc = small(tmp_path, CAD_NOISE)
+    rows = {r["name"]: r for r in doc["bodies"]}
+    assert rows["b"]["origin"]["xyz"] == ["L_j1_x", 0, 0] and rows["b"]["axis"] == [0.0, -1.0, 0.0]
+    assert rows["c"]["axis"] == pytest.approx([0.121869 / 0.99999, -0.992546 / 0.99999, 0.0], abs=1e-5)
+    assert rows["c"]["axis"][2] == 0.0 and np.linalg.norm(rows["c"]["axis"]) == pytest.approx(1.0, abs=1e-15)
+    clean = CAD_NOISE.replace("7.4e-09 -4.7e-10", "0 0").replace("-4.37114e-08", "0").replace(
+        "4.64506e-08 1.06465 7.88574e-08", "0 1.06465 0")
+    path = tmp_path / "clean.urdf"
+    path.write_text(clean)
+    compare_with_pinocchio(path)  # the clean file's regressor is pinocchio's ...
+    noisy = tmp_path / "noisy.urdf"
+    noisy.write_text(CAD_NOISE)
+    assert urdf_document(noisy)["bodies"] == urdf_document(path)["bodies"]  # ... and the noisy file reads the same
+
+
 def test_merge_equal_and_keep_fixed(tmp_path):
     doc = small(tmp_path, merge_equal=True, keep_fixed=True)
     rows = {r["name"]: r for r in doc["bodies"]}
@@ -172,7 +199,14 @@ def test_pi_multiples():
     ("<robot><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/>"
      "<axis xyz='0 0 0'/></joint></robot>", "joint[j].axis.xyz: expected a non-zero axis"),
     ("<robot><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/><child link='b'/>"
-     "<mimic joint='k'/></joint></robot>", "joint[j].mimic.joint: expected a moving joint"),
+     "<mimic joint='k'/></joint></robot>", "joint[j].mimic.joint: expected the name of a joint of the robot, got 'k'"),
+    ("<robot><link name='a'/><link name='b'/><link name='c'/><joint name='f' type='fixed'><parent link='a'/>"
+     "<child link='b'/></joint><joint name='j' type='revolute'><parent link='b'/><child link='c'/>"
+     "<mimic joint='f'/></joint></robot>", "joint[j].mimic.joint: expected a moving joint, got the fixed joint 'f'"),
+    ("<robot name='empty'/>", "robot: expected at least one <link>"),  # ur3.urdf of example-robot-data
+    ("<robot name='r'><link name='a'/></robot>", "joint: expected at least one revolute"),  # a lone quadrotor body
+    ("<robot><link name='a'/><link name='b'/><joint name='f' type='fixed'><parent link='a'/><child link='b'/>"
+     "</joint></robot>", "rigidly joined links on a fixed base have no dynamics (--floating-base"),
 ])
 def test_bad_urdf(tmp_path, text, expected):
     path = tmp_path / "bad.urdf"

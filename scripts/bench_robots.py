@@ -1,13 +1,16 @@
 """Real robots end to end: per robot, moving joints, standard and base counts and seconds per
 stage: reading the XML into the mechanism document (parse), validating it into a Mechanism
 (convert), the numeric base, the symbolic stage, the whole analysis; and the status of the
-weights. Each robot in a fresh Python process (imports not counted).
+weights. Each robot in a fresh Python process (imports not counted), with a time limit: a
+robot over it shows the stages it finished and the one it was in.
 
-    python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection] [--merge-equal] [--save FILE]
+    python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection | --only-collection] [--timeout S]
+                                   [--merge-equal] [--note TEXT] [--save FILE]
 
-`--collection` adds every URDF of the installed example-robot-data (pip install -e '.[robots]').
-All numbers come from one run on this machine (2 cores shared with other work): compare
-ratios, not seconds.
+`--collection` adds every URDF of the installed example-robot-data (pip install -e '.[robots]'),
+named <package>/<file> (two files are anymal.urdf). A file that cannot be read shows its
+one-line InputError. All numbers come from one run on this machine (2 cores shared with
+other work, said with --note): compare ratios, not seconds.
 """
 from __future__ import annotations
 
@@ -16,32 +19,44 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 VENDORED = [ROOT / "cases" / "urdf" / f"{n}.urdf" for n in ("ur5_robot", "panda", "talos_reduced", "talos_full_v2")] + \
            [ROOT / "cases" / "mjcf" / f"{n}.xml" for n in ("arm", "fourbar")]
+SLOW = 10.0  # seconds: the issue's target for every robot of the collection
 CHILD = """
 import json, sys, time
+from dimsym.errors import InputError, MechanismError
 from dimsym.mechanism import parse_mechanism, robot_document
 from dimsym.pipeline import analyze
-path = sys.argv[1]
-t0 = time.perf_counter()
-doc = robot_document(path, merge_equal=sys.argv[2] == "1")
-t1 = time.perf_counter()
-mech = parse_mechanism(doc, path)
-t2 = time.perf_counter()
+path, out = sys.argv[1], {}
+def report(**values):  # one line per finished stage: a robot stopped by the time limit keeps them
+    out.update(values)
+    print(json.dumps(out), flush=True)
 try:
-    result = analyze(mech)
-except Exception as exc:
-    print(json.dumps({"error": f"{type(exc).__name__}: {exc}"}))
-    raise SystemExit(0)
-t3 = time.perf_counter()
-print(json.dumps({"joints": len(mech.moving_joints), "couplings": len(getattr(mech, "couplings", ())),
-                  "n_standard": result.n_standard, "n_base": result.n_base, "parse": t1 - t0, "convert": t2 - t1,
-                  "numeric": result.timings.get("numeric", 0.0), "symbolic": result.timings.get("symbolic", 0.0),
-                  "analysis": t3 - t2, "counts": result.status_counts()}))
+    t0 = time.perf_counter()
+    doc = robot_document(path, merge_equal=sys.argv[2] == "1")
+    t1 = time.perf_counter()
+    mech = parse_mechanism(doc, path)
+    report(joints=len(mech.moving_joints), couplings=len(mech.couplings), parse=t1 - t0,
+           convert=time.perf_counter() - t1, stage="numeric")
+    def progress(stage, done, total, detail=""):
+        if stage != out.get("stage"):
+            report(stage=stage)
+    t2 = time.perf_counter()
+    result = analyze(mech, progress=progress)
+    report(n_standard=result.n_standard, n_base=result.n_base, numeric=result.timings.get("numeric", 0.0),
+           symbolic=result.timings.get("symbolic", 0.0), analysis=time.perf_counter() - t2,
+           counts=result.status_counts(), stage="done")
+except InputError as exc:
+    report(error=str(exc).removeprefix(path + ": "), stage="refused")
+except (MechanismError, Exception) as exc:
+    report(error=f"{type(exc).__name__}: {exc}", stage="failed")
 """
+HEADER = ("| robot | joints | coupled | n_std | n_base | parse s | convert s | numeric s | symbolic s "
+          "| analysis s | verified | nominal-only | numeric |")
 
 
 def collection() -> list[Path]:
@@ -53,48 +68,93 @@ def collection() -> list[Path]:
     return sorted(Path(dist.locate_file(f)) for f in dist.files or [] if str(f).endswith(".urdf"))
 
 
+def robot_name(path: Path) -> str:
+    """The vendored file's stem, or <package>/<stem> for the collection's."""
+    if ROOT in path.parents:
+        return path.stem
+    return f"{path.parent.parent.name.removesuffix('_description')}/{path.stem}"
+
+
 def measure(path: Path, timeout: float, merge_equal: bool = False) -> dict:
+    """The child's last report, with `timeout` set when the time limit stopped it."""
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    command = [sys.executable, "-c", CHILD, str(path), "1" if merge_equal else "0"]
+    start = time.perf_counter()
     try:
-        out = subprocess.run([sys.executable, "-c", CHILD, str(path), "1" if merge_equal else "0"], env=env, capture_output=True, text=True,
-                             timeout=timeout, cwd=ROOT)
-    except subprocess.TimeoutExpired:
-        return {"error": f"over {timeout:.0f} s"}
-    lines = out.stdout.strip().splitlines()
-    if not lines:
-        return {"error": (out.stderr.strip().splitlines() or ["no output"])[-1]}
-    return json.loads(lines[-1])
+        out = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+        stdout, stderr, stopped = out.stdout, out.stderr, False
+    except subprocess.TimeoutExpired as exc:
+        stdout, stderr, stopped = exc.stdout or "", exc.stderr or "", True
+        stdout = stdout.decode() if isinstance(stdout, bytes) else stdout
+        stderr = stderr.decode() if isinstance(stderr, bytes) else stderr
+    lines = stdout.strip().splitlines()
+    r = json.loads(lines[-1]) if lines else {"stage": "failed",
+                                             "error": (stderr.strip().splitlines() or ["no output"])[-1]}
+    r["wall"] = time.perf_counter() - start
+    if stopped:
+        r["timeout"] = timeout
+    return r
+
+
+def row(name: str, r: dict) -> str:
+    """One table line: the numbers, or how far the robot got."""
+    def cell(key, fmt):
+        return format(r[key], fmt) if key in r else "-"
+    if r.get("stage") in ("refused", "failed"):
+        return f"| {name} | {r['stage']}: {r['error'][:240]} |"
+    if "timeout" in r:
+        return (f"| {name} | {cell('joints', 'd')} | {cell('couplings', 'd')} | - | - | {cell('parse', '.3f')} | "
+                f"{cell('convert', '.3f')} | over {r['timeout']:.0f} s in the {r.get('stage', 'import')} stage |")
+    c = r["counts"]
+    return (f"| {name} | {r['joints']} | {r['couplings']} | {r['n_standard']} | {r['n_base']} | {r['parse']:.3f} | "
+            f"{r['convert']:.3f} | {r['numeric']:.2f} | {r['symbolic']:.2f} | {r['analysis']:.2f} | "
+            f"{c['verified']} | {c['nominal-only']} | {c['numeric']} |")
+
+
+def summary(results: dict[str, dict], seconds: float) -> list[str]:
+    """Counts of the outcomes, and the robots over SLOW seconds with their stage split."""
+    done = {n: r for n, r in results.items() if r.get("stage") == "done"}
+    symbolic_all = [n for n, r in done.items() if r["counts"]["numeric"] == 0 and r["counts"]["nominal-only"] == 0]
+    lines = [f"{len(results)} robots in {seconds:.0f} s: {len(done)} analysed ({len(symbolic_all)} with every weight "
+             f"verified), {sum('timeout' in r for r in results.values())} over the time limit, "
+             f"{sum(r.get('stage') == 'refused' for r in results.values())} refused with an InputError, "
+             f"{sum(r.get('stage') == 'failed' for r in results.values())} failed"]
+    slow = [(n, r) for n, r in results.items() if "timeout" in r or r.get("analysis", 0) > SLOW]
+    if slow:
+        lines.append(f"over {SLOW:.0f} s: " + "; ".join(
+            f"{n} (over {r['timeout']:.0f} s, in {r.get('stage')})" if "timeout" in r else
+            f"{n} ({r['analysis']:.1f} s: numeric {r['numeric']:.1f}, symbolic {r['symbolic']:.1f})" for n, r in slow))
+    return lines
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robots", nargs="*", help="vendored robot stems (default: all vendored)")
+    parser.add_argument("--robots", nargs="*", help="robots by name or file stem (default: all vendored, and the "
+                                                    "whole collection with --collection)")
     parser.add_argument("--collection", action="store_true", help="every URDF of example-robot-data too")
+    parser.add_argument("--only-collection", action="store_true", help="the collection without the vendored files")
     parser.add_argument("--timeout", type=float, default=300, help="seconds per robot before giving up")
     parser.add_argument("--merge-equal", action="store_true", help="import with one symbol for equal lengths")
+    parser.add_argument("--note", default="", help="said in the header (e.g. what else ran on the machine)")
     parser.add_argument("--save", help="also write the table to this file")
     args = parser.parse_args()
-    robots = [p for p in VENDORED if not args.robots or p.stem in args.robots]
-    if args.collection:
-        robots += collection()
+    robots = [] if args.only_collection else VENDORED
+    if args.collection or args.only_collection:
+        robots = robots + collection()
+    robots = [p for p in robots if not args.robots or {p.stem, robot_name(p)} & set(args.robots)]
     lines = [f"bench_robots: python {sys.version.split()[0]}, {os.cpu_count()} CPUs, BLAS threads 1; seconds of "
-             "one run, fresh process each (imports excluded)" + (", --merge-equal" if args.merge_equal else ""),
-             f"| {'robot':<28} | joints | coupled | n_std | n_base | parse s | convert s | numeric s | symbolic s "
-             "| analysis s | verified | nominal-only | numeric |",
-             "|" + "---|" * 13]
+             f"one run, fresh process each (imports excluded), at most {args.timeout:.0f} s per robot"
+             + (", --merge-equal" if args.merge_equal else "") + (f"; {args.note}" if args.note else ""),
+             "", HEADER, "|" + "---|" * 13]
     print(*lines, sep="\n", flush=True)
+    results, start = {}, time.perf_counter()
     for path in robots:
-        r = measure(path, args.timeout, args.merge_equal)
-        if "error" in r:
-            line = f"| {path.stem:<28} | " + f"error: {r['error']}"[:200] + " |"
-        else:
-            c = r["counts"]
-            line = (f"| {path.stem:<28} | {r['joints']:>6} | {r['couplings']:>7} | {r['n_standard']:>5} | "
-                    f"{r['n_base']:>6} | {r['parse']:>7.3f} | {r['convert']:>9.3f} | {r['numeric']:>9.2f} | "
-                    f"{r['symbolic']:>10.2f} | {r['analysis']:>10.2f} | {c['verified']:>8} | "
-                    f"{c['nominal-only']:>12} | {c['numeric']:>7} |")
-        print(line, flush=True)
-        lines.append(line)
+        name = robot_name(path)
+        results[name] = measure(path, args.timeout, args.merge_equal)
+        lines.append(row(name, results[name]))
+        print(lines[-1], flush=True)
+    lines += ["", *summary(results, time.perf_counter() - start)]
+    print(*lines[-2:], sep="\n", flush=True)
     if args.save:
         Path(args.save).write_text("\n".join(lines) + "\n")
 

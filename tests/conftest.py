@@ -4,6 +4,8 @@ import pytest
 
 def pytest_addoption(parser):
     parser.addoption("--robots", action="store_true", help="run the tests marked robots (the whole robot collection)")
+    parser.addoption("--robot-seconds", type=float, default=None,
+                     help="with --robots: a robot whose analysis takes longer fails (default: no limit)")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -1,7 +1,7 @@
 """Every URDF of example-robot-data through dimsym (marked robots: run with --robots after
 pip install -e '.[robots]'; the whole collection takes long, see scripts/bench_robots.txt).
 
-For each file the test decides by itself, from the XML and from pinocchio, whether the
+For each file the test decides by itself, from the XML, whether the
 robot can be analysed on a fixed base (`unreadable`): a file with no link, no moving joint
 or a mimic naming no joint must give one clear InputError line naming the file; any other
 must give a result whose count is pinocchio's rank of its own regressor
@@ -10,7 +10,9 @@ the row-space check, and whose numeric weights each say why no expression was fo
 from __future__ import annotations
 
 import math
+import signal
 import xml.etree.ElementTree as ET
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -135,6 +137,21 @@ def pinocchio_urdf(root: ET.Element):
     return model, coupling_map(model, ET.fromstring(text))
 
 
+def redrawn(root: ET.Element, seed: int = 11) -> ET.Element:
+    """The snapped URDF with every non-zero joint translation scaled by a random factor in
+    [0.5, 1.5] and every angle that is not snapped moved by up to 0.3 rad: a generic geometry."""
+    root = ET.fromstring(snapped(root))
+    rng, step = np.random.default_rng(seed), math.pi / 12
+    for origin in root.iterfind("joint/origin"):
+        if origin.get("xyz"):
+            origin.set("xyz", " ".join(repr(float(v) * rng.uniform(0.5, 1.5)) for v in origin.get("xyz").split()))
+        if origin.get("rpy"):
+            values = [float(v) for v in origin.get("rpy").split()]
+            origin.set("rpy", " ".join(repr(v if abs(v - round(v / step) * step) < 1e-12 else v + rng.uniform(-0.3, 0.3))
+                                       for v in values))
+    return root
+
+
 def assert_same_link_frames(root: ET.Element, mech, urdf_model, configurations: int = 3) -> None:
     """Every link frame dimsym models sits where pinocchio's URDF model puts it (world
     placement within 1e-9 m and rad) at random joint values, mimic joints following theirs."""
@@ -172,6 +189,24 @@ def assert_same_link_frames(root: ET.Element, mech, urdf_model, configurations: 
                 assert np.allclose(got, expected, atol=1e-9), f"link {link}: {got} != {expected}"
 
 
+@contextmanager
+def time_limit(seconds: float | None):
+    """Fail the test when the block runs longer than `seconds` (None: no limit); checked
+    between Python bytecodes, so a long numpy call finishes first."""
+    if seconds is None:
+        yield
+        return
+    def stop(signum, frame):
+        pytest.fail(f"the analysis took longer than --robot-seconds={seconds:g}", pytrace=False)
+    previous = signal.signal(signal.SIGALRM, stop)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 def assert_clear_refusal(path: Path) -> None:
     from dimsym.mechanism import load
     with pytest.raises(InputError) as error:
@@ -199,8 +234,9 @@ def test_every_robot_is_read_as_pinocchio_reads_it(path):
 @pytest.mark.robots
 @pytest.mark.skipif(not ROBOTS, reason="example-robot-data is not installed (pip install -e '.[robots]')")
 @pytest.mark.parametrize("path", ROBOTS, ids=[robot_id(p) for p in ROBOTS])
-def test_every_robot_of_the_collection(path):
-    """The whole analysis: a result for every readable robot, its count pinocchio's rank."""
+def test_every_robot_of_the_collection(path, request):
+    """The whole analysis: a result for every readable robot, its count pinocchio's rank
+    (--robot-seconds S: a robot over S seconds fails instead of holding up the others)."""
     from dimsym.mechanism import load
     from dimsym.pipeline import analyze
     from dimsym.verify import check_result
@@ -208,8 +244,15 @@ def test_every_robot_of_the_collection(path):
     if unreadable(root) is not None:
         return assert_clear_refusal(path)
     mech = load(path)
-    result = analyze(mech, redraws=2)
-    assert result.n_base == pinocchio_rank(*pinocchio_urdf(root))
+    nominal = pinocchio_rank(*pinocchio_urdf(root))
+    try:
+        with time_limit(request.config.getoption("--robot-seconds")):
+            result = analyze(mech, redraws=2)
+    except InputError as error:  # refused only when W's rank at a generic geometry is another, as pinocchio says too
+        assert "the nominal geometry is special" in str(error) and "\n" not in str(error), str(error)
+        assert pinocchio_rank(*pinocchio_urdf(redrawn(root))) != nominal, str(error)
+        return
+    assert result.n_base == nominal
     data = result.to_dict()
     for p in result.base_parameters:  # a numeric weight says which candidates failed and why
         for t in p.terms:

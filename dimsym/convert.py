@@ -58,6 +58,24 @@ def pi_multiple(value: float, tol: float = SNAP_ANGLE) -> str | None:
     return num if f.denominator == 1 else f"{num}/{f.denominator}"
 
 
+def snapped_angle(value: float) -> float:
+    """The angle on its multiple of pi/12 when `pi_multiple` snaps it, else as it is."""
+    return round(value / (math.pi / 12)) * (math.pi / 12) if pi_multiple(value) is not None else value
+
+
+def origin_transform(xyz, rpy) -> np.ndarray:
+    """The 4x4 placement of an origin with the numbers as `Symbols.origin` reads them
+    (translations below ZERO_LENGTH 0, angles snapped): R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    (cr, cp, cy), (sr, sp_, sy) = (np.cos([snapped_angle(float(a)) for a in rpy]),
+                                   np.sin([snapped_angle(float(a)) for a in rpy]))
+    T = np.eye(4)
+    T[:3, :3] = [[cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
+                 [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
+                 [-sp_, cp * sr, cp * cr]]
+    T[:3, 3] = [float(v) if abs(float(v)) >= ZERO_LENGTH else 0.0 for v in xyz]
+    return T
+
+
 def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
     """URDF roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
     pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
@@ -116,6 +134,26 @@ class Symbols:
     def frame(self, row: str, T: np.ndarray) -> dict:
         """The origin of a row whose placement is the numeric 4x4 transform T."""
         return self.origin(row, T[:3, 3], rpy_from_matrix(T[:3, :3]))
+
+    def below(self, row: str, lumped: str, above: np.ndarray, own: np.ndarray) -> dict:
+        """The origin of a row placed by `own` in a lumped link that sits at `above` in the
+        row's parent: the composite, named after the row, except the components the row's
+        own origin adds nothing to, named after the lumped joint (`lumped`) and shared by
+        every row below it (two joints at one lumped point stay at one point when re-drawn)."""
+        T = above @ own
+        moved = np.abs(above[:3, :3] @ own[:3, 3]) >= ZERO_LENGTH
+        turned = not np.allclose(own[:3, :3], np.eye(3), rtol=0, atol=1e-15)
+        return {"xyz": [self.length(f"L_{row}_{a}", float(v)) if m else self._shared(self.length, f"L_{lumped}_{a}", float(v))
+                        for a, v, m in zip(AXIS_NAMES, T[:3, 3], moved)],
+                "rpy": [self.angle(f"A_{row}_{a}", v) if turned else self._shared(self.angle, f"A_{lumped}_{a}", v)
+                        for a, v in zip(RPY_NAMES, rpy_from_matrix(T[:3, :3]))]}
+
+    def _shared(self, make, name: str, value: float):
+        """The symbol `name` again when it already stands for this value, else `make`'s."""
+        for table in (self.lengths, self.angles):
+            if not self.merge_equal and name in table and abs(table[name] - value) <= MERGE_TOL * max(abs(value), 1e-300):
+                return name
+        return make(name, value)
 
 
 def unit_axis(values, what: str) -> list[float]:

@@ -6,8 +6,10 @@ billion-laughs and external-entity attacks) is refused before parsing. Each join
 becomes a row whose `origin` is the joint's (named by `convert.Symbols`) and whose
 `axis` is the joint's; the row's body is the joint's child link, so the body frame is
 the URDF link frame. `continuous` is revolute. A link below a `fixed` joint is lumped
-into its parent by default (a massless welded row: the parent's parameters are those
-of the composite, as in pinocchio's model); `keep_fixed` gives it its own parameters.
+into its parent by default, as in pinocchio's model: it has no row, and the joints below
+it are placed by the composite of the placements (named as one origin), so that a sensor
+offset and the joint offset that undoes it give 0, not two lengths that a re-drawn
+geometry would no longer cancel; `keep_fixed` gives it a welded row with its own parameters.
 `<mimic>` on a moving joint becomes a `couplings` entry. The URDF's inertial values
 play no part: base parameters depend on the kinematics only.
 """
@@ -17,7 +19,7 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from .convert import MAX_SIZE, MAX_VALUE, Symbols, unique_names, unit_axis
+from .convert import MAX_SIZE, MAX_VALUE, Symbols, origin_transform, unique_names, unit_axis
 from .errors import InputError
 
 JOINT_KINDS = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
@@ -121,18 +123,21 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         body[roots[0]] = "base"
     symbols = Symbols(merge_equal)
     joint_rows = dict(zip([r[1] for r in rows_in], unique_names([r[1] for r in rows_in])))
-    mimics = []
-    ordered = _tree_order(rows_in, roots[0], rd)
-    if not keep_fixed:  # a massless welded leaf (a tool frame, a sensor) carries nothing
-        ordered = _without_bare_leaves(ordered)
-    for element, name, kind, parent, child in ordered:
+    mimics, lumped = [], {}  # lumped: link below fixed joints -> (the row carrying it, its frame in that row's)
+    for element, name, kind, parent, child in _tree_order(rows_in, roots[0], rd):
         where, origin = f"joint[{name}]", element.find("origin")
         xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, f"{where}.origin.xyz", (0.0, 0.0, 0.0))
         rpy = rd.numbers(None if origin is None else origin.get("rpy"), 3, f"{where}.origin.rpy", (0.0, 0.0, 0.0))
-        row = {"name": body[child], "parent": body[parent], "joint": kind,
-               "origin": symbols.origin(joint_rows[name], xyz, rpy)}
+        carrier, above, lumped_joint = lumped.get(parent, (body[parent], None, None))
+        if kind == "fixed" and not keep_fixed:  # no row: its placement goes into the rows below it
+            own = origin_transform(xyz, rpy)
+            lumped[child] = (carrier, own if above is None else above @ own, joint_rows[name])
+            continue
+        row = {"name": body[child], "parent": carrier, "joint": kind,
+               "origin": symbols.origin(joint_rows[name], xyz, rpy) if above is None else
+               symbols.below(joint_rows[name], lumped_joint, above, origin_transform(xyz, rpy))}
         if kind == "fixed":
-            row["massless"] = not keep_fixed
+            row["massless"] = False
         else:
             axis_element = element.find("axis")
             axis = rd.numbers(None if axis_element is None else axis_element.get("xyz"), 3, f"{where}.axis.xyz",
@@ -171,15 +176,6 @@ def _tree_order(rows_in: list[tuple], root: str, rd: _Reader) -> list[tuple]:
     if len(order) != len(rows_in):
         raise rd.error("joint", "the joints do not form a tree below the root link (a loop of links?)")
     return order
-
-
-def _without_bare_leaves(ordered: list[tuple]) -> list[tuple]:
-    """The joints that have a moving joint at or below them (fixed leaves dropped)."""
-    keep: set[str] = set()  # links whose joint stays
-    for element, name, kind, parent, child in reversed(ordered):
-        if kind != "fixed" or child in keep:
-            keep |= {child, parent}
-    return [r for r in ordered if r[4] in keep]
 
 
 def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd: _Reader) -> list[dict]:

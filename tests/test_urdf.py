@@ -126,15 +126,15 @@ def small(tmp_path, text=SMALL, **options):
 def test_symbol_rules(tmp_path):
     doc = small(tmp_path)
     rows = {r["name"]: r for r in doc["bodies"]}
-    assert list(rows) == ["l_1", "_2", "fixed_arm", "tip"]  # sanitised; the bare tool frame dropped
+    assert list(rows) == ["l_1", "_2", "tip"]  # sanitised; the lumped links have no row
     j1 = rows["l_1"]
     assert j1["joint"] == "revolute" and j1["parent"] == "base" and j1["axis"] == [-1.0, 0.0, 0.0]
     assert j1["origin"] == {"xyz": ["L_j1_x", 0, "L_j1_z"], "rpy": ["pi/2", 0, "A_j1_yaw"]}
     j2 = rows["_2"]
     assert j2["origin"] == {"xyz": ["L_j_2_x", 0, "L_j_2_z"], "rpy": [0, "pi", "-pi/6"]}
     assert j2["axis"] == pytest.approx([0, 0.6, 0.8])
-    assert rows["fixed_arm"]["massless"] is True
     assert rows["tip"]["axis"] == [1.0, 0.0, 0.0]  # URDF's default axis
+    assert rows["tip"]["parent"] == "_2" and rows["tip"]["origin"] == {"xyz": ["L_weld_x", 0, 0], "rpy": [0, 0, 0]}
     assert doc["lengths"] == {"L_j1_x": 0.1, "L_j1_z": -0.3, "L_j_2_x": 0.3, "L_j_2_z": 0.1, "L_weld_x": 0.2}
     assert doc["angles"] == {"A_j1_yaw": 0.4}
     assert doc["couplings"] == [{"body": "_2", "master": "l_1", "ratio": 2.0, "offset": 0.5}]
@@ -165,6 +165,43 @@ def test_cad_noise_is_zero(tmp_path):
     noisy = tmp_path / "noisy.urdf"
     noisy.write_text(CAD_NOISE)
     assert urdf_document(noisy)["bodies"] == urdf_document(path)["bodies"]  # ... and the noisy file reads the same
+
+
+FOLDED = """<robot name="folded"><link name="w"/><link name="s"/><link name="b"/><link name="c"/><link name="d"/>
+<link name="e"/>
+<joint name="sensor" type="fixed"><parent link="w"/><child link="s"/><origin xyz="0 0 0.0665"/></joint>
+<joint name="j" type="continuous"><parent link="s"/><child link="b"/><origin xyz="0 0 -0.0665" rpy="-1.5708 0 0"/></joint>
+<joint name="f1" type="fixed"><parent link="b"/><child link="c"/><origin xyz="0.1 0.2 0" rpy="2.618 0 0"/></joint>
+<joint name="f2" type="fixed"><parent link="c"/><child link="d"/><origin xyz="0 0.3 0" rpy="0 0 1.5708"/></joint>
+<joint name="k" type="continuous"><parent link="d"/><child link="e"/><axis xyz="0 1 0"/></joint>
+<link name="e2"/><link name="e3"/>
+<joint name="k2" type="continuous"><parent link="d"/><child link="e2"/><axis xyz="1 0 0"/></joint>
+<joint name="k3" type="continuous"><parent link="d"/><child link="e3"/><origin xyz="0.4 0 0"/></joint>
+</robot>"""
+
+
+def test_lumped_links_fold_into_the_rows_below(tmp_path):
+    """A link below fixed joints has no row: the joints below it are placed by the composite
+    (pinocchio's model), so a sensor offset and the joint offset that undoes it are 0 (two
+    lengths would be re-drawn apart: a special nominal geometry, as on the iCub's hips)."""
+    doc = small(tmp_path, FOLDED)
+    rows = {r["name"]: r for r in doc["bodies"]}
+    assert list(rows) == ["b", "e", "e2", "e3"] and {rows[n]["parent"] for n in ("e", "e2", "e3")} == {"b"}
+    assert rows["b"]["origin"] == {"xyz": [0, 0, 0], "rpy": ["-pi/2", 0, 0]}
+    # k and k2 sit at the lumped point itself: one set of symbols, named after f2, shared
+    assert rows["e"]["origin"] == rows["e2"]["origin"] == {"xyz": ["L_f2_x", "L_f2_y", "L_f2_z"],
+                                                          "rpy": ["pi", "-pi/6", "-pi/2"]}
+    Rx = lambda t: pin.utils.rotate("x", t)  # noqa: E731
+    assert np.allclose(pin.utils.rotate("z", -np.pi / 2) @ pin.utils.rotate("y", -np.pi / 6) @ Rx(np.pi),
+                       Rx(5 * np.pi / 6) @ pin.utils.rotate("z", np.pi / 2))  # that rpy is f1's then f2's rotation
+    c, s = np.cos(5 * np.pi / 6), np.sin(5 * np.pi / 6)  # f1's rotation carries f2's offset
+    assert [doc["lengths"][f"L_f2_{a}"] for a in "xyz"] == pytest.approx([0.1, 0.2 + 0.3 * c, 0.3 * s], abs=1e-15)
+    # k3's own offset, along the lumped link's x, is the carrier's (0, cos, sin): those components are k3's
+    assert rows["e3"]["origin"]["xyz"] == ["L_f2_x", "L_k3_y", "L_k3_z"]
+    exact = FOLDED.replace("1.5708", repr(np.pi / 2)).replace("2.618", repr(5 * np.pi / 6))
+    path = tmp_path / "exact.urdf"
+    path.write_text(exact)
+    compare_with_pinocchio(path)
 
 
 def test_merge_equal_and_keep_fixed(tmp_path):

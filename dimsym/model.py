@@ -30,6 +30,21 @@ class Model:
     body_in_joint: dict[str, np.ndarray]  # body -> 4x4 body frame in that joint's frame
     parameter_map: np.ndarray  # (10 * njoints, n_inertial): pinocchio parameters from the contract's
 
+    def in_contract_columns(self, Y: np.ndarray) -> np.ndarray:
+        """Y @ parameter_map (rows of pinocchio parameters to the contract's columns), through
+        the map's few non-zeros per column (one for a body on its own joint, ten for a welded
+        one): a humanoid's map is 440 x 440 with 440 non-zeros, the product of every sample."""
+        rows, values = self._sparse_map
+        return np.einsum("nck,ck->nc", Y[:, rows], values) if rows.size else Y @ self.parameter_map
+
+    @cached_property
+    def _sparse_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """For each column of parameter_map, the rows of its non-zeros (padded) and their values."""
+        P = self.parameter_map
+        k = int((P != 0).sum(axis=0).max(initial=0))
+        rows = np.argsort(P == 0, axis=0, kind="stable")[:k].T
+        return rows, np.take_along_axis(P, rows.T, axis=0).T
+
     @property
     def characteristic_length(self) -> float:
         """The characteristic length at this model's geometry."""

@@ -104,7 +104,7 @@ def sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, dat
     """The tree observation matrix at one state (nv x n_standard)."""
     data = model.pin_model.createData() if data is None else data
     Y = pin.computeJointTorqueRegressor(model.pin_model, data, q, v, a).reshape(model.pin_model.nv, -1)
-    return np.hstack([Y @ model.parameter_map, _joint_columns(model, v, a)])
+    return np.hstack([model.in_contract_columns(Y), _joint_columns(model, v, a)])
 
 
 def hg_sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, G: np.ndarray | None = None, part: str = "full",

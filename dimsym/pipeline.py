@@ -260,7 +260,8 @@ def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry:
                                      options: AnalysisOptions) -> list[list[str]] | None:
     """When W at re-drawn geometries that keep equal named values equal has the nominal rank:
     the groups of equal values that must stay equal for it (each untied alone raises the
-    rank; all of them when no single one does). None when tying does not keep the rank."""
+    rank, found by halving: a set of groups untied together that keeps the rank holds none;
+    all of them when no single one does). None when tying does not keep the rank."""
     groups = equal_value_groups(mech)
     if not groups:
         return None
@@ -276,8 +277,16 @@ def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry:
 
     if rank_with(groups) != nb.rank:
         return None
-    needed = [g for k, g in enumerate(groups) if rank_with(groups[:k] + groups[k + 1:]) not in (nb.rank, None)]
-    return needed or groups
+
+    def needed(untied: list[list[str]]) -> list[list[str]]:
+        if rank_with([g for g in groups if g not in untied]) in (nb.rank, None):
+            return []
+        if len(untied) == 1:
+            return untied
+        half = len(untied) // 2
+        return needed(untied[:half]) + needed(untied[half:])
+
+    return needed(groups) or groups
 
 
 class _RedrawnObservations:

@@ -204,3 +204,38 @@ def test_talos_with_its_grippers_merged_is_verified_and_has_pinocchios_rank():
     assert result.status_counts()["numeric"] == 0 and result.status_counts()["nominal-only"] == 0
     assert result.n_base == _urdf_rank(path) == 232
     assert check_result(mech, result.to_dict(), redraws=1).ok
+
+
+COAXIAL = """\
+name: arm whose third link is driven through a massless gear stage (a coupled tree)
+gravity: [0, 0, -9.81]
+lengths: {L1: 0.3, L2: 0.25, D2: 0.08, D3: 0.05, L4: 0.2}
+bodies:
+  - {name: "1", parent: base, joint: revolute, origin: {xyz: [0, 0, L1]}}
+  - {name: "2", parent: "1", joint: revolute, origin: {xyz: [L2, 0, 0], rpy: [pi/2, 0, 0]}}
+  - {name: gear, parent: "2", joint: revolute, massless: true, origin: {xyz: [0, 0, D2]}}
+  - {name: "3", parent: gear, joint: revolute, origin: {xyz: [0, 0, D3]}}
+  - {name: "4", parent: "3", joint: revolute, origin: {xyz: [L4, 0, 0], rpy: [-pi/2, 0, 0]}}
+couplings: [{body: "3", master: gear, ratio: 2}]
+"""
+UNCOUPLED = """\
+name: the same arm with link 3 on one joint (it turns at 3 times the gear's angle)
+gravity: [0, 0, -9.81]
+lengths: {L1: 0.3, L2: 0.25, D2: 0.08, D3: 0.05, L4: 0.2}
+bodies:
+  - {name: "1", parent: base, joint: revolute, origin: {xyz: [0, 0, L1]}}
+  - {name: "2", parent: "1", joint: revolute, origin: {xyz: [L2, 0, 0], rpy: [pi/2, 0, 0]}}
+  - {name: "3", parent: "2", joint: revolute, origin: {xyz: [0, 0, D2 + D3]}}
+  - {name: "4", parent: "3", joint: revolute, origin: {xyz: [L4, 0, 0], rpy: [-pi/2, 0, 0]}}
+"""
+
+
+def test_a_coupling_through_a_massless_coaxial_stage_gives_the_uncoupled_arms_set():
+    """gear(q) Tz(D3) Rz(2q) = Tz(D3) Rz(3q): link 3 moves as on one joint at D2 + D3 whose
+    angle is 3q, and the torque at q is 3 times that joint's, so W is the uncoupled arm's
+    times a constant and the base parameters are the same expressions (every weight verified)."""
+    coupled, uncoupled = (dimsym.analyze(parse_mechanism(yaml.safe_load(t))) for t in (COAXIAL, UNCOUPLED))
+    assert coupled.n_base == uncoupled.n_base
+    assert coupled.status_counts()["numeric"] == uncoupled.status_counts()["numeric"] == 0
+    difference = {n: sp.expand(e - uncoupled.expressions[n]) for n, e in coupled.expressions.items()}
+    assert difference == dict.fromkeys(uncoupled.expressions, 0)

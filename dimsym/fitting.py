@@ -16,6 +16,7 @@ lm^2 (1 + sin a)^2 / lr).
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections import defaultdict
@@ -88,13 +89,18 @@ class Divisor:
 
 def length_basis(dimension: int, lengths: list[int], n_lengths: int) -> list[tuple[int, ...]]:
     """Exponent tuples of the monomials of degree `dimension` in `lengths`."""
+    return list(_length_basis(dimension, tuple(lengths), n_lengths))
+
+
+@functools.lru_cache(maxsize=4096)
+def _length_basis(dimension: int, lengths: tuple[int, ...], n_lengths: int) -> tuple[tuple[int, ...], ...]:
     out = []
     for combo in itertools.combinations_with_replacement(lengths, dimension):
         e = [0] * n_lengths
         for k in combo:
             e[k] += 1
         out.append(tuple(e))
-    return out
+    return tuple(out)
 
 
 def _length_values(basis: list[tuple[int, ...]], lengths: np.ndarray) -> np.ndarray:
@@ -102,7 +108,8 @@ def _length_values(basis: list[tuple[int, ...]], lengths: np.ndarray) -> np.ndar
     (a matrix, one geometry a row)."""
     L = np.atleast_2d(lengths)
     E = np.array(basis, dtype=int).reshape(len(basis), L.shape[1])
-    out = np.prod(L[:, None, :] ** E[None, :, :], axis=2)
+    used = np.flatnonzero(E.any(axis=0))  # the lengths of the basis: few of many
+    out = np.prod(L[:, None, used] ** E[None, :, used], axis=2)
     return out[0] if np.ndim(lengths) == 1 else out
 
 

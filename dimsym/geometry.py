@@ -4,6 +4,7 @@ geometries (through a `beta_at` callable handed in: this module never calls the 
 stages itself)."""
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -82,9 +83,10 @@ class Geometry:
         return ([k for k, v in enumerate(lengths) if v != 0],
                 [k for k, a in enumerate(angles) if abs(np.sin(a)) > 1e-12 and abs(np.cos(a)) > 1e-12])
 
-    @property
+    @functools.cached_property
     def symbols(self) -> tuple[list[sp.Symbol], list[sp.Expr]]:
-        """Symbols of the named constants; the structural angles as exact multiples of pi."""
+        """Symbols of the named constants; the structural angles as exact multiples of pi (built
+        once: a Geometry is not changed after it is made)."""
         fixed = []
         for t in self.structural:
             r = sp.nsimplify(t / np.pi, rational=True, tolerance=1e-10)

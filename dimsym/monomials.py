@@ -4,31 +4,24 @@ at the nominal geometry and at every re-drawn one.
 For a weight the search proposes the monomials that match its value at the nominal geometry
 (also divided by sqrt(3) and sqrt(2), and, for few lengths, with two more length factors); a
 candidate is kept only if it also matches the weight recomputed at the re-drawn geometries.
-All candidates are checked, so the rejected ones are listed with the reason.
+All candidates are tested there at once, as arrays; the simplest rejected ones are listed with
+the reason, the others counted.
 """
 from __future__ import annotations
 
 import math
 from typing import Callable
 
+import numpy as np
 import sympy as sp
 
-from .geometry import Geometry, agrees
-from .search import DEFAULT_LENGTH_FACTORS, Monomial, find_monomials
+from .geometry import MATCH_TOL, Geometry
+from .search import DEFAULT_LENGTH_FACTORS, Candidates, Monomial, find_candidates
 
-MAX_CANDIDATES = 64  # nominal matches checked per weight
+REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
+PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
 FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
-
-
-def check_candidate(value_at: Callable[[dict], float], target_at: list[tuple[dict, float]], scale: float
-                    ) -> str | None:
-    """None if the candidate matches at every re-drawn geometry, else why not."""
-    for k, (g, target) in enumerate(target_at):
-        v = value_at(g)
-        if not agrees(v, target, scale):
-            return f"differs at re-drawn geometry {k + 1}: {v:.6g} vs {target:.6g}"
-    return None
 
 
 def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> float:
@@ -63,15 +56,6 @@ def _monomial_weight(m: Monomial, geometry: Geometry, inverted: bool, factor: sp
     return 1 / expr if inverted else expr
 
 
-def _monomial_value(m: Monomial, geometry: Geometry, inverted: bool, f: float) -> Callable[[dict], float]:
-    """The value of that weight at a geometry."""
-    def value_at(values: dict[str, float]) -> float:
-        v = f * safe_value(m, geometry, values)
-        return 1 / v if inverted and v != 0 else (math.nan if inverted else v)
-
-    return value_at
-
-
 def widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: int) -> Monomial:
     """A monomial over a subset of the constants, re-indexed over all of them."""
     le, se, ce = [0] * n_lengths, [0] * n_angles, [0] * n_angles
@@ -83,54 +67,130 @@ def widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: i
 
 
 def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
-                     engine: str, alpha_factors: int, scale: float = 0.0) -> tuple[sp.Expr | None, list[str]]:
+                     engine: str, alpha_factors: int, scale: float = 0.0, within: set[str] | None = None
+                     ) -> tuple[sp.Expr | None, list[str]]:
     """The simplest monomial that matches the weight at the nominal and every re-drawn geometry
     (None if there is none), and the candidates rejected on the way. `scale` is the size below
-    which a target counts as zero (a weight that vanishes at one of the geometries)."""
-    rejected: list[str] = []
+    which a target counts as zero (a weight that vanishes at one of the geometries). `within`:
+    the constants of the weight's path, searched first (few constants: small tables, few
+    coincidences), then all of them."""
+    rejected = _Rejected()
     if dimension is None:
-        return None, rejected
+        return None, rejected.lines()
     inverted = dimension < 0
     target = 1 / value if inverted else value
-    seen: set = set()
-    n_lengths = len(geometry.searchable()[0])
-    levels = [DEFAULT_LENGTH_FACTORS[abs(dimension)]]
-    if n_lengths <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
-        levels.append(levels[0] + 2)
-    for length_factors in levels:
-        for factor in STRUCTURAL_FACTORS:  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
-            kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, engine,
-                                    alpha_factors, length_factors, inverted, factor, rejected, seen, scale)
-            if kept is not None:
-                return kept, rejected
-    return None, rejected
+    for li, ai in _searched_sets(geometry, within):
+        levels = [DEFAULT_LENGTH_FACTORS[abs(dimension)]]
+        if len(li) <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
+            levels.append(levels[0] + 2)
+        for length_factors in levels:
+            for factor in STRUCTURAL_FACTORS:  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
+                kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai), engine,
+                                        alpha_factors, length_factors, inverted, factor, rejected, scale)
+                if kept is not None:
+                    return kept, rejected.lines()
+    return None, rejected.lines()
 
 
-def _first_surviving(target, dimension, targets, geometry: Geometry, engine, alpha_factors, length_factors,
-                     inverted, factor, rejected: list[str], seen: set, scale: float) -> sp.Expr | None:
-    """The simplest nominal match that also matches at every re-drawn geometry; every other
-    candidate goes into `rejected` with the reason (as text: only the kept one is built in sympy)."""
+def _searched_sets(geometry: Geometry, within: set[str] | None) -> list[tuple[list[int], list[int]]]:
+    """The (length, angle) indices searched in turn: those of the path when it holds few of
+    the lengths (its tables are then small and built anew per path), then all of them."""
+    every = geometry.searchable()
+    if within is None:
+        return [every]
+    length_names, angle_names = list(geometry.lengths), list(geometry.angles)
+    li = [k for k in every[0] if length_names[k] in within]
+    ai = [k for k in every[1] if k >= len(angle_names) or angle_names[k] in within]  # structural ones stay
+    few = len(li) <= PATH_LENGTHS and (len(li), len(ai)) != (len(every[0]), len(every[1]))
+    return [(li, ai), every] if few else [every]
+
+
+class _Rejected:
+    """The candidates a weight's search rejected: the simplest REJECTS_LISTED of them as text
+    with the reason, the others counted (a symmetric robot has dozens of nominal coincidences
+    a weight). A candidate met again at a later level of the search is not counted twice."""
+
+    def __init__(self):
+        self.listed: list[str] = []
+        self.listed_keys: set[bytes] = set()
+        self.rows: list[np.ndarray] = []  # every rejected candidate as a row (factor, coefficient, exponents)
+
+    def add(self, rows: np.ndarray, text: Callable[[int], str]) -> None:
+        """This batch's rejects, simplest first, and the line of each (built only when listed)."""
+        self.rows.append(rows)
+        for i, row in enumerate(rows):
+            if len(self.listed) >= REJECTS_LISTED:
+                break
+            key = row.tobytes()
+            if key not in self.listed_keys:
+                self.listed_keys.add(key)
+                self.listed.append(text(i))
+
+    def lines(self) -> list[str]:
+        rows = np.concatenate(self.rows) if self.rows else np.zeros((0, 1))
+        more = np.unique(rows, axis=0).shape[0] - len(self.listed_keys) if rows.size else 0
+        return self.listed + ([f"and {more} more candidates that matched the nominal numbers only"] if more else [])
+
+
+def _first_surviving(target, dimension, targets, geometry: Geometry, searched: tuple[list[int], list[int]], engine,
+                     alpha_factors, length_factors, inverted, factor, rejected: _Rejected, scale: float
+                     ) -> sp.Expr | None:
+    """The simplest nominal match that also matches at every re-drawn geometry. Every nominal
+    match is tested there at once, as arrays; objects are built only for the survivors and
+    for the rejects that get listed. `searched`: the indices of the lengths and angles searched."""
     lengths, angles = geometry.arrays(geometry.values)
-    li, ai = geometry.searchable()
-    found = [widen(m, li, ai, len(lengths), len(angles))
-             for m in find_monomials(target, dimension, lengths[li], angles[ai], engine=engine,
-                                     alpha_factors=alpha_factors, length_factors=length_factors if li else None)]
-    kept = kept_text = None
-    for m in found[:MAX_CANDIDATES]:  # simplest first; all are checked so that the rejects are listed
-        if (factor, m) in seen:
-            continue  # rejected at a lower level of the search already
-        seen.add((factor, m))
-        value_at = _monomial_value(m, geometry, inverted, float(factor))
-        why = check_candidate(value_at, targets, scale)
-        if why is None and kept is None:
-            kept = _monomial_weight(m, geometry, inverted, factor)
-            kept_text = sp.sstr(kept)
-        elif why is None:
-            rejected.append(f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn "
-                            f"geometry; the simpler {kept_text} is kept")
-        else:
-            rejected.append(f"{monomial_text(m, geometry, inverted, factor)}: {why}")
-    return kept
+    li, ai = searched
+    found = find_candidates(target, dimension, lengths[li], angles[ai], engine=engine,
+                            alpha_factors=alpha_factors, length_factors=length_factors if li else None)
+    first_bad, values = _first_disagreement(found, targets, geometry, li, ai, inverted, float(factor), scale)
+
+    def full(i: int) -> Monomial:
+        return widen(found.monomial(i), li, ai, len(lengths), len(angles))
+
+    survivors = sorted((full(i) for i in np.flatnonzero(first_bad < 0)), key=lambda m: (m.complexity, m))
+    if survivors:
+        kept = _monomial_weight(survivors[0], geometry, inverted, factor)
+        also = [f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn geometry; "
+                f"the simpler {sp.sstr(kept)} is kept" for m in survivors[1:]]
+        rejected.listed += also[:REJECTS_LISTED]
+        return kept
+    order = np.argsort(found.complexity(), kind="stable")
+    rows = _widened_rows(found, order, li, ai, len(lengths), len(angles), STRUCTURAL_FACTORS.index(factor))
+    rejected.add(rows, lambda i: f"{monomial_text(full(order[i]), geometry, inverted, factor)}: differs at "
+                                 f"re-drawn geometry {first_bad[order[i]] + 1}: "
+                                 f"{values[first_bad[order[i]]][order[i]]:.6g} vs {targets[first_bad[order[i]]][1]:.6g}")
+    return None
+
+
+def _widened_rows(found: Candidates, order: np.ndarray, li, ai, n_lengths: int, n_angles: int, factor_index: int
+                  ) -> np.ndarray:
+    """The candidates in `order` as rows (factor, coefficient, exponents over every constant)."""
+    q = len(ai)
+    out = np.zeros((len(order), 2 + n_lengths + 2 * n_angles))
+    out[:, 0] = factor_index
+    out[:, 1] = found.coefficients[order]
+    out[:, 2 + np.array(li, dtype=int)] = found.lengths[order]
+    out[:, 2 + n_lengths + np.array(ai, dtype=int)] = found.functions[order][:, :q]
+    out[:, 2 + n_lengths + n_angles + np.array(ai, dtype=int)] = found.functions[order][:, q:]
+    return out
+
+
+def _first_disagreement(found: Candidates, targets: list[tuple[dict, float]], geometry: Geometry, li, ai,
+                        inverted: bool, f: float, scale: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """For every candidate, the first re-drawn geometry where its weight differs from the
+    target (-1: none), and the weights of all candidates at each re-drawn geometry."""
+    first_bad = np.full(len(found), -1)
+    values = []
+    for g, t in targets:
+        L, A = geometry.arrays(g)
+        v = f * found.values_at(L[li], A[ai])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.where(v != 0, 1 / v, np.nan) if inverted else v
+        values.append(v)
+    for k in reversed(range(len(targets))):
+        t = targets[k][1]
+        first_bad[~(np.abs(values[k] - t) <= MATCH_TOL * max(abs(t), scale))] = k
+    return first_bad, values
 
 
 def monomial_text(m: Monomial, geometry: Geometry, inverted: bool, factor: sp.Expr) -> str:

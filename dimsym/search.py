@@ -63,7 +63,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
+import functools
+from collections import OrderedDict
 
 import numpy as np
 import sympy
@@ -172,23 +173,90 @@ def _function_values(angles: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------- canonical results
 
-def _to_monomials(target: float, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp: np.ndarray,
-                  lengths: np.ndarray, angles: np.ndarray, coefs: tuple[Fraction, ...],
-                  rel_tol: float) -> list[Monomial]:
+@dataclass(frozen=True)
+class Candidates:
+    """Distinct canonical monomials that match a target, as arrays, one row each: what
+    find_monomials turns into Monomials, kept as arrays so that a caller can test all of
+    them at other geometries at once and build objects only for the few it keeps."""
+
+    coefficients: np.ndarray  # signed, float
+    coefficient_index: np.ndarray  # into `coefs`
+    lengths: np.ndarray  # (k, N) exponents
+    functions: np.ndarray  # (k, 2q) exponents of sin a_1..sin a_q, cos a_1..cos a_q
+    coefs: tuple[Fraction, ...]
+
+    def __len__(self) -> int:
+        return self.coefficients.size
+
+    def values_at(self, lengths: np.ndarray, angles: np.ndarray) -> np.ndarray:
+        """Every candidate's value at a geometry (inf or nan where one is singular there)."""
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            v = self.coefficients * np.prod(np.asarray(lengths, float)[None, :] ** self.lengths, axis=1)
+            return v * np.prod(_function_values(np.asarray(angles, float))[None, :] ** self.functions, axis=1)
+
+    def complexity(self) -> np.ndarray:
+        """Monomial.complexity of every candidate."""
+        return (np.abs(self.lengths).sum(axis=1) + np.abs(self.functions).sum(axis=1)
+                + (np.abs(self.coefficients) != 1))
+
+    def monomial(self, i: int) -> Monomial:
+        q = self.functions.shape[1] // 2
+        sign = -1 if self.coefficients[i] < 0 else 1
+        row = self.functions[i].tolist()
+        return Monomial(sign * self.coefs[int(self.coefficient_index[i])], tuple(self.lengths[i].tolist()),
+                        tuple(row[:q]), tuple(row[q:]))
+
+
+def _no_candidates(n_lengths: int, n_angles: int, coefs: tuple[Fraction, ...]) -> Candidates:
+    return Candidates(np.zeros(0), np.zeros(0, np.int64), np.zeros((0, n_lengths), np.int64),
+                      np.zeros((0, 2 * n_angles), np.int64), coefs)
+
+
+def _confirmed(target: float, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp: np.ndarray,
+               lengths: np.ndarray, angles: np.ndarray, coefs: tuple[Fraction, ...], rel_tol: float) -> Candidates:
     """De-duplicate canonical candidates, attach the sign and confirm each one."""
-    q = angles.size
+    n, q = lengths.size, angles.size
+    rows = np.column_stack((coef_idx, lam_exp, fun_exp)).astype(np.int64).reshape(-1, 1 + n + 2 * q)
+    if rows.shape[0] == 0:
+        return _no_candidates(n, q, coefs)
+    rows = np.unique(rows, axis=0)
     neg = np.concatenate((lengths < 0, _function_values(angles) < 0))
-    rows = np.column_stack((coef_idx, lam_exp, fun_exp)).astype(np.int64)
-    rows = np.unique(rows, axis=0) if rows.shape[0] else rows
-    parity = rows[:, 1:][:, neg].sum(axis=1) % 2 if rows.shape[0] else np.zeros(0, np.int64)
-    n, out = lengths.size, []
-    for row, odd in zip(rows.tolist(), parity.tolist()):
-        sign = -1 if (target < 0) != bool(odd) else 1
-        m = Monomial(sign * coefs[row[0]], tuple(row[1:1 + n]),
-                     tuple(row[1 + n:1 + n + q]), tuple(row[1 + n + q:]))
-        if abs(m.value(lengths, angles) - target) <= rel_tol * abs(target):
-            out.append(m)
-    return out
+    odd = rows[:, 1:][:, neg].sum(axis=1) % 2 == 1
+    sign = np.where(odd != (target < 0), -1.0, 1.0)
+    c = sign * np.array([float(x) for x in coefs])[rows[:, 0]]
+    found = Candidates(c, rows[:, 0], rows[:, 1:1 + n], rows[:, 1 + n:], coefs)
+    ok = np.abs(found.values_at(lengths, angles) - target) <= rel_tol * abs(target)
+    return Candidates(c[ok], rows[ok, 0], rows[ok, 1:1 + n], rows[ok, 1 + n:], coefs)
+
+
+TABLE_CACHE_BYTES = 256 * 2**20  # half tables kept per engine (one table of 60 lengths at d = 2 is ~90 MB)
+
+
+def _bounded_cache(function):
+    """Memoise a table builder, least recently used first out once the tables kept exceed
+    TABLE_CACHE_BYTES: the pipeline searches many weights over a few (sub)sets of the same
+    constants, but tables range from bytes (a weight's path) to ~100 MB (every length)."""
+    tables: OrderedDict = OrderedDict()  # key -> (arrays, bytes)
+    kept = [0]
+
+    @functools.wraps(function)
+    def cached(*key):
+        if key in tables:
+            tables.move_to_end(key)
+            return tables[key][0]
+        value = function(*key)
+        tables[key] = value, sum(a.nbytes for a in value)
+        kept[0] += tables[key][1]
+        while len(tables) > 1 and kept[0] > TABLE_CACHE_BYTES:
+            kept[0] -= tables.popitem(last=False)[1][1]
+        return value
+
+    def cache_clear():
+        tables.clear()
+        kept[0] = 0
+
+    cached.cache_clear = cache_clear
+    return cached
 
 
 # ------------------------------------------------ engine="enumerate" (numba)
@@ -226,7 +294,7 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
     rows = np.arange(count)
     for j in range(n):
         np.add.at(lam_exp, (rows, ol[:, j]), 1 if j < n_num else -1)
-    return _to_monomials(target, oc, lam_exp, fun_exp, lengths, angles, coefs, rel_tol)
+    return _confirmed(target, oc, lam_exp, fun_exp, lengths, angles, coefs, rel_tol)
 
 
 # ------------------------------------------------------ engine="indexed" (numba)
@@ -237,7 +305,7 @@ def _length_capacity(N: int, d: int, m: int) -> int:
                for k in range(m + 1))
 
 
-@lru_cache(maxsize=8)
+@_bounded_cache
 def _length_half(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The lambda half, sorted by log|value|: (logs, numerators, denominators), from the kernel."""
     lengths = np.frombuffer(lengths_bytes, dtype=np.float64)
@@ -247,7 +315,7 @@ def _length_half(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.n
     return logs[order], num[order], den[order]
 
 
-@lru_cache(maxsize=8)
+@_bounded_cache
 def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The alpha half x coefficients, sorted by log|value|: (logs, exponent rows, row of each
@@ -273,7 +341,7 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
     else:
         ai, li = k.match_halves(l_logs, a_logs, lo, hi)
     lam_exp = k.length_exponents(num, den, li, lengths.size)
-    found = _to_monomials(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
+    found = _confirmed(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
@@ -294,7 +362,7 @@ def _multisets(n_items: int, size: int) -> np.ndarray:
     return np.array(rows, dtype=np.int64).reshape(len(rows), size)
 
 
-@lru_cache(maxsize=8)
+@_bounded_cache
 def _length_table(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Canonical lambda monomials of dimension d within n factors: (sorted logs, num, den).
 
@@ -317,7 +385,7 @@ def _length_table(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.
     return logs[order], num[order], den[order]
 
 
-@lru_cache(maxsize=8)
+@_bounded_cache
 def _alpha_table(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Canonical alpha monomials within n_alpha factors x coefficients: (sorted logs, exps, coef idx)."""
@@ -364,7 +432,7 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
         np.add.at(lam_exp, (rows, num[li, j]), 1)
     for j in range(den.shape[1]):
         np.add.at(lam_exp, (rows, den[li, j]), -1)
-    found = _to_monomials(target, a_coef[ai], lam_exp[:, :N], a_exp[ai], lengths, angles, coefs, rel_tol)
+    found = _confirmed(target, a_coef[ai], lam_exp[:, :N], a_exp[ai], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
@@ -372,31 +440,39 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
 
 # ------------------------------------------------------------------ API
 
-def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
-                   engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
-                   coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS,
-                   rel_tol: float = 1e-9, max_matches: int = 1000) -> list[Monomial]:
-    """Every distinct canonical monomial within the search limits that equals `target` to rel_tol.
-
-    Sorted simplest first (complexity, then dataclass order); at most `max_matches`
-    (the simplest ones) are returned.
-    """
+def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
+                    engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
+                    coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS, rel_tol: float = 1e-9) -> Candidates:
+    """Every distinct canonical monomial within the search limits that equals `target` to
+    rel_tol, as arrays (unordered)."""
     if engine not in BENCH_ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
     if isinstance(dimension, bool) or dimension not in DEFAULT_LENGTH_FACTORS:
         raise ValueError(f"dimension must be 0, 1 or 2, not {dimension!r}")
     dimension = int(dimension)
-    if alpha_factors < 0 or rel_tol < 0 or max_matches < 0:
-        raise ValueError("alpha_factors, rel_tol and max_matches must be non-negative")
+    if alpha_factors < 0 or rel_tol < 0:
+        raise ValueError("alpha_factors and rel_tol must be non-negative")
     lengths, angles = _as_vector(lengths, "lengths"), _as_vector(angles, "angles")
     _check_inputs(lengths, angles)
     coefs = _coefficients(coefficients)
     n = _length_factors(dimension, length_factors, lengths.size)
     target = float(target)
     if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
-        return []
+        return _no_candidates(lengths.size, angles.size, coefs)
     search = {"enumerate": _search_enumerate, "indexed": _search_indexed,
               "indexed-numpy": _search_indexed_numpy}[engine]
     found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
-    found = found[0] if isinstance(found, tuple) else found
-    return sorted(found, key=lambda m: (m.complexity, m))[:max_matches]
+    return found[0] if isinstance(found, tuple) else found
+
+
+def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
+                   engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
+                   coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS,
+                   rel_tol: float = 1e-9, max_matches: int = 1000) -> list[Monomial]:
+    """find_candidates as Monomials, sorted simplest first (complexity, then dataclass order);
+    at most `max_matches` (the simplest ones) are returned."""
+    if max_matches < 0:
+        raise ValueError("max_matches must be non-negative")
+    found = find_candidates(target, dimension, lengths, angles, engine=engine, alpha_factors=alpha_factors,
+                            length_factors=length_factors, coefficients=coefficients, rel_tol=rel_tol)
+    return sorted((found.monomial(i) for i in range(len(found))), key=lambda m: (m.complexity, m))[:max_matches]

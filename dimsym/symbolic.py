@@ -87,10 +87,13 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
     status = Status.VERIFIED if checks or not geometry.values else Status.NOMINAL_ONLY
     terms: dict[tuple[int, int], Term] = {}
     left: list[_Left] = []
+    def on_path(a, b) -> set[str] | None:
+        return set().union(*space.path(a, b)) if space.path is not None else None
+
     for a, b in zip(*np.nonzero(nonzero)):
         targets = [(g, B[a, b]) for g, B in checks]
         expr, rejected = resolve_monomial(beta[a, b], dimensions[a, b], targets, geometry, engine,
-                                          alpha_factors, size[a, b])
+                                          alpha_factors, size[a, b], on_path(a, b))
         terms[a, b] = Term("", expr, beta[a, b], dimensions[a, b], status, rejected) if expr is not None \
             else _numeric(beta[a, b], dimensions[a, b], rejected)
         if expr is None:
@@ -101,7 +104,7 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
         for a, b in zip(*np.nonzero(moved)):
             targets = [(g, B[a, b]) for g, B in rest] + [(geometry.values, beta[a, b])]
             expr, rejected = resolve_monomial(B1[a, b], dimensions[a, b], targets, shifted, engine, alpha_factors,
-                                              size[a, b])
+                                              size[a, b], on_path(a, b))
             terms[a, b] = Term("", expr, float(beta[a, b]), dimensions[a, b], status, rejected) \
                 if expr is not None else _numeric(beta[a, b], dimensions[a, b], rejected)
             if expr is None:

@@ -148,18 +148,16 @@ def _first_surviving(target, dimension, targets, geometry: Geometry, searched: t
         return widen(found.monomial(i), li, ai, len(lengths), len(angles))
 
     survivors = sorted((full(i) for i in np.flatnonzero(first_bad < 0)), key=lambda m: (m.complexity, m))
-    if survivors:
-        kept = _monomial_weight(survivors[0], geometry, inverted, factor)
-        also = [f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn geometry; "
-                f"the simpler {sp.sstr(kept)} is kept" for m in survivors[1:]]
-        rejected.listed += also[:REJECTS_LISTED]
-        return kept
-    order = np.argsort(found.complexity(), kind="stable")
+    kept = _monomial_weight(survivors[0], geometry, inverted, factor) if survivors else None
+    order = np.flatnonzero(first_bad >= 0)
+    order = order[np.argsort(found.complexity()[order], kind="stable")]
     rows = _widened_rows(found, order, li, ai, len(lengths), len(angles), STRUCTURAL_FACTORS.index(factor))
     rejected.add(rows, lambda i: f"{monomial_text(full(order[i]), geometry, inverted, factor)}: differs at "
                                  f"re-drawn geometry {first_bad[order[i]] + 1}: "
                                  f"{values[first_bad[order[i]]][order[i]]:.6g} vs {targets[first_bad[order[i]]][1]:.6g}")
-    return None
+    rejected.listed += [f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn geometry; "
+                        f"the simpler {sp.sstr(kept)} is kept" for m in survivors[1:REJECTS_LISTED + 1]]
+    return kept
 
 
 def _widened_rows(found: Candidates, order: np.ndarray, li, ai, n_lengths: int, n_angles: int, factor_index: int

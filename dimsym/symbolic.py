@@ -24,7 +24,7 @@ from .monomials import resolve_monomial
 from .types import AnalysisOptions, Status, Term
 
 ZERO_WEIGHT = 1e-9  # |beta_ij| * norm ratio below which a weight is structurally zero
-RELEVANCE_BUDGET = 24  # constants moved one by one to find a weight's (one re-drawn W each)
+RELEVANCE_BUDGET = 200  # constants moved one by one to find the ones a weight depends on (one re-drawn W each)
 
 
 @dataclass

@@ -153,6 +153,41 @@ def test_searched_expressions_equal_khalils_closed_form_rules(case):
         assert identical(got[key], rule, mech.angles), (key, got[key], rule)
 
 
+def long_chain(n: int) -> str:
+    """An n-joint MDH chain with twists -pi/2, pi/2, 0, pi/2 in turn and every a_j, d_j a
+    named length of its own (values from a seeded draw)."""
+    rng = np.random.default_rng(3)
+    lengths, rows = {}, []
+    for j in range(1, n + 1):
+        lengths[f"D{j}"] = round(float(rng.uniform(0.05, 0.4)), 4)
+        a = "0"
+        if j > 1:
+            lengths[f"A{j}"] = round(float(rng.uniform(0.05, 0.4)), 4)
+            a = f"A{j}"
+        parent = "base" if j == 1 else f"b{j - 1}"
+        twist = ("pi/2", "-pi/2", "pi/2", "0")[j % 4]
+        rows.append(f"  - {{name: b{j}, parent: {parent}, joint: revolute, alpha: {twist}, a: {a}, "
+                    f"theta: q, d: D{j}}}")
+    values = [f"  {k}: {v}" for k, v in lengths.items()]
+    return "\n".join([f"name: chain{n}", "convention: mdh", "gravity: [0, 0, -9.81]", "lengths:", *values,
+                      "bodies:", *rows]) + "\n"
+
+
+@pytest.mark.slow
+def test_a_long_chain_equals_khalils_rules(write_case):
+    """16 joints: the weight of M16 in ZZR1 is a sum over the first lengths only, on a path of
+    31 lengths (496 monomials of degree 2); every weight must still come out as its rule."""
+    from khalil import regrouped_base
+    mech = dimsym.load(write_case(long_chain(16)))
+    rules = regrouped_base(mech)
+    result = dimsym.analyze(mech)
+    assert all(t.status.value == "verified" for p in result.base_parameters for t in p.terms)
+    got = result.expressions
+    assert sorted(got) == sorted(rules)
+    for key, rule in rules.items():
+        assert identical(got[key], rule, mech.angles), (key, got[key], rule)
+
+
 def identical(a: sp.Expr, b: sp.Expr, angles) -> bool:
     """a == b as functions (sin^2 + cos^2 = 1 allowed): with sin t = 2u/(1+u^2) and
     cos t = (1-u^2)/(1+u^2) for each named angle t, a - b cancels to 0."""

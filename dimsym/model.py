@@ -142,21 +142,30 @@ def transfer(T: np.ndarray, J: np.ndarray, h: np.ndarray, m: float) -> tuple[np.
     return R @ J @ R.T - P @ _skew(Rh) - _skew(Rh) @ P - m * P @ P, Rh + m * p, m
 
 
+_INERTIA_ENTRIES = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))  # XX XY XZ YY YZ ZZ
+_PIN_INERTIA = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))  # Ixx Ixy Iyy Ixz Iyz Izz
+
+
 def _inertial_map(T: np.ndarray) -> np.ndarray:
     """10x10 map from a body's [XX XY XZ YY YZ ZZ MX MY MZ M] to pinocchio's
-    [m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] in the frame where the body frame is T
-    (linear, so built column by column)."""
+    [m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] in the frame where the body frame is T:
+    `transfer` applied to each unit parameter, written out (R E R^T for the inertias,
+    -([p][R e] + [R e][p]) for the first moments, -m [p]^2 and p for the mass)."""
+    R, p = T[:3, :3], T[:3, 3]
+    P = _skew(p)
+    J = np.empty((10, 3, 3))  # J' of each unit parameter
+    for k, (r, c) in enumerate(_INERTIA_ENTRIES):
+        J[k] = np.outer(R[:, r], R[:, c])
+        if r != c:
+            J[k] += J[k].T
+    for i in range(3):
+        S = _skew(R[:, i])
+        J[6 + i] = -(P @ S + S @ P)
+    J[9] = -P @ P
     out = np.zeros((10, 10))
-    for k, name in enumerate(INERTIAL):
-        phi = dict.fromkeys(INERTIAL, 0.0)
-        phi[name] = 1.0
-        J = np.array([[phi["XX"], phi["XY"], phi["XZ"]], [phi["XY"], phi["YY"], phi["YZ"]],
-                      [phi["XZ"], phi["YZ"], phi["ZZ"]]])
-        J2, h2, m2 = transfer(T, J, np.array([phi["MX"], phi["MY"], phi["MZ"]]), phi["M"])
-        col = np.zeros(10)
-        col[[0, 1, 2, 3]] = [m2, *h2]
-        col[[4, 5, 6, 7, 8, 9]] = [J2[0, 0], J2[0, 1], J2[1, 1], J2[0, 2], J2[1, 2], J2[2, 2]]
-        out[:, k] = col
+    out[0, 9] = 1.0
+    out[1:4, 6:9], out[1:4, 9] = R, p
+    out[4:, :] = np.array([J[:, r, c] for r, c in _PIN_INERTIA])
     return out
 
 

@@ -220,15 +220,17 @@ def resolve_observation(observation: str | None, part: str = "full") -> str:
 
 
 def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int,
-            observation: str = "dynamic", part: str = "full") -> np.ndarray:
+            observation: str = "dynamic", part: str = "full", fewest: bool = False) -> np.ndarray:
     """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
-    seeded random states; too few samples for the columns is an input error."""
+    seeded random states; too few samples for the columns is an input error. `fewest`: with
+    no n_samples, the fewest samples instead of the default (enough where the split is known
+    already and only beta is solved for: the re-drawn geometries of the symbolic stage)."""
     model = build_model(mech, geometry)
-    fewest, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
-    n = default if n_samples is None else n_samples
-    if n < fewest:
+    fewest_n, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
+    n = (fewest_n if fewest else default) if n_samples is None else n_samples
+    if n < fewest_n:
         raise InputError(mech.path, "samples", f"{n} samples give too few rows for {len(mech.parameter_names)} "
-                                               f"parameters: at least {fewest} are needed (default {default})")
+                                               f"parameters: at least {fewest_n} are needed (default {default})")
     most = maximum_sample_count(model, observation)
     if n > most:
         raise InputError(mech.path, "samples", f"{n} samples would need {MAX_W_BYTES * n / most / 2**30:,.1f} GiB "

@@ -301,7 +301,7 @@ class _RedrawnObservations:
         key = tuple(sorted(geometry.items()))
         if key not in self.cache:
             o = self.options
-            Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part))
+            Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part, fewest=True))
             scales = column_scales(self.mech)
             rank = numeric_rank(Wg, scales)[0]
             if no_effect_columns(Wg, scales) != self.nb.no_effect or rank != self.nb.rank:

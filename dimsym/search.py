@@ -38,8 +38,8 @@ confirmed in numpy/Python.  Work per weight: C(4q+Np, Np) * N_lambda^n * N_c.
 engine="indexed" (default: the recursive product search, met in the middle, numba)
 -------------------------------------------------------------------------------
 The product c * lambda-part * alpha-part is searched as two halves, each generated
-once per geometry by a numba kernel (dimsym.kernels) and kept in an LRU cache, since
-the pipeline searches many weights with the same geometry:
+once per geometry by a numba kernel (dimsym.kernels) and kept in a cache bounded in
+bytes, since the pipeline searches many weights with the same geometry:
 
 * L: every canonical lambda monomial (numerator multiset of size k+d, disjoint
   denominator multiset of size k, k <= (n-d)/2), each product advanced from the
@@ -50,9 +50,12 @@ the pipeline searches many weights with the same geometry:
 For a weight, a third kernel takes each entry y of the smaller half and binary-searches
 the window log|beta| - y + [log(1-rel_tol), log(1+rel_tol)] (+-1e-10) in the larger
 one; every hit is then confirmed by the relative comparison above.  Work per weight:
-min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  engine="indexed-numpy" is the
-same search written in numpy (searchsorted; the default before the kernels), kept for
-scripts/bench_search.py and for the tests that compare the two.
+min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  The same search is also written
+in numpy (searchsorted); "indexed" runs it instead of the kernels while numba is not
+loaded yet and both halves have at most SMALL_TABLES entries (a six-joint arm's are far
+smaller: there importing numba and loading its kernels costs more than every search of the
+robot). "indexed-numba" and "indexed-numpy" force one form, for scripts/bench_search.py and
+for the tests that compare the two.
 
 numba is imported when a kernel first runs, never by importing this module.
 """
@@ -60,6 +63,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -73,7 +77,9 @@ DEFAULT_COEFFICIENTS: tuple[Fraction, ...] = tuple(
     Fraction(s) for s in ("1", "2", "3", "4", "1/2", "1/3", "1/4", "2/3", "3/2", "3/4", "4/3")
 )
 ENGINES = ("indexed", "enumerate")
-BENCH_ENGINES = ENGINES + ("indexed-numpy",)  # the numpy form of the indexed engine, for comparison
+# the two forms of the indexed engine, each forced, for benches and tests
+BENCH_ENGINES = ENGINES + ("indexed-numba", "indexed-numpy")
+SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba is not loaded yet
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
 # Candidate slack (relative, and absolute in log space): far above the rounding of
 # products of a few factors (~1e-15), so no true match is lost before confirmation.
@@ -438,6 +444,18 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
     return found, stats
 
 
+def _search_indexed_any(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                        n: int, coefs: tuple[Fraction, ...], rel_tol: float):
+    """The indexed engine: the numba kernels, or their numpy form while numba is not loaded and
+    both halves are small (a six-joint arm: importing numba and loading its kernels would cost
+    more than every search of the robot). Both forms give the same matches (tests/test_kernels.py)."""
+    small = max(_length_capacity(lengths.size, d, (n - d) // 2),
+                math.comb(4 * angles.size + n_alpha, n_alpha) * len(coefs)) <= SMALL_TABLES
+    if small and "dimsym.kernels" not in sys.modules:
+        return _search_indexed_numpy(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
+    return _search_indexed(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
+
+
 # ------------------------------------------------------------------ API
 
 def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
@@ -459,7 +477,7 @@ def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: 
     target = float(target)
     if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
         return _no_candidates(lengths.size, angles.size, coefs)
-    search = {"enumerate": _search_enumerate, "indexed": _search_indexed,
+    search = {"enumerate": _search_enumerate, "indexed": _search_indexed_any, "indexed-numba": _search_indexed,
               "indexed-numpy": _search_indexed_numpy}[engine]
     found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
     return found[0] if isinstance(found, tuple) else found

@@ -1,6 +1,6 @@
-"""End-to-end seconds per shipped case, cold (empty numba cache: the kernels compile) and
-warm (cached), each in a fresh Python process, and the split of a warm
-`dimsym run cases/puma560.yaml` into imports and work.
+"""End-to-end seconds per shipped case, cold (empty numba cache: the kernels compile when
+the search uses them) and warm (cached), each in a fresh Python process, and the split of a
+warm `dimsym run cases/puma560.yaml` into imports and work.
 
     python scripts/bench_cases.py [--cases puma560 rx90 ...] [--save scripts/bench_cases.txt]
 
@@ -23,15 +23,14 @@ import json, sys, time
 sys.path.insert(0, sys.argv[2])
 t0 = time.perf_counter()
 import dimsym
+import dimsym.pipeline  # what analyze imports (dimsym itself is lazy): sympy, pinocchio, numpy, the stages
 t1 = time.perf_counter()
-from dimsym import search
-search.find_monomials(0.35, 2, [0.5, 0.7], [0.3])  # numba imported, the kernels loaded (or compiled)
-t2 = time.perf_counter()
 result = dimsym.analyze(sys.argv[1])
-t3 = time.perf_counter()
+t2 = time.perf_counter()
+kernels = "numba" in sys.modules  # the search loads them only for halves too large for its numpy form
 text = result.to_json() + str(result)
-t4 = time.perf_counter()
-print(json.dumps({"imports": t1 - t0, "numba": t2 - t1, "analyze": t3 - t2, "output": t4 - t3,
+t3 = time.perf_counter()
+print(json.dumps({"imports": t1 - t0, "analyze": t2 - t1, "output": t3 - t2, "kernels": kernels,
                   "stages": result.timings, "n_base": result.n_base, "counts": result.status_counts()}))
 """
 
@@ -53,29 +52,29 @@ def main() -> None:
     args = parser.parse_args()
     cases = [ROOT / "cases" / f"{c}.yaml" for c in args.cases] if args.cases else sorted((ROOT / "cases").glob("*.yaml"))
     lines = [f"bench_cases: python {sys.version.split()[0]}, {os.cpu_count()} CPUs; seconds of one run, fresh process each; "
-             "cold = empty numba cache (the kernels compile), warm = cached; imports = import dimsym "
-             "(numba not yet), numba = importing it and loading (cold: compiling) the kernels, analyze = "
-             "dimsym.analyze, output = to_json + the table",
+             "cold = empty numba cache (the kernels compile if they are used), warm = cached; imports = "
+             "import dimsym, analyze = dimsym.analyze (with numba's import and kernel loading when kernels = yes: "
+             "the search uses them only for halves too large for its numpy form), output = to_json + the table",
              f"{'case':<30} {'n_base':>6} {'cold s':>8} {'warm s':>8} {'cold/warm':>9} {'imports':>8} "
-             f"{'numba':>8} {'analyze':>8} {'verified':>8} {'numeric':>7}"]
+             f"{'analyze':>8} {'kernels':>7} {'verified':>8} {'numeric':>7}"]
     print(lines[0], lines[1], sep="\n", flush=True)
     for case in cases:
         with tempfile.TemporaryDirectory() as cache:
             cold = run_child(case, cache)
             warm = run_child(case, cache)
         line = (f"{case.stem:<30} {warm['n_base']:>6} {cold['process']:>8.2f} {warm['process']:>8.2f} "
-                f"{cold['process'] / warm['process']:>9.2f} {warm['imports']:>8.2f} {warm['numba']:>8.2f} {warm['analyze']:>8.2f} "
+                f"{cold['process'] / warm['process']:>9.2f} {warm['imports']:>8.2f} {warm['analyze']:>8.2f} "
+                f"{'yes' if warm['kernels'] else 'no':>7} "
                 f"{warm['counts']['verified']:>8} {warm['counts']['numeric']:>7}")
         lines.append(line)
         print(line, flush=True)
         if case.stem == "puma560":
             stages = ", ".join(f"{k} {v:.2f}" for k, v in warm["stages"].items())
             p = warm["process"]
-            parts = " + ".join(f"{k} {warm[k]:.2f} s ({warm[k] / p:.0%})" for k in ("imports", "numba", "analyze",
-                                                                                     "output"))
-            rest = p - sum(warm[k] for k in ("imports", "numba", "analyze", "output"))
+            parts = " + ".join(f"{k} {warm[k]:.2f} s ({warm[k] / p:.0%})" for k in ("imports", "analyze", "output"))
+            rest = p - sum(warm[k] for k in ("imports", "analyze", "output"))
             split = (f"PUMA 560 end to end (warm, fresh process): {p:.2f} s = {parts} + interpreter start and exit "
-                     f"{rest:.2f} s ({rest / p:.0%}); cold numba (compiling the kernels) {cold['numba']:.2f} s; "
+                     f"{rest:.2f} s ({rest / p:.0%}); numba {'loaded' if warm['kernels'] else 'not imported'}; "
                      f"stages: {stages}")
             lines.append(split)
             print(split, flush=True)

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Benchmark of dimsym.search: the paper's enumeration, the indexed engine (numba: what
-`analyze` runs) and the same indexed search in numpy (searchsorted; the former default).
+"""Benchmark of dimsym.search: the paper's enumeration, the indexed engine's numba kernels
+(what `analyze` runs, except on halves of at most SMALL_TABLES entries while numba is not
+loaded) and the same indexed search in numpy (searchsorted; the former default).
 
 All run in this process on the same inputs (random lengths in [0.05, 2], random
 angles, targets that are random monomials of the search space).  Times are per weight
@@ -90,7 +91,7 @@ def bench_row(rng, n_lengths: int, q: int, n_alpha: int, n: int, rate: float, li
     found_idx, found_np, work = [], [], []
     t0 = time.perf_counter()
     for t in targets[1:]:
-        found_idx.append(search("indexed", t, d, lam, ang, n_alpha, n))
+        found_idx.append(search("indexed-numba", t, d, lam, ang, n_alpha, n))
     t_warm = (time.perf_counter() - t0) / n_warm
     t0 = time.perf_counter()
     for t in targets[1:]:
@@ -147,7 +148,7 @@ def big_case(rng, n_weights: int) -> list[str]:
     dims = [i % 3 for i in range(n_weights)]
     monos = [random_monomial(rng, 60, 4, d, 4, DEFAULT_LENGTH_FACTORS[d]) for d in dims]
     out = []
-    for engine in ("indexed", "indexed-numpy"):
+    for engine in ("indexed-numba", "indexed-numpy"):
         t0, found, n_matches = time.perf_counter(), 0, 0
         per_d = dict.fromkeys((0, 1, 2), 0.0)
         for d, m in zip(dims, monos):
@@ -192,7 +193,7 @@ def main() -> None:
     t_import = timed(lambda: kernels.enumerate_kernel)[1]
     _, t_e = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="enumerate")
     jit = "numba cache load" if kernels.enumerate_kernel.stats.cache_hits else "JIT compile"
-    _, t_i = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed")
+    _, t_i = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed-numba")
     jit_i = "numba cache load" if kernels.length_half.stats.cache_hits else "JIT compile"
     _, t_n = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed-numpy")
     emit(f"cold first call: enumerate {t_e:.3f} s ({jit}), indexed (numba) {t_i:.3f} s ({jit_i}), "

@@ -26,7 +26,7 @@ def test_jitted_indexed_engine_equals_the_numpy_form(seed):
         targets.append(float(np.prod(rng.choice(lengths, d)) * np.sin(angles).prod() * 2 / 3))
         for t in targets:
             for kw in ({}, {"alpha_factors": 2}, {"length_factors": d + 2}):
-                a = find_monomials(t, d, lengths, angles, engine="indexed", **kw)
+                a = find_monomials(t, d, lengths, angles, engine="indexed-numba", **kw)
                 b = find_monomials(t, d, lengths, angles, engine="indexed-numpy", **kw)
                 assert a == b
         assert find_monomials(targets[1], d, lengths, angles)  # the constructed target is found
@@ -38,8 +38,11 @@ def _run(code: str, env: dict, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def test_importing_the_search_does_not_import_numba(tmp_path):
-    code = ("import sys; import dimsym.search, dimsym; assert 'numba' not in sys.modules, 'numba imported'; "
-            "dimsym.search.find_monomials(0.5, 1, [0.5, 0.7], [0.3]); assert 'numba' in sys.modules; print('ok')")
+    """Nor does a search whose halves are small (its numpy form runs); a large one loads the kernels."""
+    code = ("import sys, numpy as np; import dimsym.search, dimsym; assert 'numba' not in sys.modules, 'numba imported'; "
+            "dimsym.search.find_monomials(0.5, 1, [0.5, 0.7], [0.3]); assert 'numba' not in sys.modules, 'small'; "
+            "dimsym.search.find_monomials(0.5, 2, np.linspace(0.1, 1, 30), [0.3]); assert 'numba' in sys.modules; "
+            "print('ok')")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = _run(code, env, tmp_path)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
@@ -58,7 +61,7 @@ def test_kernels_run_uncached_where_no_cache_can_be_written(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(package), "HOME": str(blocked), "NUMBA_CACHE_DIR": str(blocked / "numba"),
            "XDG_CACHE_HOME": str(blocked / "cache"), "PYTHONDONTWRITEBYTECODE": "1"}
     code = ("import dimsym, dimsym.search as s; from dimsym import kernels; assert dimsym.__file__.startswith(%r); "
-            "r = [s.find_monomials(0.5 * 0.7, 2, [0.5, 0.7], [0.3], engine=e) for e in ('indexed', 'enumerate')]; "
+            "r = [s.find_monomials(0.5 * 0.7, 2, [0.5, 0.7], [0.3], engine=e) for e in ('indexed-numba', 'enumerate')]; "
             "print(kernels.CACHED, r[0] == r[1], r[0][0])") % str(package)
     out = _run(code, env, tmp_path)
     assert out.returncode == 0, out.stderr

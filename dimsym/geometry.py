@@ -34,6 +34,7 @@ class Geometry:
     lengths: dict[str, float]
     angles: dict[str, float]
     structural: tuple[float, ...] = ()
+    radicals: tuple[int, ...] = (3, 2)  # k of the factors sqrt(k) a weight may carry (see radicals())
 
     @property
     def values(self) -> dict[str, float]:
@@ -74,7 +75,8 @@ class Geometry:
 
     def at(self, values: dict[str, float]) -> "Geometry":
         """The same constants with `values` as their nominal values."""
-        return Geometry({n: values[n] for n in self.lengths}, {n: values[n] for n in self.angles}, self.structural)
+        return Geometry({n: values[n] for n in self.lengths}, {n: values[n] for n in self.angles}, self.structural,
+                        self.radicals)
 
     def searchable(self) -> tuple[list[int], list[int]]:
         """Constants the search can use at the nominal geometry: non-zero lengths, angles
@@ -145,7 +147,19 @@ def structural_angles(bare_angles: Iterable[float]) -> tuple[float, ...]:
     return tuple(sorted(out))
 
 
+def radicals(mech) -> tuple[int, ...]:
+    """The k of the factors sqrt(k) the weights of a mechanism can carry: sqrt(3) from bare
+    angles at pi/6 or pi/3 (mod pi/2), sqrt(2) from those at pi/4; both where a bare angle
+    joins the search as a structural one or a joint axis is not a coordinate axis (their
+    products are not worth reasoning about). A radical no bare angle makes is not searched."""
+    aligned = all(sum(c != 0 for c in b.axis) == 1 for b in mech.bodies)
+    if structural_angles(mech.bare_angles) or not aligned:
+        return (3, 2)
+    reduced = [min(v % (math.pi / 2), math.pi / 2 - v % (math.pi / 2)) for v in mech.bare_angles]
+    return tuple(k for k, t in ((3, math.pi / 6), (2, math.pi / 4)) if any(abs(r - t) < 1e-9 for r in reduced))
+
+
 def search_geometry(mech) -> Geometry:
-    """The geometry the search works in for a mechanism: its named constants, and the bare
-    angles of its rows that join the search (structural_angles)."""
-    return Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles))
+    """The geometry the search works in for a mechanism: its named constants, the bare angles
+    of its rows that join the search (structural_angles) and the radicals they can make."""
+    return Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles), radicals(mech))

@@ -84,12 +84,18 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
         if len(li) <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
             levels.append(levels[0] + 2)
         for length_factors in levels:
-            for factor in STRUCTURAL_FACTORS:  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
+            for factor in _factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
                 kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai), engine,
                                         alpha_factors, length_factors, inverted, factor, rejected, scale)
                 if kept is not None:
                     return kept, rejected.lines()
     return None, rejected.lines()
+
+
+def _factors(geometry: Geometry) -> list[sp.Expr]:
+    """The structural factors tried, in the order of STRUCTURAL_FACTORS: 1 and the radicals
+    the mechanism's bare angles can make."""
+    return [f for f in STRUCTURAL_FACTORS if f == 1 or int(f**2) in geometry.radicals]
 
 
 def _searched_sets(geometry: Geometry, within: set[str] | None) -> list[tuple[list[int], list[int]]]:

@@ -19,7 +19,7 @@ from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, slot_mechanism, with_q0
 from .observation import PART_QUANTITY, observe, resolve_observation
-from .geometry import Geometry, search_geometry
+from .geometry import Geometry, radicals, search_geometry
 from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
@@ -323,7 +323,7 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     slots = None
     if slot_observed is not None:
         slotted, at_slots = slot_observed
-        slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles)),
+        slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles), radicals=radicals(mech)),
                       lambda g: beta_qr(at_slots(g), nb.independent, nb.dependent), _paths(slotted, nb),
                       bool(mech.couplings), {sp.Symbol(s.name): s.expression for s in mech.slots})
     named = Space(search_geometry(mech),

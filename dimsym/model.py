@@ -184,6 +184,22 @@ def joint_model(kind: str, axis: tuple[float, float, float]):
     return unaligned(np.asarray(axis, dtype=float))
 
 
+@lru_cache(maxsize=64)
+def _lambdified_rows(matrices: tuple[sp.ImmutableMatrix, ...], names: tuple[str, ...]):
+    return sp.lambdify([sp.Symbol(n) for n in names], list(matrices), modules="numpy")
+
+
+def _row_transforms(mech: Mechanism, geometry: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(placement, offset) of every body at a geometry, from one generated function (a model is
+    built at every re-drawn geometry: evaluating 2 matrices a body one by one cost more than
+    the rest of the model)."""
+    names = tuple(geometry)
+    matrices = tuple(m for b in mech.bodies for m in (b.placement, b.offset))
+    values = _lambdified_rows(matrices, names)(*(geometry[n] for n in names))
+    arrays = [np.asarray(v, dtype=float) for v in values]
+    return list(zip(arrays[0::2], arrays[1::2]))
+
+
 def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Model:
     """The pinocchio tree of `mech` at `geometry` (default: the nominal one)."""
     geometry = dict(mech.geometry if geometry is None else geometry)
@@ -192,9 +208,9 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
     joint_id = {"base": model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "floating_base")
                 if mech.floating else 0}
     body_in_joint = {"base": np.eye(4)}
-    for b in mech.bodies:
-        to_joint = body_in_joint[b.parent] @ evaluate(b.placement, geometry)
-        offset = evaluate(b.offset, geometry)
+    transforms = _row_transforms(mech, geometry)
+    for b, (placement, offset) in zip(mech.bodies, transforms):
+        to_joint = body_in_joint[b.parent] @ placement
         if b.joint == "fixed":
             joint_id[b.name] = joint_id[b.parent]
             body_in_joint[b.name] = to_joint @ offset

@@ -29,7 +29,7 @@ import sympy as sp
 
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees
 from .monomials import safe_value
-from .search import Monomial, find_monomials
+from .search import Monomial, TableTooLarge, find_monomials
 
 ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
 MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)
@@ -494,8 +494,12 @@ def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, name
     for factors in TRIG_FACTORS:
         if factors > 4 and len(idx) > {6: 5, 8: 3}[factors]:
             break
-        for m in find_monomials(values[0], 0, np.zeros(0), A0, engine=engine, alpha_factors=factors,
-                                rel_tol=COEFFICIENT_TOL, max_matches=64):
+        try:
+            found = find_monomials(values[0], 0, np.zeros(0), A0, engine=engine, alpha_factors=factors,
+                                   rel_tol=COEFFICIENT_TOL, max_matches=64)
+        except TableTooLarge:  # too many angles on the path for these factors
+            break
+        for m in found:
             if all(abs(m.value(np.zeros(0), at(A)) - v) <= 1e-6 * max(abs(v), 1e-300)
                    for A, v in zip(angle_sets[1:], values[1:])):
                 return m

@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 from .geometry import MATCH_TOL, Geometry
-from .search import DEFAULT_LENGTH_FACTORS, Candidates, Monomial, find_candidates
+from .search import DEFAULT_LENGTH_FACTORS, Candidates, Monomial, TableTooLarge, find_candidates
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
@@ -85,10 +85,17 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
             levels.append(levels[0] + 2)
         for length_factors in levels:
             for factor in _factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
-                kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai), engine,
-                                        alpha_factors, length_factors, inverted, factor, rejected, scale)
+                try:
+                    kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
+                                            engine, alpha_factors, length_factors, inverted, factor, rejected, scale)
+                except TableTooLarge as too_large:
+                    rejected.listed.append(f"not searched as a monomial: {too_large}")
+                    break
                 if kept is not None:
                     return kept, rejected.lines()
+            else:
+                continue
+            break  # a level too large to search: so are the next ones
     return None, rejected.lines()
 
 

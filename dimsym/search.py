@@ -80,6 +80,11 @@ ENGINES = ("indexed", "enumerate")
 # the two forms of the indexed engine, each forced, for benches and tests
 BENCH_ENGINES = ENGINES + ("indexed-numba", "indexed-numpy")
 SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba is not loaded yet
+MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB: 95 lengths at d = 2 would be 14 M) is not built
+
+
+class TableTooLarge(ValueError):
+    """The search would build a half larger than MAX_TABLE_ENTRIES."""
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
 # Candidate slack (relative, and absolute in log space): far above the rounding of
 # products of a few factors (~1e-15), so no true match is lost before confirmation.
@@ -477,6 +482,12 @@ def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: 
     target = float(target)
     if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
         return _no_candidates(lengths.size, angles.size, coefs)
+    if engine != "enumerate":
+        entries = max(_length_capacity(lengths.size, dimension, (n - dimension) // 2),
+                      math.comb(4 * angles.size + alpha_factors, alpha_factors) * len(coefs))
+        if entries > MAX_TABLE_ENTRIES:
+            raise TableTooLarge(f"a search over {lengths.size} lengths and {angles.size} angles would build a table "
+                                f"of {entries:,} entries (at most {MAX_TABLE_ENTRIES:,})")
     search = {"enumerate": _search_enumerate, "indexed": _search_indexed_any, "indexed-numba": _search_indexed,
               "indexed-numpy": _search_indexed_numpy}[engine]
     found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)

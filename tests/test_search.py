@@ -233,3 +233,13 @@ def test_complexity():
     assert mono(1, (2, 0), (0,), (0,)).complexity == 2
     assert mono(-1, (1, 0), (-2,), (2,)).complexity == 5
     assert mono(Fraction(-1, 2), (0, 0), (0,), (0,)).complexity == 1
+
+
+def test_a_search_too_large_to_tabulate_is_refused_before_it_allocates():
+    """200 lengths at d = 2 would be a half of 270 M entries (about 10 GB): refused at once."""
+    from dimsym.search import MAX_TABLE_ENTRIES, TableTooLarge
+    lengths = np.linspace(0.1, 2.0, 200)
+    with pytest.raises(TableTooLarge, match="entries"):
+        find_monomials(0.5, 2, lengths, ANG)
+    assert len(find_monomials(0.5, 2, lengths[:40], ANG)) >= 0  # 40 lengths: 0.5 M entries, searched
+    assert MAX_TABLE_ENTRIES < 270_000_000

@@ -38,6 +38,7 @@ TRIG_FACTORS = (4, 6, 8)  # sin/cos factors of a coefficient, tried in turn (8 o
 COEFFICIENT_TOL = 1e-7  # relative agreement of a searched coefficient
 TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
+MAX_EACH_BASIS = 130  # unknowns of the last trig family (degree 4 in each of two angles: 81 a length monomial)
 MAX_SPARSE_BASIS = 400  # length monomials a sparse fit picks its few from
 
 
@@ -420,18 +421,22 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     """The weight as sum over its length monomials of (sum of sin/cos monomials of the path's
     named angles, small rational coefficients), over 1 or a sin/cos monomial of one of them
     (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
-    together: trig degree 2, then 4, at most MAX_JOINT_BASIS unknowns; the denominators are
-    tried on the same geometries."""
+    together: trig degree 2, then 4, at most MAX_JOINT_BASIS unknowns, then degree 4 in each
+    of up to two angles (2 in each of three; an angle met in two rows of the path enters a
+    product of two rotation entries with degree 4), at most MAX_EACH_BASIS; the denominators
+    are tried on the same geometries."""
     why = "its angle coefficients need more than a few sin/cos monomials"
     n_a = len(it.angles)
     none = ((0,) * n_a, (0,) * n_a)
     dens = [none] + [(tuple(int(k == a) * i for k in range(n_a)), tuple(int(k == a) * j for k in range(n_a)))
                      for a in range(n_a) for i, j in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))] if n_a <= 3 else [none]
-    for degree in TRIG_SUM_DEGREES:
-        trig = _trig_monomials(n_a, degree)
+    families = [(degree, False, MAX_JOINT_BASIS) for degree in TRIG_SUM_DEGREES]
+    families.append((4 if n_a <= 2 else 2, True, MAX_EACH_BASIS))  # a rotation per row: degree 4 in an angle of two rows
+    for degree, each, most in families:
+        trig = _trig_monomials(n_a, degree, each)
         cols = [(e, s, c) for e in support for s, c in trig]
-        if len(cols) > MAX_JOINT_BASIS:
-            break
+        if len(cols) > most:
+            continue
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
             return None, "lengths and angles could not be re-drawn"
@@ -512,13 +517,15 @@ TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (de
 MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
 
 
-def _trig_monomials(n_angles: int, max_degree: int = 2) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+def _trig_monomials(n_angles: int, max_degree: int = 2, each: bool = False
+                    ) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
     """(sin exponents, cos exponents) with sin^2 + cos^2 = 1 used to keep them independent:
-    per angle s^i c^j with j <= 1 (c^2 = 1 - s^2), total degree <= max_degree."""
+    per angle s^i c^j with j <= 1 (c^2 = 1 - s^2), total degree <= max_degree (each: the
+    degree in each angle <= max_degree, the trig polynomials of that degree in every angle)."""
     per_angle = [(i, j) for j in (0, 1) for i in range(max_degree + 1 - j)]
     out = []
     for combo in itertools.product(per_angle, repeat=n_angles):
-        if sum(s + c for s, c in combo) <= max_degree:
+        if each or sum(s + c for s, c in combo) <= max_degree:
             out.append((tuple(s for s, _ in combo), tuple(c for _, c in combo)))
     return out
 

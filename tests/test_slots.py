@@ -150,8 +150,8 @@ def test_random_robots_have_right_and_symbolic_weights(seed, write_case):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(6, 30))
 def test_more_random_robots(seed, write_case):
-    """Origin rows with several rotated rows can still leave a weight numeric (a sin/cos
-    coefficient beyond the fitted family, e.g. seeds 8 and 17): right, not yet complete."""
+    """Origin rows with several rotated rows included (seed 8: the weight of YY4 in ZZR1 is
+    of degree 4 in t2, which turns two rows, and 2 in t1)."""
     numeric = _random_case(seed, write_case)
-    if ("mdh", "dh", "origin")[seed % 3] in ("mdh", "dh"):
+    if ("mdh", "dh", "origin")[seed % 3] in SYMBOLIC_STYLES:
         assert numeric == 0, random_robot(seed)

@@ -28,7 +28,7 @@ import numpy as np
 import sympy as sp
 
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees
-from .monomials import safe_value
+from .monomials import safe_value, structural_factors
 from .search import Monomial, TableTooLarge, find_monomials
 
 ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
@@ -354,24 +354,31 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
                > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
     if not support:
         return None, "the fit is zero"
-    terms = []  # (monomial in the angles idx, length exponents)
-    for k, e in support:
-        trig = _angle_function([c[k] for c in per_set], idx, angle_sets, geometry, named_angles, engine)
-        if trig is None:
-            if it.divisor is not None:
-                return None, "a coefficient of its numerator is no monomial in the angles"
-            return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
-        terms.append((trig, np.array(e) - den))
+    for factor in structural_factors(geometry):  # sqrt(2)/2 (L1 + L2) behind a pi/4 row: every coefficient over it
+        terms = []  # (monomial in the angles idx, length exponents)
+        for k, e in support:
+            trig = _angle_function([c[k] / float(factor) for c in per_set], idx, angle_sets, geometry, named_angles,
+                                   engine)
+            if trig is None:
+                break
+            terms.append((trig, np.array(e) - den))
+        else:
+            break
+    else:
+        if it.divisor is not None:
+            return None, "a coefficient of its numerator is no monomial in the angles"
+        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
     angle_part = terms
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
-    why = _verify(it, geometry, lambda lengths, angles: sum(m.value(np.zeros(0), angles[idx]) * _power(lengths, e)
-                                                            for m, e in angle_part) / divisor(lengths))
+    why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
+        m.value(np.zeros(0), angles[idx]) * _power(lengths, e) for m, e in angle_part) / divisor(lengths))
     if why:
         return None, why
     lsyms, asyms = geometry.symbols
-    expr = sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e) for m, e in angle_part])
+    expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e)
+                             for m, e in angle_part])
     if it.divisor is None:
-        return expr, "verified"
+        return min((expr, sp.factor(expr)), key=sp.count_ops), "verified"
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
                key=sp.count_ops), "verified"
 

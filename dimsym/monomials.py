@@ -84,7 +84,7 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
         if len(li) <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
             levels.append(levels[0] + 2)
         for length_factors in levels:
-            for factor in _factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
+            for factor in structural_factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
                 try:
                     kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
                                             engine, alpha_factors, length_factors, inverted, factor, rejected, scale)
@@ -99,7 +99,7 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
     return None, rejected.lines()
 
 
-def _factors(geometry: Geometry) -> list[sp.Expr]:
+def structural_factors(geometry: Geometry) -> list[sp.Expr]:
     """The structural factors tried, in the order of STRUCTURAL_FACTORS: 1 and the radicals
     the mechanism's bare angles can make."""
     return [f for f in STRUCTURAL_FACTORS if f == 1 or int(f**2) in geometry.radicals]

@@ -93,6 +93,18 @@ def test_panda_with_its_hand_mimic_finger():
     assert nb.rank == pinocchio_rank(path, [("panda_finger_joint2", "panda_finger_joint1", 1.0)])
 
 
+@pytest.mark.slow
+def test_panda_with_its_hand_is_symbolic_and_checked():
+    """Every weight symbolic and verified, the hand's -pi/4 row included: the fingers' first
+    moments regroup into link 7 through sqrt(2)/2 (L_finger1 + L_finger2)."""
+    mech = load(ROBOTS / "panda.urdf")
+    result = analyze(mech)
+    assert result.status_counts()["numeric"] == result.status_counts()["nominal-only"] == 0
+    assert any(t.weight.has(sp.sqrt(2)) and len(t.weight.free_symbols) == 2
+               for p in result.base_parameters for t in p.terms)
+    assert_checked(mech, result)
+
+
 def test_talos_rank_is_pinocchios():
     for name in ("talos_reduced", "talos_full_v2"):
         path = ROBOTS / f"{name}.urdf"

@@ -269,25 +269,31 @@ def regressor_python(result: "Result") -> str:
     """A standalone module (numpy + pinocchio) with `base_regressor(q, qd, qdd[, G])`."""
     from .regressor import BaseRegressor
     reg = BaseRegressor(result)
-    pm = reg.model.pin_model
+    pm, mech = reg.model.pin_model, result.mechanism
+    body_of = {reg.model.joint_id[b.name]: b for b in mech.bodies if b.joint != "fixed"}
     joints = []
     for j in range(1, pm.njoints):
-        placement = pm.jointPlacements[j]
-        kind = "RZ" if "RZ" in pm.joints[j].shortname() else "PZ"
-        joints.append((int(pm.parents[j]), kind, placement.rotation.tolist(), placement.translation.tolist(),
-                       pm.names[j]))
+        placement, b = pm.jointPlacements[j], body_of[j]
+        joints.append((int(pm.parents[j]), b.joint, [float(x) for x in b.axis], placement.rotation.tolist(),
+                       placement.translation.tolist(), pm.names[j]))
     coordinates = [reg.model.q_index(b) for b in reg.coordinates]
+    couplings = [(reg.model.q_index(body), reg.model.q_index(master), ratio, offset)
+                 for body, master, ratio, offset in reg.model.resolved_couplings] if not reg.closed else []
+    coupling = reg._coupling.tolist() if couplings else None
     lines = [f'"""Base regressor of {result.mechanism.name}, written by dimsym {__version__}: tau = W_b @ phi_b.',
              "", f"phi_b order (BASE): {' '.join(reg.names)}",
              "Geometry baked in: " + " ".join(f"{n}={v!r}" for n, v in result.mechanism.geometry.items()),
-             "Open chains: q, qd, qdd are the coordinates of COORDINATES (the actuated bodies).",
+             "Open chains: q, qd, qdd are the coordinates of COORDINATES (the actuated bodies; with",
+             "couplings, the free ones: the coupled joints follow, q_B = k q_A + c, and the rows are G^T W_tree).",
              "Closed loops: q, qd, qdd are full tree states (TREE order, closing the loops) and G the",
              "projection dq_tree/dq_actuated; the result is G^T W_tree.", '"""',
              "import numpy as np", "import pinocchio as pin", "",
              f"BASE = {tuple(reg.names)!r}", f"COORDINATES = {tuple(reg.coordinates)!r}",
              f"TREE = {tuple(pm.names[j] for j in range(1, pm.njoints))!r}",
              f"CLOSED = {reg.closed!r}", f"GRAVITY = {list(map(float, pm.gravity.linear))!r}",
-             f"JOINTS = {joints!r}  # parent, kind, rotation, translation, name",
+             f"JOINTS = {joints!r}  # parent, revolute|prismatic, axis, rotation, translation, name",
+             f"COUPLINGS = {couplings!r}  # q index, its master's, ratio, offset (masters first)",
+             f"_G = {'None' if coupling is None else f'np.array({coupling!r})'}",
              f"_ROWS = {coordinates!r}", f"_SLOT = {reg._slot.tolist()!r}",
              f"_MAP = np.array({reg._map.tolist()!r})",
              f"_JOINT_COLUMNS = {[(int(c), int(k), kind) for c, k, kind in reg._joint]!r}", _REGRESSOR_BODY]
@@ -296,12 +302,23 @@ def regressor_python(result: "Result") -> str:
 
 _REGRESSOR_BODY = '''
 
+_ALIGNED = {"revolute": (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ),
+            "prismatic": (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ)}
+
+
+def _joint(kind, axis):
+    for k, unit in enumerate(np.eye(3)):
+        if np.array_equal(np.array(axis), unit):
+            return _ALIGNED[kind][k]()
+    unaligned = pin.JointModelRevoluteUnaligned if kind == "revolute" else pin.JointModelPrismaticUnaligned
+    return unaligned(np.array(axis))
+
+
 def _model():
     model = pin.Model()
     model.gravity = pin.Motion(np.array(GRAVITY), np.zeros(3))
-    for parent, kind, rotation, translation, name in JOINTS:
-        joint = pin.JointModelRZ() if kind == "RZ" else pin.JointModelPZ()
-        model.addJoint(parent, joint, pin.SE3(np.array(rotation), np.array(translation)), name)
+    for parent, kind, axis, rotation, translation, name in JOINTS:
+        model.addJoint(parent, _joint(kind, axis), pin.SE3(np.array(rotation), np.array(translation)), name)
     return model
 
 
@@ -330,7 +347,11 @@ def base_regressor(q, qd, qdd, G=None):
     full = [np.zeros(MODEL.nv) for _ in range(3)]
     for x, given in zip(full, (q, qd, qdd)):
         x[_ROWS] = given
-    return tree_regressor(*full)[_ROWS]
+    if _G is None:
+        return tree_regressor(*full)[_ROWS]
+    for k, master, ratio, offset in COUPLINGS:
+        full[0][k] = ratio * full[0][master] + offset
+    return _G.T @ tree_regressor(full[0], _G @ np.asarray(qd, dtype=float), _G @ np.asarray(qdd, dtype=float))
 '''
 
 GENERATORS = {"python": _python, "c": _c, "matlab": _matlab, "julia": _julia}

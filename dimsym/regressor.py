@@ -11,7 +11,8 @@ Coordinates: the callable takes the coordinates of the actuated bodies, in the o
 loop it closes the loop itself: each call follows the loop from the configuration of the
 previous call (at first the nominal one, so the file's assembly mode) to the given actuated
 position in small steps, then qd_tree = G qd_a and qdd_tree = G qdd_a + gamma, and returns
-G^T W_tree[:, leads]. A floating base and the couplings of an open tree are not supported yet
+G^T W_tree[:, leads]. An open tree with couplings (q_B = k q_A + c) takes its free coordinates
+and returns G^T W_tree[:, leads] with the constant G. A floating base is not supported yet
 (MechanismError). Call it along a trajectory (samples in time order) so that consecutive
 positions are near; `tree(q, v, a)` takes full tree states instead (they must close the loops).
 """
@@ -61,9 +62,9 @@ class BaseRegressor:
     def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
         self.result = result
         self.mechanism = mech = result.mechanism
-        if mech.floating or (mech.couplings and not mech.closures):
-            raise MechanismError(f"{mech.name}: the base regressor does not yet take a floating base or the "
-                                 "couplings of an open tree (closed loops, with or without couplings, it does)")
+        if mech.floating:
+            raise MechanismError(f"{mech.name}: the base regressor does not yet take a floating base "
+                                 "(fixed-base trees, couplings and closed loops it does)")
         self.model = build_model(mech, geometry)
         self.names = [p.name for p in result.base_parameters]
         self.coordinates = tuple(mech.actuated)
@@ -72,6 +73,9 @@ class BaseRegressor:
         self._rows = np.array([self.model.v_index(b) for b in self.coordinates], dtype=int)  # = q_index (fixed base)
         self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
         self._q_last = None
+        if mech.couplings and not self.closed:  # v_tree = G v_coordinates, G constant; rows G^T W_tree
+            free = list(self.model.free_velocities)
+            self._coupling = self.model.coupling_matrix()[:, [free.index(k) for k in self._rows]]
 
     def _select_columns(self, leads: list[int]) -> None:
         """Pinocchio's regressor times these columns of the parameter map, plus the joint columns."""
@@ -103,11 +107,16 @@ class BaseRegressor:
         q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
         if q.ndim == 2:
             return np.stack([self(q[k], qd[k], qdd[k]) for k in range(len(q))])
-        if not self.closed:
+        if not self.closed and not self.mechanism.couplings:
             full = [np.zeros(self.model.pin_model.nv) for _ in range(3)]
             for x, given in zip(full, (q, qd, qdd)):
                 x[self._rows] = given
             return self.tree(*full)[self._rows]
+        if not self.closed:  # an open tree with couplings: q_B = k q_A + c
+            qt = np.zeros(self.model.pin_model.nq)
+            qt[self._rows] = q
+            G = self._coupling
+            return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
         qt, G, vt, at = self.close(q, qd, qdd)
         return G.T @ self.tree(qt, vt, at)
 

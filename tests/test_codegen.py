@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+import dimsym
 from dimsym.codegen import generate
 from dimsym.loops import closed_samples
 from dimsym.model import build_model
@@ -188,9 +189,17 @@ bodies:
     assert "end_ = c(" in generate(result, "matlab", "args")["base_parameters.m"]
 
 
-@pytest.mark.parametrize("case", ["puma560_friction.yaml", "torso_two_arms.yaml"])
-def test_generated_base_regressor_matches_dimsyms(tmp_path, case):
-    result = analysed(case)
+@pytest.mark.parametrize("case", ["puma560_friction.yaml", "torso_two_arms.yaml", "urdf/ur5_robot.urdf", "gripper"])
+def test_generated_base_regressor_matches_dimsyms(tmp_path, case, write_case):
+    """Also a URDF (joint axes along y and unaligned ones kept as they are) and a tree with
+    couplings (the generated module applies them: q_B = k q_A + c, rows G^T W_tree)."""
+    if case == "gripper":
+        from test_coupled_trees import GRIPPER
+        result = dimsym.analyze(write_case(GRIPPER.replace("axis: [1, 0, 0]}\n  - {name: inner",
+                                                           "axis: [0.8, 0.6, 0]}\n  - {name: inner")
+                                           .replace("ratio: -1}", "ratio: -1, offset: 0.2}")))
+    else:
+        result = analysed(case)
     write({"base_regressor.py": generate(result, "python")["base_regressor.py"]}, tmp_path)
     module = import_file(tmp_path / "base_regressor.py")
     Wb = base_regressor(result)

@@ -99,6 +99,26 @@ def test_minimum_norm_standard_realises_the_base_values():
     assert np.max(np.abs(null @ phi)) < 1e-10
 
 
+def test_base_regressor_reproduces_projected_rnea_on_a_coupled_tree(write_case):
+    """The miniature Talos gripper (mimic couplings, ratios 1 and -1, an offset added here):
+    W_b(q, qd, qdd) phi_b == G^T RNEA(q_tree, G qd, G qdd), with q_tree from the couplings."""
+    from test_coupled_trees import GRIPPER
+    result = dimsym.analyze(write_case(GRIPPER.replace("ratio: -1}", "ratio: -1, offset: 0.2}")))
+    mech = result.mechanism
+    model = build_model(mech)
+    rng = np.random.default_rng(7)
+    phi = rng.standard_normal(len(mech.parameter_names))
+    phi_b = base_values(result, phi)
+    Wb = base_regressor(result)
+    assert Wb.coordinates == ("wrist1", "wrist2", "motor")
+    rows = [model.q_index(b) for b in Wb.coordinates]
+    s = random_samples(model, 6, rng)
+    for k in range(len(s)):
+        tau = s.projection[k].T @ rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
+        got = Wb(s.q[k][rows], s.v[k][rows], s.a[k][rows]) @ phi_b
+        assert np.max(np.abs(got - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
+
+
 def test_a_floating_base_is_refused_plainly(write_case):
     from dimsym.errors import MechanismError
     from test_floating import FLOATING_CHAIN

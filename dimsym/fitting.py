@@ -377,8 +377,8 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
     lsyms, asyms = geometry.symbols
     expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e)
                              for m, e in angle_part])
-    if it.divisor is None:
-        return min((expr, sp.factor(expr)), key=sp.count_ops), "verified"
+    if it.divisor is None:  # factored only over a radical (sp.factor on every fit: 3 s of the Talos' 400)
+        return (expr if factor == 1 else min((expr, sp.factor(expr)), key=sp.count_ops)), "verified"
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
                key=sp.count_ops), "verified"
 

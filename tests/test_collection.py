@@ -129,11 +129,11 @@ def test_unreadable_and_snapped_decide_by_themselves():
     assert [float(v) for v in joint.find("axis").get("xyz").split()] == [0.0, -1.0, 0.0]
 
 
-def pinocchio_urdf(root: ET.Element):
-    """Pinocchio's own model of the (snapped) URDF and its coupling map G."""
+def pinocchio_urdf(root: ET.Element, floating: bool = False):
+    """Pinocchio's own model of the (snapped) URDF, on a free flyer if `floating`, and its coupling map G."""
     import pinocchio as pin
     text = snapped(root)
-    model = pin.buildModelFromXML(text)
+    model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromXML(text)
     return model, coupling_map(model, ET.fromstring(text))
 
 
@@ -229,6 +229,20 @@ def test_every_robot_is_read_as_pinocchio_reads_it(path):
     model, G = pinocchio_urdf(root)
     assert_same_link_frames(root, mech, model)
     assert numeric_stage(mech)[0].rank == pinocchio_rank(model, G)
+
+
+@pytest.mark.robots
+@pytest.mark.skipif(not ROBOTS, reason="example-robot-data is not installed (pip install -e '.[robots]')")
+@pytest.mark.parametrize("path", ROBOTS, ids=[robot_id(p) for p in ROBOTS])
+def test_every_robot_on_a_floating_base_is_pinocchios_free_flyer(path):
+    """--floating-base: the numeric count is the rank of pinocchio's free-flyer regressor (the
+    lone quadrotor bodies too: a free body, 10 parameters)."""
+    from dimsym.mechanism import load
+    from dimsym.pipeline import numeric_stage
+    root = ET.parse(path).getroot()
+    if unreadable(root) not in (None, "no moving joint"):
+        return assert_clear_refusal(path)
+    assert numeric_stage(load(path, floating_base=True))[0].rank == pinocchio_rank(*pinocchio_urdf(root, floating=True))
 
 
 @pytest.mark.robots

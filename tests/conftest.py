@@ -6,6 +6,9 @@ def pytest_addoption(parser):
     parser.addoption("--robots", action="store_true", help="run the tests marked robots (the whole robot collection)")
     parser.addoption("--robot-seconds", type=float, default=None,
                      help="with --robots: a robot whose analysis takes longer fails (default: no limit)")
+    parser.addoption("--robot-memory", type=float, default=None,
+                     help="with --robots: GB of address space a robot's analysis may add (a MemoryError fails it "
+                          "instead of the machine running out; default: no limit)")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -190,21 +190,29 @@ def assert_same_link_frames(root: ET.Element, mech, urdf_model, configurations: 
 
 
 @contextmanager
-def time_limit(seconds: float | None):
-    """Fail the test when the block runs longer than `seconds` (None: no limit); checked
-    between Python bytecodes, so a long numpy call finishes first."""
-    if seconds is None:
-        yield
-        return
+def limits(seconds: float | None, memory_gb: float | None):
+    """Fail the test when the block runs longer than `seconds` (checked between Python
+    bytecodes, so a long numpy call finishes first) or allocates more than `memory_gb` of
+    address space (a MemoryError instead of the machine running out); None: no limit."""
+    import resource
+    previous_memory = resource.getrlimit(resource.RLIMIT_AS)
+    if memory_gb is not None:
+        with open("/proc/self/statm") as statm:
+            used = int(statm.read().split()[0]) * resource.getpagesize()
+        resource.setrlimit(resource.RLIMIT_AS, (used + int(memory_gb * 2 ** 30), previous_memory[1]))
     def stop(signum, frame):
         pytest.fail(f"the analysis took longer than --robot-seconds={seconds:g}", pytrace=False)
-    previous = signal.signal(signal.SIGALRM, stop)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    previous_handler = signal.signal(signal.SIGALRM, stop)
+    if seconds is not None:
+        signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         yield
+    except MemoryError:
+        pytest.fail(f"the analysis needed more than --robot-memory={memory_gb:g} GB", pytrace=False)
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+        signal.signal(signal.SIGALRM, previous_handler)
+        resource.setrlimit(resource.RLIMIT_AS, previous_memory)
 
 
 def assert_clear_refusal(path: Path) -> None:
@@ -250,7 +258,8 @@ def test_every_robot_on_a_floating_base_is_pinocchios_free_flyer(path):
 @pytest.mark.parametrize("path", ROBOTS, ids=[robot_id(p) for p in ROBOTS])
 def test_every_robot_of_the_collection(path, request):
     """The whole analysis: a result for every readable robot, its count pinocchio's rank
-    (--robot-seconds S: a robot over S seconds fails instead of holding up the others)."""
+    (--robot-seconds S, --robot-memory GB: a robot over them fails instead of holding up the others
+    or exhausting the machine)."""
     from dimsym.mechanism import load
     from dimsym.pipeline import analyze
     from dimsym.verify import check_result
@@ -260,7 +269,7 @@ def test_every_robot_of_the_collection(path, request):
     mech = load(path)
     nominal = pinocchio_rank(*pinocchio_urdf(root))
     try:
-        with time_limit(request.config.getoption("--robot-seconds")):
+        with limits(request.config.getoption("--robot-seconds"), request.config.getoption("--robot-memory")):
             result = analyze(mech, redraws=2)
     except InputError as error:  # refused only when W's rank at a generic geometry is another, as pinocchio says too
         assert "the nominal geometry is special" in str(error) and "\n" not in str(error), str(error)

@@ -1,11 +1,12 @@
 """Real robots end to end: per robot, moving joints, standard and base counts and seconds per
 stage: reading the XML into the mechanism document (parse), validating it into a Mechanism
 (convert), the numeric base, the symbolic stage, the whole analysis; and the status of the
-weights. Each robot in a fresh Python process (imports not counted), with a time limit: a
-robot over it shows the stages it finished and the one it was in.
+weights. Each robot in a fresh Python process (imports not counted), with a time limit (a
+robot over it shows the stages it finished and the one it was in) and a memory limit (a
+MemoryError is its result: some robots' search would take the machine's memory).
 
     python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection | --only-collection] [--timeout S]
-                                   [--merge-equal] [--note TEXT] [--save FILE]
+                                   [--memory GB] [--merge-equal] [--note TEXT] [--save FILE]
 
 `--collection` adds every URDF of the installed example-robot-data (pip install -e '.[robots]'),
 named <package>/<file> (two files are anymal.urdf). A file that cannot be read shows its
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -53,7 +55,7 @@ try:
 except InputError as exc:
     report(error=str(exc).removeprefix(path + ": "), stage="refused")
 except (MechanismError, Exception) as exc:
-    report(error=f"{type(exc).__name__}: {exc}", stage="failed")
+    report(error=f"{type(exc).__name__} in the {out.get('stage', 'reading')} stage: {exc}", stage="failed")
 """
 HEADER = ("| robot | joints | coupled | n_std | n_base | parse s | convert s | numeric s | symbolic s "
           "| analysis s | verified | nominal-only | numeric |")
@@ -75,13 +77,16 @@ def robot_name(path: Path) -> str:
     return f"{path.parent.parent.name.removesuffix('_description')}/{path.stem}"
 
 
-def measure(path: Path, timeout: float, merge_equal: bool = False) -> dict:
-    """The child's last report, with `timeout` set when the time limit stopped it."""
+def measure(path: Path, timeout: float, merge_equal: bool = False, memory_gb: float = 6.0) -> dict:
+    """The child's last report, with `timeout` set when the time limit stopped it; the child
+    may use `memory_gb` of address space (beyond it, a MemoryError is its report)."""
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     command = [sys.executable, "-c", CHILD, str(path), "1" if merge_equal else "0"]
+    cap = int(memory_gb * 2 ** 30)
     start = time.perf_counter()
     try:
-        out = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+        out = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+                             preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (cap, cap)))
         stdout, stderr, stopped = out.stdout, out.stderr, False
     except subprocess.TimeoutExpired as exc:
         stdout, stderr, stopped = exc.stdout or "", exc.stderr or "", True
@@ -134,6 +139,7 @@ def main() -> None:
     parser.add_argument("--collection", action="store_true", help="every URDF of example-robot-data too")
     parser.add_argument("--only-collection", action="store_true", help="the collection without the vendored files")
     parser.add_argument("--timeout", type=float, default=300, help="seconds per robot before giving up")
+    parser.add_argument("--memory", type=float, default=6.0, help="GB of address space per robot (default 6)")
     parser.add_argument("--merge-equal", action="store_true", help="import with one symbol for equal lengths")
     parser.add_argument("--note", default="", help="said in the header (e.g. what else ran on the machine)")
     parser.add_argument("--save", help="also write the table to this file")
@@ -143,14 +149,15 @@ def main() -> None:
         robots = robots + collection()
     robots = [p for p in robots if not args.robots or {p.stem, robot_name(p)} & set(args.robots)]
     lines = [f"bench_robots: python {sys.version.split()[0]}, {os.cpu_count()} CPUs, BLAS threads 1; seconds of "
-             f"one run, fresh process each (imports excluded), at most {args.timeout:.0f} s per robot"
+             f"one run, fresh process each (imports excluded), at most {args.timeout:.0f} s and "
+             f"{args.memory:g} GB per robot"
              + (", --merge-equal" if args.merge_equal else "") + (f"; {args.note}" if args.note else ""),
              "", HEADER, "|" + "---|" * 13]
     print(*lines, sep="\n", flush=True)
     results, start = {}, time.perf_counter()
     for path in robots:
         name = robot_name(path)
-        results[name] = measure(path, args.timeout, args.merge_equal)
+        results[name] = measure(path, args.timeout, args.merge_equal, args.memory)
         lines.append(row(name, results[name]))
         print(lines[-1], flush=True)
     lines += ["", *summary(results, time.perf_counter() - start)]

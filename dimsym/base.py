@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import MechanismError
-from .linalg import rank, unit_columns
+from .linalg import RANK_TOL, rank, unit_columns
 
 ZERO_COLUMN_TOL = 1e-10  # column norm / largest column norm
 SPLIT_TOL = 1e-7  # residual of a unit-norm column after projection on the independent ones
@@ -102,6 +102,25 @@ def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.n
     Q, R = np.linalg.qr(U[:, independent])
     b = np.linalg.solve(R, Q.T @ U[:, dependent])
     return b / norms[independent][:, None] * norms[dependent][None, :]
+
+
+def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:
+    """beta_qr of a split taken at another geometry, with the check that the split still holds
+    in W (one QR for both): the independent columns keep full rank (no |R_ii| at RANK_TOL of
+    the largest) and every dependent one lies in their span (residual at most SPLIT_TOL, unit
+    columns); otherwise the rank changed there: MechanismError."""
+    U, norms = unit_columns(W)
+    Q, R = np.linalg.qr(U[:, independent])
+    d = np.abs(np.diag(R))
+    C = Q.T @ U[:, dependent]
+    residual = np.linalg.norm(U[:, dependent] - Q @ C, axis=0)
+    if (d.size and d.min() <= RANK_TOL * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
+        raise MechanismError("the split of the nominal geometry does not hold at a re-drawn geometry (the rank "
+                             "of W changes there): the nominal geometry is special (a named length or angle at 0?); "
+                             "give generic values")
+    if not dependent:
+        return np.zeros((len(independent), 0))
+    return np.linalg.solve(R, C) / norms[independent][:, None] * norms[dependent][None, :]
 
 
 def beta_svd(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .base import (SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, no_effect_columns, numeric_base,
-                   numeric_rank, priority_order)
+from .base import (SPLIT_ORDER, NumericBase, beta_qr, beta_split_holds, compressed, greedy_split, no_effect_columns,
+                   numeric_base, numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import InputError, MechanismError
 from .linalg import column_norms, rank, unit_columns, with_capped_blas_threads
@@ -290,11 +290,13 @@ def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry:
 
 
 class _RedrawnObservations:
-    """W at re-drawn geometries (compressed: R of its QR), computed once and shared by every candidate split."""
+    """W at re-drawn geometries (compressed: R of its QR), computed once and shared by every
+    candidate split, and the weights of a split there (`beta`)."""
 
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
         self.cache: dict[tuple, np.ndarray] = {}
+        self.betas: dict[tuple, np.ndarray] = {}
         self.tell = lambda n: None  # progress: told the count of geometries observed
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
@@ -302,15 +304,20 @@ class _RedrawnObservations:
         if key not in self.cache:
             o = self.options
             Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part, fewest=True))
-            scales = column_scales(self.mech)
-            rank = numeric_rank(Wg, scales)[0]
-            if no_effect_columns(Wg, scales) != self.nb.no_effect or rank != self.nb.rank:
-                raise MechanismError(f"the rank ({self.nb.rank} at the nominal geometry, {rank} here) or the "
-                                     "parameters with no effect change at a re-drawn geometry: the nominal "
+            if no_effect_columns(Wg, column_scales(self.mech)) != self.nb.no_effect:
+                raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")
             self.cache[key] = Wg
             self.tell(len(self.cache))
         return self.cache[key]
+
+    def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:
+        """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes
+        (beta_split_holds: one QR for the weights and that check)."""
+        key = (tuple(sorted(geometry.items())), tuple(split.independent))
+        if key not in self.betas:
+            self.betas[key] = beta_split_holds(self(geometry), split.independent, split.dependent)
+        return self.betas[key]
 
 
 def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions, slot_observed=None):
@@ -324,10 +331,10 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     if slot_observed is not None:
         slotted, at_slots = slot_observed
         slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles), radicals=radicals(mech)),
-                      lambda g: beta_qr(at_slots(g), nb.independent, nb.dependent), _paths(slotted, nb),
+                      lambda g: at_slots.beta(g, nb), _paths(slotted, nb),
                       bool(mech.couplings), {sp.Symbol(s.name): s.expression for s in mech.slots})
     named = Space(search_geometry(mech),
-                  lambda g: beta_qr(observed(g), nb.independent, nb.dependent), _paths(mech, nb),
+                  lambda g: observed.beta(g, nb), _paths(mech, nb),
                   bool(mech.couplings))
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), named,
                             np.random.default_rng(options.seed + 1), options, slots=slots,

@@ -1,5 +1,7 @@
 """Every URDF of example-robot-data through dimsym (marked robots: run with --robots after
-pip install -e '.[robots]'; the whole collection takes long, see scripts/bench_robots.txt).
+pip install -e '.[robots]'). The reading tests take about 20 s each for the 69 files; the
+whole analysis takes tens of minutes and some robots exhaust time or memory in the symbolic
+stage, so run it with limits: --robot-seconds 60 --robot-memory 4 (see scripts/bench_robots.txt).
 
 For each file the test decides by itself, from the XML, whether the
 robot can be analysed on a fixed base (`unreadable`): a file with no link, no moving joint

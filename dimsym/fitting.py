@@ -35,6 +35,7 @@ ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coeff
 MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)
 FIT_TOL = 1e-7  # relative residual of an exact fit
 TRIG_FACTORS = (4, 6, 8)  # sin/cos factors of a coefficient, tried in turn (8 only over few angles)
+MAX_COEFFICIENT_ANGLES = 8  # a coefficient over more angles is not searched (12 angles: tables of 3 M entries a path)
 COEFFICIENT_TOL = 1e-7  # relative agreement of a searched coefficient
 TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
@@ -440,7 +441,9 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     families = [(degree, False, MAX_JOINT_BASIS) for degree in TRIG_SUM_DEGREES]
     families.append((4 if n_a <= 2 else 2, True, MAX_EACH_BASIS))  # a rotation per row: degree 4 in an angle of two rows
     for degree, each, most in families:
-        trig = _trig_monomials(n_a, degree, each)
+        trig = _trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
+        if trig is None:
+            continue
         cols = [(e, s, c) for e in support for s, c in trig]
         if len(cols) > most:
             continue
@@ -498,7 +501,7 @@ def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, name
         return np.array([A[n] for n in named_angles] + list(geometry.structural), dtype=float)[idx]
 
     A0 = at(angle_sets[0])
-    if any(abs(math.sin(a)) <= 1e-9 or abs(math.cos(a)) <= 1e-9 for a in A0):
+    if any(abs(math.sin(a)) <= 1e-9 or abs(math.cos(a)) <= 1e-9 for a in A0) or len(idx) > MAX_COEFFICIENT_ANGLES:
         return None
     if not idx:  # a constant: a small rational
         r = Fraction(values[0]).limit_denominator(12)
@@ -524,29 +527,41 @@ TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (de
 MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
 
 
-def _trig_monomials(n_angles: int, max_degree: int = 2, each: bool = False
-                    ) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+def _trig_monomials(n_angles: int, max_degree: int = 2, each: bool = False, limit: int | None = None
+                    ) -> list[tuple[tuple[int, ...], tuple[int, ...]]] | None:
     """(sin exponents, cos exponents) with sin^2 + cos^2 = 1 used to keep them independent:
     per angle s^i c^j with j <= 1 (c^2 = 1 - s^2), total degree <= max_degree (each: the
-    degree in each angle <= max_degree, the trig polynomials of that degree in every angle)."""
+    degree in each angle <= max_degree, the trig polynomials of that degree in every angle).
+    None when there are more than `limit` (they are counted while generated: a path of 12
+    named angles has 5^12 of them in each angle)."""
     per_angle = [(i, j) for j in (0, 1) for i in range(max_degree + 1 - j)]
-    out = []
-    for combo in itertools.product(per_angle, repeat=n_angles):
-        if each or sum(s + c for s, c in combo) <= max_degree:
-            out.append((tuple(s for s, _ in combo), tuple(c for _, c in combo)))
-    return out
+    out: list = []
+
+    def extend(sines: tuple, cosines: tuple, left: int) -> bool:
+        if len(sines) == n_angles:
+            out.append((sines, cosines))
+            return limit is None or len(out) <= limit
+        return all(extend(sines + (i,), cosines + (j,), left if each else left - i - j)
+                   for i, j in per_angle if each or i + j <= left)
+
+    return out if extend((), (), max_degree) else None
 
 
 def sum_basis(dimension: int, length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int,
-              trig_degree: int = 2) -> list[Monomial]:
+              trig_degree: int = 2, limit: int | None = None) -> list[Monomial] | None:
     """Polynomial monomials of length degree `dimension` in the relevant lengths, times trig
-    monomials of the relevant angles: the admissible terms of a serial-chain weight."""
+    monomials of the relevant angles: the admissible terms of a serial-chain weight (None
+    when there are more than `limit`)."""
+    n_length_monomials = math.comb(len(length_idx) + dimension - 1, dimension) if length_idx or not dimension else 0
+    trig = _trig_monomials(len(angle_idx), trig_degree, limit=limit)
+    if limit is not None and (trig is None or n_length_monomials * len(trig) > limit):
+        return None
     basis = []
     for lens in itertools.combinations_with_replacement(length_idx, dimension):
         le = [0] * n_lengths
         for k in lens:
             le[k] += 1
-        for s_rel, c_rel in _trig_monomials(len(angle_idx), trig_degree):
+        for s_rel, c_rel in trig:
             se, ce = [0] * n_angles, [0] * n_angles
             for a, s, c in zip(angle_idx, s_rel, c_rel):
                 se[a], ce[a] = s, c
@@ -588,7 +603,9 @@ def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]],
     degree = dimension + sum(D.lengths)
     if degree < 0:
         return None, "no numerator of negative length degree"
-    basis = sum_basis(degree, relevant[0], relevant[1], n_l, n_a, trig_degree)
+    basis = sum_basis(degree, relevant[0], relevant[1], n_l, n_a, trig_degree, limit=MAX_BASIS)
+    if basis is None:
+        return None, f"a basis of more than {MAX_BASIS} terms"
     if not basis or len(points) < len(basis) + 2:
         return None, f"a basis of {len(basis)} terms needs more re-drawn geometries"
     A = np.array([[safe_value(m, geometry, g) for m in basis] for g, _ in points])
@@ -644,10 +661,11 @@ def fit_rational(value, dimension, ab, relevant, geometry: Geometry, pool: Redra
         tried = denominators(*rel, n_l, n_a)[:MAX_DENOMINATORS if trig_degree == TRIG_DEGREES[0] else 1]
         for D in tried:
             degree = dimension + sum(D.lengths)
-            size = len(sum_basis(degree, *rel, n_l, n_a, trig_degree)) if degree >= 0 else 0
-            if degree < 0 or size > MAX_BASIS:
-                why = f"a basis of {size} terms is larger than {MAX_BASIS}" if degree >= 0 else why
+            basis = sum_basis(degree, *rel, n_l, n_a, trig_degree, limit=MAX_BASIS) if degree >= 0 else None
+            if basis is None:
+                why = f"a basis of more than {MAX_BASIS} terms" if degree >= 0 else why
                 continue
+            size = len(basis)
             points = pool.take(size + 8)
             fit, fresh = points[3:], points[:3]  # the first three were the monomial checks
             expr, why = fit_sum(value, dimension, rel, geometry, [(g, B[ab]) for g, B in fit],

@@ -16,11 +16,12 @@ import numpy as np
 import sympy as sp
 
 from .geometry import MATCH_TOL, Geometry
-from .search import DEFAULT_LENGTH_FACTORS, Candidates, Monomial, TableTooLarge, find_candidates
+from .search import DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, Candidates, Monomial, TableTooLarge, find_candidates
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
 PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
+PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
 FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
 
 
@@ -89,7 +90,8 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
                     kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
                                             engine, alpha_factors, length_factors, inverted, factor, rejected, scale)
                 except TableTooLarge as too_large:
-                    rejected.listed.append(f"not searched as a monomial: {too_large}")
+                    if (li, ai) == geometry.searchable():  # a path too large is searched with the rest
+                        rejected.listed.append(f"not searched as a monomial: {too_large}")
                     break
                 if kept is not None:
                     return kept, rejected.lines()
@@ -153,8 +155,10 @@ def _first_surviving(target, dimension, targets, geometry: Geometry, searched: t
     for the rejects that get listed. `searched`: the indices of the lengths and angles searched."""
     lengths, angles = geometry.arrays(geometry.values)
     li, ai = searched
+    whole = (len(li), len(ai)) == tuple(map(len, geometry.searchable()))
     found = find_candidates(target, dimension, lengths[li], angles[ai], engine=engine,
-                            alpha_factors=alpha_factors, length_factors=length_factors if li else None)
+                            alpha_factors=alpha_factors, length_factors=length_factors if li else None,
+                            max_entries=MAX_TABLE_ENTRIES if whole else PATH_TABLE_ENTRIES)
     first_bad, values = _first_disagreement(found, targets, geometry, li, ai, inverted, float(factor), scale)
 
     def full(i: int) -> Monomial:

@@ -91,6 +91,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
             best = (score, split, weights, warnings, k)
         if score[:2] == (0, 0):  # the first split with every weight symbolic stands (classical first)
             break
+        if k == 0 and score[0] + score[1] > max(SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE * len(weights)):
+            break  # that many unresolved weights are beyond the fits, not a matter of the split
     lap("symbolic")
     _, nb, weights, warnings, chosen = best
     warnings = special + warnings
@@ -362,6 +364,7 @@ def _complexity(weights: dict[tuple[int, int], Term]) -> tuple[int, int, int, in
             sum(isinstance(t.weight, sp.Add) for t in terms), len(terms))
 
 
+SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE = 12, 0.05  # other splits are tried only when the classical one leaves few
 SPLIT_NAMES = ("classical", "distal-first", "mass-first", "mass-first distal-first")
 
 

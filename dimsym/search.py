@@ -465,9 +465,11 @@ def _search_indexed_any(target: float, d: int, lengths: np.ndarray, angles: np.n
 
 def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
                     engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
-                    coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS, rel_tol: float = 1e-9) -> Candidates:
+                    coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS, rel_tol: float = 1e-9,
+                    max_entries: int = MAX_TABLE_ENTRIES) -> Candidates:
     """Every distinct canonical monomial within the search limits that equals `target` to
-    rel_tol, as arrays (unordered)."""
+    rel_tol, as arrays (unordered); TableTooLarge when a half would have more than
+    max_entries entries."""
     if engine not in BENCH_ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
     if isinstance(dimension, bool) or dimension not in DEFAULT_LENGTH_FACTORS:
@@ -485,9 +487,9 @@ def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: 
     if engine != "enumerate":
         entries = max(_length_capacity(lengths.size, dimension, (n - dimension) // 2),
                       math.comb(4 * angles.size + alpha_factors, alpha_factors) * len(coefs))
-        if entries > MAX_TABLE_ENTRIES:
+        if entries > max_entries:
             raise TableTooLarge(f"a search over {lengths.size} lengths and {angles.size} angles would build a table "
-                                f"of {entries:,} entries (at most {MAX_TABLE_ENTRIES:,})")
+                                f"of {entries:,} entries (at most {max_entries:,})")
     search = {"enumerate": _search_enumerate, "indexed": _search_indexed_any, "indexed-numba": _search_indexed,
               "indexed-numpy": _search_indexed_numpy}[engine]
     found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)

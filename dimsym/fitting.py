@@ -89,12 +89,16 @@ class Divisor:
                         for e, c in zip(self.exponents, self.coefficients)])
 
 
-def length_basis(dimension: int, lengths: list[int], n_lengths: int) -> list[tuple[int, ...]]:
-    """Exponent tuples of the monomials of degree `dimension` in `lengths`."""
+def length_basis(dimension: int, lengths: list[int], n_lengths: int, limit: int | None = None
+                 ) -> list[tuple[int, ...]] | None:
+    """Exponent tuples of the monomials of degree `dimension` in `lengths`; None when there
+    are more than `limit` (counted before any is built: 95 lengths have 147 k of degree 3)."""
+    if limit is not None and math.comb(len(lengths) + dimension - 1, dimension) > limit:
+        return None
     return list(_length_basis(dimension, tuple(lengths), n_lengths))
 
 
-@functools.lru_cache(maxsize=4096)
+@functools.lru_cache(maxsize=256)
 def _length_basis(dimension: int, lengths: tuple[int, ...], n_lengths: int) -> tuple[tuple[int, ...], ...]:
     out = []
     for combo in itertools.combinations_with_replacement(lengths, dimension):
@@ -123,7 +127,7 @@ def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, .
     length of the two end rows (standard DH frames sit at a link's far end), every numerator of
     degree d + 1."""
     none = (0,) * n_lengths
-    full = length_basis(it.degree, it.lengths, n_lengths)
+    full = length_basis(it.degree, it.lengths, n_lengths, MAX_LENGTH_BASIS) or []
     tiers = [(full, none)]
     if it.degree == 2:
         def product(k, l):
@@ -135,12 +139,12 @@ def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, .
         near = list(dict.fromkeys(within + [product(k, l) for r, s in zip(it.rows, it.rows[1:]) for k in r for l in s]))
         tiers = [(within, none), (near, none), (full, none)]
     ends = dict.fromkeys((it.rows[0] + it.rows[-1]) if it.rows else [])
-    over = length_basis(it.degree + 1, it.lengths, n_lengths)
-    for k in ends if it.divisor is None else ():
+    over = length_basis(it.degree + 1, it.lengths, n_lengths, MAX_LENGTH_BASIS) or []
+    for k in ends if it.divisor is None and over else ():
         tiers.append((over, tuple(int(i == k) for i in range(n_lengths))))
     out = []
     for basis, den in tiers:
-        if len(basis) <= MAX_LENGTH_BASIS and (not out or den != none or len(basis) > len(out[-1][0])):
+        if basis and len(basis) <= MAX_LENGTH_BASIS and (not out or den != none or len(basis) > len(out[-1][0])):
             out.append((basis, den))
     return out
 
@@ -225,10 +229,11 @@ def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Di
     if it.angles or it.dimension < 0:
         return None
     n_l = len(geometry.lengths)
-    numerator, denominator = length_basis(it.dimension + 1, it.lengths, n_l), length_basis(1, it.lengths, n_l)
-    unknowns = len(numerator) + len(denominator)
-    if len(denominator) < 2 or unknowns > MAX_DIVISOR_BASIS:
+    numerator = length_basis(it.dimension + 1, it.lengths, n_l, MAX_DIVISOR_BASIS)
+    denominator = length_basis(1, it.lengths, n_l)
+    if numerator is None or len(denominator) < 2 or len(numerator) + len(denominator) > MAX_DIVISOR_BASIS:
         return None
+    unknowns = len(numerator) + len(denominator)
     points = pool.take(unknowns + 6)
     if len(points) < unknowns + 6:
         return None
@@ -288,10 +293,10 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
     n_l = len(geometry.lengths)
     still = []
     for it in pending:
-        full = length_basis(it.degree, it.lengths, n_l)
+        full = length_basis(it.degree, it.lengths, n_l, MAX_SPARSE_BASIS)
         points = [p.points for p in pools]
         n = min(len(p) for p in points)
-        if len(full) <= MAX_LENGTH_BASIS or n < 8 or len(full) > MAX_SPARSE_BASIS:
+        if full is None or len(full) <= MAX_LENGTH_BASIS or n < 8:
             still.append(it)
             continue
         support = _pursuit(full, it, geometry, points[0][:n], max_terms=n - 4)

@@ -93,9 +93,14 @@ def length_basis(dimension: int, lengths: list[int], n_lengths: int, limit: int 
                  ) -> list[tuple[int, ...]] | None:
     """Exponent tuples of the monomials of degree `dimension` in `lengths`; None when there
     are more than `limit` (counted before any is built: 95 lengths have 147 k of degree 3)."""
-    if limit is not None and math.comb(len(lengths) + dimension - 1, dimension) > limit:
+    if limit is not None and _monomial_count(len(lengths), dimension) > limit:
         return None
     return list(_length_basis(dimension, tuple(lengths), n_lengths))
+
+
+def _monomial_count(n_variables: int, degree: int) -> int:
+    """Monomials of exactly `degree` in n variables (1 of degree 0, even in none)."""
+    return math.comb(n_variables + degree - 1, degree) if n_variables else int(degree == 0)
 
 
 @functools.lru_cache(maxsize=256)
@@ -557,7 +562,7 @@ def sum_basis(dimension: int, length_idx: list[int], angle_idx: list[int], n_len
     """Polynomial monomials of length degree `dimension` in the relevant lengths, times trig
     monomials of the relevant angles: the admissible terms of a serial-chain weight (None
     when there are more than `limit`)."""
-    n_length_monomials = math.comb(len(length_idx) + dimension - 1, dimension) if length_idx or not dimension else 0
+    n_length_monomials = _monomial_count(len(length_idx), dimension)
     trig = _trig_monomials(len(angle_idx), trig_degree, limit=limit)
     if limit is not None and (trig is None or n_length_monomials * len(trig) > limit):
         return None

@@ -351,11 +351,21 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
         li, ai = k.match_halves(a_logs, l_logs, lo, hi)
     else:
         ai, li = k.match_halves(l_logs, a_logs, lo, hi)
+    _check_hits(li.size, lengths.size + 2 * angles.size)
     lam_exp = k.length_exponents(num, den, li, lengths.size)
     found = _confirmed(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
+
+
+def _check_hits(hits: int, width: int) -> None:
+    """TableTooLarge when the nominal matches would take more than MAX_TABLE_ENTRIES cells as
+    exponent rows (a robot of many equal values and structural factors: anymal_c's links
+    turned by 5 pi/6 gave 10 M matches of one weight, 3.6 GB)."""
+    if hits * max(width, 1) > 4 * MAX_TABLE_ENTRIES:
+        raise TableTooLarge(f"{hits:,} monomials match the weight at the nominal geometry (too many to test: "
+                            "its constants take too few distinct values)")
 
 
 def _log_window(target: float, rel_tol: float) -> tuple[float, float]:
@@ -436,6 +446,7 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
         li, ai = _window_hits(a_logs, l_logs, lo, hi)
     else:
         ai, li = _window_hits(l_logs, a_logs, lo, hi)
+    _check_hits(li.size, lengths.size + 2 * angles.size)
     N = lengths.size
     lam_exp = np.zeros((li.size, N + 1), np.int64)
     rows = np.arange(li.size)

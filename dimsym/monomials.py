@@ -19,6 +19,7 @@ from .geometry import MATCH_TOL, Geometry
 from .search import DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, Candidates, Monomial, TableTooLarge, find_candidates
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
+REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
 PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
 PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
@@ -128,10 +129,17 @@ class _Rejected:
     def __init__(self):
         self.listed: list[str] = []
         self.listed_keys: set[bytes] = set()
-        self.rows: list[np.ndarray] = []  # every rejected candidate as a row (factor, coefficient, exponents)
+        self.rows: list[np.ndarray] = []  # the rejected candidates counted, as rows (factor, coefficient, exponents)
+        self.uncounted = False  # more than REJECTS_COUNTED: the count is a lower bound
 
-    def add(self, rows: np.ndarray, text: Callable[[int], str]) -> None:
-        """This batch's rejects, simplest first, and the line of each (built only when listed)."""
+    def room(self) -> int:
+        """How many more rejects are kept for the count."""
+        return max(0, REJECTS_COUNTED - sum(len(r) for r in self.rows))
+
+    def add(self, rows: np.ndarray, text: Callable[[int], str], total: int) -> None:
+        """This batch's rejects, simplest first (`total` of them, the first len(rows) kept), and
+        the line of each (built only when listed)."""
+        self.uncounted |= total > len(rows)
         self.rows.append(rows)
         for i, row in enumerate(rows):
             if len(self.listed) >= REJECTS_LISTED:
@@ -144,7 +152,9 @@ class _Rejected:
     def lines(self) -> list[str]:
         rows = np.concatenate(self.rows) if self.rows else np.zeros((0, 1))
         more = np.unique(rows, axis=0).shape[0] - len(self.listed_keys) if rows.size else 0
-        return self.listed + ([f"and {more} more candidates that matched the nominal numbers only"] if more else [])
+        at_least = "at least " if self.uncounted else ""
+        return self.listed + ([f"and {at_least}{more} more candidates that matched the nominal numbers only"]
+                              if more else [])
 
 
 def _first_surviving(target, dimension, targets, geometry: Geometry, searched: tuple[list[int], list[int]], engine,
@@ -168,10 +178,12 @@ def _first_surviving(target, dimension, targets, geometry: Geometry, searched: t
     kept = _monomial_weight(survivors[0], geometry, inverted, factor) if survivors else None
     order = np.flatnonzero(first_bad >= 0)
     order = order[np.argsort(found.complexity()[order], kind="stable")]
-    rows = _widened_rows(found, order, li, ai, len(lengths), len(angles), STRUCTURAL_FACTORS.index(factor))
+    rows = _widened_rows(found, order[:rejected.room()], li, ai, len(lengths), len(angles),
+                         STRUCTURAL_FACTORS.index(factor))
     rejected.add(rows, lambda i: f"{monomial_text(full(order[i]), geometry, inverted, factor)}: differs at "
                                  f"re-drawn geometry {first_bad[order[i]] + 1}: "
-                                 f"{values[first_bad[order[i]]][order[i]]:.6g} vs {targets[first_bad[order[i]]][1]:.6g}")
+                                 f"{values[first_bad[order[i]]][order[i]]:.6g} vs {targets[first_bad[order[i]]][1]:.6g}",
+                 len(order))
     rejected.listed += [f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn geometry; "
                         f"the simpler {sp.sstr(kept)} is kept" for m in survivors[1:REJECTS_LISTED + 1]]
     return kept

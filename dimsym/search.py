@@ -83,6 +83,9 @@ SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba 
 MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB: 95 lengths at d = 2 would be 14 M) is not built
 
 
+MAX_MATCH_CELLS = 1_000_000  # nominal matches x constants tested at once (each at every re-drawn geometry)
+
+
 class TableTooLarge(ValueError):
     """The search would build a half larger than MAX_TABLE_ENTRIES."""
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
@@ -298,6 +301,7 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
                                             rel_tol + _SLACK, oa, ol, oc)
         if count <= cap:
             break
+        _check_hits(count, n_alpha + n + 1)  # before the buffer for them is allocated
         cap = count
     oa, ol, oc = oa[:count], ol[:count], oc[:count]
     fun_exp = E[oa].sum(axis=1) if n_alpha else np.zeros((count, 2 * angles.size), np.int64)
@@ -347,11 +351,12 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
     l_logs, num, den = _length_half(lengths.tobytes(), d, n)
     a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
     lo, hi = _log_window(target, rel_tol)
+    small, big = (l_logs, a_logs) if l_logs.size <= a_logs.size else (a_logs, l_logs)
+    _check_hits(_match_count(big, small, lo, hi), lengths.size + 2 * angles.size)  # before any is stored
     if l_logs.size <= a_logs.size:
         li, ai = k.match_halves(a_logs, l_logs, lo, hi)
     else:
         ai, li = k.match_halves(l_logs, a_logs, lo, hi)
-    _check_hits(li.size, lengths.size + 2 * angles.size)
     lam_exp = k.length_exponents(num, den, li, lengths.size)
     found = _confirmed(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
@@ -359,11 +364,18 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
     return found, stats
 
 
+def _match_count(big: np.ndarray, small: np.ndarray, lo: float, hi: float) -> int:
+    """How many pairs lo <= small[i] + big[j] <= hi there are (big sorted), without listing them."""
+    starts = np.searchsorted(big, lo - small, side="left")
+    ends = np.searchsorted(big, hi - small, side="right")
+    return int(np.maximum(ends - starts, 0).sum())
+
+
 def _check_hits(hits: int, width: int) -> None:
-    """TableTooLarge when the nominal matches would take more than MAX_TABLE_ENTRIES cells as
+    """TableTooLarge when the nominal matches would take more than MAX_MATCH_CELLS cells as
     exponent rows (a robot of many equal values and structural factors: anymal_c's links
     turned by 5 pi/6 gave 10 M matches of one weight, 3.6 GB)."""
-    if hits * max(width, 1) > 4 * MAX_TABLE_ENTRIES:
+    if hits * max(width, 1) > MAX_MATCH_CELLS:
         raise TableTooLarge(f"{hits:,} monomials match the weight at the nominal geometry (too many to test: "
                             "its constants take too few distinct values)")
 
@@ -442,11 +454,12 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
     l_logs, num, den = _length_table(lengths.tobytes(), d, n)
     a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), n_alpha, coefs)
     lo, hi = _log_window(target, rel_tol)
+    small, big = (l_logs, a_logs) if l_logs.size <= a_logs.size else (a_logs, l_logs)
+    _check_hits(_match_count(big, small, lo, hi), lengths.size + 2 * angles.size)  # before any is stored
     if l_logs.size <= a_logs.size:
         li, ai = _window_hits(a_logs, l_logs, lo, hi)
     else:
         ai, li = _window_hits(l_logs, a_logs, lo, hi)
-    _check_hits(li.size, lengths.size + 2 * angles.size)
     N = lengths.size
     lam_exp = np.zeros((li.size, N + 1), np.int64)
     rows = np.arange(li.size)

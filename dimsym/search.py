@@ -61,14 +61,14 @@ numba is imported when a kernel first runs, never by importing this module.
 """
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import sys
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-import functools
-from collections import OrderedDict
 
 import numpy as np
 import sympy
@@ -81,17 +81,15 @@ ENGINES = ("indexed", "enumerate")
 BENCH_ENGINES = ENGINES + ("indexed-numba", "indexed-numpy")
 SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba is not loaded yet
 MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB: 95 lengths at d = 2 would be 14 M) is not built
-
-
 MAX_MATCH_CELLS = 1_000_000  # nominal matches x constants tested at once (each at every re-drawn geometry)
-
-
-class TableTooLarge(ValueError):
-    """The search would build a half larger than MAX_TABLE_ENTRIES."""
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
 # Candidate slack (relative, and absolute in log space): far above the rounding of
 # products of a few factors (~1e-15), so no true match is lost before confirmation.
 _SLACK = 1e-10
+
+
+class TableTooLarge(ValueError):
+    """The search would build a half larger than its cap, or match more than MAX_MATCH_CELLS."""
 
 
 @dataclass(frozen=True, order=True)
@@ -350,18 +348,26 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
     k = _kernels()
     l_logs, num, den = _length_half(lengths.tobytes(), d, n)
     a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
-    lo, hi = _log_window(target, rel_tol)
-    small, big = (l_logs, a_logs) if l_logs.size <= a_logs.size else (a_logs, l_logs)
-    _check_hits(_match_count(big, small, lo, hi), lengths.size + 2 * angles.size)  # before any is stored
-    if l_logs.size <= a_logs.size:
-        li, ai = k.match_halves(a_logs, l_logs, lo, hi)
-    else:
-        ai, li = k.match_halves(l_logs, a_logs, lo, hi)
+    li, ai = _matched(l_logs, a_logs, _log_window(target, rel_tol), lengths.size + 2 * angles.size,
+                      k.match_halves)
     lam_exp = k.length_exponents(num, den, li, lengths.size)
     found = _confirmed(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
+
+
+def _matched(l_logs: np.ndarray, a_logs: np.ndarray, window: tuple[float, float], width: int, match
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """(length row, alpha row) of every pair whose log sum falls in `window`, each entry of the
+    smaller half probing the larger with `match(big, small, lo, hi) -> (i_small, i_big)` (the
+    kernel or its numpy form); refused before any pair is stored when they are too many."""
+    lo, hi = window
+    lengths_probe = l_logs.size <= a_logs.size
+    small, big = (l_logs, a_logs) if lengths_probe else (a_logs, l_logs)
+    _check_hits(_match_count(big, small, lo, hi), width)
+    i_small, i_big = match(big, small, lo, hi)
+    return (i_small, i_big) if lengths_probe else (i_big, i_small)
 
 
 def _match_count(big: np.ndarray, small: np.ndarray, lo: float, hi: float) -> int:
@@ -453,13 +459,7 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
     """Meet in the middle in numpy (searchsorted); also returns the work done."""
     l_logs, num, den = _length_table(lengths.tobytes(), d, n)
     a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), n_alpha, coefs)
-    lo, hi = _log_window(target, rel_tol)
-    small, big = (l_logs, a_logs) if l_logs.size <= a_logs.size else (a_logs, l_logs)
-    _check_hits(_match_count(big, small, lo, hi), lengths.size + 2 * angles.size)  # before any is stored
-    if l_logs.size <= a_logs.size:
-        li, ai = _window_hits(a_logs, l_logs, lo, hi)
-    else:
-        ai, li = _window_hits(l_logs, a_logs, lo, hi)
+    li, ai = _matched(l_logs, a_logs, _log_window(target, rel_tol), lengths.size + 2 * angles.size, _window_hits)
     N = lengths.size
     lam_exp = np.zeros((li.size, N + 1), np.int64)
     rows = np.arange(li.size)

@@ -81,7 +81,7 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
         return None, rejected.lines()
     inverted = dimension < 0
     target = 1 / value if inverted else value
-    for li, ai in _searched_sets(geometry, within):
+    for li, ai, whole in _searched_sets(geometry, within):
         levels = [DEFAULT_LENGTH_FACTORS[abs(dimension)]]
         if len(li) <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
             levels.append(levels[0] + 2)
@@ -89,9 +89,10 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
             for factor in structural_factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
                 try:
                     kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
-                                            engine, alpha_factors, length_factors, inverted, factor, rejected, scale)
+                                            MAX_TABLE_ENTRIES if whole else PATH_TABLE_ENTRIES, engine,
+                                            alpha_factors, length_factors, inverted, factor, rejected, scale)
                 except TableTooLarge as too_large:
-                    if (li, ai) == geometry.searchable():  # a path too large is searched with the rest
+                    if whole:  # a path too large is searched with the rest
                         rejected.listed.append(f"not searched as a monomial: {too_large}")
                     break
                 if kept is not None:
@@ -108,17 +109,18 @@ def structural_factors(geometry: Geometry) -> list[sp.Expr]:
     return [f for f in STRUCTURAL_FACTORS if f == 1 or int(f**2) in geometry.radicals]
 
 
-def _searched_sets(geometry: Geometry, within: set[str] | None) -> list[tuple[list[int], list[int]]]:
-    """The (length, angle) indices searched in turn: those of the path when it holds few of
-    the lengths (its tables are then small and built anew per path), then all of them."""
+def _searched_sets(geometry: Geometry, within: set[str] | None) -> list[tuple[list[int], list[int], bool]]:
+    """The (length, angle) indices searched in turn, and whether they are all of them: those
+    of the path when it holds few of the lengths (its tables are then small and built anew
+    per path), then all of them."""
     every = geometry.searchable()
     if within is None:
-        return [every]
+        return [(*every, True)]
     length_names, angle_names = list(geometry.lengths), list(geometry.angles)
     li = [k for k in every[0] if length_names[k] in within]
     ai = [k for k in every[1] if k >= len(angle_names) or angle_names[k] in within]  # structural ones stay
     few = len(li) <= PATH_LENGTHS and (len(li), len(ai)) != (len(every[0]), len(every[1]))
-    return [(li, ai), every] if few else [every]
+    return [(li, ai, False), (*every, True)] if few else [(*every, True)]
 
 
 class _Rejected:
@@ -157,18 +159,18 @@ class _Rejected:
                               if more else [])
 
 
-def _first_surviving(target, dimension, targets, geometry: Geometry, searched: tuple[list[int], list[int]], engine,
-                     alpha_factors, length_factors, inverted, factor, rejected: _Rejected, scale: float
-                     ) -> sp.Expr | None:
+def _first_surviving(target, dimension, targets, geometry: Geometry, searched: tuple[list[int], list[int]],
+                     max_entries: int, engine, alpha_factors, length_factors, inverted, factor, rejected: _Rejected,
+                     scale: float) -> sp.Expr | None:
     """The simplest nominal match that also matches at every re-drawn geometry. Every nominal
     match is tested there at once, as arrays; objects are built only for the survivors and
-    for the rejects that get listed. `searched`: the indices of the lengths and angles searched."""
+    for the rejects that get listed. `searched`: the indices of the lengths and angles searched,
+    with tables of at most `max_entries`."""
     lengths, angles = geometry.arrays(geometry.values)
     li, ai = searched
-    whole = (len(li), len(ai)) == tuple(map(len, geometry.searchable()))
     found = find_candidates(target, dimension, lengths[li], angles[ai], engine=engine,
                             alpha_factors=alpha_factors, length_factors=length_factors if li else None,
-                            max_entries=MAX_TABLE_ENTRIES if whole else PATH_TABLE_ENTRIES)
+                            max_entries=max_entries)
     first_bad, values = _first_disagreement(found, targets, geometry, li, ai, inverted, float(factor), scale)
 
     def full(i: int) -> Monomial:

@@ -365,21 +365,26 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
                > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
     if not support:
         return None, "the fit is zero"
-    for factor in structural_factors(geometry):  # sqrt(2)/2 (L1 + L2) behind a pi/4 row: every coefficient over it
-        terms = []  # (monomial in the angles idx, length exponents)
+
+    def angle_terms(factor) -> list | None:
+        """(monomial in the angles idx, length exponents) of each term, every coefficient over
+        `factor`; None if one is no such monomial."""
+        terms = []
         for k, e in support:
             trig = _angle_function([c[k] / float(factor) for c in per_set], idx, angle_sets, geometry, named_angles,
                                    engine)
             if trig is None:
-                break
+                return None
             terms.append((trig, np.array(e) - den))
-        else:
-            break
-    else:
+        return terms
+
+    # sqrt(2)/2 (L1 + L2) behind a pi/4 row: every coefficient over a structural factor
+    found = next(((f, t) for f in structural_factors(geometry) if (t := angle_terms(f)) is not None), None)
+    if found is None:
         if it.divisor is not None:
             return None, "a coefficient of its numerator is no monomial in the angles"
         return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
-    angle_part = terms
+    factor, angle_part = found
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
         m.value(np.zeros(0), angles[idx]) * _power(lengths, e) for m, e in angle_part) / divisor(lengths))

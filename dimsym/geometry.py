@@ -140,11 +140,16 @@ def structural_angles(bare_angles: Iterable[float]) -> tuple[float, ...]:
     it; those in COVERED_ANGLES are left out (the structural factors give their values)."""
     out = set()
     for value in bare_angles:
-        t = value % (math.pi / 2)
-        t = min(t, math.pi / 2 - t)
+        t = _representative(value)
         if not any(abs(t - c) < 1e-12 for c in COVERED_ANGLES):
             out.add(round(t, 12))
     return tuple(sorted(out))
+
+
+def _representative(angle: float) -> float:
+    """The angle in [0, pi/4] whose sin and cos give those of `angle` up to sign and order."""
+    t = angle % (math.pi / 2)
+    return min(t, math.pi / 2 - t)
 
 
 def radicals(mech) -> tuple[int, ...]:
@@ -155,7 +160,7 @@ def radicals(mech) -> tuple[int, ...]:
     aligned = all(sum(c != 0 for c in b.axis) == 1 for b in mech.bodies)
     if structural_angles(mech.bare_angles) or not aligned:
         return (3, 2)
-    reduced = [min(v % (math.pi / 2), math.pi / 2 - v % (math.pi / 2)) for v in mech.bare_angles]
+    reduced = [_representative(v) for v in mech.bare_angles]
     return tuple(k for k, t in ((3, math.pi / 6), (2, math.pi / 4)) if any(abs(r - t) < 1e-9 for r in reduced))
 
 

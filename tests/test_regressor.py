@@ -21,7 +21,8 @@ def analysed(name: str):
 
 
 def open_chain_check(result, geometry=None, seed=0):
-    """max |W_b(q, qd, qdd) phi_b - RNEA(phi)| over random states and random phi."""
+    """max |W_b(q, qd, qdd) phi_b - RNEA(phi)| over random states and random phi (G^T RNEA on
+    a tree with couplings, G the constant coupling matrix)."""
     mech = result.mechanism
     model = build_model(mech, geometry)
     rng = np.random.default_rng(seed)
@@ -32,7 +33,8 @@ def open_chain_check(result, geometry=None, seed=0):
     s = random_samples(model, 6, rng)
     errors = []
     for k in range(len(s)):
-        tau = rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])[rows]
+        tau = rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
+        tau = tau[rows] if s.projection is None else s.projection[k].T @ tau
         got = Wb(s.q[k][rows], s.v[k][rows], s.a[k][rows]) @ phi_b
         errors.append(np.max(np.abs(got - tau)) / max(1.0, np.max(np.abs(tau))))
     return max(errors)
@@ -104,19 +106,8 @@ def test_base_regressor_reproduces_projected_rnea_on_a_coupled_tree(write_case):
     W_b(q, qd, qdd) phi_b == G^T RNEA(q_tree, G qd, G qdd), with q_tree from the couplings."""
     from test_coupled_trees import GRIPPER
     result = dimsym.analyze(write_case(GRIPPER.replace("ratio: -1}", "ratio: -1, offset: 0.2}")))
-    mech = result.mechanism
-    model = build_model(mech)
-    rng = np.random.default_rng(7)
-    phi = rng.standard_normal(len(mech.parameter_names))
-    phi_b = base_values(result, phi)
-    Wb = base_regressor(result)
-    assert Wb.coordinates == ("wrist1", "wrist2", "motor")
-    rows = [model.q_index(b) for b in Wb.coordinates]
-    s = random_samples(model, 6, rng)
-    for k in range(len(s)):
-        tau = s.projection[k].T @ rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
-        got = Wb(s.q[k][rows], s.v[k][rows], s.a[k][rows]) @ phi_b
-        assert np.max(np.abs(got - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
+    assert base_regressor(result).coordinates == ("wrist1", "wrist2", "motor")
+    assert open_chain_check(result, seed=7) < 1e-9
 
 
 def test_a_floating_base_is_refused_plainly(write_case):

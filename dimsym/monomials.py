@@ -2,8 +2,10 @@
 at the nominal geometry and at every re-drawn one.
 
 For a weight the search proposes the monomials that match its value at the nominal geometry
-(also divided by sqrt(3) and sqrt(2), and, for few lengths, with two more length factors); a
-candidate is kept only if it also matches the weight recomputed at the re-drawn geometries.
+(over the constants of the weight's path first when it is short, then over all of them; also
+divided by sqrt(3) or sqrt(2) where a bare angle of the file can make them; for few lengths
+with two more length factors); a candidate is kept only if it also matches the weight
+recomputed at the re-drawn geometries.
 All candidates are tested there at once, as arrays; the simplest rejected ones are listed with
 the reason, the others counted.
 """

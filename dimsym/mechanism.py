@@ -5,6 +5,7 @@ the line where the YAML parser knows it, and what was expected.
 """
 from __future__ import annotations
 
+import functools
 import keyword
 import math
 import re
@@ -138,7 +139,16 @@ class Mechanism:
         return {**self.lengths, **self.angles}
 
     def body(self, name: str) -> Body:
-        return next(b for b in self.bodies if b.name == name)
+        return self._bodies[name]
+
+    @functools.cached_property
+    def _bodies(self) -> dict[str, Body]:
+        return {b.name: b for b in self.bodies}
+
+    @functools.cached_property
+    def _row_names(self) -> dict[str, frozenset[str]]:
+        """The named constants in each body's row (its placement and its joint offset)."""
+        return {b.name: frozenset(str(s) for m in (b.placement, b.offset) for s in m.free_symbols) for b in self.bodies}
 
     def path_rows(self, a: str, b: str) -> list[set[str]]:
         """The names in each row on the tree path between bodies a and b (their own rows
@@ -150,7 +160,7 @@ class Mechanism:
         for n in rows:  # grows while it runs: the masters' paths, and their masters'
             if n in master:
                 rows += [m for m in self._tree_path(n, master[n]) if m not in rows]
-        return [{str(s) for m in (self.body(n).placement, self.body(n).offset) for s in m.free_symbols} for n in rows]
+        return [set(self._row_names[n]) for n in rows]
 
     def _tree_path(self, a: str, b: str) -> list[str]:
         """The bodies on the tree path from a to b, both included (not their common ancestor

@@ -11,7 +11,8 @@ expression is the one outcome that is never acceptable.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections import defaultdict
+from dataclasses import dataclass, field, replace
 from decimal import Decimal, localcontext
 from typing import Callable
 
@@ -24,6 +25,7 @@ from .monomials import resolve_monomial
 from .types import AnalysisOptions, Status, Term
 
 ZERO_WEIGHT = 1e-9  # |beta_ij| * norm ratio below which a weight is structurally zero
+END_ROWS = 4  # rows at each end of a long path a weight is fitted over before the relevance probe
 RELEVANCE_BUDGET = 200  # constants moved one by one to find the ones a weight depends on (one re-drawn W each)
 
 
@@ -90,7 +92,9 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
     def on_path(a, b) -> set[str] | None:
         return set().union(*space.path(a, b)) if space.path is not None else None
 
-    for a, b in zip(*np.nonzero(nonzero)):
+    alike = _alike(zip(*np.nonzero(nonzero)), beta, dimensions, checks, space.path) \
+        if checks or not geometry.values else {ab: [] for ab in zip(*np.nonzero(nonzero))}
+    for a, b in alike:
         targets = [(g, B[a, b]) for g, B in checks]
         expr, rejected = resolve_monomial(beta[a, b], dimensions[a, b], targets, geometry, engine,
                                           alpha_factors, size[a, b], on_path(a, b))
@@ -118,7 +122,26 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
             t = terms[ab]
             terms[ab] = Term("", expr, t.value, t.dimension, Status.VERIFIED, t.rejected) if expr is not None \
                 else _numeric(t.value, t.dimension, list(t.rejected) + [why])
+    for lead, others in alike.items():
+        terms.update({ab: replace(terms[lead], value=float(beta[ab])) for ab in others})
     return terms, warnings
+
+
+def _alike(pairs, beta: np.ndarray, dimensions: np.ndarray, checks, path) -> dict[tuple, list[tuple]]:
+    """The weights grouped by their values (10 digits) at the nominal geometry and at every
+    re-drawn one, and their dimension: each group's lead (the one of the shortest path) is
+    searched for all, since an expression that matches it at those geometries matches the
+    others there, the standard of any check. On a chain the masses beyond a body regroup
+    with one weight: the 5593 weights of a 48-joint chain are 406 functions."""
+    groups: dict[tuple, list[tuple]] = defaultdict(list)
+    for a, b in pairs:
+        values = [beta[a, b]] + [B[a, b] for _, B in checks]
+        groups[(dimensions[a, b],) + tuple(float(f"{v:.10g}") for v in values)].append((a, b))
+    out = {}
+    for members in groups.values():
+        lead = min(members, key=lambda ab: len(path(*ab))) if path is not None else members[0]
+        out[lead] = [ab for ab in members if ab != lead]
+    return out
 
 
 @dataclass
@@ -134,8 +157,12 @@ class _Left:
 
 
 def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWeights, engine):
-    """The separated fit of every weight left, grouped by dimension and path; the weights it
-    leaves are tried once more over the constants that move them (found by moving each alone,
+    """The separated fit of every weight left, grouped by dimension and path; a weight of a
+    long path it leaves is fitted over the END_ROWS rows at either end of its path (what the
+    regrouping carries down a chain arrives with weight 1, as the masses summed into MR_j,
+    so a weight sees the rows next to its bodies: on a 48-joint chain every one of 1763
+    such weights did), which is verified like any fit at geometries where every constant
+    moves; the weights still left are tried once more over the constants that move them (found by moving each alone,
     when they are few: an unusual split draws on rows beyond the path); where weights may be
     quotients, those are first tried as polynomials over a denominator shared by the weights
     of one parameter (fit_over_divisors)."""
@@ -154,6 +181,14 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     if space.quotients:
         out.update(fit_over_divisors([it for it in items if out[it.ab][0] is None], geometry, pools, engine))
     again = [w for w in left if out[w.ab][0] is None]
+    for end in (slice(None, END_ROWS), slice(-END_ROWS, None)):
+        long = [w for w in again if len(space.path(*w.ab)) > END_ROWS]
+        if not long:
+            break
+        fits = fit_separated([item(w, space.path(*w.ab)[end]) for w in long], geometry, space.beta_at, pool.rng,
+                             engine, pools)
+        out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
+        again = [w for w in again if out[w.ab][0] is None]
     if again and len(geometry.values) <= RELEVANCE_BUDGET:
         g1, B1 = pool.points[0]
         relevant = relevant_constants(geometry.at(g1), B1, space.beta_at)

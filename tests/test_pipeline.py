@@ -414,3 +414,37 @@ def test_check_keeps_numeric_rows_to_the_nominal_geometry_even_when_rational():
         assert result.status_counts()["numeric"] > 0
         report = check_result(result.mechanism, result.to_dict())
         assert report.ok and report.numeric_only
+
+
+def test_weights_alike_at_every_geometry_share_one_search():
+    """_alike groups weights by their values at the nominal and every re-drawn geometry and
+    by dimension; one differing anywhere, or of another dimension, is a group of its own;
+    the lead is the weight of the shortest path."""
+    from dimsym.symbolic import _alike
+    beta = np.array([[2.0, 2.0, 2.0, 2.0]])
+    redrawn = [({}, np.array([[3.0, 3.0, 3.0, 5.0]])), ({}, np.array([[7.0, 7.0, 7.0, 7.0]]))]
+    dims = np.array([[2, 2, 1, 2]], dtype=object)
+    rows = {0: 5, 1: 2, 2: 1, 3: 1}
+    groups = _alike([(0, b) for b in range(4)], beta, dims, redrawn, lambda a, b: [set()] * rows[b])
+    assert groups == {(0, 1): [(0, 0)], (0, 2): [], (0, 3): []}
+
+
+def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkeypatch):
+    """On a 10-joint chain the masses beyond a body regroup with one weight, so far fewer
+    searches than weights run; every weight must still be the one its own search finds
+    (equal as functions) and agree with Khalil's rules."""
+    import dimsym.symbolic as symbolic
+    from khalil import regrouped_base
+    mech = dimsym.load(write_case(long_chain(10)))
+    leads = []
+    grouped = symbolic._alike
+    monkeypatch.setattr(symbolic, "_alike", lambda *a: leads.append(g := grouped(*a)) or g)
+    shared = dimsym.analyze(mech)
+    monkeypatch.setattr(symbolic, "_alike", lambda pairs, *a: {ab: [] for ab in pairs})
+    alone = dimsym.analyze(mech)
+    n_weights = sum(len(p.terms) - 1 for p in shared.base_parameters)
+    assert len(leads[0]) < n_weights / 2
+    rules = regrouped_base(mech)
+    for key, expr in shared.expressions.items():
+        assert identical(expr, alone.expressions[key], mech.angles), key
+        assert identical(expr, rules[key], mech.angles), key

@@ -174,3 +174,13 @@ def test_a_key_given_twice_is_refused(tmp_path, capsys):
     assert main(["rank", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "lengths" in err and "given twice" in err
+
+
+def test_the_entry_point_writes_everything_before_it_leaves(tmp_path):
+    """entry() leaves with os._exit: the table on stdout and the result file must be whole."""
+    out = tmp_path / "planar2r.result.json"
+    proc = subprocess.run([sys.executable, "-m", "dimsym.cli", "run", str(CASES / "planar2r.yaml"), "--json", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "ZZR1" in proc.stdout
+    assert json.loads(out.read_text())["base_parameters"]

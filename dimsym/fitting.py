@@ -649,11 +649,14 @@ def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]],
     return sp.factor(numerator) / D.to_sympy(*geometry.symbols), "verified"
 
 
-def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[dict], np.ndarray]
-                       ) -> dict[str, np.ndarray]:
-    """For each named constant, a mask of the weights that change when it alone changes."""
+def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[dict], np.ndarray],
+                       names: set[str] | None = None) -> dict[str, np.ndarray]:
+    """For each named constant (of `names`, default all), a mask of the weights that change
+    when it alone changes."""
     out = {}
     for name, v in geometry.values.items():
+        if names is not None and name not in names:
+            continue
         g = dict(geometry.values)
         g[name] = v * 1.1 if name in geometry.lengths and v != 0 else v + 0.1
         try:

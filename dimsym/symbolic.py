@@ -162,8 +162,9 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     regrouping carries down a chain arrives with weight 1, as the masses summed into MR_j,
     so a weight sees the rows next to its bodies: on a 48-joint chain every one of 1763
     such weights did), which is verified like any fit at geometries where every constant
-    moves; the weights still left are tried once more over the constants that move them (found by moving each alone,
-    when they are few: an unusual split draws on rows beyond the path); where weights may be
+    moves; the weights still left are tried once more over the constants that move them,
+    found by moving each alone: those of their paths, then, when they are few, all (an
+    unusual split draws on rows beyond the path); where weights may be
     quotients, those are first tried as polynomials over a denominator shared by the weights
     of one parameter (fit_over_divisors)."""
     geometry = space.geometry
@@ -189,12 +190,18 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
                              engine, pools)
         out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
         again = [w for w in again if out[w.ab][0] is None]
-    if again and len(geometry.values) <= RELEVANCE_BUDGET:
+    relevant: dict[str, np.ndarray] = {}
+    on_paths = set().union(*(set().union(*space.path(*w.ab)) for w in again))
+    for names in (on_paths, set(geometry.values)):  # the paths' constants first: a tree's are a few of many
+        probed = names - set(relevant)
+        if not again or not probed or len(relevant) + len(probed) > RELEVANCE_BUDGET:
+            break
         g1, B1 = pool.points[0]
-        relevant = relevant_constants(geometry.at(g1), B1, space.beta_at)
+        relevant.update(relevant_constants(geometry.at(g1), B1, space.beta_at, probed))
         second = fit_separated([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again],
                                geometry, space.beta_at, pool.rng, engine, pools)
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})
+        again = [w for w in again if out[w.ab][0] is None]
     return out
 
 

@@ -1,0 +1,41 @@
+"""The structured fit of the symbolic stage on weights made up here (beta_at a formula), where
+what a weight depends on is known exactly."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import sympy as sp
+
+from dimsym.geometry import Geometry
+from dimsym.symbolic import Space, symbolic_weights
+from dimsym.types import Status
+
+ROWS, OFF_PATH = 14, 16  # a path of 14 rows of two lengths (406 monomials of degree 2), and lengths beyond it
+
+
+def test_a_weight_across_a_long_path_is_found_over_the_constants_its_path_moves():
+    """(L3 + L7 + L12)^2 + L1^2 spans the path (neither end's rows hold it all) and its path has
+    more monomials than any solve takes: only moving constants one at a time finds what it
+    depends on. The path's constants suffice, so none of the others is ever moved alone."""
+    lengths = {f"L{k}": round(0.1 + 0.013 * k, 4) for k in range(1, 2 * ROWS + OFF_PATH + 1)}
+    L = {n: sp.Symbol(n) for n in lengths}
+    expected = (L["L3"] + L["L7"] + L["L12"]) ** 2 + L["L1"] ** 2
+    value = sp.lambdify(list(L.values()), expected)
+    seen: list[dict] = []
+
+    def beta_at(g: dict) -> np.ndarray:
+        seen.append(dict(g))
+        return np.array([[value(*(g[n] for n in lengths))]])
+
+    def path(a: int, b: int) -> list[set[str]]:
+        return [{f"L{2 * r + 1}", f"L{2 * r + 2}"} for r in range(ROWS)]
+
+    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
+                                Space(Geometry(lengths, {}), beta_at, path), np.random.default_rng(0))
+    term = terms[0, 0]
+    assert term.status is Status.VERIFIED, term.rejected
+    assert sp.expand(term.weight - expected) == 0
+    moved_alone = {next(iter(d)) for g, h in itertools.combinations(seen, 2)
+                   if len(d := {n for n in lengths if g[n] != h[n]}) == 1}
+    assert moved_alone and moved_alone <= set().union(*path(0, 0))

@@ -2,7 +2,8 @@
 at the nominal geometry and at every re-drawn one.
 
 For a weight the search proposes the monomials that match its value at the nominal geometry
-(over the constants of the weight's path first when it is short, then over all of them; also
+(over the constants of the weight's path first when it is short, then over all of them, or,
+when the tables of all of them would be large, over those the weight changes with; also
 divided by sqrt(3) or sqrt(2) where a bare angle of the file can make them; for few lengths
 with two more length factors); a candidate is kept only if it also matches the weight
 recomputed at the re-drawn geometries.
@@ -18,7 +19,8 @@ import numpy as np
 import sympy as sp
 
 from .geometry import MATCH_TOL, Geometry
-from .search import DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, Candidates, Monomial, TableTooLarge, find_candidates
+from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, Candidates, Monomial, TableTooLarge, find_candidates,
+                     table_entries)
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
@@ -71,19 +73,27 @@ def widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: i
 
 
 def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
-                     engine: str, alpha_factors: int, scale: float = 0.0, within: set[str] | None = None
-                     ) -> tuple[sp.Expr | None, list[str]]:
+                     engine: str, alpha_factors: int, scale: float = 0.0, within: set[str] | None = None,
+                     depends_on: Callable[[], set[str] | None] | None = None) -> tuple[sp.Expr | None, list[str]]:
     """The simplest monomial that matches the weight at the nominal and every re-drawn geometry
     (None if there is none), and the candidates rejected on the way. `scale` is the size below
     which a target counts as zero (a weight that vanishes at one of the geometries). `within`:
     the constants of the weight's path, searched first (few constants: small tables, few
-    coincidences), then all of them."""
+    coincidences), then all of them; `depends_on`, asked only when the tables of all of them
+    would be large: the constants the weight changes with (None: not known), searched instead
+    of all of them, and not at all when the path held them and was searched in full (a
+    monomial in a constant the weight does not change with cannot match at the re-drawn
+    geometries)."""
     rejected = _Rejected()
     if dimension is None:
         return None, rejected.lines()
     inverted = dimension < 0
     target = 1 / value if inverted else value
-    for li, ai, whole in _searched_sets(geometry, within):
+    first, last = _searched_sets(geometry, within, abs(dimension), alpha_factors, depends_on)
+    searched_in_full = []  # the sets searched at every level without a table too large
+    for li, ai, whole in [s for s in (first, last) if s is not None]:
+        if whole and any(set(li) <= set(l0) and set(ai) <= set(a0) for l0, a0 in searched_in_full):
+            break
         levels = [DEFAULT_LENGTH_FACTORS[abs(dimension)]]
         if len(li) <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
             levels.append(levels[0] + 2)
@@ -102,6 +112,8 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
             else:
                 continue
             break  # a level too large to search: so are the next ones
+        else:
+            searched_in_full.append((li, ai))
     return None, rejected.lines()
 
 
@@ -111,18 +123,32 @@ def structural_factors(geometry: Geometry) -> list[sp.Expr]:
     return [f for f in STRUCTURAL_FACTORS if f == 1 or int(f**2) in geometry.radicals]
 
 
-def _searched_sets(geometry: Geometry, within: set[str] | None) -> list[tuple[list[int], list[int], bool]]:
-    """The (length, angle) indices searched in turn, and whether they are all of them: those
-    of the path when it holds few of the lengths (its tables are then small and built anew
-    per path), then all of them."""
+def _searched_sets(geometry: Geometry, within: set[str] | None, dimension: int, alpha_factors: int,
+                   depends_on: Callable[[], set[str] | None] | None = None
+                   ) -> tuple[tuple[list[int], list[int], bool] | None, tuple[list[int], list[int], bool]]:
+    """The (length, angle) indices searched in turn, and whether the set is the last one:
+    those of the path when it holds few of the lengths (its tables are then small and built
+    anew per path), then all of them, or only those the weight depends on when the tables
+    of all of them would be large (and `depends_on` knows them)."""
     every = geometry.searchable()
+    last = (*every, True)
+    if depends_on is not None and table_entries(len(every[0]), len(every[1]), dimension, alpha_factors) > \
+            PATH_TABLE_ENTRIES:
+        names = depends_on()
+        if names is not None:
+            last = (*_within(geometry, every, names), True)
     if within is None:
-        return [(*every, True)]
-    length_names, angle_names = list(geometry.lengths), list(geometry.angles)
-    li = [k for k in every[0] if length_names[k] in within]
-    ai = [k for k in every[1] if k >= len(angle_names) or angle_names[k] in within]  # structural ones stay
+        return None, last
+    li, ai = _within(geometry, every, within)
     few = len(li) <= PATH_LENGTHS and (len(li), len(ai)) != (len(every[0]), len(every[1]))
-    return [(li, ai, False), (*every, True)] if few else [(*every, True)]
+    return ((li, ai, False) if few else None), last
+
+
+def _within(geometry: Geometry, every: tuple[list[int], list[int]], names: set[str]) -> tuple[list[int], list[int]]:
+    """The indices of `every` that are constants in `names`, and every structural angle."""
+    length_names, angle_names = list(geometry.lengths), list(geometry.angles)
+    return ([k for k in every[0] if length_names[k] in names],
+            [k for k in every[1] if k >= len(angle_names) or angle_names[k] in names])
 
 
 class _Rejected:

@@ -312,6 +312,15 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
 
 # ------------------------------------------------------ engine="indexed" (numba)
 
+def table_entries(n_lengths: int, n_angles: int, dimension: int, alpha_factors: int, length_factors: int | None = None,
+                  n_coefficients: int = len(DEFAULT_COEFFICIENTS)) -> int:
+    """Entries of the larger half the indexed engine would build for a search (what
+    max_entries bounds): a caller can tell a search's cost before asking for it."""
+    n = _length_factors(dimension, length_factors, n_lengths)
+    return max(_length_capacity(n_lengths, dimension, (n - dimension) // 2),
+               math.comb(4 * n_angles + alpha_factors, alpha_factors) * n_coefficients)
+
+
 def _length_capacity(N: int, d: int, m: int) -> int:
     """How many (numerator, denominator) multiset pairs length_half visits at most."""
     return sum(math.comb(N + k + d - 1, k + d) * math.comb(N + k - 1, k) if N else int(k + d == 0)
@@ -509,8 +518,7 @@ def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: 
     if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
         return _no_candidates(lengths.size, angles.size, coefs)
     if engine != "enumerate":
-        entries = max(_length_capacity(lengths.size, dimension, (n - dimension) // 2),
-                      math.comb(4 * angles.size + alpha_factors, alpha_factors) * len(coefs))
+        entries = table_entries(lengths.size, angles.size, dimension, alpha_factors, n, len(coefs))
         if entries > max_entries:
             raise TableTooLarge(f"a search over {lengths.size} lengths and {angles.size} angles would build a table "
                                 f"of {entries:,} entries (at most {max_entries:,})")

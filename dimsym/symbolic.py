@@ -89,6 +89,8 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
     status = Status.VERIFIED if checks or not geometry.values else Status.NOMINAL_ONLY
     terms: dict[tuple[int, int], Term] = {}
     left: list[_Left] = []
+    relevance = Relevance(geometry, pool, space.beta_at)
+
     def on_path(a, b) -> set[str] | None:
         return set().union(*space.path(a, b)) if space.path is not None else None
 
@@ -97,7 +99,7 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
     for a, b in alike:
         targets = [(g, B[a, b]) for g, B in checks]
         expr, rejected = resolve_monomial(beta[a, b], dimensions[a, b], targets, geometry, engine,
-                                          alpha_factors, size[a, b], on_path(a, b))
+                                          alpha_factors, size[a, b], on_path(a, b), relevance.of((a, b)))
         terms[a, b] = Term("", expr, beta[a, b], dimensions[a, b], status, rejected) if expr is not None \
             else _numeric(beta[a, b], dimensions[a, b], rejected)
         if expr is None:
@@ -108,7 +110,7 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
         for a, b in zip(*np.nonzero(moved)):
             targets = [(g, B[a, b]) for g, B in rest] + [(geometry.values, beta[a, b])]
             expr, rejected = resolve_monomial(B1[a, b], dimensions[a, b], targets, shifted, engine, alpha_factors,
-                                              size[a, b], on_path(a, b))
+                                              size[a, b], on_path(a, b), relevance.of((a, b)))
             terms[a, b] = Term("", expr, float(beta[a, b]), dimensions[a, b], status, rejected) \
                 if expr is not None else _numeric(beta[a, b], dimensions[a, b], rejected)
             if expr is None:
@@ -116,7 +118,8 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
                                   [(g1, B1[a, b])] + targets))
     left = [w for w in left if dimensions[w.ab] is not None]
     if sums and checks and left:
-        fits = (_fit_open(left, dimensions, size, space, pool, engine) if wide_fits and space.path is not None
+        fits = (_fit_open(left, dimensions, size, space, pool, engine, relevance)
+                if wide_fits and space.path is not None
                 else _fit_rational(left, dimensions, size, space, pool, around_first=wide_fits))
         for ab, (expr, why) in fits.items():
             t = terms[ab]
@@ -144,6 +147,35 @@ def _alike(pairs, beta: np.ndarray, dimensions: np.ndarray, checks, path) -> dic
     return out
 
 
+class Relevance:
+    """The constants each weight changes with, found by moving each constant alone around the
+    first re-drawn geometry (relevant_constants: no length is tiny there), each constant once
+    for a whole search, when first asked (one re-drawn W each)."""
+
+    def __init__(self, geometry: Geometry, pool: RedrawnWeights, beta_at: Callable[[dict], np.ndarray]):
+        self.geometry, self.pool, self.beta_at = geometry, pool, beta_at
+        self.known: dict[str, np.ndarray] = {}
+
+    def probe(self, names: set[str]) -> dict[str, np.ndarray]:
+        """For each constant of `names`, the mask of the weights it moves (those not probed yet
+        are moved now; none without a re-drawn geometry: the checks' geometries, none drawn for this)."""
+        missing = set(names) - set(self.known)
+        if missing and self.pool.points:
+            g1, B1 = self.pool.points[0]
+            self.known.update(relevant_constants(self.geometry.at(g1), B1, self.beta_at, missing))
+        return {n: self.known[n] for n in names if n in self.known}
+
+    def of(self, ab: tuple[int, int]) -> Callable[[], set[str] | None]:
+        """For one weight, what resolve_monomial asks: the names of the constants it changes with
+        (None: not known, when there are more than RELEVANCE_BUDGET constants or no re-drawn geometry)."""
+        def names() -> set[str] | None:
+            every = set(self.geometry.values)
+            if len(every) > RELEVANCE_BUDGET or not self.pool.points:
+                return None
+            return {n for n, mask in self.probe(every).items() if mask[ab]}
+        return names
+
+
 @dataclass
 class _Left:
     """A weight no monomial matched: searched at `geometry` where it is `value`, and checked at
@@ -156,7 +188,7 @@ class _Left:
     targets: list[tuple[dict, float]]  # every re-drawn geometry of the checks, with the weight there
 
 
-def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWeights, engine):
+def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWeights, engine, relevance: Relevance):
     """The separated fit of every weight left, grouped by dimension and path; a weight of a
     long path it leaves is fitted over the END_ROWS rows at either end of its path (what the
     regrouping carries down a chain arrives with weight 1, as the masses summed into MR_j,
@@ -196,8 +228,7 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
         probed = names - set(relevant)
         if not again or not probed or len(relevant) + len(probed) > RELEVANCE_BUDGET:
             break
-        g1, B1 = pool.points[0]
-        relevant.update(relevant_constants(geometry.at(g1), B1, space.beta_at, probed))
+        relevant.update(relevance.probe(probed))
         second = fit_separated([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again],
                                geometry, space.beta_at, pool.rng, engine, pools)
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})

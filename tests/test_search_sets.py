@@ -1,0 +1,128 @@
+"""Which constants a weight's monomial search covers (dimsym.monomials.resolve_monomial): its
+path first, then, when the tables of all the constants would be large, only the constants
+the weight changes with, and none beyond the path when the path held them all."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import dimsym
+from dimsym import monomials, symbolic
+from dimsym.geometry import Geometry
+from dimsym.search import table_entries
+
+from conftest import CASES
+
+N_LENGTHS = 40  # enough for the tables of all of them to be large at d = 2
+
+
+def geometry() -> Geometry:
+    rng = np.random.default_rng(1)
+    return Geometry({f"L{k}": float(rng.uniform(0.1, 0.9)) for k in range(N_LENGTHS)}, {}, (), ())
+
+
+def weight_and_targets(g: Geometry, weight, n_redraws: int = 3):
+    """The weight (a function of the constants) at the nominal geometry and at re-drawn ones."""
+    rng = np.random.default_rng(2)
+    redrawn = [g.redraw(rng, wide=True) for _ in range(n_redraws)]
+    return weight(g.values), [(r, weight(r)) for r in redrawn]
+
+
+class _Sizes(list):
+    searches: list
+
+
+@pytest.fixture
+def searched(monkeypatch):
+    """The number of lengths of every monomial search made (and .searches: the lengths and
+    length factors of each)."""
+    sizes = _Sizes()
+    search = monomials.find_candidates
+
+    def recorded(target, dimension, lengths, *args, **kwargs):
+        sizes.append(len(lengths))
+        searches.append((tuple(lengths), kwargs.get("length_factors")))
+        return search(target, dimension, lengths, *args, **kwargs)
+
+    searches: list[tuple] = []
+    sizes.searches = searches
+
+    monkeypatch.setattr(monomials, "find_candidates", recorded)
+    return sizes
+
+
+def test_the_tables_of_every_length_are_large_here():
+    """Precondition of the tests below: a search over all 40 lengths is one that is narrowed."""
+    assert table_entries(N_LENGTHS, 0, 2, 4) > monomials.PATH_TABLE_ENTRIES
+
+
+def test_a_sum_on_its_path_is_not_searched_beyond_the_path(searched):
+    """L1^2 + L2 L3 is no monomial. It changes with L1, L2, L3 only, all on its path: no
+    search over the other 37 lengths (a monomial in one of them cannot match it)."""
+    g = geometry()
+    value, targets = weight_and_targets(g, lambda v: v["L1"] ** 2 + v["L2"] * v["L3"])
+    asked = []
+    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
+                                         depends_on=lambda: asked.append(1) or {"L1", "L2", "L3"})
+    assert expr is None and asked == [1]
+    assert searched and max(searched) == 3
+    assert len(set(searched.searches)) == len(searched.searches)  # the path once, not again as the last set
+
+
+def test_without_what_it_depends_on_every_length_is_searched(searched):
+    """The control of the test above: the same weight with depends_on unknown is searched
+    over all 40 lengths."""
+    g = geometry()
+    value, targets = weight_and_targets(g, lambda v: v["L1"] ** 2 + v["L2"] * v["L3"])
+    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
+                                         depends_on=lambda: None)
+    assert expr is None and max(searched) == N_LENGTHS
+
+
+def test_a_weight_beyond_its_path_is_found_over_what_it_depends_on(searched):
+    """2 L3 L30 with L30 off the path {L1, L2, L3}: found over {L3, L30}, never over all."""
+    g = geometry()
+    value, targets = weight_and_targets(g, lambda v: 2 * v["L3"] * v["L30"])
+    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
+                                         depends_on=lambda: {"L3", "L30"})
+    assert sp.expand(expr - 2 * sp.Symbol("L3") * sp.Symbol("L30")) == 0
+    assert max(searched) == 3
+
+
+def test_small_tables_never_ask_what_a_weight_depends_on():
+    """With few lengths the search over all of them is cheap: depends_on is not asked."""
+    g = Geometry({"A": 0.3, "B": 0.7, "C": 0.45}, {}, (), ())
+    value, targets = weight_and_targets(g, lambda v: v["A"] ** 2 + v["B"] * v["C"])
+
+    def never():
+        raise AssertionError("asked")
+
+    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"A"}, depends_on=never)
+    assert expr is None
+
+
+def test_a_tree_searched_over_what_each_weight_depends_on_equals_khalils_rules(monkeypatch, searched):
+    """Every path table refused (PATH_TABLE_ENTRIES = 0) and every full one counted as large:
+    each weight of the two-armed torso is searched over the constants found to move it alone,
+    and the set is still Gautier & Khalil's, rule by rule, with as many weights left to the
+    fits as the usual search leaves."""
+    from khalil import regrouped_base
+    from test_pipeline import identical
+    left = []
+    fit_open = symbolic._fit_open
+    monkeypatch.setattr(symbolic, "_fit_open", lambda weights, *args: left.append(len(weights)) or
+                        fit_open(weights, *args))
+    mech = dimsym.load(CASES / "torso_two_arms.yaml")
+    dimsym.analyze(mech)  # the usual search: its path, then all four lengths
+    searched.clear()
+    monkeypatch.setattr(monomials, "PATH_TABLE_ENTRIES", 0)
+    monkeypatch.setattr(monomials, "table_entries", lambda *args: 1)
+    rules = regrouped_base(mech)
+    result = dimsym.analyze(mech)
+    assert all(t.status.value == "verified" for p in result.base_parameters for t in p.terms)
+    assert sorted(result.expressions) == sorted(rules)
+    for key, rule in rules.items():
+        assert identical(result.expressions[key], rule, mech.angles), (key, result.expressions[key], rule)
+    assert max(searched) < len(mech.lengths)  # no weight depends on all four lengths
+    assert len(left) == 2 and left[0] == left[1]  # as many weights left to the fits as by the usual search

@@ -91,8 +91,10 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
             best = (score, split, weights, warnings, k)
         if score[:2] == (0, 0):  # the first split with every weight symbolic stands (classical first)
             break
-        if k == 0 and score[0] + score[1] > max(SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE * len(weights)):
-            break  # that many unresolved weights are beyond the fits, not a matter of the split
+        if k == 0 and (score[0] + score[1] > max(SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE * len(weights))
+                       or len(weights) > SPLIT_RETRY_WEIGHTS):
+            break  # that many unresolved weights are beyond the fits, not a matter of the split; or
+            # the mechanism is so large that each other split would cost what the first did
     lap("symbolic")
     _, nb, weights, warnings, chosen = best
     warnings = special + warnings
@@ -365,6 +367,7 @@ def _complexity(weights: dict[tuple[int, int], Term]) -> tuple[int, int, int, in
 
 
 SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE = 12, 0.05  # other splits are tried only when the classical one leaves few
+SPLIT_RETRY_WEIGHTS = 1500  # ... and has at most this many weights (a 96-joint tree: 2696, each other split 40 s)
 SPLIT_NAMES = ("classical", "distal-first", "mass-first", "mass-first distal-first")
 
 

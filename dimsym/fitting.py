@@ -653,19 +653,23 @@ def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Ca
                        names: set[str] | None = None) -> dict[str, np.ndarray]:
     """For each named constant (of `names`, default all), a mask of the weights that change
     when it alone changes."""
-    out = {}
-    for name, v in geometry.values.items():
-        if names is not None and name not in names:
-            continue
-        g = dict(geometry.values)
-        g[name] = v * 1.1 if name in geometry.lengths and v != 0 else v + 0.1
-        try:
-            b = beta_at(g)
-        except UNDRAWABLE:
-            out[name] = np.ones_like(beta_nominal, dtype=bool)  # cannot tell: keep it
-            continue
-        out[name] = np.abs(b - beta_nominal) > 1e-7 * np.maximum(np.abs(beta_nominal), np.abs(b))
-    return out
+    return {n: moved_by(geometry, beta_nominal, beta_at, [n]) for n in geometry.values if names is None or n in names}
+
+
+def moved_by(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[dict], np.ndarray],
+             names) -> np.ndarray:
+    """A mask of the weights that change when the constants `names` change together, each by
+    its own step (equal steps could keep a ratio of two lengths); all True where that
+    geometry cannot be drawn (cannot tell)."""
+    g = dict(geometry.values)
+    for k, name in enumerate(sorted(names)):
+        step = 0.1 + 0.01 * (k % 7)
+        g[name] = g[name] * (1 + step) if name in geometry.lengths and g[name] != 0 else g[name] + step
+    try:
+        b = beta_at(g)
+    except UNDRAWABLE:
+        return np.ones_like(beta_nominal, dtype=bool)
+    return np.abs(b - beta_nominal) > 1e-7 * np.maximum(np.abs(beta_nominal), np.abs(b))
 
 
 def fit_rational(value, dimension, ab, relevant, geometry: Geometry, pool: RedrawnWeights,

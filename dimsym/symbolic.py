@@ -19,7 +19,8 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .fitting import FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, relevant_constants
+from .fitting import (FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, moved_by,
+                      relevant_constants)
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
 from .monomials import resolve_monomial
 from .types import AnalysisOptions, Status, Term
@@ -195,8 +196,9 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     so a weight sees the rows next to its bodies: on a 48-joint chain every one of 1763
     such weights did), which is verified like any fit at geometries where every constant
     moves; the weights still left are tried once more over the constants that move them,
-    found by moving each alone: those of their paths, then, when they are few, all (an
-    unusual split draws on rows beyond the path); where weights may be
+    found by moving each alone: those of their paths, then, when they are few, the others
+    for the weights that moving those together moves (an unusual split draws on rows beyond
+    the path); where weights may be
     quotients, those are first tried as polynomials over a denominator shared by the weights
     of one parameter (fit_over_divisors)."""
     geometry = space.geometry
@@ -224,11 +226,16 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
         again = [w for w in again if out[w.ab][0] is None]
     relevant: dict[str, np.ndarray] = {}
     on_paths = set().union(*(set().union(*space.path(*w.ab)) for w in again))
-    for names in (on_paths, set(geometry.values)):  # the paths' constants first: a tree's are a few of many
-        probed = names - set(relevant)
-        if not again or not probed or len(relevant) + len(probed) > RELEVANCE_BUDGET:
+    for names in (on_paths, set(geometry.values) - on_paths):  # the paths' constants first: a few of many
+        if not again or not names or len(relevant) + len(names) > RELEVANCE_BUDGET:
             break
-        relevant.update(relevance.probe(probed))
+        if relevant and not names <= set(relevance.known):  # beyond the paths: only for the weights
+            g1, B1 = pool.points[0]  # that those constants, moved together, move
+            beyond = moved_by(geometry.at(g1), B1, space.beta_at, names)
+            again = [w for w in again if beyond[w.ab]]
+            if not again:
+                break
+        relevant.update(relevance.probe(names))
         second = fit_separated([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again],
                                geometry, space.beta_at, pool.rng, engine, pools)
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})

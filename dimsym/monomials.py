@@ -19,8 +19,8 @@ import numpy as np
 import sympy as sp
 
 from .geometry import MATCH_TOL, Geometry
-from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, Candidates, Monomial, TableTooLarge, find_candidates,
-                     table_entries)
+from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, Monomial, TableTooLarge,
+                     find_candidates, table_halves)
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
@@ -128,12 +128,14 @@ def _searched_sets(geometry: Geometry, within: set[str] | None, dimension: int, 
                    ) -> tuple[tuple[list[int], list[int], bool] | None, tuple[list[int], list[int], bool]]:
     """The (length, angle) indices searched in turn, and whether the set is the last one:
     those of the path when it holds few of the lengths (its tables are then small and built
-    anew per path), then all of them, or only those the weight depends on when the tables
-    of all of them would be large (and `depends_on` knows them)."""
+    anew per path), then all of them, or only those the weight depends on when a search of
+    all of them would be costly: both halves large (many entries matched into a large table;
+    a chain without angles matches a few into any), though not too large to search (and
+    `depends_on` knows them)."""
     every = geometry.searchable()
     last = (*every, True)
-    if depends_on is not None and table_entries(len(every[0]), len(every[1]), dimension, alpha_factors) > \
-            PATH_TABLE_ENTRIES:
+    halves = sorted(table_halves(len(every[0]), len(every[1]), dimension, alpha_factors))
+    if depends_on is not None and halves[0] > SMALL_TABLES and PATH_TABLE_ENTRIES < halves[1] <= MAX_TABLE_ENTRIES:
         names = depends_on()
         if names is not None:
             last = (*_within(geometry, every, names), True)

@@ -316,9 +316,16 @@ def table_entries(n_lengths: int, n_angles: int, dimension: int, alpha_factors: 
                   n_coefficients: int = len(DEFAULT_COEFFICIENTS)) -> int:
     """Entries of the larger half the indexed engine would build for a search (what
     max_entries bounds): a caller can tell a search's cost before asking for it."""
+    return max(table_halves(n_lengths, n_angles, dimension, alpha_factors, length_factors, n_coefficients))
+
+
+def table_halves(n_lengths: int, n_angles: int, dimension: int, alpha_factors: int, length_factors: int | None = None,
+                 n_coefficients: int = len(DEFAULT_COEFFICIENTS)) -> tuple[int, int]:
+    """Entries of the length half and of the angle half of a search (at most): the larger is
+    built once and kept, each entry of the smaller is matched into it."""
     n = _length_factors(dimension, length_factors, n_lengths)
-    return max(_length_capacity(n_lengths, dimension, (n - dimension) // 2),
-               math.comb(4 * n_angles + alpha_factors, alpha_factors) * n_coefficients)
+    return (_length_capacity(n_lengths, dimension, (n - dimension) // 2),
+            math.comb(4 * n_angles + alpha_factors, alpha_factors) * n_coefficients)
 
 
 def _length_capacity(N: int, d: int, m: int) -> int:

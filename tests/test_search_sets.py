@@ -10,16 +10,17 @@ import sympy as sp
 import dimsym
 from dimsym import monomials, symbolic
 from dimsym.geometry import Geometry
-from dimsym.search import table_entries
+from dimsym.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
 
 from conftest import CASES
 
-N_LENGTHS = 40  # enough for the tables of all of them to be large at d = 2
+N_LENGTHS = 40  # enough for the length table of all of them to be large at d = 2
+ANGLES = {"t1": 0.3, "t2": 0.7, "t3": 1.1}  # and for the angle table to be large too (no weight uses them)
 
 
 def geometry() -> Geometry:
     rng = np.random.default_rng(1)
-    return Geometry({f"L{k}": float(rng.uniform(0.1, 0.9)) for k in range(N_LENGTHS)}, {}, (), ())
+    return Geometry({f"L{k}": float(rng.uniform(0.1, 0.9)) for k in range(N_LENGTHS)}, dict(ANGLES), (), ())
 
 
 def weight_and_targets(g: Geometry, weight, n_redraws: int = 3):
@@ -53,8 +54,26 @@ def searched(monkeypatch):
 
 
 def test_the_tables_of_every_length_are_large_here():
-    """Precondition of the tests below: a search over all 40 lengths is one that is narrowed."""
-    assert table_entries(N_LENGTHS, 0, 2, 4) > monomials.PATH_TABLE_ENTRIES
+    """Precondition of the tests below: a search over all 40 lengths and 3 angles is one that
+    is narrowed (both halves large), and one over the lengths alone is not (a few entries
+    matched into the large table: cheap)."""
+    small, large = sorted(table_halves(N_LENGTHS, len(ANGLES), 2, 4))
+    assert small > SMALL_TABLES and monomials.PATH_TABLE_ENTRIES < large <= MAX_TABLE_ENTRIES
+    assert min(table_halves(N_LENGTHS, 0, 2, 4)) <= SMALL_TABLES
+
+
+def test_a_large_search_with_few_entries_to_match_never_asks_what_a_weight_depends_on():
+    """40 lengths and no angle: the length table is large, but a search over it is cheap,
+    while finding what a weight depends on costs one re-drawn W per constant."""
+    g = Geometry(dict(geometry().lengths), {}, (), ())
+    value, targets = weight_and_targets(g, lambda v: v["L1"] ** 2 + v["L2"] * v["L3"])
+
+    def never():
+        raise AssertionError("asked")
+
+    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
+                                         depends_on=never)
+    assert expr is None
 
 
 def test_a_sum_on_its_path_is_not_searched_beyond_the_path(searched):
@@ -117,7 +136,7 @@ def test_a_tree_searched_over_what_each_weight_depends_on_equals_khalils_rules(m
     dimsym.analyze(mech)  # the usual search: its path, then all four lengths
     searched.clear()
     monkeypatch.setattr(monomials, "PATH_TABLE_ENTRIES", 0)
-    monkeypatch.setattr(monomials, "table_entries", lambda *args: 1)
+    monkeypatch.setattr(monomials, "table_halves", lambda *args: (SMALL_TABLES + 1, SMALL_TABLES + 1))
     rules = regrouped_base(mech)
     result = dimsym.analyze(mech)
     assert all(t.status.value == "verified" for p in result.base_parameters for t in p.terms)

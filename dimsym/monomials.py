@@ -20,7 +20,7 @@ import sympy as sp
 
 from .geometry import MATCH_TOL, Geometry
 from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, Monomial, TableTooLarge,
-                     find_candidates, table_halves)
+                     find_candidates, table_entries, table_halves)
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
@@ -28,6 +28,7 @@ STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this or
 PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
 PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
 FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
+PARTS = ("path", "past")  # the sets of a weight's search: its path's constants, then past them
 
 
 def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> float:
@@ -74,30 +75,31 @@ def widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: i
 
 def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
                      engine: str, alpha_factors: int, scale: float = 0.0, within: set[str] | None = None,
-                     depends_on: Callable[[], set[str] | None] | None = None) -> tuple[sp.Expr | None, list[str]]:
+                     depends_on: Callable[[], set[str] | None] | None = None, parts: tuple[str, ...] = PARTS
+                     ) -> tuple[sp.Expr | None, list[str]]:
     """The simplest monomial that matches the weight at the nominal and every re-drawn geometry
     (None if there is none), and the candidates rejected on the way. `scale` is the size below
     which a target counts as zero (a weight that vanishes at one of the geometries). `within`:
     the constants of the weight's path, searched first (few constants: small tables, few
-    coincidences), then all of them; `depends_on`, asked only when the tables of all of them
-    would be large: the constants the weight changes with (None: not known), searched instead
-    of all of them, and not at all when the path held them and was searched in full (a
-    monomial in a constant the weight does not change with cannot match at the re-drawn
-    geometries)."""
+    coincidences), then past it all of them; `depends_on`, asked only when the tables of all
+    of them would be large (large_beyond_path): the constants the weight changes with (None:
+    not known), searched instead of all of them, and not at all when the path held them and
+    its tables were searched whole (a monomial in a constant the weight does not change with
+    cannot match at the re-drawn geometries). `parts`: the path, past it, or both in turn (a
+    caller with something cheaper to try first asks for the two apart)."""
     rejected = _Rejected()
     if dimension is None:
         return None, rejected.lines()
     inverted = dimension < 0
     target = 1 / value if inverted else value
-    first, last = _searched_sets(geometry, within, abs(dimension), alpha_factors, depends_on)
-    searched_in_full = []  # the sets searched at every level without a table too large
-    for li, ai, whole in [s for s in (first, last) if s is not None]:
-        if whole and any(set(li) <= set(l0) and set(ai) <= set(a0) for l0, a0 in searched_in_full):
-            break
-        levels = [DEFAULT_LENGTH_FACTORS[abs(dimension)]]
-        if len(li) <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
-            levels.append(levels[0] + 2)
-        for length_factors in levels:
+    path, past = _searched_sets(geometry, within, abs(dimension), alpha_factors,
+                                depends_on if "past" in parts else None)
+    sets = [(path, False)] if "path" in parts and path is not None else []
+    if "past" in parts and not (path is not None and _held(past, path) and
+                                _tabulated(path, abs(dimension), alpha_factors)):
+        sets.append((past, True))
+    for (li, ai), whole in sets:
+        for length_factors in _levels(len(li), abs(dimension)):
             for factor in structural_factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
                 try:
                     kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
@@ -112,9 +114,38 @@ def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[di
             else:
                 continue
             break  # a level too large to search: so are the next ones
-        else:
-            searched_in_full.append((li, ai))
     return None, rejected.lines()
+
+
+def large_beyond_path(geometry: Geometry, dimension: int | None, alpha_factors: int) -> bool:
+    """Whether a search over all the constants would be costly: both halves large (many
+    entries matched into a large table; a chain without angles matches a few into any),
+    though not too large to search: where depends_on is asked, and something cheaper is
+    worth trying first."""
+    if dimension is None:
+        return False
+    every = geometry.searchable()
+    small, large = sorted(table_halves(len(every[0]), len(every[1]), abs(dimension), alpha_factors))
+    return small > SMALL_TABLES and PATH_TABLE_ENTRIES < large <= MAX_TABLE_ENTRIES
+
+
+def _levels(n_lengths: int, dimension: int) -> list[int]:
+    """The length factors a set is searched with, in turn."""
+    levels = [DEFAULT_LENGTH_FACTORS[dimension]]
+    if n_lengths <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
+        levels.append(levels[0] + 2)
+    return levels
+
+
+def _held(inner: tuple[list[int], list[int]], outer: tuple[list[int], list[int]]) -> bool:
+    return set(inner[0]) <= set(outer[0]) and set(inner[1]) <= set(outer[1])
+
+
+def _tabulated(searched: tuple[list[int], list[int]], dimension: int, alpha_factors: int) -> bool:
+    """Whether a path's search builds its tables at every level (none past PATH_TABLE_ENTRIES)."""
+    li, ai = searched
+    return all(table_entries(len(li), len(ai), dimension, alpha_factors, n) <= PATH_TABLE_ENTRIES
+               for n in _levels(len(li), dimension))
 
 
 def structural_factors(geometry: Geometry) -> list[sp.Expr]:
@@ -125,25 +156,22 @@ def structural_factors(geometry: Geometry) -> list[sp.Expr]:
 
 def _searched_sets(geometry: Geometry, within: set[str] | None, dimension: int, alpha_factors: int,
                    depends_on: Callable[[], set[str] | None] | None = None
-                   ) -> tuple[tuple[list[int], list[int], bool] | None, tuple[list[int], list[int], bool]]:
-    """The (length, angle) indices searched in turn, and whether the set is the last one:
-    those of the path when it holds few of the lengths (its tables are then small and built
-    anew per path), then all of them, or only those the weight depends on when a search of
-    all of them would be costly: both halves large (many entries matched into a large table;
-    a chain without angles matches a few into any), though not too large to search (and
-    `depends_on` knows them)."""
+                   ) -> tuple[tuple[list[int], list[int]] | None, tuple[list[int], list[int]]]:
+    """The (length, angle) indices searched in turn: those of the path when it holds few of
+    the lengths (its tables are then small and built anew per path; None otherwise), then
+    all of them, or only those the weight depends on when the tables of all of them would be
+    large (and `depends_on` knows them)."""
     every = geometry.searchable()
-    last = (*every, True)
-    halves = sorted(table_halves(len(every[0]), len(every[1]), dimension, alpha_factors))
-    if depends_on is not None and halves[0] > SMALL_TABLES and PATH_TABLE_ENTRIES < halves[1] <= MAX_TABLE_ENTRIES:
+    past = every
+    if depends_on is not None and large_beyond_path(geometry, dimension, alpha_factors):
         names = depends_on()
         if names is not None:
-            last = (*_within(geometry, every, names), True)
+            past = _within(geometry, every, names)
     if within is None:
-        return None, last
+        return None, past
     li, ai = _within(geometry, every, within)
     few = len(li) <= PATH_LENGTHS and (len(li), len(ai)) != (len(every[0]), len(every[1]))
-    return ((li, ai, False) if few else None), last
+    return ((li, ai) if few else None), past
 
 
 def _within(geometry: Geometry, every: tuple[list[int], list[int]], names: set[str]) -> tuple[list[int], list[int]]:

@@ -22,7 +22,7 @@ import sympy as sp
 from .fitting import (FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, moved_by,
                       relevant_constants)
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
-from .monomials import resolve_monomial
+from .monomials import PARTS, large_beyond_path, resolve_monomial
 from .types import AnalysisOptions, Status, Term
 
 ZERO_WEIGHT = 1e-9  # |beta_ij| * norm ratio below which a weight is structurally zero
@@ -91,16 +91,24 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
     terms: dict[tuple[int, int], Term] = {}
     left: list[_Left] = []
     relevance = Relevance(geometry, pool, space.beta_at)
+    open_fits = sums and bool(checks) and wide_fits and space.path is not None
+    later: dict[tuple[int, int], tuple] = {}  # weights searched past their path after the fits
 
-    def on_path(a, b) -> set[str] | None:
-        return set().union(*space.path(a, b)) if space.path is not None else None
+    def monomial(ab, value, targets, at: Geometry, parts=PARTS) -> tuple[sp.Expr | None, list[str]]:
+        """resolve_monomial of one weight; with the open fits to come, a search past its path
+        that would be large waits for them (they find the sums at a few solves each; what is
+        left of a robot of 68 lengths is then searched there)."""
+        if parts == PARTS and open_fits and large_beyond_path(at, dimensions[ab], alpha_factors):
+            parts, later[ab] = ("path",), (value, targets, at)
+        path = set().union(*space.path(*ab)) if space.path is not None else None
+        return resolve_monomial(value, dimensions[ab], targets, at, engine, alpha_factors, size[ab], path,
+                                relevance.of(ab), parts)
 
     alike = _alike(zip(*np.nonzero(nonzero)), beta, dimensions, checks, space.path) \
         if checks or not geometry.values else {ab: [] for ab in zip(*np.nonzero(nonzero))}
     for a, b in alike:
         targets = [(g, B[a, b]) for g, B in checks]
-        expr, rejected = resolve_monomial(beta[a, b], dimensions[a, b], targets, geometry, engine,
-                                          alpha_factors, size[a, b], on_path(a, b), relevance.of((a, b)))
+        expr, rejected = monomial((a, b), beta[a, b], targets, geometry)
         terms[a, b] = Term("", expr, beta[a, b], dimensions[a, b], status, rejected) if expr is not None \
             else _numeric(beta[a, b], dimensions[a, b], rejected)
         if expr is None:
@@ -110,8 +118,7 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
         shifted = geometry.at(g1)
         for a, b in zip(*np.nonzero(moved)):
             targets = [(g, B[a, b]) for g, B in rest] + [(geometry.values, beta[a, b])]
-            expr, rejected = resolve_monomial(B1[a, b], dimensions[a, b], targets, shifted, engine, alpha_factors,
-                                              size[a, b], on_path(a, b), relevance.of((a, b)))
+            expr, rejected = monomial((a, b), B1[a, b], targets, shifted)
             terms[a, b] = Term("", expr, float(beta[a, b]), dimensions[a, b], status, rejected) \
                 if expr is not None else _numeric(beta[a, b], dimensions[a, b], rejected)
             if expr is None:
@@ -126,6 +133,12 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
             t = terms[ab]
             terms[ab] = Term("", expr, t.value, t.dimension, Status.VERIFIED, t.rejected) if expr is not None \
                 else _numeric(t.value, t.dimension, list(t.rejected) + [why])
+    for ab, (value, targets, at) in later.items():
+        if terms[ab].status is Status.NUMERIC:
+            expr, rejected = monomial(ab, value, targets, at, ("past",))
+            t = terms[ab]
+            if expr is not None:
+                terms[ab] = Term("", expr, t.value, t.dimension, status, list(t.rejected) + rejected)
     for lead, others in alike.items():
         terms.update({ab: replace(terms[lead], value=float(beta[ab])) for ab in others})
     return terms, warnings

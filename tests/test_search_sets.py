@@ -8,7 +8,7 @@ import pytest
 import sympy as sp
 
 import dimsym
-from dimsym import monomials, symbolic
+from dimsym import monomials, pipeline, symbolic
 from dimsym.geometry import Geometry
 from dimsym.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
 
@@ -121,27 +121,66 @@ def test_small_tables_never_ask_what_a_weight_depends_on():
     assert expr is None
 
 
-def test_a_tree_searched_over_what_each_weight_depends_on_equals_khalils_rules(monkeypatch, searched):
-    """Every path table refused (PATH_TABLE_ENTRIES = 0) and every full one counted as large:
-    each weight of the two-armed torso is searched over the constants found to move it alone,
-    and the set is still Gautier & Khalil's, rule by rule, with as many weights left to the
-    fits as the usual search leaves."""
+def khalil_weights(mech) -> dict[tuple[str, str], sp.Expr]:
+    """(base parameter, standard parameter) -> the weight of the one in the other, from
+    Gautier & Khalil's rules (tests/khalil.py)."""
     from khalil import regrouped_base
+    constants = {sp.Symbol(n) for n in mech.geometry}
+    return {(name, str(p)): rule.diff(p) for name, rule in regrouped_base(mech).items()
+            for p in rule.free_symbols - constants}
+
+
+def verified_weights(result) -> dict[tuple[str, str], sp.Expr]:
+    """(base parameter, standard parameter) -> the weight, for the verified terms."""
+    return {(p.name, t.parameter): t.weight for p in result.base_parameters for t in p.terms
+            if t.status.value == "verified"}
+
+
+def test_a_tree_searched_over_what_each_weight_depends_on_gives_khalils_weights(monkeypatch, searched):
+    """Monomials only (no fits), on the classical split. Every path table refused (PATH_TABLE_ENTRIES = 0) and every
+    full one counted as large: each weight of the two-armed torso is searched over the
+    constants found to move it alone. Each weight it finds is Gautier & Khalil's, and it
+    finds as many as the search over every constant."""
     from test_pipeline import identical
-    left = []
-    fit_open = symbolic._fit_open
-    monkeypatch.setattr(symbolic, "_fit_open", lambda weights, *args: left.append(len(weights)) or
-                        fit_open(weights, *args))
+    orders = pipeline.candidate_orders
+    monkeypatch.setattr(pipeline, "candidate_orders", lambda mech: orders(mech)[:1])  # Khalil's split alone
     mech = dimsym.load(CASES / "torso_two_arms.yaml")
-    dimsym.analyze(mech)  # the usual search: its path, then all four lengths
-    searched.clear()
+    usual = dimsym.analyze(mech, sums=False)
     monkeypatch.setattr(monomials, "PATH_TABLE_ENTRIES", 0)
     monkeypatch.setattr(monomials, "table_halves", lambda *args: (SMALL_TABLES + 1, SMALL_TABLES + 1))
-    rules = regrouped_base(mech)
+    searched.clear()
+    narrowed = dimsym.analyze(mech, sums=False)
+    rules = khalil_weights(mech)
+    found = verified_weights(narrowed)
+    assert len(found) == len(verified_weights(usual))
+    assert sum(bool(w.free_symbols) for w in found.values()) > 10
+    for key, weight in found.items():
+        assert identical(weight, rules[key], mech.angles), (key, weight, rules[key])
+    assert max(searched) < len(mech.lengths)  # no weight depends on all four lengths
+
+
+def test_with_the_open_fits_a_large_search_past_the_path_waits_for_them(monkeypatch):
+    """Every search over all constants counted as large: none is made before the fits, and
+    after them only for the weights they left; the set is still Khalil's."""
+    from khalil import regrouped_base
+    from test_pipeline import identical
+    events = []
+    resolve, fit_open = symbolic.resolve_monomial, symbolic._fit_open
+
+    def recorded(*args, **kwargs):
+        expr, rejected = resolve(*args, **kwargs)
+        events.append((args[-1], expr is not None))
+        return expr, rejected
+
+    monkeypatch.setattr(symbolic, "resolve_monomial", recorded)
+    monkeypatch.setattr(symbolic, "_fit_open", lambda *args: events.append("fits") or fit_open(*args))
+    monkeypatch.setattr(monomials, "table_halves", lambda *args: (SMALL_TABLES + 1, monomials.PATH_TABLE_ENTRIES + 1))
+    mech = dimsym.load(CASES / "torso_two_arms.yaml")
     result = dimsym.analyze(mech)
-    assert all(t.status.value == "verified" for p in result.base_parameters for t in p.terms)
+    fits = events.index("fits")
+    assert fits > 0 and all(parts == ("path",) for parts, _ in events[:fits])
+    assert all(parts == ("past",) for parts, _ in events[fits + 1:])
+    rules = regrouped_base(mech)
     assert sorted(result.expressions) == sorted(rules)
     for key, rule in rules.items():
         assert identical(result.expressions[key], rule, mech.angles), (key, result.expressions[key], rule)
-    assert max(searched) < len(mech.lengths)  # no weight depends on all four lengths
-    assert len(left) == 2 and left[0] == left[1]  # as many weights left to the fits as by the usual search

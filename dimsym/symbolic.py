@@ -240,7 +240,9 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     relevant: dict[str, np.ndarray] = {}
     on_paths = set().union(*(set().union(*space.path(*w.ab)) for w in again))
     for names in (on_paths, set(geometry.values) - on_paths):  # the paths' constants first: a few of many
-        if not again or not names or len(relevant) + len(names) > RELEVANCE_BUDGET:
+        if not names:  # paths of bare numbers: the constants beyond them are still probed
+            continue
+        if not again or len(relevant) + len(names) > RELEVANCE_BUDGET:
             break
         if relevant and not names <= set(relevance.known):  # beyond the paths: only for the weights
             g1, B1 = pool.points[0]  # that those constants, moved together, move

@@ -39,3 +39,23 @@ def test_a_weight_across_a_long_path_is_found_over_the_constants_its_path_moves(
     moved_alone = {next(iter(d)) for g, h in itertools.combinations(seen, 2)
                    if len(d := {n for n in lengths if g[n] != h[n]}) == 1}
     assert moved_alone and moved_alone <= set().union(*path(0, 0))
+
+
+def test_a_weight_whose_path_holds_no_constant_is_found_over_the_constants_that_move_it():
+    """(L1 + L2)^2 + L3^2 on a path whose rows hold no named constant (bare numbers; an
+    unusual split draws on rows beyond the path): the paths give nothing to probe, so the
+    constants beyond them must be, as they were before the probe began with the paths."""
+    lengths = {"L1": 0.21, "L2": 0.34, "L3": 0.47}
+    L1, L2, L3 = sp.symbols("L1 L2 L3")
+    expected = (L1 + L2) ** 2 + L3 ** 2
+    value = sp.lambdify([L1, L2, L3], expected)
+
+    def beta_at(g: dict) -> np.ndarray:
+        return np.array([[value(g["L1"], g["L2"], g["L3"])]])
+
+    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
+                                Space(Geometry(lengths, {}), beta_at, lambda a, b: [set(), set()]),
+                                np.random.default_rng(0))
+    term = terms[0, 0]
+    assert term.status is Status.VERIFIED, term.rejected
+    assert sp.expand(term.weight - expected) == 0

@@ -41,6 +41,7 @@ TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a su
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
 MAX_EACH_BASIS = 130  # unknowns of the last trig family (degree 4 in each of two angles: 81 a length monomial)
 MAX_SPARSE_BASIS = 400  # length monomials a sparse fit picks its few from
+GOLDEN = (5 ** 0.5 - 1) / 2  # steps of moved_by: k * GOLDEN mod 1 never repeats
 
 
 @dataclass
@@ -663,7 +664,7 @@ def moved_by(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[di
     geometry cannot be drawn (cannot tell)."""
     g = dict(geometry.values)
     for k, name in enumerate(sorted(names)):
-        step = 0.1 + 0.01 * (k % 7)
+        step = 0.1 + 0.1 * (k * GOLDEN % 1)  # no two alike (k % 7 kept L_k / L_k+7)
         g[name] = g[name] * (1 + step) if name in geometry.lengths and g[name] != 0 else g[name] + step
     try:
         b = beta_at(g)

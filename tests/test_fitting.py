@@ -59,3 +59,23 @@ def test_a_weight_whose_path_holds_no_constant_is_found_over_the_constants_that_
     term = terms[0, 0]
     assert term.status is Status.VERIFIED, term.rejected
     assert sp.expand(term.weight - expected) == 0
+
+
+def test_a_ratio_of_constants_beyond_the_path_is_not_missed_by_moving_them_together():
+    """(X00 + X07) / X14, of dimension 0, beyond a path of P1, P2: moving the 21 constants past
+    the path together must move it, so each step must differ (equal steps keep a ratio of
+    lengths: steps repeating every 7 names kept this one and dropped the weight)."""
+    lengths = {"P1": 0.3, "P2": 0.45, **{f"X{k:02d}": round(0.12 + 0.017 * k, 4) for k in range(21)}}
+    X00, X07, X14 = sp.symbols("X00 X07 X14")
+    expected = (X00 + X07) / X14
+    value = sp.lambdify([X00, X07, X14], expected)
+
+    def beta_at(g: dict) -> np.ndarray:
+        return np.array([[value(g["X00"], g["X07"], g["X14"])]])
+
+    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[0]], dtype=object),
+                                Space(Geometry(lengths, {}), beta_at, lambda a, b: [{"P1"}, {"P2"}]),
+                                np.random.default_rng(0))
+    term = terms[0, 0]
+    assert term.status is Status.VERIFIED, term.rejected
+    assert sp.simplify(term.weight - expected) == 0

@@ -187,7 +187,8 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
         if it.dimension < 0:
             out[it.ab] = (None, "a negative length dimension is no polynomial")
         elif not length_bases(it, n_l):
-            out[it.ab] = (None, f"more than {MAX_LENGTH_BASIS} length monomials on its path")
+            out[it.ab] = (None, f"more than {MAX_LENGTH_BASIS} length monomials on its path" if it.lengths
+                          else f"no length on its path for a weight of length dimension {it.dimension}")
         else:
             groups[(it.dimension, tuple(it.lengths), tuple(map(tuple, it.rows)), it.divisor)].append(it)
     if not groups:

@@ -79,3 +79,13 @@ def test_a_ratio_of_constants_beyond_the_path_is_not_missed_by_moving_them_toget
     term = terms[0, 0]
     assert term.status is Status.VERIFIED, term.rejected
     assert sp.simplify(term.weight - expected) == 0
+
+
+def test_a_path_without_lengths_is_said_to_have_none():
+    """A weight of dimension 2 whose path holds no length has no polynomial there; the reason
+    must say so, not that its path has too many monomials."""
+    from dimsym.fitting import MAX_LENGTH_BASIS, Unresolved, fit_separated
+    g = Geometry({"L1": 0.3}, {})
+    it = Unresolved((0, 0), 2, [], [], 1.0)
+    (expr, why), = fit_separated([it], g, lambda v: np.array([[v["L1"] ** 2]]), np.random.default_rng(0)).values()
+    assert expr is None and f"more than {MAX_LENGTH_BASIS}" not in why and "no length" in why

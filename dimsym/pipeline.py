@@ -77,14 +77,15 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     observed = _RedrawnObservations(mech, nb, options)
     slotted = slot_mechanism(mech)
     slot_observed = None if slotted is None else (slotted, _RedrawnObservations(slotted, nb, options))
-    best = None
+    best, tried = None, []
     for k, order in enumerate(orders):
         observed.tell = lambda n, k=k: tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, "
                                                                          f"re-drawn geometry {n}")
         tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split")
         split = nb if k == 0 else split_by(R, nb, order)
-        if split is None:
-            continue
+        if split is None or set(split.dependent) in tried:
+            continue  # the same phi2 as a split tried: the same weights
+        tried.append(set(split.dependent))
         weights, warnings = _symbolic_stage(mech, split, R, observed, options, slot_observed)
         score = _complexity(weights)
         if best is None or score < best[0]:

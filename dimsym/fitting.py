@@ -419,13 +419,18 @@ def _verify(it: Unresolved, geometry: Geometry, value_at) -> str | None:
 
 
 def _product_columns(cols, angle_idx: list[int], geometry: Geometry, points: list[dict]) -> np.ndarray:
-    """Values of length monomial * sin/cos monomial (cols of (e, s, c)) at each geometry."""
-    L = np.array([geometry.arrays(g)[0] for g in points])
-    A = np.array([geometry.arrays(g)[1][angle_idx] for g in points]).reshape(len(points), len(angle_idx))
-    S, C = np.sin(A), np.cos(A)
-    out = np.empty((len(points), len(cols)))
-    for k, (e, s, c) in enumerate(cols):
-        out[:, k] = np.prod(L ** e, axis=1) * np.prod(S ** np.array(s), axis=1) * np.prod(C ** np.array(c), axis=1)
+    """Values of length monomial * sin/cos monomial (cols of (e, s, c)) at each geometry, as
+    arrays over all columns at once (fit_trig_sums asks for up to 130 columns at 134 points)."""
+    arrays = [geometry.arrays(g) for g in points]
+    L = np.array([lengths for lengths, _ in arrays]).reshape(len(points), len(geometry.lengths))
+    A = np.array([angles[angle_idx] for _, angles in arrays]).reshape(len(points), len(angle_idx))
+    E = np.array([e for e, _, _ in cols], dtype=int).reshape(len(cols), L.shape[1])
+    F = np.array([np.concatenate((s, c)) for _, s, c in cols], dtype=int).reshape(len(cols), 2 * A.shape[1])
+    T = np.hstack((np.sin(A), np.cos(A)))
+    out = np.ones((len(points), len(cols)))
+    for X, P in ((L, E), (T, F)):
+        used = np.flatnonzero(P.any(axis=0))  # the factors of the columns: few of many
+        out *= np.prod(X[:, None, used] ** P[None, :, used], axis=2)
     return out
 
 

@@ -210,8 +210,9 @@ class _Rejected:
                 self.listed.append(text(i))
 
     def lines(self) -> list[str]:
-        rows = np.concatenate(self.rows) if self.rows else np.zeros((0, 1))
-        more = np.unique(rows, axis=0).shape[0] - len(self.listed_keys) if rows.size else 0
+        rows = np.ascontiguousarray(np.concatenate(self.rows)) if self.rows else np.zeros((0, 1))
+        keys = rows.view(np.dtype((np.void, rows.itemsize * rows.shape[1]))).ravel()  # a row as bytes:
+        more = np.unique(keys).size - len(self.listed_keys) if rows.size else 0  # 6x np.unique(axis=0)
         at_least = "at least " if self.uncounted else ""
         return self.listed + ([f"and {at_least}{more} more candidates that matched the nominal numbers only"]
                               if more else [])

@@ -83,11 +83,13 @@ def parse(text: str, names: Mapping[str, sp.Expr] | None = None, *, max_magnitud
     tree = _syntax_tree(text)
     _check_shape(tree)
     names = dict(names or {})
-    unknown = sorted(set(_names_used(tree)) - set(names) - set(CONSTANTS))
+    used = set(_names_used(tree))
+    unknown = sorted(used - set(names) - set(CONSTANTS))
     if unknown:
         raise ExpressionError(f"unknown name(s) {', '.join(unknown)} in {_short(text)}"
                               + (f"; {unknown_hint}" if unknown_hint else ""))
-    values = {names[n]: sp.Float(v) for n, v in (at or {}).items() if n in names}
+    at = at or {}
+    values = {names[n]: sp.Float(at[n]) for n in used if n in names and n in at}  # of the names it uses only
     return _Builder(names, max_magnitude, values).build(tree.body).expr
 
 

@@ -155,12 +155,16 @@ class Mechanism:
         included), in path order: the quantities through which the regrouping moves a
         parameter from one body to the other. A coupled body moves with its master, so the
         rows from it to its master (down chains of couplings) follow."""
+        return [set(self._row_names[n]) for n in self.path_bodies(a, b)]
+
+    def path_bodies(self, a: str, b: str) -> list[str]:
+        """The bodies whose rows path_rows gives, in path order."""
         rows = self._tree_path(a, b)
         master = {c.body: c.master for c in self.couplings}
         for n in rows:  # grows while it runs: the masters' paths, and their masters'
             if n in master:
                 rows += [m for m in self._tree_path(n, master[n]) if m not in rows]
-        return [set(self._row_names[n]) for n in rows]
+        return rows
 
     def _tree_path(self, a: str, b: str) -> list[str]:
         """The bodies on the tree path from a to b, both included (not their common ancestor

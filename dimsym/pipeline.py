@@ -101,6 +101,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     warnings = special + warnings
     names = mech.parameter_names
     params = _assemble(mech, nb, weights)
+    warnings += tilted_axes_note(mech, params)
     forced = [n for n in mech.options.dependent if names.index(n) in nb.independent]
     if forced:
         warnings.append(f"options.dependent: {', '.join(forced)} cannot be dependent (independent of the others)")
@@ -120,6 +121,26 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     tell("done", 1, 1)
     return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings,
                   settings, options, report, nominal)
+
+
+def tilted_axes_note(mech: Mechanism, params: list[BaseParameter]) -> list[str]:
+    """Why numeric weights between bodies with a joint axis off the coordinate axes stay so
+    (romeo_laas_small: 13 such axes, every one of its 666 numeric weights across one): the
+    axis is numbers of the file, not named constants, and the search writes weights in the
+    named constants with small rational coefficients."""
+    tilted = [b.name for b in mech.bodies if b.joint != "fixed" and sum(c != 0 for c in b.axis) > 1]
+    if not tilted:
+        return []
+    body = {k + b: b for k, b in mech.parameters}
+    across = sum(bool(set(mech.path_bodies(body[p.lead], body[t.parameter])) & set(tilted))
+                 for p in params for t in p.terms if t.status is Status.NUMERIC)
+    if not across:
+        return []
+    names = ", ".join(tilted[:4]) + (f" and {len(tilted) - 4} more" if len(tilted) > 4 else "")
+    return [f"{across} numeric weights are between bodies with a joint axis off the coordinate axes ({names}): "
+            "an axis is numbers of the file, not named constants, and weights are written in the named constants "
+            "with small rational coefficients (a tilt given as named angles of the row's rpy, about z, is re-drawn "
+            "and searched)"]
 
 
 def _nominal_vector(names: list[str], nominal: dict[str, float]) -> np.ndarray:

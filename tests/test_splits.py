@@ -1,5 +1,8 @@
 """Which candidate splits the pipeline analyses: each phi2 once (two priority orders that give
-the same dependent parameters give the same weights)."""
+the same dependent parameters give the same weights); and what it says of the weights of the
+one chosen that stay numeric."""
+import math
+
 import dimsym
 from dimsym import pipeline
 from dimsym.base import compressed, greedy_split
@@ -28,3 +31,29 @@ def test_each_dependent_set_is_analysed_once(monkeypatch):
     assert sorted(analysed, key=sorted) == sorted(distinct, key=sorted)
     assert result.settings["split"] != "classical"
     assert check_result(result.mechanism, result.to_dict()).ok
+
+
+TILTED = """
+name: a chain with a tilted joint axis
+gravity: [0, 0, -9.81]
+lengths: {L1: 0.31, L2: 0.27, L3: 0.22}
+bodies:
+  - {name: b1, parent: base, joint: revolute, origin: {xyz: [0, 0, L1]}}
+  - {name: b2, parent: b1, joint: revolute, origin: {xyz: [L2, 0, 0]}, axis: [AX, 0, AZ]}
+  - {name: b3, parent: b2, joint: revolute, origin: {xyz: [L3, 0, 0]}, axis: [0, 1, 0]}
+"""
+
+
+def test_numeric_weights_across_a_tilted_axis_are_said_to_be_so(write_case):
+    """b2 turns about (sin t, 0, cos t) with t = 0.3 rad written as numbers: the weights that
+    stay numeric are counted in a warning naming b2; with b2's axis along z none stays numeric
+    and nothing is said."""
+    tilted = TILTED.replace("AX", repr(math.sin(0.3))).replace("AZ", repr(math.cos(0.3)))
+    result = dimsym.analyze(write_case(tilted))
+    numeric = result.status_counts()["numeric"]
+    assert numeric > 0
+    note = [w for w in result.warnings if "off the coordinate axes" in w]
+    assert len(note) == 1 and note[0].startswith(f"{numeric} numeric weights") and "(b2)" in note[0]
+    aligned = dimsym.analyze(write_case(TILTED.replace("AX", "0").replace("AZ", "1"), "aligned.yaml"))
+    assert aligned.status_counts()["numeric"] == 0
+    assert not [w for w in aligned.warnings if "off the coordinate axes" in w]

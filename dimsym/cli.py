@@ -441,11 +441,12 @@ def entry() -> None:
     tearing down sympy's objects one by one would add 0.2-0.3 s to every run (a fifth of
     the PUMA 560 end to end). Every file main writes is closed before it returns."""
     code = main()
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except (BrokenPipeError, ValueError):  # a reader that went away; a stream main closed
-        pass
+    for stream in (sys.stdout, sys.stderr):  # None when the shell closed it (`>&-`)
+        try:
+            if stream is not None:
+                stream.flush()
+        except (BrokenPipeError, ValueError):  # a reader that went away; a stream main closed
+            pass
     os._exit(code)
 
 

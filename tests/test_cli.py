@@ -1,5 +1,6 @@
 """The command line: outputs, exit codes, clear errors, nothing of the user's overwritten."""
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -184,3 +185,13 @@ def test_the_entry_point_writes_everything_before_it_leaves(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "ZZR1" in proc.stdout
     assert json.loads(out.read_text())["base_parameters"]
+
+
+@pytest.mark.parametrize("closed, args, status", [(1, ["rank", str(CASES / "planar2r.yaml")], 0),
+                                                   (2, ["rank", "none.yaml"], 2)])
+def test_the_entry_point_keeps_the_exit_status_with_a_stream_closed(closed, args, status):
+    """`dimsym rank x >&-` (or 2>&-): Python then has no sys.stdout (sys.stderr); entry() must
+    still leave with the command's status, not an AttributeError's 1."""
+    proc = subprocess.run([sys.executable, "-m", "dimsym.cli", *args], capture_output=closed != 1,
+                          preexec_fn=lambda: os.close(closed), text=True)
+    assert proc.returncode == status, proc.stderr

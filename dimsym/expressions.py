@@ -37,6 +37,8 @@ MAX_LENGTH = 10_000  # characters
 MAX_NODES = 5_000  # AST nodes
 MAX_DEPTH = 40  # nested operations (a chain a + b + c ... counts once)
 MAX_EXPONENT = 32  # |exponent| of any power
+MAX_ROOT = 32  # denominator of a rational exponent: sympy collects the perfect powers of a number's factors
+# for x**(p/q) in integers of about q digits (12**(7001/9973) holds 2**4029 * 3**7001)
 MAX_TERMS = 5_000  # terms the expression may expand to
 MAX_MAGNITUDE = 1e12  # default bound on every number and constant sub-expression
 
@@ -272,6 +274,9 @@ class _Builder:
         if abs(e) > MAX_EXPONENT:
             raise ExpressionError(f"expected exponents of at most {MAX_EXPONENT} in size, got {_short(e)} "
                                   f"in {_source(node)}")
+        if isinstance(exponent.expr, sp.Rational) and exponent.expr.q > MAX_ROOT:
+            raise ExpressionError(f"expected a rational exponent with a denominator of at most {MAX_ROOT}, got "
+                                  f"{_short(exponent.expr)} in {_source(node)}")
         n = int(abs(e))
         terms = _capped(math.comb(base.terms + n - 1, n)) if n >= 1 and base.terms > 1 else base.terms
         return self._checked(sp.Pow(base.expr, exponent.expr), node, terms)

@@ -283,3 +283,13 @@ def test_towers_of_powers_are_cheap(atoms, ops):
         parse(text, NAMES)
     except ExpressionError:
         pass
+
+
+@pytest.mark.parametrize("text", ["12**(7001/9973)", "L1*(1/12)**(7001/9973)", "99**(9**-9)*L1"])
+def test_a_root_of_a_large_order_is_refused(text):
+    """12**(p/q) makes sympy collect the perfect powers of 12's factors: 2**(2p mod q) * 3**p,
+    integers of q digits (a result file's 12**(700000000001/999999999989) exhausted the
+    memory of `dimsym check`; the suite's tower test met one). Roots up to the 32nd stay."""
+    with pytest.raises(ExpressionError, match="denominator"):
+        parse(text, NAMES)
+    assert parse("L1**(1/3) * 12**(5/32)", NAMES) == L1 ** sp.Rational(1, 3) * 12 ** sp.Rational(5, 32)

@@ -140,8 +140,15 @@ def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engin
             if expr is not None:
                 terms[ab] = Term("", expr, t.value, t.dimension, status, list(t.rejected) + rejected)
     for lead, others in alike.items():
-        terms.update({ab: replace(terms[lead], value=float(beta[ab])) for ab in others})
+        terms.update({ab: _alike_term(terms[lead], float(beta[ab])) for ab in others})
     return terms, warnings
+
+
+def _alike_term(lead: Term, value: float) -> Term:
+    """The lead's term for a weight alike it, with its own value (its own number, if numeric)."""
+    if lead.status is Status.NUMERIC:
+        return _numeric(value, lead.dimension, lead.rejected)
+    return replace(lead, value=value)
 
 
 def _alike(pairs, beta: np.ndarray, dimensions: np.ndarray, checks, path) -> dict[tuple, list[tuple]]:

@@ -448,3 +448,14 @@ def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkey
     for key, expr in shared.expressions.items():
         assert identical(expr, alone.expressions[key], mech.angles), key
         assert identical(expr, rules[key], mech.angles), key
+
+
+def test_a_numeric_weight_alike_another_shows_its_own_number():
+    """A weight that stays numeric is written as its own value, not its lead's (alike to 10 digits only)."""
+    from dimsym.symbolic import _alike_term
+    from dimsym.types import Status, Term
+    lead = Term("", sp.Float(0.123456789012, 12), 0.123456789012, 1, Status.NUMERIC, ("why",))
+    term = _alike_term(lead, 0.123456789013)
+    assert term.value == 0.123456789013 and abs(float(term.weight) - 0.123456789013) < 1e-13 and term.rejected == ("why",)
+    found = Term("", sp.Symbol("L1"), 0.5, 1, Status.VERIFIED)
+    assert _alike_term(found, 0.5000000000001).weight == sp.Symbol("L1")

@@ -201,10 +201,9 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
     for group in groups.values():
         pending = list(group)
         for basis, den in length_bases(group[0], n_l):
-            points = [p.take(len(basis) + 3) for p in pools]
-            if any(len(p) < len(basis) + 3 for p in points):
+            coefficients = _solve_at_sets(basis, den, pending, geometry, pools)
+            if coefficients is None:
                 break
-            coefficients = [_solve(basis, den, pending, geometry, p) for p in points]
             still = []
             for j, it in enumerate(pending):
                 per_set = [c[j] for c in coefficients]
@@ -301,18 +300,17 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
     still = []
     for it in pending:
         full = length_basis(it.degree, it.lengths, n_l, MAX_SPARSE_BASIS)
-        points = [p.points for p in pools]
-        n = min(len(p) for p in points)
+        n = len(pools[0].points)  # the geometries drawn already at the first angle set
         if full is None or len(full) <= MAX_LENGTH_BASIS or n < 8:
             still.append(it)
             continue
-        support = _pursuit(full, it, geometry, points[0][:n], max_terms=n - 4)
+        support = _pursuit(full, it, geometry, pools[0].points, max_terms=n - 4)
         if support is None:
             still.append(it)
             continue
         basis = [full[k] for k in support]
         den = (0,) * n_l
-        per_set = [_solve(basis, den, [it], geometry, p[:n])[0] for p in points]
+        per_set = [_solve(basis, den, [it], geometry, p.take(len(basis) + 3))[0] for p in pools]
         if any(c is None for c in per_set):
             still.append(it)
         else:
@@ -338,6 +336,36 @@ def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) 
         if np.linalg.norm(r) <= FIT_TOL * np.linalg.norm(y):
             return chosen
     return None
+
+
+def _solve_at_sets(basis, den, group: list[Unresolved], geometry: Geometry, pools: list[RedrawnWeights]
+                   ) -> list[list[np.ndarray | None]] | None:
+    """_solve at each angle set: over the whole basis at the first, over the monomials some
+    weight of the group has there at the others (a coefficient that vanishes at random
+    angles is zero: the few terms need few re-drawn geometries, a third of the W of a robot
+    with named angles), each vector of coefficients over the whole basis. None when the
+    geometries cannot be drawn."""
+    first = pools[0].take(len(basis) + 3)
+    if len(first) < len(basis) + 3:
+        return None
+    out = [_solve(basis, den, group, geometry, first)]
+    found = [c for c in out[0] if c is not None]
+    support = sorted({int(k) for c in found for k in np.flatnonzero(np.abs(c) > 1e-9 * np.abs(c).max(initial=0))})
+    if not support:  # no weight fits at the first set (or all fit 0): nothing to solve at the others
+        return out + [[None] * len(group) for _ in pools[1:]]
+    for pool in pools[1:]:
+        points = pool.take(len(support) + 3)
+        if len(points) < len(support) + 3:
+            return None
+        on_support = _solve([basis[k] for k in support], den, group, geometry, points)
+        out.append([None if c is None else _spread(c, support, len(basis)) for c in on_support])
+    return out
+
+
+def _spread(c: np.ndarray, support: list[int], n: int) -> np.ndarray:
+    full = np.zeros(n)
+    full[support] = c
+    return full
 
 
 def _solve(basis, den, group: list[Unresolved], geometry: Geometry, points) -> list[np.ndarray | None]:

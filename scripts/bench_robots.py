@@ -71,8 +71,9 @@ def collection() -> list[Path]:
 
 
 def robot_name(path: Path) -> str:
-    """The vendored file's stem, or <package>/<stem> for the collection's."""
-    if ROOT in path.parents:
+    """The vendored file's stem, or <package>/<stem> for the collection's (which may be
+    installed inside this checkout, in its .venv: names must not collide)."""
+    if path in VENDORED:
         return path.stem
     return f"{path.parent.parent.name.removesuffix('_description')}/{path.stem}"
 

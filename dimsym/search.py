@@ -494,8 +494,7 @@ def _search_indexed_any(target: float, d: int, lengths: np.ndarray, angles: np.n
     """The indexed engine: the numba kernels, or their numpy form while numba is not loaded and
     both halves are small (a six-joint arm: importing numba and loading its kernels would cost
     more than every search of the robot). Both forms give the same matches (tests/test_kernels.py)."""
-    small = max(_length_capacity(lengths.size, d, (n - d) // 2),
-                math.comb(4 * angles.size + n_alpha, n_alpha) * len(coefs)) <= SMALL_TABLES
+    small = table_entries(lengths.size, angles.size, d, n_alpha, n, len(coefs)) <= SMALL_TABLES
     if small and "dimsym.kernels" not in sys.modules:
         return _search_indexed_numpy(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
     return _search_indexed(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)

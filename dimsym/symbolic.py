@@ -186,6 +186,11 @@ class Relevance:
             self.known.update(relevant_constants(self.geometry.at(g1), B1, self.beta_at, missing))
         return {n: self.known[n] for n in names if n in self.known}
 
+    def moved_together(self, names: set[str]) -> np.ndarray:
+        """The mask of the weights that moving the constants `names` together moves (one W)."""
+        g1, B1 = self.pool.points[0]
+        return moved_by(self.geometry.at(g1), B1, self.beta_at, names)
+
     def of(self, ab: tuple[int, int]) -> Callable[[], set[str] | None]:
         """For one weight, what resolve_monomial asks: the names of the constants it changes with
         (None: not known, when there are more than RELEVANCE_BUDGET constants or no re-drawn geometry)."""
@@ -218,9 +223,8 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     moves; the weights still left are tried once more over the constants that move them,
     found by moving each alone: those of their paths, then, when they are few, the others
     for the weights that moving those together moves (an unusual split draws on rows beyond
-    the path); where weights may be
-    quotients, those are first tried as polynomials over a denominator shared by the weights
-    of one parameter (fit_over_divisors)."""
+    the path); where weights may be quotients, those are first tried as polynomials over a
+    denominator shared by the weights of one parameter (fit_over_divisors)."""
     geometry = space.geometry
     pools = FitPools(geometry, space.beta_at, pool.rng)
 
@@ -252,8 +256,7 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
         if not again or len(relevant) + len(names) > RELEVANCE_BUDGET:
             break
         if relevant and not names <= set(relevance.known):  # beyond the paths: only for the weights
-            g1, B1 = pool.points[0]  # that those constants, moved together, move
-            beyond = moved_by(geometry.at(g1), B1, space.beta_at, names)
+            beyond = relevance.moved_together(names)  # that those constants, moved together, move
             again = [w for w in again if beyond[w.ab]]
             if not again:
                 break

@@ -104,23 +104,25 @@ def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.n
     return b / norms[independent][:, None] * norms[dependent][None, :]
 
 
-def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:
+def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int], rank_tol: float = RANK_TOL
+                      ) -> np.ndarray:
     """beta_qr of a split taken at another geometry, with the check that the split still holds
-    in W (one QR for both): the independent columns keep full rank (no |R_ii| at RANK_TOL of
+    in W (one QR for both): the independent columns keep full rank (no |R_ii| at rank_tol of
     the largest) and every dependent one lies in their span (residual at most SPLIT_TOL, unit
-    columns); otherwise the rank changed there: MechanismError."""
-    U, norms = unit_columns(W)
-    Q, R = np.linalg.qr(U[:, independent])
-    d = np.abs(np.diag(R))
-    C = Q.T @ U[:, dependent]
-    residual = np.linalg.norm(U[:, dependent] - Q @ C, axis=0)
-    if (d.size and d.min() <= RANK_TOL * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
+    columns); otherwise the rank changed there (or W has too few rows to show it): MechanismError.
+    R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22."""
+    U, norms = unit_columns(W[:, independent + dependent])
+    R = np.linalg.qr(U, mode="r")
+    r = len(independent)
+    d = np.abs(np.diag(R[:r, :r]))
+    residual = np.linalg.norm(R[r:, r:], axis=0)
+    if len(R) < r or (d.size and d.min() <= rank_tol * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
         raise MechanismError("the split of the nominal geometry does not hold at a re-drawn geometry (the rank "
                              "of W changes there): the nominal geometry is special (a named length or angle at 0?); "
                              "give generic values")
     if not dependent:
-        return np.zeros((len(independent), 0))
-    return np.linalg.solve(R, C) / norms[independent][:, None] * norms[dependent][None, :]
+        return np.zeros((r, 0))
+    return np.linalg.solve(R[:r, :r], R[:r, r:]) / norms[:r][:, None] * norms[r:][None, :]
 
 
 def beta_svd(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:

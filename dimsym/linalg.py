@@ -19,6 +19,7 @@ from contextlib import contextmanager
 import numpy as np
 
 RANK_TOL = 1e-9  # singular value / largest: below it, a direction is numerically absent
+WELL_CONDITIONED = 1e-6  # |R_ii| / largest of a QR at least this: a solve with it keeps about ten digits
 
 
 def rank(singular_values: np.ndarray, tol: float = RANK_TOL) -> int:

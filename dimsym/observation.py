@@ -64,6 +64,14 @@ def minimum_sample_count(model: Model, observation: str = "dynamic", part: str =
     return math.ceil(2 * len(model.mechanism.parameter_names) / rows_per_sample(model, observation, part))
 
 
+def known_split_sample_count(model: Model, rank: int, observation: str = "dynamic", part: str = "full") -> int:
+    """Enough samples where the split is known and only beta is solved for (the re-drawn
+    geometries of the symbolic stage): rows >= 1.25x the rank plus one sample, so that the
+    independent columns are well conditioned and a dependent one off their span shows."""
+    rows = rows_per_sample(model, observation, part)
+    return min(minimum_sample_count(model, observation, part), math.ceil(1.25 * rank / rows) + 1)
+
+
 def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
     """Random states of an open tree: revolute q0 + U(-pi, pi), prismatic q0 + U(-L, L), v, a ~ N(0, 1)
     for the free coordinates. A floating base is placed in U(-L, L)^3 with a uniformly random
@@ -220,17 +228,25 @@ def resolve_observation(observation: str | None, part: str = "full") -> str:
 
 
 def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int,
-            observation: str = "dynamic", part: str = "full", fewest: bool = False) -> np.ndarray:
+            observation: str = "dynamic", part: str = "full", fewest: bool = False, rank: int | None = None
+            ) -> np.ndarray:
     """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
-    seeded random states; too few samples for the columns is an input error. `fewest`: with
-    no n_samples, the fewest samples instead of the default (enough where the split is known
-    already and only beta is solved for: the re-drawn geometries of the symbolic stage)."""
+    seeded random states; too few samples for the columns is an input error. With no
+    n_samples: the default samples, or with `fewest` the fewest (enough where the split is
+    known and only beta is solved for: the re-drawn geometries of the symbolic stage), or
+    fewer with W's `rank` given (known_split_sample_count)."""
     model = build_model(mech, geometry)
     fewest_n, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
-    n = (fewest_n if fewest else default) if n_samples is None else n_samples
-    if n < fewest_n:
-        raise InputError(mech.path, "samples", f"{n} samples give too few rows for {len(mech.parameter_names)} "
-                                               f"parameters: at least {fewest_n} are needed (default {default})")
+    if n_samples is not None and n_samples < fewest_n:
+        raise InputError(mech.path, "samples", f"{n_samples} samples give too few rows for "
+                                               f"{len(mech.parameter_names)} parameters: at least {fewest_n} are "
+                                               f"needed (default {default})")
+    if n_samples is not None:
+        n = n_samples
+    elif not fewest:
+        n = default
+    else:
+        n = fewest_n if rank is None else known_split_sample_count(model, rank, observation, part)
     most = maximum_sample_count(model, observation)
     if n > most:
         raise InputError(mech.path, "samples", f"{n} samples would need {MAX_W_BYTES * n / most / 2**30:,.1f} GiB "

@@ -14,7 +14,7 @@ from .base import (SPLIT_ORDER, NumericBase, beta_qr, beta_split_holds, compress
                    numeric_base, numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import InputError, MechanismError
-from .linalg import column_norms, rank, unit_columns, with_capped_blas_threads
+from .linalg import RANK_TOL, WELL_CONDITIONED, column_norms, rank, unit_columns, with_capped_blas_threads
 from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, slot_mechanism, with_q0
@@ -316,20 +316,26 @@ def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry:
 
 
 class _RedrawnObservations:
-    """W at re-drawn geometries (compressed: R of its QR), computed once and shared by every
-    candidate split, and the weights of a split there (`beta`)."""
+    """W at re-drawn geometries, computed once and shared by every candidate split, and the
+    weights of a split there (`beta`). The split is known, so W needs rows for its rank only
+    (known_split_sample_count: a W of half the rows or fewer, the cost of a fit's geometry), and
+    is used only where its independent columns are WELL_CONDITIONED; a mechanism whose columns
+    few rows do not excite (joints that mimic others leave a hand's fingers one row a sample)
+    falls back to the fewest samples of a full W for good."""
 
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
         self.cache: dict[tuple, np.ndarray] = {}
         self.betas: dict[tuple, np.ndarray] = {}
+        self.few_rows = options.samples is None
         self.tell = lambda n: None  # progress: told the count of geometries observed
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
         key = tuple(sorted(geometry.items()))
         if key not in self.cache:
             o = self.options
-            Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part, fewest=True))
+            Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
+                                    rank=self.nb.rank if self.few_rows else None, fewest=True))
             if no_effect_columns(Wg, column_scales(self.mech)) != self.nb.no_effect:
                 raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")
@@ -342,7 +348,14 @@ class _RedrawnObservations:
         (beta_split_holds: one QR for the weights and that check)."""
         key = (tuple(sorted(geometry.items())), tuple(split.independent))
         if key not in self.betas:
-            self.betas[key] = beta_split_holds(self(geometry), split.independent, split.dependent)
+            try:
+                self.betas[key] = beta_split_holds(self(geometry), split.independent, split.dependent,
+                                                   WELL_CONDITIONED if self.few_rows else RANK_TOL)
+            except MechanismError:
+                if not self.few_rows:
+                    raise
+                self.few_rows, self.cache = False, {}  # too few rows for this mechanism: the usual W
+                return self.beta(geometry, split)
         return self.betas[key]
 
 

@@ -1,0 +1,68 @@
+"""The W of a re-drawn geometry in the symbolic stage: rows for the rank only where they serve,
+the fewest samples of a full W where they do not, and the same weights either way."""
+import numpy as np
+import yaml
+
+import dimsym
+from dimsym.base import beta_qr, compressed, numeric_base
+from dimsym.dimensions import column_scales
+from dimsym.geometry import search_geometry
+from dimsym.mechanism import parse_mechanism
+from dimsym.observation import observe
+from dimsym.pipeline import _RedrawnObservations, candidate_orders
+from dimsym.types import AnalysisOptions
+
+from conftest import CASES
+
+# A torso with a 6-joint arm and, on another branch, a finger of five links that all mimic one
+# joint: the finger's 50 columns are seen by two rows of a sample (torso and master) only, so a
+# W with rows for the rank alone cannot tell its parameters apart (as romeo's hands).
+FINGER = yaml.safe_load("""
+name: arm and a mimic finger on another branch
+lengths: {L1: 0.31, L2: 0.27, L3: 0.22, L4: 0.19, L5: 0.16, L6: 0.12, F1: 0.05, F2: 0.04, F3: 0.035, F4: 0.03}
+bodies:
+  - {name: torso, parent: base, joint: revolute, alpha: 0, a: 0, theta: q, d: 0}
+  - {name: a1, parent: torso, joint: revolute, alpha: pi/2, a: L1, theta: q, d: 0}
+  - {name: a2, parent: a1, joint: revolute, alpha: -pi/2, a: L2, theta: q, d: 0}
+  - {name: a3, parent: a2, joint: revolute, alpha: pi/2, a: L3, theta: q, d: 0}
+  - {name: a4, parent: a3, joint: revolute, alpha: -pi/2, a: L4, theta: q, d: 0}
+  - {name: a5, parent: a4, joint: revolute, alpha: pi/2, a: L5, theta: q, d: 0}
+  - {name: a6, parent: a5, joint: revolute, alpha: -pi/2, a: L6, theta: q, d: 0}
+  - {name: f0, parent: torso, joint: revolute, alpha: pi/2, a: L1, theta: q, d: 0}
+  - {name: f1, parent: f0, joint: revolute, alpha: 0, a: F1, theta: q, d: 0}
+  - {name: f2, parent: f1, joint: revolute, alpha: 0, a: F2, theta: q, d: 0}
+  - {name: f3, parent: f2, joint: revolute, alpha: 0, a: F3, theta: q, d: 0}
+  - {name: f4, parent: f3, joint: revolute, alpha: 0, a: F4, theta: q, d: 0}
+couplings:
+  - {body: f1, master: f0, ratio: 1}
+  - {body: f2, master: f0, ratio: 0.8}
+  - {body: f3, master: f0, ratio: 0.6}
+  - {body: f4, master: f0, ratio: 0.4}
+""")
+
+
+def _redrawn_against_a_full_w(mech):
+    """beta of the nominal split at a re-drawn geometry, from _RedrawnObservations and from a W
+    of the default samples (4x the columns in rows) there, and whether few rows still served."""
+    options = AnalysisOptions()
+    W = observe(mech, None, None, options.seed)
+    nb = numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
+    g = search_geometry(mech).redraw(np.random.default_rng(3), wide=True)
+    observed = _RedrawnObservations(mech, nb, options)
+    fast = observed.beta(g, nb)
+    full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
+    return fast, full, observed.few_rows, len(observed(g))
+
+
+def test_a_redrawn_w_of_rows_for_the_rank_gives_the_weights_of_a_full_one():
+    mech = dimsym.load(CASES / "humanoid.yaml")
+    fast, full, few_rows, rows = _redrawn_against_a_full_w(mech)
+    assert few_rows and rows < len(mech.parameter_names)  # a full W (compressed) has a row a column
+    np.testing.assert_allclose(fast, full, atol=1e-9 * np.abs(full).max())
+
+
+def test_columns_that_few_rows_do_not_excite_fall_back_to_a_full_w():
+    mech = parse_mechanism(FINGER)
+    fast, full, few_rows, rows = _redrawn_against_a_full_w(mech)
+    assert not few_rows
+    np.testing.assert_allclose(fast, full, atol=1e-9 * np.abs(full).max())

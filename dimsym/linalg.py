@@ -28,6 +28,16 @@ def rank(singular_values: np.ndarray, tol: float = RANK_TOL) -> int:
     return int(np.sum(s > tol * s[0])) if s.size and s[0] > 0 else 0
 
 
+def solve_upper(R: np.ndarray, B: np.ndarray, block: int = 128) -> np.ndarray:
+    """X with R X = B for an upper-triangular R (from a QR), by back substitution a block of
+    rows at a time: np.linalg.solve alone would factor R as a full matrix, three times the work."""
+    X = np.empty((R.shape[1],) + B.shape[1:])
+    for end in range(R.shape[1], 0, -block):
+        start = max(0, end - block)
+        X[start:end] = np.linalg.solve(R[start:end, start:end], B[start:end] - R[start:end, end:] @ X[end:])
+    return X
+
+
 def matrix_rank(A: np.ndarray) -> int:
     """The numerical rank of A by `rank`."""
     return rank(np.linalg.svd(A, compute_uv=False)) if A.size else 0

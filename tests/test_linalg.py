@@ -6,7 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from dimsym.linalg import RANK_TOL, blas_thread_cap, matrix_rank, rank, unit_columns
+from dimsym.base import greedy_split
+from dimsym.linalg import RANK_TOL, blas_thread_cap, matrix_rank, rank, solve_upper, unit_columns
 
 
 def test_rank_counts_singular_values_above_the_tolerance():
@@ -69,3 +70,24 @@ def test_analyze_runs_on_one_blas_thread_and_restores_the_pool(setting, inside, 
     got = json.loads(out.stdout)
     assert got["before"] == got["after"] == 2
     assert got["inside"] == (got["before"] if inside == "before" else inside)
+
+
+@pytest.mark.parametrize("n", [5, 128, 300])
+def test_solve_upper_solves_a_triangular_system_across_its_blocks(n):
+    rng = np.random.default_rng(n)
+    R = np.triu(rng.standard_normal((n, n))) + n * np.eye(n)
+    B = rng.standard_normal((n, 7))
+    X = solve_upper(R, B)
+    np.testing.assert_allclose(R @ X, B, atol=1e-10)
+    np.testing.assert_allclose(X, np.linalg.solve(R, B), atol=1e-10)
+
+
+def test_greedy_split_finds_the_columns_that_combine_earlier_ones():
+    """Columns 2 and 5 are combinations of the columns visited before them (5 of 0 and 3),
+    column 4 is a multiple of 2; the visiting order decides which of 1 and 4's pair is kept."""
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((40, 4))
+    W = np.column_stack([A[:, 0], A[:, 1], 2 * A[:, 0] - A[:, 1], A[:, 2], 3 * A[:, 1], A[:, 0] + 1e3 * A[:, 2]])
+    assert greedy_split(W, [0, 1, 2, 3, 4, 5]) == ([0, 1, 3], [2, 4, 5])
+    assert greedy_split(W, [4, 0, 1, 3, 2, 5]) == ([4, 0, 3], [1, 2, 5])
+    assert greedy_split(W[:2], [0, 1, 2, 3]) == ([0, 1], [2, 3])  # two rows span at most two columns

@@ -35,15 +35,26 @@ class Model:
         the map's few non-zeros per column (one for a body on its own joint, ten for a welded
         one): a humanoid's map is 440 x 440 with 440 non-zeros, the product of every sample."""
         rows, values = self._sparse_map
-        return np.einsum("nck,ck->nc", Y[:, rows], values) if rows.size else Y @ self.parameter_map
+        if not rows.size:
+            return Y @ self.parameter_map
+        out = Y[:, rows[:, 0]] * values[:, 0]
+        for k in range(1, rows.shape[1]):
+            out += Y[:, rows[:, k]] * values[:, k]
+        return out
 
     @cached_property
     def _sparse_map(self) -> tuple[np.ndarray, np.ndarray]:
         """For each column of parameter_map, the rows of its non-zeros (padded) and their values."""
         P = self.parameter_map
-        k = int((P != 0).sum(axis=0).max(initial=0))
-        rows = np.argsort(P == 0, axis=0, kind="stable")[:k].T
-        return rows, np.take_along_axis(P, rows.T, axis=0).T
+        rows, columns = np.nonzero(P)
+        order = np.argsort(columns, kind="stable")  # by column, each column's rows in order
+        rows, columns = rows[order], columns[order]
+        counts = np.bincount(columns, minlength=P.shape[1])
+        k = int(counts.max(initial=0))
+        slot = np.arange(len(columns)) - np.repeat(np.cumsum(counts) - counts, counts)  # place within its column
+        padded, values = np.zeros((P.shape[1], k), dtype=int), np.zeros((P.shape[1], k))
+        padded[columns, slot], values[columns, slot] = rows, P[rows, columns]
+        return padded, values
 
     @property
     def characteristic_length(self) -> float:

@@ -110,9 +110,23 @@ def _joint_columns(model: Model, v: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 def sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, data=None) -> np.ndarray:
     """The tree observation matrix at one state (nv x n_standard)."""
+    return _tree_rows(model, Samples(q[None], v[None], a[None]), data)
+
+
+def _tree_rows(model: Model, samples: Samples, data=None) -> np.ndarray:
+    """The tree observation matrices of the samples, stacked: pinocchio's regressors written
+    into one array and mapped to the contract's columns in one product (a 96-joint tree
+    stacked block by block spent as long copying as pinocchio took)."""
     data = model.pin_model.createData() if data is None else data
-    Y = pin.computeJointTorqueRegressor(model.pin_model, data, q, v, a).reshape(model.pin_model.nv, -1)
-    return np.hstack([model.in_contract_columns(Y), _joint_columns(model, v, a)])
+    nv = model.pin_model.nv
+    Y = np.empty((len(samples) * nv, model.parameter_map.shape[0]))
+    for k in range(len(samples)):
+        Y[k * nv:(k + 1) * nv] = pin.computeJointTorqueRegressor(model.pin_model, data, samples.q[k], samples.v[k],
+                                                                 samples.a[k]).reshape(nv, -1)
+    if not model.mechanism.joint_parameter_kinds:
+        return model.in_contract_columns(Y)
+    joint = np.vstack([_joint_columns(model, v, a) for v, a in zip(samples.v, samples.a)])
+    return np.hstack([model.in_contract_columns(Y), joint])
 
 
 def hg_sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, G: np.ndarray | None = None, part: str = "full",
@@ -152,12 +166,17 @@ def hg_sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, G: np.ndarray |
     return np.vstack(blocks)
 
 
-def observation_matrix(model: Model, samples: Samples, observation: str = "dynamic", part: str = "full") -> np.ndarray:
-    """W stacked over the samples (projected on the actuated coordinates for loops)."""
+def observation_matrix(model: Model, samples: Samples, observation: str = "dynamic", part: str = "full",
+                       data=None) -> np.ndarray:
+    """W stacked over the samples (projected on the actuated coordinates for loops). `data`:
+    pinocchio's workspace, from any model of the same tree (re-drawn geometries move placements
+    only; creating it took a fifth of a 96-joint tree's W)."""
     if observation not in OBSERVATIONS or part not in PARTS or (part != "full" and observation != "hg"):
         raise ValueError(f"observation {observation!r} with part {part!r}: expected one of {OBSERVATIONS}, "
                          f"a part of {PARTS}, and a part other than 'full' only with 'hg'")
-    data = model.pin_model.createData()
+    data = model.pin_model.createData() if data is None else data
+    if observation == "dynamic" and samples.projection is None:
+        return _tree_rows(model, samples, data)
     blocks = []
     for k in range(len(samples)):
         G = None if samples.projection is None else samples.projection[k]
@@ -228,13 +247,13 @@ def resolve_observation(observation: str | None, part: str = "full") -> str:
 
 
 def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int,
-            observation: str = "dynamic", part: str = "full", fewest: bool = False, rank: int | None = None
-            ) -> np.ndarray:
+            observation: str = "dynamic", part: str = "full", fewest: bool = False, rank: int | None = None,
+            data=None) -> np.ndarray:
     """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
     seeded random states; too few samples for the columns is an input error. With no
     n_samples: the default samples, or with `fewest` the fewest (enough where the split is
     known and only beta is solved for: the re-drawn geometries of the symbolic stage), or
-    fewer with W's `rank` given (known_split_sample_count)."""
+    fewer with W's `rank` given (known_split_sample_count). `data`: see observation_matrix."""
     model = build_model(mech, geometry)
     fewest_n, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
     if n_samples is not None and n_samples < fewest_n:
@@ -251,4 +270,4 @@ def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int |
     if n > most:
         raise InputError(mech.path, "samples", f"{n} samples would need {MAX_W_BYTES * n / most / 2**30:,.1f} GiB "
                                                f"for the observation matrix; expected at most {most}")
-    return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)), observation, part)
+    return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)), observation, part, data)

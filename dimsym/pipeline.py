@@ -18,6 +18,7 @@ from .linalg import RANK_TOL, WELL_CONDITIONED, column_norms, rank, unit_columns
 from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, slot_mechanism, with_q0
+from .model import build_model
 from .observation import PART_QUANTITY, observe, resolve_observation
 from .geometry import Geometry, radicals, search_geometry
 from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
@@ -328,6 +329,7 @@ class _RedrawnObservations:
         self.cache: dict[tuple, np.ndarray] = {}
         self.betas: dict[tuple, np.ndarray] = {}
         self.few_rows = options.samples is None
+        self.data = build_model(mech).pin_model.createData()  # one workspace for every geometry's W
         self.tell = lambda n: None  # progress: told the count of geometries observed
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
@@ -335,7 +337,7 @@ class _RedrawnObservations:
         if key not in self.cache:
             o = self.options
             Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
-                                    rank=self.nb.rank if self.few_rows else None, fewest=True))
+                                    rank=self.nb.rank if self.few_rows else None, fewest=True, data=self.data))
             if no_effect_columns(Wg, column_scales(self.mech)) != self.nb.no_effect:
                 raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")

@@ -1,6 +1,7 @@
 """The model and the observation matrix: W phi equals pinocchio's RNEA torques, and the
 contract's parameters sit in the body frames the rows define (hand derivations)."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -8,7 +9,8 @@ import pytest
 
 import dimsym
 from dimsym.model import build_model
-from dimsym.observation import observation_matrix, random_samples, sample_matrix
+from dimsym.geometry import search_geometry
+from dimsym.observation import draw_samples, observation_matrix, random_samples, sample_matrix
 
 MIXED = """\
 name: mixed tree (standard DH, prismatic, fixed, branch)
@@ -99,3 +101,17 @@ bodies:
     np.testing.assert_allclose(W[:, n.index("Mlump")], W[:, n.index("M1")] + 0.3 * W[:, n.index("MX1")]
                                + 0.09 * (W[:, n.index("YY1")] + W[:, n.index("ZZ1")]), atol=1e-12)
     np.testing.assert_allclose(W[:, n.index("ZZlump")], W[:, n.index("ZZ1")], atol=1e-12)
+
+
+@pytest.mark.parametrize("case", ["tree_origins.yaml", "fourbar.yaml", "delta.yaml", "urdf/talos_reduced.urdf"])
+@pytest.mark.parametrize("observation", ["dynamic", "hg"])
+def test_one_workspace_serves_the_models_of_every_geometry(case, observation):
+    """W of a re-drawn geometry with pinocchio's workspace of the nominal model (as the symbolic
+    stage computes it) is W with the geometry's own workspace, to the bit."""
+    mech = dimsym.load(Path(__file__).parent.parent / "cases" / case)
+    data = build_model(mech).pin_model.createData()
+    g = search_geometry(mech).redraw(np.random.default_rng(1), wide=not mech.closures)
+    model = build_model(mech, g)
+    samples = draw_samples(model, 4, np.random.default_rng(2))
+    own = observation_matrix(model, samples, observation)
+    assert np.array_equal(observation_matrix(model, samples, observation, data=data), own)

@@ -446,32 +446,48 @@ def _verify(it: Unresolved, geometry: Geometry, value_at) -> str | None:
     return None
 
 
-def _product_columns(cols, angle_idx: list[int], geometry: Geometry, points: list[dict]) -> np.ndarray:
-    """Values of length monomial * sin/cos monomial (cols of (e, s, c)) at each geometry, as
-    arrays over all columns at once (fit_trig_sums asks for up to 130 columns at 134 points)."""
-    arrays = [geometry.arrays(g) for g in points]
-    L = np.array([lengths for lengths, _ in arrays]).reshape(len(points), len(geometry.lengths))
-    A = np.array([angles[angle_idx] for _, angles in arrays]).reshape(len(points), len(angle_idx))
+def _product_columns(cols, angle_idx: list[int], L: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """Values of length monomial * sin/cos monomial (cols of (e, s, c)) at each geometry (L, A:
+    its lengths and angles, one geometry a row), as arrays over all columns at once
+    (fit_trig_sums asks for up to 130 columns at 134 points)."""
+    A = A[:, angle_idx]
     E = np.array([e for e, _, _ in cols], dtype=int).reshape(len(cols), L.shape[1])
     F = np.array([np.concatenate((s, c)) for _, s, c in cols], dtype=int).reshape(len(cols), 2 * A.shape[1])
     T = np.hstack((np.sin(A), np.cos(A)))
-    out = np.ones((len(points), len(cols)))
+    out = np.ones((len(L), len(cols)))
     for X, P in ((L, E), (T, F)):
         used = np.flatnonzero(P.any(axis=0))  # the factors of the columns: few of many
         out *= np.prod(X[:, None, used] ** P[None, :, used], axis=2)
     return out
 
 
+def _stacked_arrays(geometry: Geometry, points: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """Geometry.arrays of each geometry, stacked: (lengths, angles), one geometry a row."""
+    arrays = [geometry.arrays(g) for g in points]
+    return (np.array([lengths for lengths, _ in arrays]).reshape(len(points), len(geometry.lengths)),
+            np.array([angles for _, angles in arrays]).reshape(len(points), geometry.n_angles))
+
+
 def _verify_columns(it: Unresolved, geometry: Geometry, cols, weights: np.ndarray, den) -> str | None:
     """None if sum(weights * cols) / den matches the weight at each of the item's checks."""
-    at = [g for g, _ in it.checks]
-    D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, geometry, at)[:, 0]
+    L, A = _stacked_arrays(geometry, [g for g, _ in it.checks])
+    D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, L, A)[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
-        values = (_product_columns(cols, it.angles, geometry, at) @ weights) / D
+        values = (_product_columns(cols, it.angles, L, A) @ weights) / D
     for k, (v, (_, target)) in enumerate(zip(values, it.checks)):
         if not agrees(v, target, it.scale):
             return f"the fitted sum differs at check geometry {k + 1}: {v:.6g} vs {target:.6g}"
     return None
+
+
+def _trig_denominators(n_angles: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """(sin, cos exponents) of the denominators of a trig sum: 1, then sin, cos, their squares
+    and products of one angle (standard DH frames divide by cos^2 of a twist), over at most 3 angles."""
+    none = ((0,) * n_angles, (0,) * n_angles)
+    if n_angles > 3:
+        return [none]
+    return [none] + [(tuple(int(k == a) * i for k in range(n_angles)), tuple(int(k == a) * j for k in range(n_angles)))
+                     for a in range(n_angles) for i, j in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))]
 
 
 def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry, joint: RedrawnWeights
@@ -481,62 +497,72 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
     together: trig degree 2, then 4, at most MAX_JOINT_BASIS unknowns, then degree 4 in each
     of up to two angles (2 in each of three; an angle met in two rows of the path enters a
-    product of two rotation entries with degree 4), at most MAX_EACH_BASIS; the denominators
-    are tried on the same geometries."""
+    product of two rotation entries with degree 4), at most MAX_EACH_BASIS. The denominators
+    are solved for together (one factorisation of the family's columns, one right-hand side
+    each); a family whose monomials an earlier one had (one angle or none) is not solved again."""
     why = "its angle coefficients need more than a few sin/cos monomials"
     n_a = len(it.angles)
-    none = ((0,) * n_a, (0,) * n_a)
-    dens = [none] + [(tuple(int(k == a) * i for k in range(n_a)), tuple(int(k == a) * j for k in range(n_a)))
-                     for a in range(n_a) for i, j in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))] if n_a <= 3 else [none]
+    dens = _trig_denominators(n_a)
     families = [(degree, False, MAX_JOINT_BASIS) for degree in TRIG_SUM_DEGREES]
     families.append((4 if n_a <= 2 else 2, True, MAX_EACH_BASIS))  # a rotation per row: degree 4 in an angle of two rows
+    tried = []
     for degree, each, most in families:
         trig = _trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
-        if trig is None:
+        if trig is None or trig in tried:
             continue
+        tried.append(trig)
         cols = [(e, s, c) for e in support for s, c in trig]
         if len(cols) > most:
             continue
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
             return None, "lengths and angles could not be re-drawn"
-        X = _product_columns(cols, it.angles, geometry, [g for g, _ in points])
+        L, A = joint.arrays(len(points))
+        XD = _product_columns(cols + [(np.zeros(len(geometry.lengths)), *den) for den in dens], it.angles, L, A)
+        X, D = XD[:, :len(cols)], XD[:, len(cols):]
+        Y = np.array([B[it.ab] for _, B in points])[:, None] * D  # one right-hand side a denominator
         norms = np.linalg.norm(X, axis=0)
-        Q = X / norms
-        for den in dens:
-            D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, geometry,
-                                 [g for g, _ in points])[:, 0]
-            y = np.array([B[it.ab] for _, B in points]) * D
-            coef, *_ = np.linalg.lstsq(Q, y, rcond=None)
-            coef = coef / norms
-            if np.linalg.norm(X @ coef - y) > FIT_TOL * np.linalg.norm(y):
+        C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)
+        C = C / norms[:, None]
+        residual, size = np.linalg.norm(X @ C - Y, axis=0), np.linalg.norm(Y, axis=0)
+        for j, den in enumerate(dens):
+            if residual[j] > FIT_TOL * size[j]:
                 continue
-            kept = []
-            for (e, s, c), v in zip(cols, coef):
-                if abs(v) * norms.max() <= 1e-9 * np.linalg.norm(y):
-                    continue
-                r = _rational(v)
-                if r is None:
-                    why = f"a coefficient {v:.6g} is no small rational"
-                    kept = None
-                    break
-                kept.append((r, e, s, c))
-            if not kept:
-                continue
-            weights = np.array([float(r) for r, *_ in kept])
-            why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
-            if why is None:
-                lsyms, asyms = geometry.symbols
-                names = [asyms[k] for k in it.angles]
-
-                def trig_of(s, c):
-                    return sp.Mul(*[sp.sin(t) ** i * sp.cos(t) ** j for t, i, j in zip(names, s, c)])
-
-                numerator = sp.Add(*[sp.Rational(r.numerator, r.denominator) * _length_monomial(lsyms, e)
-                                     * trig_of(s, c) for r, e, s, c in kept])
-                expr = numerator / trig_of(*den) if den != none else numerator
-                return min((expr, sp.factor(expr)), key=sp.count_ops), "verified"
+            expr, why = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) or (None, why)
+            if expr is not None:
+                return expr, "verified"
     return None, why
+
+
+def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, geometry: Geometry
+              ) -> tuple[sp.Expr | None, str] | None:
+    """The exact fit `coef` of fit_trig_sums as an expression over `den`, verified at the item's
+    checks; (None, why) when a coefficient is no small rational or the check fails; None when
+    every coefficient is negligible (at most `negligible`)."""
+    kept = []
+    for (e, s, c), v in zip(cols, coef):
+        if abs(v) <= negligible:
+            continue
+        r = _rational(v)
+        if r is None:
+            return None, f"a coefficient {v:.6g} is no small rational"
+        kept.append((r, e, s, c))
+    if not kept:
+        return None
+    weights = np.array([float(r) for r, *_ in kept])
+    why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
+    if why is not None:
+        return None, why
+    lsyms, asyms = geometry.symbols
+    names = [asyms[k] for k in it.angles]
+
+    def trig_of(s, c):
+        return sp.Mul(*[sp.sin(t) ** i * sp.cos(t) ** j for t, i, j in zip(names, s, c)])
+
+    numerator = sp.Add(*[sp.Rational(r.numerator, r.denominator) * _length_monomial(lsyms, e) * trig_of(s, c)
+                         for r, e, s, c in kept])
+    expr = numerator / trig_of(*den) if any(map(any, den)) else numerator
+    return min((expr, sp.factor(expr)), key=sp.count_ops), "verified"
 
 
 def _length_monomial(symbols, exponents) -> sp.Expr:

@@ -108,6 +108,7 @@ class RedrawnWeights:
         self.angles, self.signs = angles, signs
         self.points: list[tuple[dict[str, float], np.ndarray]] = []
         self.failures: list[str] = []
+        self._arrays = (np.zeros((0, len(geometry.lengths))), np.zeros((0, geometry.n_angles)))
 
     @property
     def possible(self) -> bool:
@@ -121,6 +122,16 @@ class RedrawnWeights:
                 break
             self.points.append(point)
         return self.points[:k]
+
+    def arrays(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Geometry.arrays of the first k points (of those drawn), stacked: lengths and angles,
+        one point a row; each point's once (the fits ask for the same points thousands of times)."""
+        L, A = self._arrays
+        if len(L) < min(k, len(self.points)):
+            new = [self.geometry.arrays(g) for g, _ in self.points[len(L):]]
+            self._arrays = L, A = (np.vstack([L] + [lengths[None] for lengths, _ in new]),
+                                   np.vstack([A] + [angles[None] for _, angles in new]))
+        return L[:k], A[:k]
 
     def _draw(self):
         for attempt in range(12):

@@ -89,3 +89,47 @@ def test_a_path_without_lengths_is_said_to_have_none():
     it = Unresolved((0, 0), 2, [], [], 1.0)
     (expr, why), = fit_separated([it], g, lambda v: np.array([[v["L1"] ** 2]]), np.random.default_rng(0)).values()
     assert expr is None and f"more than {MAX_LENGTH_BASIS}" not in why and "no length" in why
+
+
+def _trig_item(expected: sp.Expr, lengths: dict, angles: dict, rng):
+    """An Unresolved of dimension 1 for a weight given as a formula, with three checks, and the
+    pool of lengths and angles re-drawn together that fit_trig_sums fits over."""
+    from dimsym.fitting import Unresolved
+    from dimsym.geometry import RedrawnWeights
+    value = sp.lambdify([sp.Symbol(n) for n in {**lengths, **angles}], expected)
+    geometry = Geometry(lengths, angles)
+
+    def beta_at(g: dict) -> np.ndarray:
+        return np.array([[value(*(g[n] for n in geometry.values))]])
+
+    checks = RedrawnWeights(geometry, beta_at, rng, wide=True).take(3)
+    it = Unresolved((0, 0), 1, list(range(len(lengths))), list(range(len(angles))), 1.0,
+                    [(g, B[0, 0]) for g, B in checks])
+    return it, geometry, RedrawnWeights(geometry, beta_at, rng, wide=True)
+
+
+def test_a_trig_sum_over_a_denominator_is_found_with_every_denominator_solved_at_once():
+    """L1 (sin(a) + 2 cos(b)^2) / cos(a)^2: the denominators share one solve of the family's
+    columns (one right-hand side each), and the fit over cos(a)^2 is still the one found."""
+    from dimsym.fitting import fit_trig_sums
+    L1, a, b = sp.symbols("L1 a b")
+    expected = L1 * (sp.sin(a) + 2 * sp.cos(b) ** 2) / sp.cos(a) ** 2
+    it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"a": 0.3, "b": 1.1}, np.random.default_rng(1))
+    expr, why = fit_trig_sums(it, [np.array([1])], geometry, joint)
+    assert expr is not None, why
+    assert sp.simplify(expr - expected) == 0
+
+
+def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_monomials(monkeypatch):
+    """L1 exp(sin(a)) is no trig sum: over one angle the trig families of degree 4 and of degree
+    4 in each angle are the same monomials, so two solves in all (one a family, each for every
+    denominator at once), where each denominator of each family was a solve of its own (18)."""
+    from dimsym.fitting import fit_trig_sums
+    L1, a = sp.symbols("L1 a")
+    it, geometry, joint = _trig_item(L1 * sp.exp(sp.sin(a)), {"L1": 0.4}, {"a": 0.3}, np.random.default_rng(2))
+    solves = []
+    lstsq = np.linalg.lstsq
+    monkeypatch.setattr(np.linalg, "lstsq", lambda *args, **kw: solves.append(1) or lstsq(*args, **kw))
+    expr, why = fit_trig_sums(it, [np.array([1])], geometry, joint)
+    assert expr is None and "sin/cos monomials" in why
+    assert len(solves) == 2

@@ -90,6 +90,19 @@ class Divisor:
                         for e, c in zip(self.exponents, self.coefficients)])
 
 
+@dataclass(frozen=True)
+class AngleFailure:
+    """A weight whose length polynomial fitted exactly but whose angle coefficients then fitted
+    nothing, over these named angles. The coefficients of a polynomial in the lengths are
+    unique, so a fit over other lengths with the same angles (the end-row windows, the
+    relevance probe) asks the same question again; `final` when no set of angles can answer
+    it: an exact trig sum of it (which any expression the searches write would give) has
+    coefficients that no structural factor makes small rationals."""
+
+    angles: frozenset[int]
+    final: bool = False
+
+
 def length_basis(dimension: int, lengths: list[int], n_lengths: int, limit: int | None = None
                  ) -> list[tuple[int, ...]] | None:
     """Exponent tuples of the monomials of degree `dimension` in `lengths`; None when there
@@ -176,10 +189,12 @@ class FitPools:
 
 
 def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable[[dict], np.ndarray],
-                  rng: np.random.Generator, engine: str = "indexed", pools: FitPools | None = None
+                  rng: np.random.Generator, engine: str = "indexed", pools: FitPools | None = None,
+                  failures: dict[tuple[int, int], AngleFailure] | None = None
                   ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
     """(expression, 'verified') or (None, why not) for each item (see the module doc); `pools`:
-    re-drawn geometries to share with other fits (default: drawn for this call)."""
+    re-drawn geometries to share with other fits (default: drawn for this call); `failures`,
+    when given, receives the AngleFailure of each weight whose angle coefficients fit nothing."""
     out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
     n_l = len(geometry.lengths)
     groups: dict[tuple, list[Unresolved]] = defaultdict(list)
@@ -211,7 +226,7 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
                     still.append(it)
                 else:
                     out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
-                                           joint)
+                                           joint, failures)
             pending = still
             if not pending:
                 break
@@ -384,9 +399,21 @@ def _solve(basis, den, group: list[Unresolved], geometry: Geometry, points) -> l
 
 
 def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
-              joint: RedrawnWeights) -> tuple[sp.Expr | None, str]:
+              joint: RedrawnWeights, failures: dict | None = None) -> tuple[sp.Expr | None, str]:
+    """_angle_coefficients, its failure kept in `failures` (an item over a divisor asks another
+    question than the same weight without it: not kept)."""
+    expr, why, final = _angle_coefficients(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
+                                           joint)
+    if expr is None and failures is not None and it.divisor is None:
+        failures[it.ab] = AngleFailure(frozenset(it.angles), final)
+    return expr, why
+
+
+def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
+                        joint: RedrawnWeights) -> tuple[sp.Expr | None, str, bool]:
     """The sum of (monomial in the angles) * (length monomial), verified at the item's checks;
-    when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums)."""
+    when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums). The flag:
+    no set of angles can give an expression (see AngleFailure)."""
     typical = max(abs(v) for v in geometry.lengths.values()) if geometry.lengths else 1.0
     idx = list(it.angles) + list(range(len(named_angles), geometry.n_angles))
     den = np.array(den)
@@ -394,7 +421,7 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
                if max(abs(c[k]) for c in per_set) * typical ** (it.degree + den.sum())
                > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
     if not support:
-        return None, "the fit is zero"
+        return None, "the fit is zero", False
 
     def angle_terms(factor) -> list | None:
         """(monomial in the angles idx, length exponents) of each term, every coefficient over
@@ -412,21 +439,21 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
     found = next(((f, t) for f in structural_factors(geometry) if (t := angle_terms(f)) is not None), None)
     if found is None:
         if it.divisor is not None:
-            return None, "a coefficient of its numerator is no monomial in the angles"
+            return None, "a coefficient of its numerator is no monomial in the angles", False
         return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
     factor, angle_part = found
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
         m.value(np.zeros(0), angles[idx]) * _power(lengths, e) for m, e in angle_part) / divisor(lengths))
     if why:
-        return None, why
+        return None, why, False
     lsyms, asyms = geometry.symbols
     expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e)
                              for m, e in angle_part])
     if it.divisor is None:  # factored only over a radical (sp.factor on every fit: 3 s of the Talos' 400)
-        return (expr if factor == 1 else min((expr, sp.factor(expr)), key=sp.count_ops)), "verified"
+        return (expr if factor == 1 else min((expr, sp.factor(expr)), key=sp.count_ops)), "verified", False
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
-               key=sp.count_ops), "verified"
+               key=sp.count_ops), "verified", False
 
 
 def _power(lengths: np.ndarray, e: np.ndarray) -> float:
@@ -491,7 +518,7 @@ def _trig_denominators(n_angles: int) -> list[tuple[tuple[int, ...], tuple[int, 
 
 
 def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry, joint: RedrawnWeights
-                  ) -> tuple[sp.Expr | None, str]:
+                  ) -> tuple[sp.Expr | None, str, bool]:
     """The weight as sum over its length monomials of (sum of sin/cos monomials of the path's
     named angles, small rational coefficients), over 1 or a sin/cos monomial of one of them
     (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
@@ -499,7 +526,10 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     of up to two angles (2 in each of three; an angle met in two rows of the path enters a
     product of two rotation entries with degree 4), at most MAX_EACH_BASIS. The denominators
     are solved for together (one factorisation of the family's columns, one right-hand side
-    each); a family whose monomials an earlier one had (one angle or none) is not solved again."""
+    each); a family whose monomials an earlier one had (one angle or none) is not solved again.
+    The flag: an exact fit's coefficients are no small rationals, nor are they over any
+    structural factor: they are unique, so no other family, denominator or set of angles can
+    give one (see AngleFailure); the search ends there."""
     why = "its angle coefficients need more than a few sin/cos monomials"
     n_a = len(it.angles)
     dens = _trig_denominators(n_a)
@@ -516,7 +546,7 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
             continue
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
-            return None, "lengths and angles could not be re-drawn"
+            return None, "lengths and angles could not be re-drawn", False
         L, A = joint.arrays(len(points))
         XD = _product_columns(cols + [(np.zeros(len(geometry.lengths)), *den) for den in dens], it.angles, L, A)
         X, D = XD[:, :len(cols)], XD[:, len(cols):]
@@ -528,31 +558,33 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
         for j, den in enumerate(dens):
             if residual[j] > FIT_TOL * size[j]:
                 continue
-            expr, why = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) or (None, why)
-            if expr is not None:
-                return expr, "verified"
-    return None, why
+            expr, why, final = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) \
+                or (None, why, False)
+            if expr is not None or final:
+                return expr, why, final
+    return None, why, False
 
 
 def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, geometry: Geometry
-              ) -> tuple[sp.Expr | None, str] | None:
+              ) -> tuple[sp.Expr | None, str, bool] | None:
     """The exact fit `coef` of fit_trig_sums as an expression over `den`, verified at the item's
-    checks; (None, why) when a coefficient is no small rational or the check fails; None when
-    every coefficient is negligible (at most `negligible`)."""
-    kept = []
-    for (e, s, c), v in zip(cols, coef):
-        if abs(v) <= negligible:
-            continue
-        r = _rational(v)
-        if r is None:
-            return None, f"a coefficient {v:.6g} is no small rational"
-        kept.append((r, e, s, c))
-    if not kept:
+    checks (expression, 'verified', False); (None, why, final) when a coefficient is no small
+    rational (final: nor over any structural factor) or the check fails; None when every
+    coefficient is negligible (at most `negligible`)."""
+    terms = [(v, col) for col, v in zip(cols, coef) if abs(v) > negligible]
+    if not terms:
         return None
+    ratios = [_rational(v) for v, _ in terms]
+    if None in ratios:
+        v = terms[ratios.index(None)][0]
+        over_factor = any(all(_rational(x / float(f)) is not None for x, _ in terms)
+                          for f in structural_factors(geometry) if f != 1)
+        return None, f"a coefficient {v:.6g} is no small rational", not over_factor
+    kept = [(r, *col) for r, (_, col) in zip(ratios, terms)]
     weights = np.array([float(r) for r, *_ in kept])
     why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
     if why is not None:
-        return None, why
+        return None, why, False
     lsyms, asyms = geometry.symbols
     names = [asyms[k] for k in it.angles]
 
@@ -562,7 +594,7 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     numerator = sp.Add(*[sp.Rational(r.numerator, r.denominator) * _length_monomial(lsyms, e) * trig_of(s, c)
                          for r, e, s, c in kept])
     expr = numerator / trig_of(*den) if any(map(any, den)) else numerator
-    return min((expr, sp.factor(expr)), key=sp.count_ops), "verified"
+    return min((expr, sp.factor(expr)), key=sp.count_ops), "verified", False
 
 
 def _length_monomial(symbols, exponents) -> sp.Expr:

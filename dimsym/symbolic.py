@@ -19,7 +19,7 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .fitting import (FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, moved_by,
+from .fitting import (AngleFailure, FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, moved_by,
                       relevant_constants)
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
 from .monomials import PARTS, large_beyond_path, resolve_monomial
@@ -224,7 +224,10 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     found by moving each alone: those of their paths, then, when they are few, the others
     for the weights that moving those together moves (an unusual split draws on rows beyond
     the path); where weights may be quotients, those are first tried as polynomials over a
-    denominator shared by the weights of one parameter (fit_over_divisors)."""
+    denominator shared by the weights of one parameter (fit_over_divisors). A weight whose
+    angle coefficients failed is not fitted again over the same angles (the coefficients
+    are the same whatever the lengths fitted over: the same search), nor at all once the
+    failure is final (romeo: tilted joint axes put numbers of the file in its coefficients)."""
     geometry = space.geometry
     pools = FitPools(geometry, space.beta_at, pool.rng)
 
@@ -235,19 +238,35 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
                           [k for k, n in enumerate(geometry.angles) if n in names], float(size[w.ab]),
                           w.targets + [(w.geometry.values, w.value)] + w.extra, [r for r in length_rows if r])
 
+    failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
+
+    def fit_anew(its: list[Unresolved]) -> dict[tuple[int, int], tuple]:
+        """fit_separated of the items that do not ask again a question their weight's angle
+        coefficients failed on (the same angles, or any once final: see AngleFailure); the
+        failures are kept."""
+        new = [it for it in its if not any(f.final or f.angles == frozenset(it.angles) for f in failed[it.ab])]
+        found: dict[tuple[int, int], AngleFailure] = {}
+        fits = fit_separated(new, geometry, space.beta_at, pool.rng, engine, pools, found)
+        for ab, failure in found.items():
+            failed[ab].append(failure)
+        return fits
+
+    def left_open(weights: list[_Left]) -> list[_Left]:
+        """The weights not fitted yet that some fit may still find."""
+        return [w for w in weights if out[w.ab][0] is None and not any(f.final for f in failed[w.ab])]
+
     items = [item(w, space.path(*w.ab)) for w in left]
-    out = fit_separated(items, geometry, space.beta_at, pool.rng, engine, pools)
+    out = fit_anew(items)
     if space.quotients:
         out.update(fit_over_divisors([it for it in items if out[it.ab][0] is None], geometry, pools, engine))
-    again = [w for w in left if out[w.ab][0] is None]
+    again = left_open(left)
     for end in (slice(None, END_ROWS), slice(-END_ROWS, None)):
         long = [w for w in again if len(space.path(*w.ab)) > END_ROWS]
         if not long:
             break
-        fits = fit_separated([item(w, space.path(*w.ab)[end]) for w in long], geometry, space.beta_at, pool.rng,
-                             engine, pools)
+        fits = fit_anew([item(w, space.path(*w.ab)[end]) for w in long])
         out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
-        again = [w for w in again if out[w.ab][0] is None]
+        again = left_open(again)
     relevant: dict[str, np.ndarray] = {}
     on_paths = set().union(*(set().union(*space.path(*w.ab)) for w in again))
     for names in (on_paths, set(geometry.values) - on_paths):  # the paths' constants first: a few of many
@@ -261,10 +280,9 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
             if not again:
                 break
         relevant.update(relevance.probe(names))
-        second = fit_separated([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again],
-                               geometry, space.beta_at, pool.rng, engine, pools)
+        second = fit_anew([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again])
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})
-        again = [w for w in again if out[w.ab][0] is None]
+        again = left_open(again)
     return out
 
 

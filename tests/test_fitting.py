@@ -115,7 +115,7 @@ def test_a_trig_sum_over_a_denominator_is_found_with_every_denominator_solved_at
     L1, a, b = sp.symbols("L1 a b")
     expected = L1 * (sp.sin(a) + 2 * sp.cos(b) ** 2) / sp.cos(a) ** 2
     it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"a": 0.3, "b": 1.1}, np.random.default_rng(1))
-    expr, why = fit_trig_sums(it, [np.array([1])], geometry, joint)
+    expr, why, final = fit_trig_sums(it, [np.array([1])], geometry, joint)
     assert expr is not None, why
     assert sp.simplify(expr - expected) == 0
 
@@ -130,6 +130,69 @@ def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_m
     solves = []
     lstsq = np.linalg.lstsq
     monkeypatch.setattr(np.linalg, "lstsq", lambda *args, **kw: solves.append(1) or lstsq(*args, **kw))
-    expr, why = fit_trig_sums(it, [np.array([1])], geometry, joint)
+    expr, why, final = fit_trig_sums(it, [np.array([1])], geometry, joint)
     assert expr is None and "sin/cos monomials" in why
     assert len(solves) == 2
+
+
+def _long_path_weight(expected: sp.Expr, lengths: dict, angles: dict, rows: int):
+    """symbolic_weights of one weight of dimension 1 given as a formula, its path `rows` rows of
+    the constants in turn; also every geometry it was evaluated at and the items fitted."""
+    from dimsym import symbolic
+    names = list(lengths) + list(angles)
+    value = sp.lambdify([sp.Symbol(n) for n in names], expected)
+    seen: list[dict] = []
+    geometry = Geometry(lengths, angles)
+
+    def beta_at(g: dict) -> np.ndarray:
+        seen.append(dict(g))
+        return np.array([[value(*(g[n] for n in names))]])
+
+    def path(a: int, b: int) -> list[set[str]]:
+        return [set(names[r::rows]) for r in range(rows)]
+
+    fitted: list[list] = []
+    fit_separated = symbolic.fit_separated
+
+    def counted(items, *args):
+        fitted.append(list(items))
+        return fit_separated(items, *args)
+
+    import pytest
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(symbolic, "fit_separated", counted)
+        terms, _ = symbolic_weights(beta_at(geometry.values), np.array([[True]]), np.array([[1]], dtype=object),
+                                    Space(geometry, beta_at, path), np.random.default_rng(0))
+    return terms[0, 0], seen, fitted
+
+
+def _moved_alone(seen: list[dict]) -> set[str]:
+    return {next(iter(d)) for g, h in itertools.combinations(seen, 2) if len(d := {n for n in g if g[n] != h[n]}) == 1}
+
+
+def test_a_weight_whose_exact_trig_sum_has_no_rational_coefficient_is_fitted_once():
+    """L1 (1 + 0.123456 sin(a)) on a path of 6 rows: its length polynomial fits exactly and its
+    trig sum too, with a coefficient no structural factor makes a small rational. The
+    coefficients of an exact fit are unique, so neither the end-row windows nor the relevance
+    probe can change that: one fit, and no constant is moved alone (each such move is a W)."""
+    L1, a = sp.symbols("L1 a")
+    lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
+    term, seen, fitted = _long_path_weight(L1 * (1 + sp.Float("0.123456") * sp.sin(a)), lengths, {"a": 0.7}, 6)
+    assert term.status is Status.NUMERIC
+    assert [len(items) for items in fitted] == [1]
+    assert not _moved_alone(seen)
+
+
+def test_a_weight_whose_angle_coefficients_fail_is_not_fitted_again_over_the_same_angles():
+    """L1 exp(sin(a)) is no sum of sin/cos monomials: its length polynomial fits exactly and its
+    angle coefficient then fails. The window of the last END_ROWS rows holds the angle (its
+    path's only one): the same search of the same coefficient, not fitted; the first rows'
+    window, without it, is."""
+    from dimsym.symbolic import END_ROWS
+    L1, a = sp.symbols("L1 a")
+    lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
+    term, seen, fitted = _long_path_weight(L1 * sp.exp(sp.sin(a)), lengths, {"a": 0.7}, 7)
+    assert term.status is Status.NUMERIC
+    assert END_ROWS < 7
+    windows = fitted[1:3]
+    assert [[it.angles for it in items] for items in windows] == [[[]], []]

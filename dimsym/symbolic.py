@@ -313,11 +313,18 @@ def _in_named_constants(terms: dict[tuple[int, int], Term], beta: np.ndarray, su
     re-drawn geometries of those (and at the nominal one); one that differs stays numeric."""
     pool = RedrawnWeights(named.geometry, named.beta_at, rng, wide=True)
     checks = [(named.geometry.values, beta)] + pool.take(redraws)
-    found = {ab: written(t.weight.xreplace(substitution)) for ab, t in terms.items() if t.status is not Status.NUMERIC}
+    rewritten: dict[sp.Expr, sp.Expr] = {}  # weights alike share one expression: written and evaluated once
+    for t in terms.values():
+        if t.status is not Status.NUMERIC and t.weight not in rewritten:
+            rewritten[t.weight] = written(t.weight.xreplace(substitution))
+    found = {ab: rewritten[t.weight] for ab, t in terms.items() if t.status is not Status.NUMERIC}
     symbols = [sp.Symbol(n) for n in named.geometry.values]
-    keys = list(found)
-    f = sp.lambdify(symbols, [found[k] for k in keys], modules="numpy")
-    values = [np.array(f(*(g[n] for n in named.geometry.values)), dtype=float).reshape(len(keys)) for g, _ in checks]
+    keys, distinct = list(found), list(dict.fromkeys(rewritten.values()))
+    f = sp.lambdify(symbols, distinct, modules="numpy")
+    position = {e: k for k, e in enumerate(distinct)}
+    at = np.array([position[found[k]] for k in keys], dtype=int)
+    values = [np.array(f(*(g[n] for n in named.geometry.values)), dtype=float).reshape(len(distinct))[at]
+              for g, _ in checks]
     size = np.abs(np.array([B for _, B in checks])).max(axis=0)
     status = Status.VERIFIED if len(checks) > 1 or not named.geometry.values else Status.NOMINAL_ONLY
     out = dict(terms)

@@ -29,6 +29,7 @@ class Model:
     joint_id: dict[str, int]  # body -> pinocchio joint that carries it (0: the base)
     body_in_joint: dict[str, np.ndarray]  # body -> 4x4 body frame in that joint's frame
     parameter_map: np.ndarray  # (10 * njoints, n_inertial): pinocchio parameters from the contract's
+    column_joint: np.ndarray  # for each column of it, the joint block (index - 1) its body is on; -1: none
 
     def in_contract_columns(self, Y: np.ndarray) -> np.ndarray:
         """Y @ parameter_map (rows of pinocchio parameters to the contract's columns), through
@@ -45,17 +46,15 @@ class Model:
 
     @cached_property
     def _sparse_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """For each column of parameter_map, the rows of its non-zeros (padded) and their values."""
-        P = self.parameter_map
-        rows, columns = np.nonzero(P)
-        order = np.argsort(columns, kind="stable")  # by column, each column's rows in order
-        rows, columns = rows[order], columns[order]
-        counts = np.bincount(columns, minlength=P.shape[1])
-        k = int(counts.max(initial=0))
-        slot = np.arange(len(columns)) - np.repeat(np.cumsum(counts) - counts, counts)  # place within its column
-        padded, values = np.zeros((P.shape[1], k), dtype=int), np.zeros((P.shape[1], k))
-        padded[columns, slot], values[columns, slot] = rows, P[rows, columns]
-        return padded, values
+        """For each column of parameter_map, the rows of its non-zeros (padded) and their values,
+        read in the 10 rows of the joint that carries the column's body (column_joint)."""
+        P, joint = self.parameter_map, self.column_joint
+        moving = joint >= 0
+        rows = np.where(moving[:, None], 10 * joint[:, None] + np.arange(10), 0)
+        values = np.where(moving[:, None], P[rows, np.arange(P.shape[1])[:, None]], 0.0)
+        order = np.argsort(values == 0, axis=1, kind="stable")  # the non-zeros first, in row order
+        k = int((values != 0).sum(axis=1).max(initial=0))
+        return np.take_along_axis(rows, order, 1)[:, :k], np.take_along_axis(values, order, 1)[:, :k]
 
     @property
     def characteristic_length(self) -> float:
@@ -159,6 +158,20 @@ _PIN_INERTIA = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))  # Ixx Ixy Iyy I
 
 
 def _inertial_map(T: np.ndarray) -> np.ndarray:
+    """_body_map of T, computed once per distinct transform (most bodies sit at their joint's
+    frame, or at one of a few frames: a humanoid's map is built at every re-drawn geometry)."""
+    return _body_map(np.ascontiguousarray(T, dtype=float).tobytes())
+
+
+@lru_cache(maxsize=4096)
+def _body_map(T_bytes: bytes) -> np.ndarray:
+    T = np.frombuffer(T_bytes).reshape(4, 4)
+    out = _transfer_map(T)
+    out.flags.writeable = False
+    return out
+
+
+def _transfer_map(T: np.ndarray) -> np.ndarray:
     """10x10 map from a body's [XX XY XZ YY YZ ZZ MX MY MZ M] to pinocchio's
     [m, mx, my, mz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] in the frame where the body frame is T:
     `transfer` applied to each unit parameter, written out (R E R^T for the inertias,
@@ -232,12 +245,14 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
         model.addFrame(pin.Frame(b.name, joint_id[b.name], _se3(body_in_joint[b.name]), pin.FrameType.OP_FRAME))
     massive = [b for b in mech.bodies if not b.massless]
     P = np.zeros((10 * (model.njoints - 1), 10 * len(massive)))
+    column_joint = np.full(10 * len(massive), -1)
     for k, b in enumerate(massive):
         j = joint_id[b.name]
         if j > 0:  # a body welded to a fixed base moves nothing
             P[10 * (j - 1):10 * j, 10 * k:10 * k + 10] = _inertial_map(body_in_joint[b.name])
+            column_joint[10 * k:10 * k + 10] = j - 1
     del joint_id["base"], body_in_joint["base"]
-    return Model(mech, geometry, model, joint_id, body_in_joint, P)
+    return Model(mech, geometry, model, joint_id, body_in_joint, P, column_joint)
 
 
 

@@ -272,11 +272,11 @@ def regressor_python(result: "Result") -> str:
     pm, mech = reg.model.pin_model, result.mechanism
     body_of = {reg.model.joint_id[b.name]: b for b in mech.bodies if b.joint != "fixed"}
     joints = []
-    for j in range(1, pm.njoints):
+    for j in range(2 if mech.floating else 1, pm.njoints):  # a floating base's free-flyer is FLOATING
         placement, b = pm.jointPlacements[j], body_of[j]
         joints.append((int(pm.parents[j]), b.joint, [float(x) for x in b.axis], placement.rotation.tolist(),
                        placement.translation.tolist(), pm.names[j]))
-    coordinates = [reg.model.q_index(b) for b in reg.coordinates]
+    coordinates = [reg.model.v_index(b) for b in reg.coordinates]
     couplings = [(reg.model.q_index(body), reg.model.q_index(master), ratio, offset)
                  for body, master, ratio, offset in reg.model.resolved_couplings] if not reg.closed else []
     coupling = reg._coupling.tolist() if couplings else None
@@ -286,15 +286,18 @@ def regressor_python(result: "Result") -> str:
              "Open chains: q, qd, qdd are the coordinates of COORDINATES (the actuated bodies; with",
              "couplings, the free ones: the coupled joints follow, q_B = k q_A + c, and the rows are G^T W_tree).",
              "Closed loops: q, qd, qdd are full tree states (TREE order, closing the loops) and G the",
-             "projection dq_tree/dq_actuated; the result is G^T W_tree.", '"""',
+             "projection dq_tree/dq_actuated; the result is G^T W_tree.",
+             "Floating base: q = (base position, unit quaternion x y z w, joints), qd and qdd = (base",
+             "twist in the base frame, joints); the rows are the base wrench, then the joint torques.", '"""',
              "import numpy as np", "import pinocchio as pin", "",
              f"BASE = {tuple(reg.names)!r}", f"COORDINATES = {tuple(reg.coordinates)!r}",
              f"TREE = {tuple(pm.names[j] for j in range(1, pm.njoints))!r}",
-             f"CLOSED = {reg.closed!r}", f"GRAVITY = {list(map(float, pm.gravity.linear))!r}",
+             f"CLOSED = {reg.closed!r}", f"FLOATING = {mech.floating!r}",
+             f"GRAVITY = {list(map(float, pm.gravity.linear))!r}",
              f"JOINTS = {joints!r}  # parent, revolute|prismatic, axis, rotation, translation, name",
              f"COUPLINGS = {couplings!r}  # q index, its master's, ratio, offset (masters first)",
              f"_G = {'None' if coupling is None else f'np.array({coupling!r})'}",
-             f"_ROWS = {coordinates!r}", f"_SLOT = {reg._slot.tolist()!r}",
+             f"_ROWS = {coordinates!r}", f"_Q_ROWS = {reg._q_rows.tolist()!r}", f"_SLOT = {reg._slot.tolist()!r}",
              f"_MAP = np.array({reg._map.tolist()!r})",
              f"_JOINT_COLUMNS = {[(int(c), int(k), kind) for c, k, kind in reg._joint]!r}", _REGRESSOR_BODY]
     return "\n".join(lines)
@@ -317,6 +320,8 @@ def _joint(kind, axis):
 def _model():
     model = pin.Model()
     model.gravity = pin.Motion(np.array(GRAVITY), np.zeros(3))
+    if FLOATING:
+        model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "floating_base")
     for parent, kind, axis, rotation, translation, name in JOINTS:
         model.addJoint(parent, _joint(kind, axis), pin.SE3(np.array(rotation), np.array(translation)), name)
     return model
@@ -344,6 +349,13 @@ def base_regressor(q, qd, qdd, G=None):
         if G is None:
             raise ValueError("a closed mechanism needs G = dq_tree/dq_actuated")
         return np.asarray(G).T @ tree_regressor(q, qd, qdd)
+    if FLOATING:
+        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+        full = [np.zeros(MODEL.nq), np.zeros(MODEL.nv), np.zeros(MODEL.nv)]
+        full[0][:7], full[0][_Q_ROWS] = q[:7], q[7:]
+        for x, given in zip(full[1:], (qd, qdd)):
+            x[:6], x[_ROWS] = given[:6], given[6:]
+        return tree_regressor(*full)[list(range(6)) + _ROWS]
     full = [np.zeros(MODEL.nv) for _ in range(3)]
     for x, given in zip(full, (q, qd, qdd)):
         x[_ROWS] = given

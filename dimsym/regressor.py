@@ -12,8 +12,12 @@ loop it closes the loop itself: each call follows the loop from the configuratio
 previous call (at first the nominal one, so the file's assembly mode) to the given actuated
 position in small steps, then qd_tree = G qd_a and qdd_tree = G qdd_a + gamma, and returns
 G^T W_tree[:, leads]. An open tree with couplings (q_B = k q_A + c) takes its free coordinates
-and returns G^T W_tree[:, leads] with the constant G. A floating base is not supported yet
-(MechanismError). Call it along a trajectory (samples in time order) so that consecutive
+and returns G^T W_tree[:, leads] with the constant G. A floating base (an open tree without couplings)
+puts the free-flyer first: q = (base position, base orientation as pinocchio's unit
+quaternion x y z w, then the actuated joints), qd and qdd = (base linear and angular velocity
+and acceleration in the base frame, as pinocchio's free-flyer, then the joints); the rows are
+the base wrench (force, moment, in the base frame), then the joint torques. A floating base
+with loops or couplings is refused (MechanismError). Call it along a trajectory (samples in time order) so that consecutive
 positions are near; `tree(q, v, a)` takes full tree states instead (they must close the loops).
 """
 from __future__ import annotations
@@ -62,15 +66,17 @@ class BaseRegressor:
     def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
         self.result = result
         self.mechanism = mech = result.mechanism
-        if mech.floating:
-            raise MechanismError(f"{mech.name}: the base regressor does not yet take a floating base "
-                                 "(fixed-base trees, couplings and closed loops it does)")
+        if mech.floating and (mech.closures or mech.couplings):
+            raise MechanismError(f"{mech.name}: the base regressor does not yet take a floating base with "
+                                 "closed loops or couplings (a floating open tree, and fixed-base trees, "
+                                 "couplings and loops it does)")
         self.model = build_model(mech, geometry)
         self.names = [p.name for p in result.base_parameters]
         self.coordinates = tuple(mech.actuated)
         self.closed = bool(mech.closures)
         self._data = self.model.pin_model.createData()
         self._rows = np.array([self.model.v_index(b) for b in self.coordinates], dtype=int)  # = q_index (fixed base)
+        self._q_rows = np.array([self.model.q_index(b) for b in self.coordinates], dtype=int)
         self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
         self._q_last = None
         if mech.couplings and not self.closed:  # v_tree = G v_coordinates, G constant; rows G^T W_tree
@@ -107,6 +113,8 @@ class BaseRegressor:
         q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
         if q.ndim == 2:
             return np.stack([self(q[k], qd[k], qdd[k]) for k in range(len(q))])
+        if self.mechanism.floating:
+            return self._floating(q, qd, qdd)
         if not self.closed and not self.mechanism.couplings:
             full = [np.zeros(self.model.pin_model.nv) for _ in range(3)]
             for x, given in zip(full, (q, qd, qdd)):
@@ -119,6 +127,20 @@ class BaseRegressor:
             return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
         qt, G, vt, at = self.close(q, qd, qdd)
         return G.T @ self.tree(qt, vt, at)
+
+    def _floating(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """W_b of a floating open tree: the free-flyer's 7 + 6 + 6 coordinates first (module doc)."""
+        n = len(self.coordinates)
+        if (q.shape, qd.shape, qdd.shape) != ((7 + n,), (6 + n,), (6 + n,)):
+            raise ValueError(f"a floating base takes q of {7 + n} (base position, unit quaternion x y z w, "
+                             f"{n} joints) and qd, qdd of {6 + n} (base twist, joints); got {q.size}, "
+                             f"{qd.size}, {qdd.size}")
+        pm = self.model.pin_model
+        qt, vt, at = np.zeros(pm.nq), np.zeros(pm.nv), np.zeros(pm.nv)
+        qt[:7], qt[self._q_rows] = q[:7], q[7:]
+        for full, given in ((vt, qd), (at, qdd)):
+            full[:6], full[self._rows] = given[:6], given[6:]
+        return self.tree(qt, vt, at)[np.r_[0:6, self._rows]]
 
     def close(self, q_a: np.ndarray, qd_a: np.ndarray, qdd_a: np.ndarray):
         """The closed tree state at actuated (q, qd, qdd): (q_tree, G, qd_tree, qdd_tree)."""

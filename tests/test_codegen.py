@@ -17,6 +17,7 @@ from dimsym.model import build_model
 from dimsym.observation import random_samples
 from dimsym.regressor import base_regressor, base_values
 
+from conftest import CASES
 from test_regressor import analysed
 
 CASES_UNDER_TEST = ["puma560.yaml", "scara_friction.yaml", "fivebar.yaml"]
@@ -208,6 +209,23 @@ def test_generated_base_regressor_matches_dimsyms(tmp_path, case, write_case):
     s = random_samples(model, 4, np.random.default_rng(2))
     for k in range(len(s)):
         args = (s.q[k][rows], s.v[k][rows], s.a[k][rows])
+        np.testing.assert_allclose(module.base_regressor(*args), Wb(*args), rtol=1e-12, atol=1e-12)
+
+
+def test_generated_base_regressor_of_a_floating_base_matches_dimsyms(tmp_path):
+    """The two-armed torso on a floating base: free-flyer coordinates first, wrench rows first."""
+    from dimsym.mechanism import floating
+    result = dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms_friction.yaml")))
+    write({"base_regressor.py": generate(result, "python")["base_regressor.py"]}, tmp_path)
+    module = import_file(tmp_path / "base_regressor.py")
+    Wb = base_regressor(result)
+    model = build_model(result.mechanism)
+    q_rows = list(range(7)) + [model.q_index(b) for b in Wb.coordinates]
+    v_rows = list(range(6)) + [model.v_index(b) for b in Wb.coordinates]
+    s = random_samples(model, 4, np.random.default_rng(3))
+    for k in range(len(s)):
+        args = (s.q[k][q_rows], s.v[k][v_rows], s.a[k][v_rows])
+        assert module.base_regressor(*args).shape == (6 + len(Wb.coordinates), result.n_base)
         np.testing.assert_allclose(module.base_regressor(*args), Wb(*args), rtol=1e-12, atol=1e-12)
 
 

@@ -32,12 +32,13 @@ def rnea_torque(model, phi, q, v, a):
     pm = model.pin_model.copy()
     n_inertial = model.parameter_map.shape[1]
     pin_phi = model.parameter_map @ phi[:n_inertial]
-    for j in range(1, pm.njoints):
-        pm.inertias[j] = pin.Inertia.FromDynamicParameters(pin_phi[10 * (j - 1):10 * j])
+    for j in range(1, pm.njoints):  # a joint without bodies (a free-flyer alone) keeps zero inertia, not 0/0
+        block = pin_phi[10 * (j - 1):10 * j]
+        pm.inertias[j] = pin.Inertia.FromDynamicParameters(block) if block.any() else pin.Inertia.Zero()
     tau = pin.rnea(pm, pm.createData(), q, v, a).copy()
     extra = iter(phi[n_inertial:])
     for body in model.mechanism.joint_parameter_bodies:
-        k = model.q_index(body)
+        k = model.v_index(body)
         signal = {"IA": a[k], "FV": v[k], "FC": np.sign(v[k])}
         tau[k] += sum(next(extra) * signal[kind] for kind in model.mechanism.joint_parameter_kinds)
     return tau

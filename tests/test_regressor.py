@@ -110,9 +110,36 @@ def test_base_regressor_reproduces_projected_rnea_on_a_coupled_tree(write_case):
     assert open_chain_check(result, seed=7) < 1e-9
 
 
-def test_a_floating_base_is_refused_plainly(write_case):
-    from dimsym.errors import MechanismError
+@pytest.mark.parametrize("gravity", ["[0, 0, -9.81]", "[0.3, -1.2, -9.5]"])
+def test_base_regressor_of_a_floating_base_reproduces_rnea_with_its_base_wrench(write_case, gravity):
+    """A floating chain (and the two-armed torso, set floating): W_b(q, qd, qdd) phi_b is
+    pinocchio's RNEA with a free-flyer, the base wrench (6 rows) and the joint torques, for
+    random standard parameters and random states."""
     from test_floating import FLOATING_CHAIN
-    result = dimsym.analyze(write_case(FLOATING_CHAIN.replace("GRAVITY", "[0, 0, -9.81]")))
-    with pytest.raises(MechanismError, match="floating base"):
+    from dimsym.mechanism import floating
+    for result in (dimsym.analyze(write_case(FLOATING_CHAIN.replace("GRAVITY", gravity))),
+                   dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms.yaml")))):
+        mech = result.mechanism
+        model = build_model(mech)
+        rng = np.random.default_rng(5)
+        phi = rng.standard_normal(len(mech.parameter_names))
+        Wb = base_regressor(result)
+        q_rows = [model.q_index(b) for b in Wb.coordinates]
+        v_rows = list(range(6)) + [model.v_index(b) for b in Wb.coordinates]
+        s = random_samples(model, 5, rng)
+        for k in range(len(s)):
+            tau = rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])[v_rows]
+            q = np.concatenate([s.q[k][:7], s.q[k][q_rows]])
+            got = Wb(q, s.v[k][v_rows], s.a[k][v_rows]) @ base_values(result, phi)
+            assert np.max(np.abs(got - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
+        with pytest.raises(ValueError, match="floating base takes q of"):
+            Wb(s.q[0][q_rows], s.v[0][v_rows], s.a[0][v_rows])
+
+
+def test_a_floating_base_with_couplings_is_refused_plainly(write_case):
+    from dimsym.errors import MechanismError
+    from dimsym.mechanism import floating
+    from test_coupled_trees import GRIPPER
+    result = dimsym.analyze(floating(dimsym.load(write_case(GRIPPER))))
+    with pytest.raises(MechanismError, match="floating base with closed loops or couplings"):
         base_regressor(result)

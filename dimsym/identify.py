@@ -11,6 +11,13 @@ must then be even within EVEN_STEPS (a moving average over samples assumes it, a
 jitter is amplified twice by differentiation). Limits: MAX_BYTES, MAX_ROWS, MAX_COLUMNS; a non-numeric or non-finite cell is an
 InputError naming the file, the line and the column.
 
+A floating base (`base: floating`) adds its own columns, all required (none is derived):
+`q_base_x, _y, _z` and the unit quaternion `q_base_qx, _qy, _qz, _qw` (pinocchio's free-flyer
+configuration; normalised when within QUATERNION_TOL of unit length), `qd_base_vx, _vy, _vz,
+_wx, _wy, _wz` and `qdd_base_...` (its twist and acceleration in the base frame), and
+`tau_base_fx, _fy, _fz, _mx, _my, _mz`, the wrench the world exerts on the base in the base
+frame (zero for a robot in free flight). Its six equations come first.
+
 Estimation: tau = W_b phi_b stacked over the samples (rows sample by sample, joints in the
 order of `mechanism.actuated`). Ordinary least squares: phi = W^+ tau,
 sigma^2 = |r|^2 / (m - n), cov = sigma^2 (W^T W)^-1. Weighted (Gautier's WLS): each joint's noise
@@ -46,6 +53,10 @@ MAX_CELL = 64  # characters in one cell
 SMOOTHING = 5  # samples of the centred moving average before differentiation
 EVEN_STEPS = 1e-3  # deriving qd/qdd needs time steps within this fraction of the median step
 SIGNALS = ("q", "qd", "qdd", "tau")
+TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
+BASE_COLUMNS = {"q": ("x", "y", "z", "qx", "qy", "qz", "qw"), "qd": TWIST, "qdd": TWIST,
+                "tau": ("fx", "fy", "fz", "mx", "my", "mz")}  # a floating base's, after "<signal>_base_"
+QUATERNION_TOL = 1e-3  # a base orientation further from unit length is refused
 
 
 @dataclass
@@ -58,13 +69,23 @@ class Trajectory:
     tau: np.ndarray
     t: np.ndarray | None = None
     derived: tuple[str, ...] = ()  # columns computed from q and t
+    floating: bool = False  # the first 7 columns of q and 6 of qd, qdd, tau are the base's
 
     def __len__(self) -> int:
         return len(self.q)
 
+    @property
+    def equations(self) -> tuple[str, ...]:
+        """The name of each column of tau: the base wrench's, then the coordinates."""
+        return tuple(f"base_{c}" for c in BASE_COLUMNS["tau"] if self.floating) + self.coordinates
 
-def _expected_columns(coordinates: tuple[str, ...]) -> list[str]:
-    return ["t"] + [f"{s}_{b}" for b in coordinates for s in SIGNALS]
+
+def _base_columns() -> list[str]:
+    return [f"{s}_base_{c}" for s, components in BASE_COLUMNS.items() for c in components]
+
+
+def _expected_columns(coordinates: tuple[str, ...], floating: bool = False) -> list[str]:
+    return ["t"] + [f"{s}_{b}" for b in coordinates for s in SIGNALS] + (_base_columns() if floating else [])
 
 
 def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
@@ -96,10 +117,13 @@ def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
     return [h.strip() for h in header], rows
 
 
-def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...]) -> None:
+def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...], floating: bool = False) -> None:
     if len(header) > MAX_COLUMNS:
         raise InputError(name, None, f"{len(header)} columns; expected at most {MAX_COLUMNS}", line=1)
-    allowed = _expected_columns(coordinates)
+    allowed = _expected_columns(coordinates, floating)
+    clash = [b for b in coordinates if floating and any(f"{s}_{b}" in _base_columns() for s in SIGNALS)]
+    if clash:
+        raise InputError(name, f"body {clash[0]}", "its columns would be the floating base's; rename the body")
     for column in header:
         if column not in allowed:
             raise InputError(name, f"column {column[:MAX_CELL]!r}",
@@ -113,6 +137,10 @@ def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...]) 
                                                               f"tau_{b}", line=1)
         if (f"qd_{b}" not in header or f"qdd_{b}" not in header) and "t" not in header:
             raise InputError(name, f"column qd_{b}/qdd_{b}", "missing, and no t column to derive them from q", line=1)
+    for column in _base_columns() if floating else ():
+        if column not in header:
+            raise InputError(name, f"column {column}", "missing; a floating base needs its pose (unit quaternion), "
+                                                       "twist, acceleration and wrench: q_/qd_/qdd_/tau_base_*", line=1)
 
 
 def _numbers(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
@@ -135,11 +163,11 @@ def _numbers(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
     return values
 
 
-def read_trajectory(path: str | Path, coordinates: tuple[str, ...]) -> Trajectory:
-    """A measured trajectory of the actuated `coordinates` (see the module doc)."""
+def read_trajectory(path: str | Path, coordinates: tuple[str, ...], floating: bool = False) -> Trajectory:
+    """A measured trajectory of the actuated `coordinates`, and of a floating base (module doc)."""
     path = Path(path)
     header, rows = _read_rows(path)
-    _checked_header(str(path), header, coordinates)
+    _checked_header(str(path), header, coordinates, floating)
     values = _numbers(str(path), header, rows)
     if len(values) < 3:
         raise InputError(str(path), None, f"{len(values)} samples; expected at least 3")
@@ -162,8 +190,23 @@ def read_trajectory(path: str | Path, coordinates: tuple[str, ...]) -> Trajector
             if given is None:
                 derived.append(f"{s}_{b}")
             signals[s].append(fallback if given is None else given)
-    arrays = {s: np.column_stack(v) for s, v in signals.items()}
-    return Trajectory(coordinates, arrays["q"], arrays["qd"], arrays["qdd"], arrays["tau"], t, tuple(derived))
+    arrays = {s: np.column_stack(v) if v else np.zeros((len(values), 0)) for s, v in signals.items()}
+    if floating:
+        for s, components in BASE_COLUMNS.items():
+            arrays[s] = np.hstack([np.column_stack([column[f"{s}_base_{c}"] for c in components]), arrays[s]])
+        arrays["q"][:, 3:7] = _unit_quaternions(str(path), arrays["q"][:, 3:7])
+    return Trajectory(coordinates, arrays["q"], arrays["qd"], arrays["qdd"], arrays["tau"], t, tuple(derived),
+                      floating)
+
+
+def _unit_quaternions(name: str, quaternions: np.ndarray) -> np.ndarray:
+    """The base orientations normalised; InputError for one off unit length by more than QUATERNION_TOL."""
+    norms = np.linalg.norm(quaternions, axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1) > QUATERNION_TOL)
+    if bad.size:
+        raise InputError(name, "columns q_base_qx..q_base_qw", f"expected a unit quaternion, got one of length "
+                                                               f"{norms[bad[0]]:.6g}", line=int(bad[0]) + 2)
+    return quaternions / norms[:, None]
 
 
 def moving_average(x: np.ndarray, width: int = SMOOTHING) -> np.ndarray:
@@ -193,7 +236,7 @@ class Estimate:
 @dataclass
 class Identification:
     names: list[str]
-    coordinates: tuple[str, ...]
+    coordinates: tuple[str, ...]  # the equations: the base wrench's (floating base), then the joints'
     ordinary: Estimate
     weighted: Estimate
     condition_number: float
@@ -253,14 +296,14 @@ def estimate(result: "Result", data: Trajectory, weighted: bool = False, source:
     predicted = (W @ chosen.values).reshape(N, n_act)
     rms = np.sqrt(((data.tau - predicted) ** 2).mean(axis=0))
     names = list(Wb.names)
-    return Identification(names, data.coordinates, ordinary, weighted_est, float(s[0] / s[-1]),
-                          dict(zip(data.coordinates, map(float, rms))), dict(zip(data.coordinates, map(float, noise))),
+    return Identification(names, data.equations, ordinary, weighted_est, float(s[0] / s[-1]),
+                          dict(zip(data.equations, map(float, rms))), dict(zip(data.equations, map(float, noise))),
                           N, data.derived, chosen.method, data.tau, predicted, data.t)
 
 
 def identify(result: "Result", csv_path: str | Path, weighted: bool = False) -> Identification:
     """Read a CSV of measurements (module doc) and estimate the base parameters."""
-    data = read_trajectory(csv_path, tuple(result.mechanism.actuated))
+    data = read_trajectory(csv_path, tuple(result.mechanism.actuated), result.mechanism.floating)
     return estimate(result, data, weighted, str(csv_path))
 
 

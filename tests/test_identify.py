@@ -189,3 +189,50 @@ def test_a_trajectory_that_excites_too_little_is_refused(tmp_path):
     path.write_text(GOOD_HEADER + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 12) for t in range(30)) + "\n")
     with pytest.raises(InputError, match="excite"):
         identify(analysed("planar3r.yaml"), path)
+
+
+def _floating_csv(path, result, phi, n, rng, drop=None, quaternion_scale=1.0):
+    """A noise-free trajectory of a floating mechanism: random states, the RNEA wrench and torques."""
+    from dimsym.identify import BASE_COLUMNS
+    from dimsym.observation import random_samples
+    mech = result.mechanism
+    model = build_model(mech)
+    s = random_samples(model, n, rng)
+    bodies = list(mech.actuated)
+    header = [f"{sig}_base_{c}" for sig, cs in BASE_COLUMNS.items() for c in cs] + \
+             [f"{sig}_{b}" for b in bodies for sig in ("q", "qd", "qdd", "tau")]
+    rows = []
+    for k in range(n):
+        tau = rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
+        q = s.q[k].copy()
+        q[3:7] *= quaternion_scale
+        row = list(q[:7]) + list(s.v[k][:6]) + list(s.a[k][:6]) + list(tau[:6])
+        for b in bodies:
+            iq, iv = model.q_index(b), model.v_index(b)
+            row += [q[iq], s.v[k][iv], s.a[k][iv], tau[iv]]
+        rows.append(row)
+    keep = [j for j, h in enumerate(header) if h != drop]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([header[j] for j in keep])
+        w.writerows([[repr(float(r[j])) for j in keep] for r in rows])
+    return path
+
+
+def test_a_floating_base_is_identified_from_its_wrench_and_the_joint_torques(tmp_path):
+    """The two-armed torso on a floating base, noise-free data from pinocchio's RNEA with a
+    free-flyer: the estimate is the base values of the parameters that made the data."""
+    import dimsym
+    from dimsym.mechanism import floating
+    result = dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms.yaml")))
+    rng = np.random.default_rng(8)
+    phi = rng.standard_normal(result.n_standard)
+    ident = identify(result, _floating_csv(tmp_path / "float.csv", result, phi, 40, rng))
+    assert ident.coordinates[:6] == ("base_fx", "base_fy", "base_fz", "base_mx", "base_my", "base_mz")
+    np.testing.assert_allclose(ident.ordinary.values, base_values(result, phi), atol=1e-8)
+    missing = _floating_csv(tmp_path / "missing.csv", result, phi, 40, rng, drop="tau_base_mz")
+    with pytest.raises(InputError, match="tau_base_mz.*missing; a floating base needs"):
+        identify(result, missing)
+    skewed = _floating_csv(tmp_path / "skewed.csv", result, phi, 40, rng, quaternion_scale=1.1)
+    with pytest.raises(InputError, match="expected a unit quaternion"):
+        identify(result, skewed)

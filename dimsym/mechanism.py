@@ -310,8 +310,11 @@ def _constant(value: Any, ctx: _Ctx, key: tuple) -> float:
 
 
 def _mapping(value, ctx, key, allowed: set, required: set = frozenset()) -> dict:
+    if value is None and not key:
+        raise ctx.error(key, "the file is empty; expected a mapping with name and bodies (docs/FORMAT.md)")
     if not isinstance(value, dict):
-        raise ctx.error(key, f"expected a mapping, got {type(value).__name__}")
+        what = "nothing" if value is None else f"a {type(value).__name__}"
+        raise ctx.error(key, f"expected a mapping, got {what}")
     unknown = sorted(set(value) - allowed, key=str)
     if unknown:
         raise ctx.error(key + (unknown[0],), f"unknown key; expected one of {', '.join(sorted(allowed))}")

@@ -121,3 +121,11 @@ def test_bare_angles_are_collected_and_the_search_keeps_the_uncovered_ones(write
 def test_a_huge_integer_is_refused(write_case):
     err = error_of(write_case, TWO_R.replace("a: L1", "a: 1" + "0" * 400))
     assert err.key == "bodies[1].a" and "below 1e+06" in err.expected
+
+
+@pytest.mark.parametrize("text, words", [("", "the file is empty; expected a mapping with name and bodies"),
+                                         ("# only a comment\n", "the file is empty"),
+                                         ("[1, 2]\n", "expected a mapping, got a list"),
+                                         ("name: x\nbodies:\n  -\n", "expected a mapping, got nothing")])
+def test_an_empty_or_misshapen_file_says_what_it_holds(write_case, text, words):
+    assert words in str(error_of(write_case, text))

@@ -350,8 +350,9 @@ class _RedrawnObservations:
         (beta_split_holds: one QR for the weights and that check)."""
         key = (tuple(sorted(geometry.items())), tuple(split.independent))
         if key not in self.betas:
+            W = self(geometry)  # a geometry without W (loops that do not close) fails with any rows
             try:
-                self.betas[key] = beta_split_holds(self(geometry), split.independent, split.dependent,
+                self.betas[key] = beta_split_holds(W, split.independent, split.dependent,
                                                    WELL_CONDITIONED if self.few_rows else RANK_TOL)
             except MechanismError:
                 if not self.few_rows:

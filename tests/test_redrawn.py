@@ -1,11 +1,13 @@
 """The W of a re-drawn geometry in the symbolic stage: rows for the rank only where they serve,
 the fewest samples of a full W where they do not, and the same weights either way."""
 import numpy as np
+import pytest
 import yaml
 
 import dimsym
 from dimsym.base import beta_qr, compressed, numeric_base
 from dimsym.dimensions import column_scales
+from dimsym.errors import MechanismError
 from dimsym.geometry import search_geometry
 from dimsym.mechanism import parse_mechanism
 from dimsym.observation import observe
@@ -66,3 +68,20 @@ def test_columns_that_few_rows_do_not_excite_fall_back_to_a_full_w():
     fast, full, few_rows, rows = _redrawn_against_a_full_w(mech)
     assert not few_rows
     np.testing.assert_allclose(fast, full, atol=1e-9 * np.abs(full).max())
+
+
+def test_a_loop_that_does_not_close_at_a_redrawn_geometry_leaves_rows_for_the_rank():
+    """A re-drawn geometry where the loops cannot be closed is one the pool replaces (the same
+    MechanismError with any rows), not a sign that few rows do not serve: the next geometry's W
+    still has rows for the rank only (the shipped five-bar and 3-RRR lost them that way)."""
+    mech = dimsym.load(CASES / "fivebar.yaml")
+    options = AnalysisOptions()
+    nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,
+                      candidate_orders(mech)[0], column_scales(mech))
+    observed = _RedrawnObservations(mech, nb, options)
+    with pytest.raises(MechanismError):
+        observed.beta(dict(mech.geometry, L2=0.01, L4=0.01), nb)  # distal links too short to meet
+    g = search_geometry(mech).redraw(np.random.default_rng(3))
+    full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
+    np.testing.assert_allclose(observed.beta(g, nb), full, atol=1e-9 * np.abs(full).max())
+    assert observed.few_rows and len(observed(g)) < len(mech.parameter_names)

@@ -31,17 +31,26 @@ class Model:
     parameter_map: np.ndarray  # (10 * njoints, n_inertial): pinocchio parameters from the contract's
     column_joint: np.ndarray  # for each column of it, the joint block (index - 1) its body is on; -1: none
 
-    def in_contract_columns(self, Y: np.ndarray) -> np.ndarray:
+    def in_contract_columns(self, Y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Y @ parameter_map (rows of pinocchio parameters to the contract's columns), through
         the map's few non-zeros per column (one for a body on its own joint, ten for a welded
-        one): a humanoid's map is 440 x 440 with 440 non-zeros, the product of every sample."""
+        one): a humanoid's map is 440 x 440 with 440 non-zeros, the product of every sample.
+        `out`: where to write it (a block of W's rows)."""
         rows, values = self._sparse_map
         if not rows.size:
-            return Y @ self.parameter_map
-        out = np.take(Y, rows[:, 0], axis=1)  # take: a third of the time of Y[:, rows[:, 0]]
-        out *= values[:, 0]
+            product = Y @ self.parameter_map
+            if out is None:
+                return product
+            out[...] = product
+            return out
+        out = np.empty((len(Y), len(rows))) if out is None else out
+        np.take(Y, rows[:, 0], axis=1, out=out, mode="clip")  # take: a third of the time of Y[:, rows[:, 0]];
+        out *= values[:, 0]  # clip (the rows are valid) writes into out directly, raise would buffer it
+        term = np.empty_like(out) if rows.shape[1] > 1 else None
         for k in range(1, rows.shape[1]):
-            out += np.take(Y, rows[:, k], axis=1) * values[:, k]
+            np.take(Y, rows[:, k], axis=1, out=term, mode="clip")
+            term *= values[:, k]
+            out += term
         return out
 
     @cached_property

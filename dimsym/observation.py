@@ -113,20 +113,33 @@ def sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, dat
     return _tree_rows(model, Samples(q[None], v[None], a[None]), data)
 
 
+TREE_ROWS_BLOCK = 4096  # rows of pinocchio's regressor mapped at a time: a large W costs little more than itself
+
+
 def _tree_rows(model: Model, samples: Samples, data=None) -> np.ndarray:
     """The tree observation matrices of the samples, stacked: pinocchio's regressors written
-    into one array and mapped to the contract's columns in one product (a 96-joint tree
-    stacked block by block spent as long copying as pinocchio took)."""
+    into one array and mapped to the contract's columns a block of TREE_ROWS_BLOCK rows at a
+    time (a 96-joint tree stacked sample by sample spent as long copying as pinocchio took;
+    mapped whole, a W of many samples took 3.4x its own memory), IA/FV/FC set in place."""
     data = model.pin_model.createData() if data is None else data
-    nv = model.pin_model.nv
-    Y = np.empty((len(samples) * nv, model.parameter_map.shape[0]))
-    for k in range(len(samples)):
-        Y[k * nv:(k + 1) * nv] = pin.computeJointTorqueRegressor(model.pin_model, data, samples.q[k], samples.v[k],
-                                                                 samples.a[k]).reshape(nv, -1)
-    if not model.mechanism.joint_parameter_kinds:
-        return model.in_contract_columns(Y)
-    joint = np.vstack([_joint_columns(model, v, a) for v, a in zip(samples.v, samples.a)])
-    return np.hstack([model.in_contract_columns(Y), joint])
+    nv, n_inertial = model.pin_model.nv, model.parameter_map.shape[1]
+    kinds, bodies = model.mechanism.joint_parameter_kinds, model.mechanism.joint_parameter_bodies
+    W = np.empty((len(samples) * nv, n_inertial + len(kinds) * len(bodies)))
+    block = max(1, TREE_ROWS_BLOCK // max(nv, 1))
+    Y = np.empty((min(block, len(samples)) * nv, model.parameter_map.shape[0]))
+    for start in range(0, len(samples), block):
+        stop = min(start + block, len(samples))
+        for k in range(start, stop):
+            Y[(k - start) * nv:(k - start + 1) * nv] = pin.computeJointTorqueRegressor(
+                model.pin_model, data, samples.q[k], samples.v[k], samples.a[k]).reshape(nv, -1)
+        model.in_contract_columns(Y[:(stop - start) * nv], out=W[start * nv:stop * nv, :n_inertial])
+    W[:, n_inertial:] = 0.0
+    signal = {"IA": samples.a, "FV": samples.v, "FC": np.sign(samples.v)}
+    for i, b in enumerate(bodies):  # as _joint_columns: joint k's rows only
+        k = model.v_index(b)
+        for j, kind in enumerate(kinds):
+            W[k::nv, n_inertial + i * len(kinds) + j] = signal[kind][:, k]
+    return W
 
 
 def hg_sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, G: np.ndarray | None = None, part: str = "full",

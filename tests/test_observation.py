@@ -1,6 +1,7 @@
 """The model and the observation matrix: W phi equals pinocchio's RNEA torques, and the
 contract's parameters sit in the body frames the rows define (hand derivations)."""
 import math
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 import dimsym
 from dimsym.model import build_model
 from dimsym.geometry import search_geometry
-from dimsym.observation import draw_samples, observation_matrix, random_samples, sample_matrix
+from dimsym.observation import _joint_columns, draw_samples, observation_matrix, random_samples, sample_matrix
 
 MIXED = """\
 name: mixed tree (standard DH, prismatic, fixed, branch)
@@ -116,3 +117,27 @@ def test_one_workspace_serves_the_models_of_every_geometry(case, observation):
     samples = draw_samples(model, 4, np.random.default_rng(2))
     own = observation_matrix(model, samples, observation)
     assert np.array_equal(observation_matrix(model, samples, observation, data=data), own)
+
+
+def test_w_of_many_samples_costs_little_more_memory_than_w(write_case):
+    """A tree with a welded body (ten pinocchio rows per column) and joint parameters, many
+    samples (as --samples may ask, up to a W of 2 GiB): W is pinocchio's regressor of each
+    sample mapped to the contract's columns, and building it takes little more memory than W
+    (mapped a block of samples at a time; mapped whole, the temporaries took 3.4x W)."""
+    model = build_model(dimsym.load(write_case(MIXED)))
+    samples = random_samples(model, 20000, np.random.default_rng(0))
+    data = model.pin_model.createData()
+    tracemalloc.start()
+    try:
+        W = observation_matrix(model, samples, data=data)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1.5 * W.nbytes
+    nv = model.pin_model.nv
+    for k in (0, 1, 9999, 19999):
+        q, v, a = samples.q[k], samples.v[k], samples.a[k]
+        Y = pin.computeJointTorqueRegressor(model.pin_model, data, q, v, a).reshape(nv, -1)
+        np.testing.assert_allclose(W[k * nv:(k + 1) * nv], np.hstack([Y @ model.parameter_map,
+                                                                      _joint_columns(model, v, a)]),
+                                   rtol=1e-13, atol=1e-13 * np.abs(W).max())

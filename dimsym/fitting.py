@@ -451,7 +451,7 @@ def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometr
     expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e)
                              for m, e in angle_part])
     if it.divisor is None:  # factored only over a radical (sp.factor on every fit: 3 s of the Talos' 400)
-        return (expr if factor == 1 else min((expr, sp.factor(expr)), key=sp.count_ops)), "verified", False
+        return (expr if factor == 1 else _shorter_factored(expr)), "verified", False
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
                key=sp.count_ops), "verified", False
 
@@ -594,7 +594,14 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     numerator = sp.Add(*[sp.Rational(r.numerator, r.denominator) * _length_monomial(lsyms, e) * trig_of(s, c)
                          for r, e, s, c in kept])
     expr = numerator / trig_of(*den) if any(map(any, den)) else numerator
-    return min((expr, sp.factor(expr)), key=sp.count_ops), "verified", False
+    return _shorter_factored(expr), "verified", False
+
+
+@functools.lru_cache(maxsize=4096)
+def _shorter_factored(expr: sp.Expr) -> sp.Expr:
+    """The expression or its sp.factor, whichever is shorter: the same weight is fitted again
+    by each split a robot tries (tiago_pro: 405 fits of 204 expressions, 14 ms a factor)."""
+    return min((expr, sp.factor(expr)), key=sp.count_ops)
 
 
 def _length_monomial(symbols, exponents) -> sp.Expr:

@@ -45,6 +45,7 @@ class CheckReport:
     redraws_wanted: int = 0  # re-drawn geometries the symbolic expressions must be checked at
     checks: list[GeometryCheck] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    disagreeing: list[str] = field(default_factory=list)  # terms whose weight is not the expression's
 
     @property
     def redraws_done(self) -> int:
@@ -52,8 +53,10 @@ class CheckReport:
 
     @property
     def wrong(self) -> bool:
-        """A check failed: counts, ranks or an expression outside the row space of W."""
+        """A check failed: counts, ranks, an expression outside the row space of W, or terms
+        that say otherwise than their expression."""
         return (self.n_base_claimed not in (None, self.n_expressions) or any(c.outside for c in self.checks)
+                or bool(self.disagreeing)
                 or not all(c.consistent(self.n_expressions) for c in self.checks))
 
     @property
@@ -90,6 +93,7 @@ class CheckReport:
         if self.numeric_only:
             out.append("checked at the nominal geometry only (numeric weights): " + ", ".join(self.numeric_only))
         out += self.notes
+        out += [f"terms and expression disagree: {d}" for d in self.disagreeing]
         if self.redraws_done < self.redraws_wanted:
             out.append(f"only {self.redraws_done} of {self.redraws_wanted} re-drawn geometries could be evaluated "
                        "(loops that do not close, or a rank that changes): the symbolic expressions are unchecked")
@@ -131,6 +135,34 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
         marked = _statuses(row)
         symbolic.append(not ({"numeric", "nominal-only"} & marked) if marked else not decimals)
     return names, coefs, symbolic
+
+
+def terms_disagreeing(mech: Mechanism, data: dict, path: str, coefs: list[list[sp.Expr]]) -> list[str]:
+    """Each term whose weight is not its row's expression coefficient of its parameter at the
+    nominal geometry (a file edited in one place and not the other: code pasted from the terms
+    would not be what was checked), as a line; a malformed term is an InputError. Rows without
+    terms, and parameters no term lists, are not compared."""
+    names = mech.parameter_names
+    constants = {n: sp.Symbol(n) for n in mech.geometry}
+    at = {sp.Symbol(n): v for n, v in mech.geometry.items()}
+    out = []
+    for i, (row, coef) in enumerate(zip(data.get("base_parameters") or [], coefs)):
+        terms = row.get("terms")
+        for k, t in enumerate(terms if isinstance(terms, list) else []):
+            key = f"base_parameters[{i}].terms[{k}]"
+            if not (isinstance(t, dict) and isinstance(t.get("parameter"), str) and isinstance(t.get("weight"), str)):
+                raise InputError(path, key, "expected a mapping with parameter and weight strings")
+            if t["parameter"] not in names:
+                raise InputError(path, key + ".parameter", f"expected a standard parameter, got {t['parameter'][:40]!r}")
+            weight = expressions.read_expression(t["weight"], constants, file=path, key=key + ".weight",
+                                                 max_magnitude=RESULT_MAGNITUDE,
+                                                 unknown_hint="expected the mechanism's named lengths and angles")
+            given = complex(weight.evalf(subs=at))
+            expected = complex(coef[names.index(t["parameter"])].evalf(subs=at))
+            if not abs(given - expected) <= 1e-9 * max(1.0, abs(expected)):
+                out.append(f"{key}: {t['parameter']} has weight {t['weight'][:60]} ({given.real:.6g}) but "
+                           f"{expected.real:.6g} in the expression of {row.get('name', f'#{i + 1}')}")
+    return out
 
 
 def _exact_decimals(expr: sp.Expr) -> sp.Expr:
@@ -207,6 +239,7 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     part: 'inertia' or 'gravity' checks a set of that part against the rows of H or tau_g
     alone (the 'hg' observation); observation: 'dynamic' (default) or 'hg' for a full set."""
     names, coefs, symbolic = coefficient_rows(mech, data, path)  # a bad file is refused before pinocchio loads
+    disagreeing = terms_disagreeing(mech, data, path, coefs)
     from .observation import resolve_observation
     observation = resolve_observation(observation, part)
     coefficients = _coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
@@ -220,7 +253,7 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     keep = [k for k, s in enumerate(symbolic) if s]
     report = CheckReport(claimed if isinstance(claimed, int) else None, len(names),
                          [n for n, s in zip(names, symbolic) if not s],
-                         redraws if geometry.values and keep else 0)
+                         redraws if geometry.values and keep else 0, disagreeing=disagreeing)
     settings = data.get("settings")
     claimed_part = settings.get("part") if isinstance(settings, dict) else None
     if isinstance(claimed_part, str) and claimed_part != part:

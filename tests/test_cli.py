@@ -89,6 +89,24 @@ def test_check_accepts_a_correct_file_and_rejects_a_wrong_one(tmp_path, capsys, 
     assert ("NOT a correct" in text) == bool(tamper)
 
 
+def test_check_names_a_term_whose_weight_is_not_its_expressions(tmp_path, capsys):
+    """planar2r: ZZR1 = ZZ1 + L1**2*M2; a file whose terms say L1*M2 contradicts itself."""
+    out = tmp_path / "r.json"
+    main(["run", str(CASES / "planar2r.yaml"), "--json", str(out)])
+    data = json.loads(out.read_text())
+    term = next(t for t in data["base_parameters"][0]["terms"] if t["parameter"] == "M2")
+    assert term["weight"] == "L1**2"
+    term["weight"] = "L1"
+    out.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["check", str(CASES / "planar2r.yaml"), str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "terms and expression disagree: base_parameters[0].terms[" in text and "M2 has weight L1" in text
+    term["weight"] = "__import__('os')"
+    out.write_text(json.dumps(data))
+    assert main(["check", str(CASES / "planar2r.yaml"), str(out)]) == 2  # read by the safe reader: refused
+
+
 def test_check_reads_a_hand_written_result_file(tmp_path, capsys):
     """A result file that dimsym did not write: the shared example's hand derivation."""
     hand = {"n_base": 6, "base_parameters": [{"expression": e} for e in (

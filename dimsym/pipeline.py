@@ -320,24 +320,33 @@ class _RedrawnObservations:
     """W at re-drawn geometries, computed once and shared by every candidate split, and the
     weights of a split there (`beta`). The split is known, so W needs rows for its rank only
     (known_split_sample_count: a W of half the rows or fewer, the cost of a fit's geometry), and
-    is used only where its independent columns are WELL_CONDITIONED; a mechanism whose columns
-    few rows do not excite (joints that mimic others leave a hand's fingers one row a sample)
-    falls back to the fewest samples of a full W for good."""
+    is used only where its independent columns are WELL_CONDITIONED. Where that W does not show
+    the split, W is observed with more samples, for good: the fewest of a full W (joints that
+    mimic others leave a hand's fingers one row a sample), then the nominal W's own count (the
+    hg rows of a configuration are far from independent: a tree's W_hg can miss its rank at the
+    fewest configurations that rows alone would give)."""
+
+    ROWS = ("rank", "fewest", "default")  # the samples of W, fewest first (see observe)
 
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
         self.cache: dict[tuple, np.ndarray] = {}
         self.betas: dict[tuple, np.ndarray] = {}
-        self.few_rows = options.samples is None
+        self.rows = "rank" if options.samples is None else "default"  # given samples: those at every level
         self.data = build_model(mech).pin_model.createData()  # one workspace for every geometry's W
         self.tell = lambda n: None  # progress: told the count of geometries observed
+
+    @property
+    def few_rows(self) -> bool:
+        return self.rows == "rank"
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
         key = tuple(sorted(geometry.items()))
         if key not in self.cache:
             o = self.options
             Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
-                                    rank=self.nb.rank if self.few_rows else None, fewest=True, data=self.data))
+                                    rank=self.nb.rank if self.few_rows else None, fewest=self.rows != "default",
+                                    data=self.data))
             if no_effect_columns(Wg, column_scales(self.mech)) != self.nb.no_effect:
                 raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")
@@ -355,9 +364,9 @@ class _RedrawnObservations:
                 self.betas[key] = beta_split_holds(W, split.independent, split.dependent,
                                                    WELL_CONDITIONED if self.few_rows else RANK_TOL)
             except MechanismError:
-                if not self.few_rows:
+                if self.rows == "default":
                     raise
-                self.few_rows, self.cache = False, {}  # too few rows for this mechanism: the usual W
+                self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
                 return self.beta(geometry, split)
         return self.betas[key]
 

@@ -85,9 +85,11 @@ def test_hg_has_the_dynamic_base_and_theorem_2_holds(path):
     assert rank(np.vstack([parts, full])) == dyn.rank  # the same row space, not only the same count
 
 
-@pytest.mark.parametrize("case", ["planar2r", "puma560", "scara_friction",
+@pytest.mark.parametrize("case", ["planar2r", "puma560", "scara_friction", "tree_origins", "torso_two_arms",
                                   pytest.param("fourbar", marks=pytest.mark.slow)])
 def test_hg_gives_the_same_symbolic_set(case):
+    """The trees need more configurations at a re-drawn geometry than rows (2x the columns) say:
+    tree_origins' W_hg has rank 42 of 43 at 4 configurations (one H and tau_g each), 43 at 6."""
     default = dimsym.analyze(CASES / f"{case}.yaml", redraws=2)
     hg = dimsym.analyze(CASES / f"{case}.yaml", redraws=2, observation="hg")
     assert hg.settings["observation"] == "hg" and default.settings["observation"] == "dynamic"

@@ -288,7 +288,8 @@ def regressor_python(result: "Result") -> str:
              "Closed loops: q, qd, qdd are full tree states (TREE order, closing the loops) and G the",
              "projection dq_tree/dq_actuated; the result is G^T W_tree.",
              "Floating base: q = (base position, unit quaternion x y z w, joints), qd and qdd = (base",
-             "twist in the base frame, joints); the rows are the base wrench, then the joint torques.", '"""',
+             "twist in the base frame, joints); the rows are the base wrench, then the joint torques",
+             "(with couplings: the free joints, rows G^T W_tree).", '"""',
              "import numpy as np", "import pinocchio as pin", "",
              f"BASE = {tuple(reg.names)!r}", f"COORDINATES = {tuple(reg.coordinates)!r}",
              f"TREE = {tuple(pm.names[j] for j in range(1, pm.njoints))!r}",
@@ -353,6 +354,10 @@ def base_regressor(q, qd, qdd, G=None):
         q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
         full = [np.zeros(MODEL.nq), np.zeros(MODEL.nv), np.zeros(MODEL.nv)]
         full[0][:7], full[0][_Q_ROWS] = q[:7], q[7:]
+        if _G is not None:
+            for k, master, ratio, offset in COUPLINGS:
+                full[0][k] = ratio * full[0][master] + offset
+            return _G.T @ tree_regressor(full[0], _G @ qd, _G @ qdd)
         for x, given in zip(full[1:], (qd, qdd)):
             x[:6], x[_ROWS] = given[:6], given[6:]
         return tree_regressor(*full)[list(range(6)) + _ROWS]

@@ -16,8 +16,9 @@ and returns G^T W_tree[:, leads] with the constant G. A floating base (an open t
 puts the free-flyer first: q = (base position, base orientation as pinocchio's unit
 quaternion x y z w, then the actuated joints), qd and qdd = (base linear and angular velocity
 and acceleration in the base frame, as pinocchio's free-flyer, then the joints); the rows are
-the base wrench (force, moment, in the base frame), then the joint torques. A floating base
-with loops or couplings is refused (MechanismError). Call it along a trajectory (samples in time order) so that consecutive
+the base wrench (force, moment, in the base frame), then the joint torques (with couplings,
+the free joints' coordinates and G^T W_tree rows, as on a fixed base). A floating base with
+loops is refused (MechanismError). Call it along a trajectory (samples in time order) so that consecutive
 positions are near; `tree(q, v, a)` takes full tree states instead (they must close the loops).
 """
 from __future__ import annotations
@@ -66,10 +67,10 @@ class BaseRegressor:
     def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
         self.result = result
         self.mechanism = mech = result.mechanism
-        if mech.floating and (mech.closures or mech.couplings):
+        if mech.floating and mech.closures:
             raise MechanismError(f"{mech.name}: the base regressor does not yet take a floating base with "
-                                 "closed loops or couplings (a floating open tree, and fixed-base trees, "
-                                 "couplings and loops it does)")
+                                 "closed loops (a floating open tree, with couplings or not, and fixed-base "
+                                 "trees and loops it does)")
         self.model = build_model(mech, geometry)
         self.names = [p.name for p in result.base_parameters]
         self.coordinates = tuple(mech.actuated)
@@ -81,7 +82,8 @@ class BaseRegressor:
         self._q_last = None
         if mech.couplings and not self.closed:  # v_tree = G v_coordinates, G constant; rows G^T W_tree
             free = list(self.model.free_velocities)
-            self._coupling = self.model.coupling_matrix()[:, [free.index(k) for k in self._rows]]
+            base = list(range(6)) if mech.floating else []  # a free-flyer's six are free coordinates too
+            self._coupling = self.model.coupling_matrix()[:, base + [free.index(k) for k in self._rows]]
 
     def _select_columns(self, leads: list[int]) -> None:
         """Pinocchio's regressor times these columns of the parameter map, plus the joint columns."""
@@ -136,8 +138,12 @@ class BaseRegressor:
                              f"{n} joints) and qd, qdd of {6 + n} (base twist, joints); got {q.size}, "
                              f"{qd.size}, {qdd.size}")
         pm = self.model.pin_model
-        qt, vt, at = np.zeros(pm.nq), np.zeros(pm.nv), np.zeros(pm.nv)
+        qt = np.zeros(pm.nq)
         qt[:7], qt[self._q_rows] = q[:7], q[7:]
+        if self.mechanism.couplings:  # the coupled joints follow their masters; rows G^T W_tree
+            G = self._coupling
+            return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
+        vt, at = np.zeros(pm.nv), np.zeros(pm.nv)
         for full, given in ((vt, qd), (at, qdd)):
             full[:6], full[self._rows] = given[:6], given[6:]
         return self.tree(qt, vt, at)[np.r_[0:6, self._rows]]

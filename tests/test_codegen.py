@@ -212,10 +212,14 @@ def test_generated_base_regressor_matches_dimsyms(tmp_path, case, write_case):
         np.testing.assert_allclose(module.base_regressor(*args), Wb(*args), rtol=1e-12, atol=1e-12)
 
 
-def test_generated_base_regressor_of_a_floating_base_matches_dimsyms(tmp_path):
-    """The two-armed torso on a floating base: free-flyer coordinates first, wrench rows first."""
+@pytest.mark.parametrize("case", ["torso_two_arms_friction.yaml", "gripper"])
+def test_generated_base_regressor_of_a_floating_base_matches_dimsyms(tmp_path, write_case, case):
+    """The two-armed torso and the mimic gripper on a floating base: free-flyer coordinates
+    first, wrench rows first (the gripper's coupled joints applied by the generated module)."""
     from dimsym.mechanism import floating
-    result = dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms_friction.yaml")))
+    from test_coupled_trees import GRIPPER
+    path = write_case(GRIPPER.replace("ratio: -1}", "ratio: -1, offset: 0.2}")) if case == "gripper" else CASES / case
+    result = dimsym.analyze(floating(dimsym.load(path)))
     write({"base_regressor.py": generate(result, "python")["base_regressor.py"]}, tmp_path)
     module = import_file(tmp_path / "base_regressor.py")
     Wb = base_regressor(result)

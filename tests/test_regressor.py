@@ -136,10 +136,31 @@ def test_base_regressor_of_a_floating_base_reproduces_rnea_with_its_base_wrench(
             Wb(s.q[0][q_rows], s.v[0][v_rows], s.a[0][v_rows])
 
 
-def test_a_floating_base_with_couplings_is_refused_plainly(write_case):
-    from dimsym.errors import MechanismError
+def test_base_regressor_of_a_floating_tree_with_couplings_reproduces_projected_rnea(write_case):
+    """The miniature Talos gripper (mimic couplings, an offset) on a floating base:
+    W_b(q, qd, qdd) phi_b == G^T RNEA(q_tree, G qd, G qdd), the free-flyer's six first."""
     from dimsym.mechanism import floating
     from test_coupled_trees import GRIPPER
-    result = dimsym.analyze(floating(dimsym.load(write_case(GRIPPER))))
-    with pytest.raises(MechanismError, match="floating base with closed loops or couplings"):
+    result = dimsym.analyze(floating(dimsym.load(write_case(GRIPPER.replace("ratio: -1}",
+                                                                            "ratio: -1, offset: 0.2}")))))
+    model = build_model(result.mechanism)
+    Wb = base_regressor(result)
+    rng = np.random.default_rng(6)
+    phi = rng.standard_normal(result.n_standard)
+    free = list(model.free_velocities)
+    G = model.coupling_matrix()[:, list(range(6)) + [free.index(model.v_index(b)) for b in Wb.coordinates]]
+    s = random_samples(model, 5, rng)  # coupled already: q_B = k q_A + c, v = G v_free
+    q_rows = list(range(7)) + [model.q_index(b) for b in Wb.coordinates]
+    v_rows = list(range(6)) + [model.v_index(b) for b in Wb.coordinates]
+    for k in range(len(s)):
+        tau = G.T @ rnea_torque(model, phi, s.q[k], s.v[k], s.a[k])
+        got = Wb(s.q[k][q_rows], s.v[k][v_rows], s.a[k][v_rows]) @ base_values(result, phi)
+        assert np.max(np.abs(got - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
+
+
+def test_a_floating_base_with_loops_is_refused_plainly():
+    from dimsym.errors import MechanismError
+    from test_floating import _floating_fourbar
+    result = dimsym.analyze(_floating_fourbar())
+    with pytest.raises(MechanismError, match="floating base with closed loops"):
         base_regressor(result)

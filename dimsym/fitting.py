@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import weakref
 from collections import defaultdict
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
@@ -547,13 +548,9 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
             return None, "lengths and angles could not be re-drawn", False
-        L, A = joint.arrays(len(points))
-        XD = _product_columns(cols + [(np.zeros(len(geometry.lengths)), *den) for den in dens], it.angles, L, A)
-        X, D = XD[:, :len(cols)], XD[:, len(cols):]
+        X, D, norms, solve = _design(joint, it.angles, cols, dens, len(points))
         Y = np.array([B[it.ab] for _, B in points])[:, None] * D  # one right-hand side a denominator
-        norms = np.linalg.norm(X, axis=0)
-        C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)
-        C = C / norms[:, None]
+        C = solve(Y) / norms[:, None]
         residual, size = np.linalg.norm(X @ C - Y, axis=0), np.linalg.norm(Y, axis=0)
         for j, den in enumerate(dens):
             if residual[j] > FIT_TOL * size[j]:
@@ -563,6 +560,31 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
             if expr is not None or final:
                 return expr, why, final
     return None, why, False
+
+
+_DESIGNS: "weakref.WeakKeyDictionary[RedrawnWeights, dict]" = weakref.WeakKeyDictionary()
+
+
+def _design(joint: RedrawnWeights, angles: list[int], cols, dens, n: int):
+    """The columns of a trig family and of the denominators at the first n points of the joint
+    pool, the columns' norms and the least-squares solve over them (min-norm, numpy's lstsq
+    cutoff, from one SVD), kept with the pool: the weights of one path and support share them
+    (romeo: 748 fits over 240 designs)."""
+    designs = _DESIGNS.setdefault(joint, {})
+    key = (tuple(angles), tuple((tuple(map(int, e)), s, c) for e, s, c in cols), tuple(dens), n)
+    if key not in designs:
+        L, A = joint.arrays(n)
+        XD = _product_columns(cols + [(np.zeros(L.shape[1]), *den) for den in dens], angles, L, A)
+        X, D = XD[:, :len(cols)], XD[:, len(cols):]
+        norms = np.linalg.norm(X, axis=0)
+        U, sv, Vt = np.linalg.svd(X / norms, full_matrices=False)
+        keep = sv > np.finfo(float).eps * max(X.shape) * sv[0]
+
+        def solve(Y: np.ndarray) -> np.ndarray:
+            return Vt[keep].T @ ((U[:, keep].T @ Y) / sv[keep, None])
+
+        designs[key] = X, D, norms, solve
+    return designs[key]
 
 
 def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, geometry: Geometry

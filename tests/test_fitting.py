@@ -91,21 +91,28 @@ def test_a_path_without_lengths_is_said_to_have_none():
     assert expr is None and f"more than {MAX_LENGTH_BASIS}" not in why and "no length" in why
 
 
-def _trig_item(expected: sp.Expr, lengths: dict, angles: dict, rng):
-    """An Unresolved of dimension 1 for a weight given as a formula, with three checks, and the
-    pool of lengths and angles re-drawn together that fit_trig_sums fits over."""
+def _trig_items(expressions: list[sp.Expr], lengths: dict, angles: dict, rng):
+    """An Unresolved of dimension 1 for each weight given as a formula (beta[0, k] the k-th),
+    with three checks, and the pool of lengths and angles re-drawn together that
+    fit_trig_sums fits over."""
     from dimsym.fitting import Unresolved
     from dimsym.geometry import RedrawnWeights
-    value = sp.lambdify([sp.Symbol(n) for n in {**lengths, **angles}], expected)
+    values = [sp.lambdify([sp.Symbol(n) for n in {**lengths, **angles}], e) for e in expressions]
     geometry = Geometry(lengths, angles)
 
     def beta_at(g: dict) -> np.ndarray:
-        return np.array([[value(*(g[n] for n in geometry.values))]])
+        return np.array([[value(*(g[n] for n in geometry.values)) for value in values]])
 
     checks = RedrawnWeights(geometry, beta_at, rng, wide=True).take(3)
-    it = Unresolved((0, 0), 1, list(range(len(lengths))), list(range(len(angles))), 1.0,
-                    [(g, B[0, 0]) for g, B in checks])
-    return it, geometry, RedrawnWeights(geometry, beta_at, rng, wide=True)
+    items = [Unresolved((0, k), 1, list(range(len(lengths))), list(range(len(angles))), 1.0,
+                        [(g, B[0, k]) for g, B in checks]) for k in range(len(expressions))]
+    return items, geometry, RedrawnWeights(geometry, beta_at, rng, wide=True)
+
+
+def _trig_item(expected: sp.Expr, lengths: dict, angles: dict, rng):
+    """_trig_items of one weight."""
+    (it,), geometry, joint = _trig_items([expected], lengths, angles, rng)
+    return it, geometry, joint
 
 
 def test_a_trig_sum_over_a_denominator_is_found_with_every_denominator_solved_at_once():
@@ -122,14 +129,15 @@ def test_a_trig_sum_over_a_denominator_is_found_with_every_denominator_solved_at
 
 def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_monomials(monkeypatch):
     """L1 exp(sin(a)) is no trig sum: over one angle the trig families of degree 4 and of degree
-    4 in each angle are the same monomials, so two solves in all (one a family, each for every
-    denominator at once), where each denominator of each family was a solve of its own (18)."""
+    4 in each angle are the same monomials, so two factorisations in all (one a family, each
+    for every denominator at once), where each denominator of each family was a solve of its
+    own (18)."""
     from dimsym.fitting import fit_trig_sums
     L1, a = sp.symbols("L1 a")
     it, geometry, joint = _trig_item(L1 * sp.exp(sp.sin(a)), {"L1": 0.4}, {"a": 0.3}, np.random.default_rng(2))
     solves = []
-    lstsq = np.linalg.lstsq
-    monkeypatch.setattr(np.linalg, "lstsq", lambda *args, **kw: solves.append(1) or lstsq(*args, **kw))
+    svd = np.linalg.svd
+    monkeypatch.setattr(np.linalg, "svd", lambda *args, **kw: solves.append(1) or svd(*args, **kw))
     expr, why, final = fit_trig_sums(it, [np.array([1])], geometry, joint)
     assert expr is None and "sin/cos monomials" in why
     assert len(solves) == 2
@@ -196,3 +204,19 @@ def test_a_weight_whose_angle_coefficients_fail_is_not_fitted_again_over_the_sam
     assert END_ROWS < 7
     windows = fitted[1:3]
     assert [[it.angles for it in items] for items in windows] == [[[]], []]
+
+
+def test_the_weights_of_one_path_and_support_share_the_design_of_their_trig_sums(monkeypatch):
+    """Two weights of one path, L1 (sin(a) + cos(b)) and L1 (1 - sin(a) cos(b)) / cos(b)^2, over
+    the same joint pool and length support: the design of the family that fits both (its
+    columns and their factorisation) is made once, and each weight is found as it is."""
+    from dimsym.fitting import fit_trig_sums
+    L1, a, b = sp.symbols("L1 a b")
+    expected = [L1 * (sp.sin(a) + sp.cos(b)), L1 * (1 - sp.sin(a) * sp.cos(b)) / sp.cos(b) ** 2]
+    items, geometry, joint = _trig_items(expected, {"L1": 0.4}, {"a": 0.3, "b": 1.1}, np.random.default_rng(3))
+    factorisations = []
+    svd = np.linalg.svd
+    monkeypatch.setattr(np.linalg, "svd", lambda *args, **kw: factorisations.append(1) or svd(*args, **kw))
+    found = [fit_trig_sums(it, [np.array([1])], geometry, joint)[0] for it in items]
+    assert all(sp.simplify(f - e) == 0 for f, e in zip(found, expected))
+    assert len(factorisations) == 1

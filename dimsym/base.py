@@ -76,20 +76,45 @@ def numeric_rank(W: np.ndarray, scales: np.ndarray | None = None) -> tuple[int, 
     return rank(s), s
 
 
-def greedy_split(W: np.ndarray, order: list[int]) -> tuple[list[int], list[int]]:
+def greedy_split(W: np.ndarray, order: list[int], rank: int | None = None) -> tuple[list[int], list[int]]:
     """Independent / dependent columns, visiting `order`: a column is dependent when its
-    residual after projection on the columns before it is below SPLIT_TOL (unit columns):
-    |R_kk| of the QR of the columns in that order, one factorisation (a Gram-Schmidt loop
-    column by column took 0.45 s of a 96-joint tree; on every case and robot tried both
-    gave the same split, the nearest |R_kk| four decades from the tolerance)."""
+    residual after projection on the independent columns before it is below SPLIT_TOL (unit
+    columns). First |R_kk| of one QR of the columns in that order (a Gram-Schmidt loop column
+    by column took 0.45 s of a 96-joint tree): that projects on every column before, and the
+    rounding of a dependent one is a direction too, which can take what a later independent
+    column needs (a tree's W_hg lost MYb6, residual 0.14, so). Its independent columns are
+    independent; unless they are `rank` many, each dependent one is checked against the
+    independent ones before it alone (_first_off_span), and the first off their span joins them."""
     if not order:
         return [], []
     U, _ = unit_columns(W[:, order])
     R = np.linalg.qr(U, mode="r")
     residual = np.zeros(len(order))
     residual[:min(R.shape)] = np.abs(np.diag(R))
-    independent = [k for k, r in zip(order, residual) if r > SPLIT_TOL]
-    return independent, [k for k, r in zip(order, residual) if r <= SPLIT_TOL]
+    independent = [p for p, r in enumerate(residual) if r > SPLIT_TOL]  # positions in order
+    while rank is None or len(independent) < rank:
+        joined = _first_off_span(U, independent)
+        if joined is None:
+            break
+        independent = sorted(independent + [joined])
+    kept = set(independent)
+    return [order[p] for p in independent], [order[p] for p in range(len(order)) if p not in kept]
+
+
+def _first_off_span(U: np.ndarray, independent: list[int]) -> int | None:
+    """The first column of U (unit columns) not in `independent` whose residual on the
+    independent columns before it exceeds SPLIT_TOL, or None. One QR of [U_independent
+    U_rest]: the residual of a column of the rest on the first m independent columns is the
+    norm of its entries of R from row m down."""
+    kept = set(independent)
+    rest = [p for p in range(U.shape[1]) if p not in kept]
+    if not rest:
+        return None
+    R = np.linalg.qr(U[:, independent + rest], mode="r")[:, len(independent):]
+    tails = np.vstack([np.sqrt(np.cumsum(R[::-1] ** 2, axis=0)[::-1]), np.zeros((1, len(rest)))])
+    before = np.searchsorted(independent, rest)  # independent columns visited before each one
+    off = np.flatnonzero(tails[np.minimum(before, len(R)), np.arange(len(rest))] > SPLIT_TOL)
+    return rest[off[0]] if off.size else None
 
 
 def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:
@@ -140,7 +165,7 @@ def numeric_base(W: np.ndarray, names: list[str], order: list[int], scales: np.n
     """Rank, split and weights of W; `order` is the priority order of the split."""
     zero = no_effect_columns(W, scales)
     rank, s = numeric_rank(W, scales)
-    independent, dependent = greedy_split(W, [k for k in order if k not in set(zero)])
+    independent, dependent = greedy_split(W, [k for k in order if k not in set(zero)], rank)
     if len(independent) != rank:
         raise MechanismError(f"the split found {len(independent)} independent columns but W has rank {rank}: "
                               "the observation matrix is ill-conditioned (try more samples)")

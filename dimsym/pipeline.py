@@ -434,7 +434,7 @@ def candidate_orders(mech: Mechanism) -> list[list[int]]:
 
 def split_by(W: np.ndarray, nb: NumericBase, order: list[int]) -> NumericBase | None:
     """The numeric base of W for another priority order (None if it is not admissible)."""
-    independent, dependent = greedy_split(W, [k for k in order if k not in set(nb.no_effect)])
+    independent, dependent = greedy_split(W, [k for k in order if k not in set(nb.no_effect)], nb.rank)
     if len(independent) != nb.rank:
         return None
     return NumericBase(nb.names, nb.rank, nb.no_effect, independent, dependent,

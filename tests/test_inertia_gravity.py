@@ -390,3 +390,45 @@ def test_hg_rows_are_pinocchios_crba_and_gravity(write_case):
         expected += [H[i, j] for j in range(pm.nv) for i in range(j + 1)]
         expected += list(pin.computeGeneralizedGravity(pm, data, q)) + list(friction)
     np.testing.assert_allclose(W @ phi, expected, atol=1e-10)
+
+
+# A random tree (origin rows, a welded body, friction) whose inertia part W_hg has rank 36 of 82
+# columns: the QR of its columns in the classical order lost MYb6 (residual 0.14 on the independent
+# columns before it) in the rounding of the dependent columns visited earlier.
+R108 = """\
+name: random 108
+gravity: [1.2, -3.0, -9.0]
+lengths: {L1: 0.451, L2: 0.584, L3: 0.387, L4: 0.552, L5: 0.36, L6: 0.069, L7: 0.453, L8: 0.133, L9: 0.388,
+          L10: 0.125, L11: 0.189, L12: 0.08, L13: 0.151, L14: 0.134, L15: 0.068, L16: 0.485, L17: 0.393,
+          L18: 0.062, L19: 0.31, L20: 0.382}
+angles: {t2: 1.088, t4: 0.23, t5: 0.691, t9: 0.709, t10: 0.301}
+bodies:
+  - {name: b1, parent: base, joint: revolute, origin: {xyz: [L1, L2, 0], rpy: [-pi/2, 0.4, -pi/2]}}
+  - {name: b2, parent: b1, joint: revolute, origin: {xyz: [L3 + L4, L5, L6*cos(t2)], rpy: [-pi/2, pi/6, 0]}}
+  - {name: b3, parent: b1, joint: fixed, origin: {xyz: [0, 0, L7], rpy: [0, pi/2, t4]}}
+  - {name: b4, parent: b2, joint: revolute, origin: {xyz: [L8, L9, L10 + L11], rpy: [-pi/2, pi/2, t5]}}
+  - {name: b5, parent: b3, joint: revolute, origin: {xyz: [L12, L13, 0], rpy: [0.4, 0, 0.4]}}
+  - {name: b6, parent: b3, joint: revolute, origin: {xyz: [L14, L15, L16], rpy: [pi/6, t9, pi/2]}}
+  - {name: b7, parent: b6, joint: revolute, origin: {xyz: [L17 + L18, L19, L20], rpy: [pi/2, t10 - pi/2, 0.4]}}
+options: {friction: true}
+"""
+
+
+def test_the_split_of_a_part_follows_its_definition_whatever_the_rounding(write_case):
+    """Each parameter of the inertia part's split is independent exactly when its unit column
+    is off the span of the independent ones before it (least squares on W_hg itself)."""
+    from dimsym.base import compressed, greedy_split, no_effect_columns, numeric_rank
+    from dimsym.observation import observe
+    mech = dimsym.load(write_case(R108))
+    W = observe(mech, None, None, 0, "hg", "inertia")
+    zero = set(no_effect_columns(W, column_scales(mech)))
+    order = [k for k in candidate_orders(mech)[0] if k not in zero]
+    U = np.zeros(W.shape)
+    U[:, order] = W[:, order] / np.linalg.norm(W[:, order], axis=0)
+    independent = []
+    for k in order:
+        x = np.linalg.lstsq(U[:, independent], U[:, k], rcond=None)[0] if independent else None
+        if not independent or np.linalg.norm(U[:, k] - U[:, independent] @ x) > 1e-7:
+            independent.append(k)
+    assert len(independent) == numeric_rank(W, column_scales(mech))[0] == 36
+    assert greedy_split(compressed(W), order)[0] == greedy_split(compressed(W), order, 36)[0] == independent

@@ -91,3 +91,29 @@ def test_greedy_split_finds_the_columns_that_combine_earlier_ones():
     assert greedy_split(W, [0, 1, 2, 3, 4, 5]) == ([0, 1, 3], [2, 4, 5])
     assert greedy_split(W, [4, 0, 1, 3, 2, 5]) == ([4, 0, 3], [1, 2, 5])
     assert greedy_split(W[:2], [0, 1, 2, 3]) == ([0, 1], [2, 3])  # two rows span at most two columns
+
+
+def _residuals_against_earlier_independent(W, order):
+    """The split by its definition, column by column: the least-squares residual of each unit
+    column on the independent ones visited before it."""
+    U = W / np.linalg.norm(W, axis=0)
+    independent, dependent = [], []
+    for k in order:
+        if independent:
+            x = np.linalg.lstsq(U[:, independent], U[:, k], rcond=None)[0]
+            residual = np.linalg.norm(U[:, k] - U[:, independent] @ x)
+        else:
+            residual = 1.0
+        (independent if residual > 1e-7 else dependent).append(k)
+    return independent, dependent
+
+
+def test_a_dependent_columns_rounding_does_not_hide_a_later_independent_one():
+    """Column 1 is column 0 up to 1e-12: dependent, but its residual has a direction that
+    the QR of all columns in order spends a row on, so that with three rows column 3 (off
+    the plane of 0 and 2) looked dependent too; it is checked against 0 and 2 alone."""
+    rng = np.random.default_rng(1)
+    a, b, c, e = rng.standard_normal((4, 3))
+    W = np.column_stack([a, 2 * a + 1e-12 * e, b, c])
+    assert greedy_split(W, [0, 1, 2, 3]) == _residuals_against_earlier_independent(W, [0, 1, 2, 3]) \
+        == ([0, 2, 3], [1])

@@ -66,10 +66,10 @@ def minimum_sample_count(model: Model, observation: str = "dynamic", part: str =
 
 def known_split_sample_count(model: Model, rank: int, observation: str = "dynamic", part: str = "full") -> int:
     """Enough samples where the split is known and only beta is solved for (the re-drawn
-    geometries of the symbolic stage): rows >= 1.25x the rank plus one sample, so that the
+    geometries of the symbolic stage): rows >= 1.1x the rank plus one sample, so that the
     independent columns are well conditioned and a dependent one off their span shows."""
     rows = rows_per_sample(model, observation, part)
-    return min(minimum_sample_count(model, observation, part), math.ceil(1.25 * rank / rows) + 1)
+    return min(minimum_sample_count(model, observation, part), math.ceil(1.1 * rank / rows) + 1)
 
 
 def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:

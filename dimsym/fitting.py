@@ -37,6 +37,7 @@ MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)
 FIT_TOL = 1e-7  # relative residual of an exact fit
 TRIG_FACTORS = (4, 6, 8)  # sin/cos factors of a coefficient, tried in turn (8 only over few angles)
 MAX_COEFFICIENT_ANGLES = 8  # a coefficient over more angles is not searched (12 angles: tables of 3 M entries a path)
+MAX_COEFFICIENT_MATCHES = 64  # nominal matches of a coefficient tested at the other angle sets
 COEFFICIENT_TOL = 1e-7  # relative agreement of a searched coefficient
 TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
@@ -96,12 +97,20 @@ class AngleFailure:
     """A weight whose length polynomial fitted exactly but whose angle coefficients then fitted
     nothing, over these named angles. The coefficients of a polynomial in the lengths are
     unique, so a fit over other lengths with the same angles (the end-row windows, the
-    relevance probe) asks the same question again; `final` when no set of angles can answer
-    it: an exact trig sum of it (which any expression the searches write would give) has
-    coefficients that no structural factor makes small rationals."""
+    relevance probe) asks the same question again. `in_full`: every search of these angles
+    was made in full, none stopped at a limit, so fits over fewer of them are within it;
+    `final`: no fit over any angles can answer it (an exact trig sum of it, which any
+    expression the searches write would give, has coefficients that no structural factor
+    makes small rationals)."""
 
     angles: frozenset[int]
+    in_full: bool = False
     final: bool = False
+
+    def answers(self, angles) -> bool:
+        """Whether a fit over `angles` would ask again what this failure answered."""
+        asked = frozenset(angles)
+        return self.final or asked == self.angles or (self.in_full and asked <= self.angles)
 
 
 def length_basis(dimension: int, lengths: list[int], n_lengths: int, limit: int | None = None
@@ -403,35 +412,39 @@ def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometr
               joint: RedrawnWeights, failures: dict | None = None) -> tuple[sp.Expr | None, str]:
     """_angle_coefficients, its failure kept in `failures` (an item over a divisor asks another
     question than the same weight without it: not kept)."""
-    expr, why, final = _angle_coefficients(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
-                                           joint)
+    expr, why, failure = _angle_coefficients(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
+                                             joint)
     if expr is None and failures is not None and it.divisor is None:
-        failures[it.ab] = AngleFailure(frozenset(it.angles), final)
+        failures[it.ab] = failure
     return expr, why
 
 
 def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
-                        joint: RedrawnWeights) -> tuple[sp.Expr | None, str, bool]:
+                        joint: RedrawnWeights) -> tuple[sp.Expr | None, str, AngleFailure | None]:
     """The sum of (monomial in the angles) * (length monomial), verified at the item's checks;
-    when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums). The flag:
-    no set of angles can give an expression (see AngleFailure)."""
+    when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums); with the
+    AngleFailure of a failure."""
     typical = max(abs(v) for v in geometry.lengths.values()) if geometry.lengths else 1.0
     idx = list(it.angles) + list(range(len(named_angles), geometry.n_angles))
     den = np.array(den)
     support = [(k, e) for k, e in enumerate(basis)
                if max(abs(c[k]) for c in per_set) * typical ** (it.degree + den.sum())
                > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
+    asked = AngleFailure(frozenset(it.angles))
     if not support:
-        return None, "the fit is zero", False
+        return None, "the fit is zero", asked
+
+    limited = []  # a monomial search that stopped at a limit of its own (fewer angles might not)
 
     def angle_terms(factor) -> list | None:
         """(monomial in the angles idx, length exponents) of each term, every coefficient over
         `factor`; None if one is no such monomial."""
         terms = []
         for k, e in support:
-            trig = _angle_function([c[k] / float(factor) for c in per_set], idx, angle_sets, geometry, named_angles,
-                                   engine)
+            trig, complete = _angle_function([c[k] / float(factor) for c in per_set], idx, angle_sets, geometry,
+                                             named_angles, engine)
             if trig is None:
+                limited.append(not complete)
                 return None
             terms.append((trig, np.array(e) - den))
         return terms
@@ -440,21 +453,21 @@ def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometr
     found = next(((f, t) for f in structural_factors(geometry) if (t := angle_terms(f)) is not None), None)
     if found is None:
         if it.divisor is not None:
-            return None, "a coefficient of its numerator is no monomial in the angles", False
-        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint)
+            return None, "a coefficient of its numerator is no monomial in the angles", asked
+        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint, not any(limited))
     factor, angle_part = found
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
         m.value(np.zeros(0), angles[idx]) * _power(lengths, e) for m, e in angle_part) / divisor(lengths))
     if why:
-        return None, why, False
+        return None, why, asked
     lsyms, asyms = geometry.symbols
     expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e)
                              for m, e in angle_part])
     if it.divisor is None:  # factored only over a radical (sp.factor on every fit: 3 s of the Talos' 400)
-        return (expr if factor == 1 else _shorter_factored(expr)), "verified", False
+        return (expr if factor == 1 else _shorter_factored(expr)), "verified", None
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
-               key=sp.count_ops), "verified", False
+               key=sp.count_ops), "verified", None
 
 
 def _power(lengths: np.ndarray, e: np.ndarray) -> float:
@@ -508,6 +521,14 @@ def _verify_columns(it: Unresolved, geometry: Geometry, cols, weights: np.ndarra
     return None
 
 
+def _trig_families(n_angles: int) -> list[tuple[int, bool, int]]:
+    """(degree, in each angle, most unknowns) of the trig families fit_trig_sums tries, in turn."""
+    families = [(degree, False, MAX_JOINT_BASIS) for degree in TRIG_SUM_DEGREES]
+    # a rotation per row: degree 4 in an angle of two rows
+    families.append((4 if n_angles <= 2 else 2, True, MAX_EACH_BASIS))
+    return families
+
+
 def _trig_denominators(n_angles: int) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
     """(sin, cos exponents) of the denominators of a trig sum: 1, then sin, cos, their squares
     and products of one angle (standard DH frames divide by cos^2 of a twist), over at most 3 angles."""
@@ -518,8 +539,8 @@ def _trig_denominators(n_angles: int) -> list[tuple[tuple[int, ...], tuple[int, 
                      for a in range(n_angles) for i, j in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))]
 
 
-def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry, joint: RedrawnWeights
-                  ) -> tuple[sp.Expr | None, str, bool]:
+def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry, joint: RedrawnWeights,
+                  monomials_in_full: bool = False) -> tuple[sp.Expr | None, str, AngleFailure | None]:
     """The weight as sum over its length monomials of (sum of sin/cos monomials of the path's
     named angles, small rational coefficients), over 1 or a sin/cos monomial of one of them
     (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
@@ -528,16 +549,16 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     product of two rotation entries with degree 4), at most MAX_EACH_BASIS. The denominators
     are solved for together (one factorisation of the family's columns, one right-hand side
     each); a family whose monomials an earlier one had (one angle or none) is not solved again.
-    The flag: an exact fit's coefficients are no small rationals, nor are they over any
-    structural factor: they are unique, so no other family, denominator or set of angles can
-    give one (see AngleFailure); the search ends there."""
+    A failure comes with its AngleFailure: final when an exact fit's coefficients are no small
+    rationals, nor over any structural factor (they are unique, so no other family,
+    denominator or set of angles can give one: the search ends there); in full when every
+    family and denominator was tried, none skipped for its size, and the monomial searches of
+    the coefficients before them were made in full (`monomials_in_full`)."""
     why = "its angle coefficients need more than a few sin/cos monomials"
     n_a = len(it.angles)
     dens = _trig_denominators(n_a)
-    families = [(degree, False, MAX_JOINT_BASIS) for degree in TRIG_SUM_DEGREES]
-    families.append((4 if n_a <= 2 else 2, True, MAX_EACH_BASIS))  # a rotation per row: degree 4 in an angle of two rows
     tried = []
-    for degree, each, most in families:
+    for degree, each, most in _trig_families(n_a):
         trig = _trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
         if trig is None or trig in tried:
             continue
@@ -547,7 +568,7 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
             continue
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
-            return None, "lengths and angles could not be re-drawn", False
+            return None, "lengths and angles could not be re-drawn", AngleFailure(frozenset(it.angles))
         X, D, norms, solve = _design(joint, it.angles, cols, dens, len(points))
         Y = np.array([B[it.ab] for _, B in points])[:, None] * D  # one right-hand side a denominator
         C = solve(Y) / norms[:, None]
@@ -555,11 +576,14 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
         for j, den in enumerate(dens):
             if residual[j] > FIT_TOL * size[j]:
                 continue
-            expr, why, final = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) \
+            expr, why, unique = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) \
                 or (None, why, False)
-            if expr is not None or final:
-                return expr, why, final
-    return None, why, False
+            if expr is not None:
+                return expr, why, None
+            if unique:
+                return None, why, AngleFailure(frozenset(it.angles), final=True)
+    in_full = monomials_in_full and _sums_in_full(n_a, len(support))
+    return None, why, AngleFailure(frozenset(it.angles), in_full=in_full)
 
 
 _DESIGNS: "weakref.WeakKeyDictionary[RedrawnWeights, dict]" = weakref.WeakKeyDictionary()
@@ -590,8 +614,8 @@ def _design(joint: RedrawnWeights, angles: list[int], cols, dens, n: int):
 def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, geometry: Geometry
               ) -> tuple[sp.Expr | None, str, bool] | None:
     """The exact fit `coef` of fit_trig_sums as an expression over `den`, verified at the item's
-    checks (expression, 'verified', False); (None, why, final) when a coefficient is no small
-    rational (final: nor over any structural factor) or the check fails; None when every
+    checks (expression, 'verified', False); (None, why, unique) when a coefficient is no small
+    rational (unique: nor over any structural factor) or the check fails; None when every
     coefficient is negligible (at most `negligible`)."""
     terms = [(v, col) for col, v in zip(cols, coef) if abs(v) > negligible]
     if not terms:
@@ -631,31 +655,45 @@ def _length_monomial(symbols, exponents) -> sp.Expr:
 
 
 def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, named_angles, engine
-                    ) -> Monomial | None:
+                    ) -> tuple[Monomial | None, bool]:
     """A monomial in the sin/cos of the angles idx (named ones of the path, then the
-    structural ones) with the given values at the angle sets, or None."""
+    structural ones) with the given values at the angle sets, or None; and whether the search
+    was made in full (no limit of the number of angles, of a table or of the matches kept
+    stopped it: over fewer angles it finds nothing more)."""
     def at(A):
         return np.array([A[n] for n in named_angles] + list(geometry.structural), dtype=float)[idx]
 
     A0 = at(angle_sets[0])
     if any(abs(math.sin(a)) <= 1e-9 or abs(math.cos(a)) <= 1e-9 for a in A0) or len(idx) > MAX_COEFFICIENT_ANGLES:
-        return None
+        return None, False
     if not idx:  # a constant: a small rational
         r = Fraction(values[0]).limit_denominator(12)
-        return Monomial(r, (), (), ()) if abs(float(r) - values[0]) <= 1e-7 * abs(values[0]) else None
+        return (Monomial(r, (), (), ()) if abs(float(r) - values[0]) <= 1e-7 * abs(values[0]) else None), True
+    complete = True
     for factors in TRIG_FACTORS:
         if factors > 4 and len(idx) > {6: 5, 8: 3}[factors]:
-            break
+            return None, False
         try:
             found = find_monomials(values[0], 0, np.zeros(0), A0, engine=engine, alpha_factors=factors,
-                                   rel_tol=COEFFICIENT_TOL, max_matches=64)
+                                   rel_tol=COEFFICIENT_TOL, max_matches=MAX_COEFFICIENT_MATCHES)
         except TableTooLarge:  # too many angles on the path for these factors
-            break
+            return None, False
+        complete = complete and len(found) < MAX_COEFFICIENT_MATCHES
         for m in found:
             if all(abs(m.value(np.zeros(0), at(A)) - v) <= 1e-6 * max(abs(v), 1e-300)
                    for A, v in zip(angle_sets[1:], values[1:])):
-                return m
-    return None
+                return m, complete
+    return None, complete
+
+
+def _sums_in_full(n_angles: int, n_support: int) -> bool:
+    """Whether fit_trig_sums tries every family and denominator over n angles with that many
+    length monomials, none skipped for its size (so over fewer angles it finds nothing more:
+    their families are within these)."""
+    if n_angles > 2:  # more: no denominators past 3, degree 2 only in each of 3
+        return False
+    return all(len(_trig_monomials(n_angles, degree, each)) * max(1, n_support) <= most
+               for degree, each, most in _trig_families(n_angles))
 
 
 # ---------------------------------------------------------------- the rational path (closed loops)

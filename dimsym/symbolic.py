@@ -226,8 +226,9 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     the path); where weights may be quotients, those are first tried as polynomials over a
     denominator shared by the weights of one parameter (fit_over_divisors). A weight whose
     angle coefficients failed is not fitted again over the same angles (the coefficients
-    are the same whatever the lengths fitted over: the same search), nor at all once the
-    failure is final (romeo: tilted joint axes put numbers of the file in its coefficients)."""
+    are the same whatever the lengths fitted over: the same search), nor over fewer where
+    every search was made in full, nor at all once the failure is final (romeo: tilted joint
+    axes put numbers of the file in its coefficients)."""
     geometry = space.geometry
     pools = FitPools(geometry, space.beta_at, pool.rng)
 
@@ -241,10 +242,9 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
 
     def fit_anew(its: list[Unresolved]) -> dict[tuple[int, int], tuple]:
-        """fit_separated of the items that do not ask again a question their weight's angle
-        coefficients failed on (the same angles, or any once final: see AngleFailure); the
-        failures are kept."""
-        new = [it for it in its if not any(f.final or f.angles == frozenset(it.angles) for f in failed[it.ab])]
+        """fit_separated of the items that do not ask again what their weight's angle
+        coefficients failed on (AngleFailure.answers); the failures are kept."""
+        new = [it for it in its if not any(f.answers(it.angles) for f in failed[it.ab])]
         found: dict[tuple[int, int], AngleFailure] = {}
         fits = fit_separated(new, geometry, space.beta_at, pool.rng, engine, pools, found)
         for ab, failure in found.items():

@@ -187,23 +187,35 @@ def test_a_weight_whose_exact_trig_sum_has_no_rational_coefficient_is_fitted_onc
     lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
     term, seen, fitted = _long_path_weight(L1 * (1 + sp.Float("0.123456") * sp.sin(a)), lengths, {"a": 0.7}, 6)
     assert term.status is Status.NUMERIC
-    assert [len(items) for items in fitted] == [1]
+    assert [len(items) for items in fitted if items] == [1]
     assert not _moved_alone(seen)
 
 
-def test_a_weight_whose_angle_coefficients_fail_is_not_fitted_again_over_the_same_angles():
-    """L1 exp(sin(a)) is no sum of sin/cos monomials: its length polynomial fits exactly and its
-    angle coefficient then fails. The window of the last END_ROWS rows holds the angle (its
-    path's only one): the same search of the same coefficient, not fitted; the first rows'
-    window, without it, is."""
-    from dimsym.symbolic import END_ROWS
+def test_a_weight_whose_angle_coefficients_fit_nothing_after_searches_in_full_is_fitted_once():
+    """L1 exp(sin(a)) on a path of 7 rows, a its only angle: its length polynomial fits exactly,
+    and its angle coefficient fits no monomial and no trig sum, every search of one angle made
+    in full (no limit of tables, matches or basis sizes met); the end-row windows and the
+    relevance probe fit over fewer of the path's constants, within those searches: one fit.
+    (It is still probed: a constant beyond the path, which no search of it had, may move it.)"""
     L1, a = sp.symbols("L1 a")
     lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
     term, seen, fitted = _long_path_weight(L1 * sp.exp(sp.sin(a)), lengths, {"a": 0.7}, 7)
     assert term.status is Status.NUMERIC
-    assert END_ROWS < 7
-    windows = fitted[1:3]
-    assert [[it.angles for it in items] for items in windows] == [[[]], []]
+    assert [len(items) for items in fitted if items] == [1]
+
+
+def test_a_weight_whose_angle_coefficients_fail_is_not_fitted_again_over_the_same_angles():
+    """L1 exp(sin(a) sin(b) sin(c)): over three angles the trig sums stop at limits of their
+    sizes, so fewer angles might do; but the window of the last END_ROWS rows holds all three,
+    the same search of the same coefficients: not fitted; the first rows' window is."""
+    from dimsym.symbolic import END_ROWS
+    L1, a, b, c = sp.symbols("L1 a b c")
+    lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
+    angles = {"a": 0.7, "b": 1.2, "c": 0.4}
+    term, seen, fitted = _long_path_weight(L1 * sp.exp(sp.sin(a) * sp.sin(b) * sp.sin(c)), lengths, angles, 9)
+    assert term.status is Status.NUMERIC
+    assert END_ROWS == 4  # the last window: rows 5 to 8, L6 and the three angles
+    assert [[it.angles for it in items] for items in fitted[1:3]] == [[[]], []]  # fitted: the windows
 
 
 def test_the_weights_of_one_path_and_support_share_the_design_of_their_trig_sums(monkeypatch):

@@ -149,7 +149,11 @@ def _check_inputs(lengths: np.ndarray, angles: np.ndarray) -> None:
 
 
 def _coefficients(coefficients: Sequence[Fraction]) -> tuple[Fraction, ...]:
-    """Positive coefficients as Fractions, duplicates removed (order kept)."""
+    """Positive coefficients as Fractions, duplicates removed (order kept); the default ones
+    as they are (rebuilt, they cost more than the search of a small weight, and the tables
+    cached under them would be matched element by element)."""
+    if coefficients is DEFAULT_COEFFICIENTS:
+        return DEFAULT_COEFFICIENTS
     out = tuple(dict.fromkeys(Fraction(c) for c in coefficients))
     if not out or any(c <= 0 for c in out):
         raise ValueError("coefficients must be a non-empty sequence of positive numbers")

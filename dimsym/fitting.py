@@ -34,6 +34,7 @@ from .search import Monomial, TableTooLarge, find_monomials
 
 ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
 MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)
+MAX_RELEVANT_BASIS = 66  # ... of the last solve, over the lengths a weight moves with (11 at d = 2)
 FIT_TOL = 1e-7  # relative residual of an exact fit
 TRIG_FACTORS = (4, 6, 8)  # sin/cos factors of a coefficient, tried in turn (8 only over few angles)
 MAX_COEFFICIENT_ANGLES = 8  # a coefficient over more angles is not searched (12 angles: tables of 3 M entries a path)
@@ -148,15 +149,16 @@ def _length_values(basis: list[tuple[int, ...]], lengths: np.ndarray) -> np.ndar
     return out[0] if np.ndim(lengths) == 1 else out
 
 
-def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, ...]], tuple[int, ...]]]:
+def length_bases(it: Unresolved, n_lengths: int, most: int = MAX_LENGTH_BASIS
+                 ) -> list[tuple[list[tuple[int, ...]], tuple[int, ...]]]:
     """(numerator monomials, denominator exponents) tried for a weight, in turn, each basis at
-    most MAX_LENGTH_BASIS: for d = 2 the squares and the products within a row, then also the
+    most `most`: for d = 2 the squares and the products within a row, then also the
     products of neighbouring rows, then every monomial of degree d of its path (the regrouping
     moves a parameter one row at a time, so the short forms are the common ones); then, over a
     length of the two end rows (standard DH frames sit at a link's far end), every numerator of
     degree d + 1."""
     none = (0,) * n_lengths
-    full = length_basis(it.degree, it.lengths, n_lengths, MAX_LENGTH_BASIS) or []
+    full = length_basis(it.degree, it.lengths, n_lengths, most) or []
     tiers = [(full, none)]
     if it.degree == 2:
         def product(k, l):
@@ -168,12 +170,12 @@ def length_bases(it: Unresolved, n_lengths: int) -> list[tuple[list[tuple[int, .
         near = list(dict.fromkeys(within + [product(k, l) for r, s in zip(it.rows, it.rows[1:]) for k in r for l in s]))
         tiers = [(within, none), (near, none), (full, none)]
     ends = dict.fromkeys((it.rows[0] + it.rows[-1]) if it.rows else [])
-    over = length_basis(it.degree + 1, it.lengths, n_lengths, MAX_LENGTH_BASIS) or []
+    over = length_basis(it.degree + 1, it.lengths, n_lengths, most) or []
     for k in ends if it.divisor is None and over else ():
         tiers.append((over, tuple(int(i == k) for i in range(n_lengths))))
     out = []
     for basis, den in tiers:
-        if basis and len(basis) <= MAX_LENGTH_BASIS and (not out or den != none or len(basis) > len(out[-1][0])):
+        if basis and len(basis) <= most and (not out or den != none or len(basis) > len(out[-1][0])):
             out.append((basis, den))
     return out
 
@@ -200,19 +202,20 @@ class FitPools:
 
 def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable[[dict], np.ndarray],
                   rng: np.random.Generator, engine: str = "indexed", pools: FitPools | None = None,
-                  failures: dict[tuple[int, int], AngleFailure] | None = None
+                  failures: dict[tuple[int, int], AngleFailure] | None = None, most: int = MAX_LENGTH_BASIS
                   ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
     """(expression, 'verified') or (None, why not) for each item (see the module doc); `pools`:
     re-drawn geometries to share with other fits (default: drawn for this call); `failures`,
-    when given, receives the AngleFailure of each weight whose angle coefficients fit nothing."""
+    when given, receives the AngleFailure of each weight whose angle coefficients fit nothing;
+    `most`: the length monomials of a solve at most."""
     out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
     n_l = len(geometry.lengths)
     groups: dict[tuple, list[Unresolved]] = defaultdict(list)
     for it in items:
         if it.dimension < 0:
             out[it.ab] = (None, "a negative length dimension is no polynomial")
-        elif not length_bases(it, n_l):
-            out[it.ab] = (None, f"more than {MAX_LENGTH_BASIS} length monomials on its path" if it.lengths
+        elif not length_bases(it, n_l, most):
+            out[it.ab] = (None, f"more than {most} length monomials on its path" if it.lengths
                           else f"no length on its path for a weight of length dimension {it.dimension}")
         else:
             groups[(it.dimension, tuple(it.lengths), tuple(map(tuple, it.rows)), it.divisor)].append(it)
@@ -225,7 +228,7 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
     joint = shared.joint  # lengths and angles together
     for group in groups.values():
         pending = list(group)
-        for basis, den in length_bases(group[0], n_l):
+        for basis, den in length_bases(group[0], n_l, most):
             coefficients = _solve_at_sets(basis, den, pending, geometry, pools)
             if coefficients is None:
                 break
@@ -243,7 +246,7 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
         pending = _sparse(pending, pools, geometry, angle_sets, named_angles, engine, joint, out)
         for it in pending:
             out[it.ab] = (None, "no polynomial of its dimension in the lengths of its path (within "
-                                f"{MAX_LENGTH_BASIS} monomials, over at most one length of its end rows), "
+                                f"{most} monomials, over at most one length of its end rows), "
                                 "or its lengths could not be re-drawn alone")
     return out
 

@@ -19,8 +19,8 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .fitting import (AngleFailure, FitPools, Unresolved, fit_over_divisors, fit_rational, fit_separated, moved_by,
-                      relevant_constants)
+from .fitting import (MAX_LENGTH_BASIS, MAX_RELEVANT_BASIS, AngleFailure, FitPools, Unresolved, fit_over_divisors,
+                      fit_rational, fit_separated, length_bases, moved_by, relevant_constants)
 from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
 from .monomials import PARTS, large_beyond_path, resolve_monomial
 from .types import AnalysisOptions, Status, Term
@@ -241,12 +241,12 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
 
     failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
 
-    def fit_anew(its: list[Unresolved]) -> dict[tuple[int, int], tuple]:
+    def fit_anew(its: list[Unresolved], most: int = MAX_LENGTH_BASIS) -> dict[tuple[int, int], tuple]:
         """fit_separated of the items that do not ask again what their weight's angle
         coefficients failed on (AngleFailure.answers); the failures are kept."""
         new = [it for it in its if not any(f.answers(it.angles) for f in failed[it.ab])]
         found: dict[tuple[int, int], AngleFailure] = {}
-        fits = fit_separated(new, geometry, space.beta_at, pool.rng, engine, pools, found)
+        fits = fit_separated(new, geometry, space.beta_at, pool.rng, engine, pools, found, most)
         for ab, failure in found.items():
             failed[ab].append(failure)
         return fits
@@ -283,6 +283,12 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
         second = fit_anew([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again])
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})
         again = left_open(again)
+    if relevant:  # the last try: one larger solve, for the weights whose moving lengths are too many for one
+        n_l = len(geometry.lengths)
+        over = [it for it in (item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in left_open(left))
+                if it.dimension >= 0 and not length_bases(it, n_l) and length_bases(it, n_l, MAX_RELEVANT_BASIS)]
+        last = fit_anew(over, MAX_RELEVANT_BASIS)
+        out.update({ab: fit for ab, fit in last.items() if fit[0] is not None})
     return out
 
 

@@ -41,6 +41,30 @@ def test_a_weight_across_a_long_path_is_found_over_the_constants_its_path_moves(
     assert moved_alone and moved_alone <= set().union(*path(0, 0))
 
 
+def test_a_weight_over_eleven_of_its_paths_lengths_is_found_by_the_last_larger_solve():
+    """(X2 + ... + X11 + Z11)^2-like: a weight over 11 lengths of a 14-row path with products of
+    far rows (as ZZR1's weights of the 96-joint origin-row tree): no tier of at most 45
+    monomials holds it, nor the four rows at either end; over the 11 lengths it moves with, the
+    last solve (66 monomials) finds it."""
+    lengths = {f"L{k}": round(0.1 + 0.013 * k, 4) for k in range(1, 2 * ROWS + 1)}
+    L = {n: sp.Symbol(n) for n in lengths}
+    moving = [L[f"L{k}"] for k in (1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21)]
+    expected = sum(moving[:6]) ** 2 + sum(moving[6:]) ** 2 + moving[0] * moving[-1]
+    value = sp.lambdify(list(L.values()), expected)
+
+    def beta_at(g: dict) -> np.ndarray:
+        return np.array([[value(*(g[n] for n in lengths))]])
+
+    def path(a: int, b: int) -> list[set[str]]:
+        return [{f"L{2 * r + 1}", f"L{2 * r + 2}"} for r in range(ROWS)]
+
+    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
+                                Space(Geometry(lengths, {}), beta_at, path), np.random.default_rng(0))
+    term = terms[0, 0]
+    assert term.status is Status.VERIFIED, term.rejected
+    assert sp.expand(term.weight - expected) == 0
+
+
 def test_a_weight_whose_path_holds_no_constant_is_found_over_the_constants_that_move_it():
     """(L1 + L2)^2 + L3^2 on a path whose rows hold no named constant (bare numbers; an
     unusual split draws on rows beyond the path): the paths give nothing to probe, so the

@@ -94,9 +94,10 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         if score[:2] == (0, 0):  # the first split with every weight symbolic stands (classical first)
             break
         if k == 0 and (score[0] + score[1] > max(SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE * len(weights))
-                       or len(weights) > SPLIT_RETRY_WEIGHTS):
+                       or len(weights) > SPLIT_RETRY_WEIGHTS or _numeric_through_couplings(mech, split, weights)):
             break  # that many unresolved weights are beyond the fits, not a matter of the split; or
-            # the mechanism is so large that each other split would cost what the first did
+            # the mechanism is so large that each other split would cost what the first did; or
+            # what is left are weights through couplings
     lap("symbolic")
     _, nb, weights, warnings, chosen = best
     warnings = special + warnings
@@ -390,6 +391,19 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), named,
                             np.random.default_rng(options.seed + 1), options, slots=slots,
                             wide_fits=not mech.closures)
+
+
+def _numeric_through_couplings(mech: Mechanism, nb: NumericBase, weights: dict[tuple[int, int], Term]) -> bool:
+    """Whether every weight left numeric (and none nominal-only) has a coupled joint on its
+    path: such weights are quotients of the coupling's geometry, which another split does
+    not remove (pr2's 24 and tiago_pro's 52 stayed numeric under every split, and tiago_pro
+    spent 14 of its 20 s on the three other splits)."""
+    if not mech.couplings or any(t.status is Status.NOMINAL_ONLY for t in weights.values()):
+        return False
+    numeric = [ab for ab, t in weights.items() if t.status is Status.NUMERIC]
+    coupled, body = set(mech.coupled), [b for _, b in mech.parameters]
+    return bool(numeric) and all(coupled & set(mech.path_bodies(body[nb.independent[a]], body[nb.dependent[b]]))
+                                 for a, b in numeric)
 
 
 def _paths(mech: Mechanism, nb: NumericBase):

@@ -57,3 +57,33 @@ def test_numeric_weights_across_a_tilted_axis_are_said_to_be_so(write_case):
     aligned = dimsym.analyze(write_case(TILTED.replace("AX", "0").replace("AZ", "1"), "aligned.yaml"))
     assert aligned.status_counts()["numeric"] == 0
     assert not [w for w in aligned.warnings if "off the coordinate axes" in w]
+
+
+def test_other_splits_are_skipped_when_every_numeric_weight_runs_through_a_coupling(write_case):
+    """The mimic gripper: a numeric weight between the motor and the coupled tip is a quotient
+    of the coupling (another split keeps it so), one between the two wrist links is not; the
+    other splits are skipped only when every numeric weight is of the first kind, and none is
+    nominal-only. A mechanism without couplings never skips them on this account."""
+    from test_coupled_trees import GRIPPER
+    from dimsym.pipeline import _numeric_through_couplings, numeric_stage
+    from dimsym.types import Status, Term
+    mech = dimsym.load(write_case(GRIPPER))
+    nb, _ = numeric_stage(mech)
+    names = mech.parameter_names
+
+    def pair(lead_body: str, dependent_body: str) -> tuple[int, int]:
+        a = next(i for i, k in enumerate(nb.independent) if names[k].endswith(lead_body))
+        b = next(j for j, k in enumerate(nb.dependent) if names[k].endswith(dependent_body))
+        return a, b
+
+    def term(status):
+        return Term("", 0.5, 0.5, 0, status)
+
+    through, beside = pair("motor", "tip"), pair("wrist1", "wrist2")
+    assert _numeric_through_couplings(mech, nb, {through: term(Status.NUMERIC), beside: term(Status.VERIFIED)})
+    assert not _numeric_through_couplings(mech, nb, {through: term(Status.NUMERIC), beside: term(Status.NUMERIC)})
+    assert not _numeric_through_couplings(mech, nb, {through: term(Status.NUMERIC), beside: term(Status.NOMINAL_ONLY)})
+    assert not _numeric_through_couplings(mech, nb, {through: term(Status.VERIFIED)})
+    plain = dimsym.load(CASES / "puma560.yaml")
+    nb_plain, _ = numeric_stage(plain)
+    assert not _numeric_through_couplings(plain, nb_plain, {(0, 0): term(Status.NUMERIC)})

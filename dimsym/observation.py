@@ -95,16 +95,21 @@ def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
     return Samples(q, v @ G.T, a @ G.T, np.tile(G, (n, 1, 1)))
 
 
-def _joint_columns(model: Model, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Tree-space columns of IA (a), FV (v) and FC (sign v), in parameter-name order."""
+def _joint_columns(model: Model, v: np.ndarray, a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Tree-space columns of IA (a), FV (v) and FC (sign v), in parameter-name order: of one
+    state (nv rows), or of states stacked one a row (nv rows each, in sample order), written
+    into `out` when given."""
     kinds = model.mechanism.joint_parameter_kinds
     bodies = model.mechanism.joint_parameter_bodies
-    out = np.zeros((len(v), len(kinds) * len(bodies)))
+    v, a = np.atleast_2d(v), np.atleast_2d(a)
+    nv = v.shape[1]
+    out = np.zeros((v.size, len(kinds) * len(bodies))) if out is None else out
+    out[...] = 0.0
     signal = {"IA": a, "FV": v, "FC": np.sign(v)}
     for i, b in enumerate(bodies):
-        k = model.v_index(b)
+        k = model.v_index(b)  # joint k's rows only
         for j, kind in enumerate(kinds):
-            out[k, i * len(kinds) + j] = signal[kind][k]
+            out[k::nv, i * len(kinds) + j] = signal[kind][:, k]
     return out
 
 
@@ -133,12 +138,7 @@ def _tree_rows(model: Model, samples: Samples, data=None) -> np.ndarray:
             Y[(k - start) * nv:(k - start + 1) * nv] = pin.computeJointTorqueRegressor(
                 model.pin_model, data, samples.q[k], samples.v[k], samples.a[k]).reshape(nv, -1)
         model.in_contract_columns(Y[:(stop - start) * nv], out=W[start * nv:stop * nv, :n_inertial])
-    W[:, n_inertial:] = 0.0
-    signal = {"IA": samples.a, "FV": samples.v, "FC": np.sign(samples.v)}
-    for i, b in enumerate(bodies):  # as _joint_columns: joint k's rows only
-        k = model.v_index(b)
-        for j, kind in enumerate(kinds):
-            W[k::nv, n_inertial + i * len(kinds) + j] = signal[kind][:, k]
+    _joint_columns(model, samples.v, samples.a, out=W[:, n_inertial:])
     return W
 
 

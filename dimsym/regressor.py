@@ -12,8 +12,8 @@ loop it closes the loop itself: each call follows the loop from the configuratio
 previous call (at first the nominal one, so the file's assembly mode) to the given actuated
 position in small steps, then qd_tree = G qd_a and qdd_tree = G qdd_a + gamma, and returns
 G^T W_tree[:, leads]. An open tree with couplings (q_B = k q_A + c) takes its free coordinates
-and returns G^T W_tree[:, leads] with the constant G. A floating base (an open tree without couplings)
-puts the free-flyer first: q = (base position, base orientation as pinocchio's unit
+and returns G^T W_tree[:, leads] with the constant G. A floating base (an open tree, with
+couplings or not) puts the free-flyer first: q = (base position, base orientation as pinocchio's unit
 quaternion x y z w, then the actuated joints), qd and qdd = (base linear and angular velocity
 and acceleration in the base frame, as pinocchio's free-flyer, then the joints); the rows are
 the base wrench (force, moment, in the base frame), then the joint torques (with couplings,

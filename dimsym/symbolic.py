@@ -268,6 +268,11 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
         out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
         again = left_open(again)
     relevant: dict[str, np.ndarray] = {}
+
+    def moving(w: _Left) -> Unresolved:
+        """The item over the constants found so far to move the weight, one row."""
+        return item(w, [{n for n, mask in relevant.items() if mask[w.ab]}])
+
     on_paths = set().union(*(set().union(*space.path(*w.ab)) for w in again))
     for names in (on_paths, set(geometry.values) - on_paths):  # the paths' constants first: a few of many
         if not names:  # paths of bare numbers: the constants beyond them are still probed
@@ -280,12 +285,12 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
             if not again:
                 break
         relevant.update(relevance.probe(names))
-        second = fit_anew([item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in again])
+        second = fit_anew([moving(w) for w in again])
         out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})
         again = left_open(again)
     if relevant:  # the last try: one larger solve, for the weights whose moving lengths are too many for one
         n_l = len(geometry.lengths)
-        over = [it for it in (item(w, [{n for n, mask in relevant.items() if mask[w.ab]}]) for w in left_open(left))
+        over = [it for it in map(moving, left_open(left))
                 if it.dimension >= 0 and not length_bases(it, n_l) and length_bases(it, n_l, MAX_RELEVANT_BASIS)]
         last = fit_anew(over, MAX_RELEVANT_BASIS)
         out.update({ab: fit for ab, fit in last.items() if fit[0] is not None})

@@ -14,6 +14,27 @@ from dimsym.types import Status
 ROWS, OFF_PATH = 14, 16  # a path of 14 rows of two lengths (406 monomials of degree 2), and lengths beyond it
 
 
+def _pair_rows() -> list[set[str]]:
+    """A path of ROWS rows of two lengths each: L1 L2, L3 L4, ..."""
+    return [{f"L{2 * r + 1}", f"L{2 * r + 2}"} for r in range(ROWS)]
+
+
+def _weight_over_pair_rows(expected: sp.Expr, lengths: dict):
+    """symbolic_weights of one weight of dimension 2 given as a formula on the path of
+    _pair_rows, and every geometry it was evaluated at."""
+    value = sp.lambdify([sp.Symbol(n) for n in lengths], expected)
+    seen: list[dict] = []
+
+    def beta_at(g: dict) -> np.ndarray:
+        seen.append(dict(g))
+        return np.array([[value(*(g[n] for n in lengths))]])
+
+    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
+                                Space(Geometry(lengths, {}), beta_at, lambda a, b: _pair_rows()),
+                                np.random.default_rng(0))
+    return terms[0, 0], seen
+
+
 def test_a_weight_across_a_long_path_is_found_over_the_constants_its_path_moves():
     """(L3 + L7 + L12)^2 + L1^2 spans the path (neither end's rows hold it all) and its path has
     more monomials than any solve takes: only moving constants one at a time finds what it
@@ -21,24 +42,11 @@ def test_a_weight_across_a_long_path_is_found_over_the_constants_its_path_moves(
     lengths = {f"L{k}": round(0.1 + 0.013 * k, 4) for k in range(1, 2 * ROWS + OFF_PATH + 1)}
     L = {n: sp.Symbol(n) for n in lengths}
     expected = (L["L3"] + L["L7"] + L["L12"]) ** 2 + L["L1"] ** 2
-    value = sp.lambdify(list(L.values()), expected)
-    seen: list[dict] = []
-
-    def beta_at(g: dict) -> np.ndarray:
-        seen.append(dict(g))
-        return np.array([[value(*(g[n] for n in lengths))]])
-
-    def path(a: int, b: int) -> list[set[str]]:
-        return [{f"L{2 * r + 1}", f"L{2 * r + 2}"} for r in range(ROWS)]
-
-    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
-                                Space(Geometry(lengths, {}), beta_at, path), np.random.default_rng(0))
-    term = terms[0, 0]
+    term, seen = _weight_over_pair_rows(expected, lengths)
     assert term.status is Status.VERIFIED, term.rejected
     assert sp.expand(term.weight - expected) == 0
-    moved_alone = {next(iter(d)) for g, h in itertools.combinations(seen, 2)
-                   if len(d := {n for n in lengths if g[n] != h[n]}) == 1}
-    assert moved_alone and moved_alone <= set().union(*path(0, 0))
+    moved_alone = _moved_alone(seen)
+    assert moved_alone and moved_alone <= set().union(*_pair_rows())
 
 
 def test_a_weight_over_eleven_of_its_paths_lengths_is_found_by_the_last_larger_solve():
@@ -50,17 +58,7 @@ def test_a_weight_over_eleven_of_its_paths_lengths_is_found_by_the_last_larger_s
     L = {n: sp.Symbol(n) for n in lengths}
     moving = [L[f"L{k}"] for k in (1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21)]
     expected = sum(moving[:6]) ** 2 + sum(moving[6:]) ** 2 + moving[0] * moving[-1]
-    value = sp.lambdify(list(L.values()), expected)
-
-    def beta_at(g: dict) -> np.ndarray:
-        return np.array([[value(*(g[n] for n in lengths))]])
-
-    def path(a: int, b: int) -> list[set[str]]:
-        return [{f"L{2 * r + 1}", f"L{2 * r + 2}"} for r in range(ROWS)]
-
-    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
-                                Space(Geometry(lengths, {}), beta_at, path), np.random.default_rng(0))
-    term = terms[0, 0]
+    term, _ = _weight_over_pair_rows(expected, lengths)
     assert term.status is Status.VERIFIED, term.rejected
     assert sp.expand(term.weight - expected) == 0
 

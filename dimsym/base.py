@@ -21,6 +21,7 @@ from .linalg import RANK_TOL, rank, solve_upper, unit_columns
 
 ZERO_COLUMN_TOL = 1e-10  # column norm / largest column norm
 SPLIT_TOL = 1e-7  # residual of a unit-norm column after projection on the independent ones
+COMPRESS_ROWS = 3  # compressed: W is replaced by its R above this many rows per column (the default W has 4)
 SPLIT_ORDER = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "M", "IA", "FV", "FC")
 
 
@@ -51,9 +52,11 @@ def priority_order(parameters: list[tuple[str, str]], bodies: list[str], last: t
 
 
 def compressed(W: np.ndarray) -> np.ndarray:
-    """R of W = QR when W has more rows than columns: the same column norms, angles, ranks and
-    beta (R^T R = W^T W) at a fraction of the cost of the split on a tall W."""
-    return np.linalg.qr(W, mode="r") if W.shape[0] > W.shape[1] else W
+    """R of W = QR when W has more than COMPRESS_ROWS times as many rows as columns: the same
+    column norms, angles, ranks and beta (R^T R = W^T W) at a fraction of the cost of the split
+    on a tall W. A W of fewer rows is kept: its QR would cost about what any later QR on it
+    does (romeo's re-drawn W of 1122 rows for 550 columns: 19 ms to save 10 in beta's QR)."""
+    return np.linalg.qr(W, mode="r") if W.shape[0] > COMPRESS_ROWS * W.shape[1] else W
 
 
 def no_effect_columns(W: np.ndarray, scales: np.ndarray | None = None) -> list[int]:

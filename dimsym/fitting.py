@@ -628,7 +628,7 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
         v = terms[ratios.index(None)][0]
         over_factor = any(all(_rational(x / float(f)) is not None for x, _ in terms)
                           for f in structural_factors(geometry) if f != 1)
-        return None, f"a coefficient {v:.6g} is no small rational", not over_factor
+        return None, f"a coefficient {v:.10g} is no small rational", not over_factor
     kept = [(r, *col) for r, (_, col) in zip(ratios, terms)]
     weights = np.array([float(r) for r, *_ in kept])
     why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)

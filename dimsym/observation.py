@@ -19,6 +19,7 @@ Theorem 4). Friction has no effect on either part.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 
@@ -33,6 +34,7 @@ from .model import Model, Samples, build_model
 OBSERVATIONS = ("dynamic", "hg")
 PARTS = ("full", "inertia", "gravity")
 PART_QUANTITY = {"full": "the motion", "inertia": "the inertia matrix", "gravity": "the gravity load"}
+TIGHT_SUBTREE = 1.2  # known_split_sample_count: a subtree this far above the whole tree counts for itself
 FEWEST_SAMPLES = {"dynamic": 30, "hg": 10}  # hg samples are whole matrices: fewer configurations suffice
 
 
@@ -64,12 +66,57 @@ def minimum_sample_count(model: Model, observation: str = "dynamic", part: str =
     return math.ceil(2 * len(model.mechanism.parameter_names) / rows_per_sample(model, observation, part))
 
 
-def known_split_sample_count(model: Model, rank: int, observation: str = "dynamic", part: str = "full") -> int:
+def known_split_sample_count(model: Model, independent: list[int], observation: str = "dynamic",
+                             part: str = "full") -> int:
     """Enough samples where the split is known and only beta is solved for (the re-drawn
-    geometries of the symbolic stage): rows >= 1.1x the rank plus one sample, so that the
-    independent columns are well conditioned and a dependent one off their span shows."""
-    rows = rows_per_sample(model, observation, part)
-    return min(minimum_sample_count(model, observation, part), math.ceil(1.1 * rank / rows) + 1)
+    geometries of the symbolic stage): rows >= 1.1x the independent columns plus one sample,
+    so that those are well conditioned and a dependent one off their span shows. In the
+    dynamics of an open tree, a subtree with TIGHT_SUBTREE times the whole tree's independent
+    columns per row of a sample (subtree_columns_and_rows: a hand of mimic fingers under an
+    arm) is counted for too, at 1.3x its columns: its nested subtrees are nearly as tight and
+    share its rows. romeo's arm has 128 in 9 rows, 14.2 samples to the tree's 10.6; at 1.1x
+    its beta was 1e-7 off and 20 of its weights went unmatched (talos' and tiago_pro's
+    tightest subtrees, 1.1x the tree's, need nothing more than its count)."""
+    whole = len(independent) / rows_per_sample(model, observation, part)
+    need = 1.1 * whole
+    mech = model.mechanism
+    if observation == "dynamic" and not mech.closures:
+        tight = [n / rows for n, rows in subtree_columns_and_rows(mech, independent) if n / rows >= TIGHT_SUBTREE * whole]
+        need = max([need] + [1.3 * per_row for per_row in tight])
+    return min(minimum_sample_count(model, observation, part), math.ceil(need) + 1)
+
+
+def subtree_columns_and_rows(mech: Mechanism, columns: list[int]) -> list[tuple[int, int]]:
+    """For the subtree of each body: how many of `columns` are parameters of its bodies, and
+    how many rows of a dynamic sample see them, those of the coordinates of its joints and of
+    its ancestors' (a coupled joint's torque is in its master's row) and the six of a
+    floating base: no other row of W has a column of the subtree."""
+    body_of = [b for _, b in mech.parameters]
+    count = collections.Counter(body_of[k] for k in columns)
+    master = {c.body: c.master for c in mech.couplings}
+
+    def row(name: str) -> set[str]:
+        """The coordinate whose row has the torque of a body's joint (none for a fixed one)."""
+        seen = {name}
+        while name in master and master[name] not in seen:
+            name = master[name]
+            seen.add(name)
+        return set() if mech.body(name).joint == "fixed" else {name}
+
+    path: dict[str, set[str]] = {}  # the rows of a body's joint and its ancestors'
+    for b in mech.bodies:  # parents before children
+        path[b.name] = path.get(b.parent, set()) | row(b.name)
+    columns_in: dict[str, int] = collections.defaultdict(int)
+    rows_in: dict[str, set[str]] = collections.defaultdict(set)  # the rows of the subtree's joints
+    out = []
+    for b in reversed(mech.bodies):  # children before parents
+        columns_in[b.name] += count[b.name]
+        rows_in[b.name] |= row(b.name)
+        columns_in[b.parent] += columns_in[b.name]
+        rows_in[b.parent] |= rows_in[b.name]
+        if columns_in[b.name]:
+            out.append((columns_in[b.name], len(path[b.name] | rows_in[b.name]) + 6 * mech.floating))
+    return out
 
 
 def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
@@ -260,13 +307,13 @@ def resolve_observation(observation: str | None, part: str = "full") -> str:
 
 
 def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int,
-            observation: str = "dynamic", part: str = "full", fewest: bool = False, rank: int | None = None,
-            data=None) -> np.ndarray:
+            observation: str = "dynamic", part: str = "full", fewest: bool = False,
+            independent: list[int] | None = None, data=None) -> np.ndarray:
     """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
     seeded random states; too few samples for the columns is an input error. With no
     n_samples: the default samples, or with `fewest` the fewest (enough where the split is
     known and only beta is solved for: the re-drawn geometries of the symbolic stage), or
-    fewer with W's `rank` given (known_split_sample_count). `data`: see observation_matrix."""
+    fewer with the split's `independent` columns given (known_split_sample_count). `data`: see observation_matrix."""
     model = build_model(mech, geometry)
     fewest_n, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
     if n_samples is not None and n_samples < fewest_n:
@@ -278,9 +325,10 @@ def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int |
     elif not fewest:
         n = default
     else:
-        n = fewest_n if rank is None else known_split_sample_count(model, rank, observation, part)
+        n = fewest_n if independent is None else known_split_sample_count(model, independent, observation, part)
     most = maximum_sample_count(model, observation)
     if n > most:
         raise InputError(mech.path, "samples", f"{n} samples would need {MAX_W_BYTES * n / most / 2**30:,.1f} GiB "
                                                f"for the observation matrix; expected at most {most}")
     return observation_matrix(model, draw_samples(model, n, np.random.default_rng(seed)), observation, part, data)
+

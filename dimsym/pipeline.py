@@ -345,9 +345,9 @@ class _RedrawnObservations:
         key = tuple(sorted(geometry.items()))
         if key not in self.cache:
             o = self.options
+            few = self.nb.independent if self.few_rows else None
             Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
-                                    rank=self.nb.rank if self.few_rows else None, fewest=self.rows != "default",
-                                    data=self.data))
+                                    independent=few, fewest=self.rows != "default", data=self.data))
             if no_effect_columns(Wg, column_scales(self.mech)) != self.nb.no_effect:
                 raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")

@@ -10,7 +10,7 @@ from dimsym.dimensions import column_scales
 from dimsym.errors import MechanismError
 from dimsym.geometry import search_geometry
 from dimsym.mechanism import parse_mechanism
-from dimsym.observation import observe
+from dimsym.observation import observe, subtree_columns_and_rows
 from dimsym.pipeline import _RedrawnObservations, candidate_orders
 from dimsym.types import AnalysisOptions
 
@@ -63,9 +63,41 @@ def test_a_redrawn_w_of_rows_for_the_rank_gives_the_weights_of_a_full_one():
     np.testing.assert_allclose(fast, full, atol=1e-9 * np.abs(full).max())
 
 
-def test_columns_that_few_rows_do_not_excite_fall_back_to_a_full_w():
+def test_a_mimic_finger_gets_the_rows_its_columns_need_and_the_weights_of_a_full_w():
+    """The finger's columns are seen by two rows a sample: counted per subtree, the short W
+    still serves (the rank alone would leave the finger's parameters unresolved, and W fell
+    back to the fewest samples of a full one, twice the rows, as romeo did on every geometry)."""
     mech = parse_mechanism(FINGER)
     fast, full, few_rows, rows = _redrawn_against_a_full_w(mech)
+    assert few_rows and rows < 2 * len(mech.parameter_names)  # the fewest samples of a full W: 2x
+    np.testing.assert_allclose(fast, full, atol=1e-9 * np.abs(full).max())
+
+
+def test_the_rows_that_see_a_subtree_are_its_joints_and_its_ancestors_masters_for_mimics():
+    """By hand on FINGER: f2's subtree (f2, f3, f4, all mimicking f0) is seen by the rows of
+    torso and f0 only; a3's (a3..a6) by torso, a1..a6; a floating base adds its six rows."""
+    mech = parse_mechanism(FINGER)
+    names = mech.parameter_names
+    everything = list(range(len(names)))
+    subtrees = dict(zip([b.name for b in reversed(mech.bodies)], subtree_columns_and_rows(mech, everything)))
+    assert subtrees["f2"] == (30, 2) and subtrees["f0"] == (50, 2)
+    assert subtrees["a3"] == (40, 7) and subtrees["torso"] == (len(names), 8)
+    floating = parse_mechanism({**FINGER, "base": "floating"})
+    assert dict(zip([b.name for b in reversed(floating.bodies)],
+                    subtree_columns_and_rows(floating, everything)))["f2"] == (30, 8)
+
+
+def test_columns_that_few_rows_do_not_excite_fall_back_to_a_full_w():
+    """A W whose short rows miss what the counts foresee steps up to the fewest samples of a
+    full one, and gives the same weights (here: the subtree count left out, as before it)."""
+    import dimsym.observation as observation
+    mech = parse_mechanism(FINGER)
+    counted = observation.subtree_columns_and_rows
+    observation.subtree_columns_and_rows = lambda mech, columns: []
+    try:
+        fast, full, few_rows, rows = _redrawn_against_a_full_w(mech)
+    finally:
+        observation.subtree_columns_and_rows = counted
     assert not few_rows
     np.testing.assert_allclose(fast, full, atol=1e-9 * np.abs(full).max())
 

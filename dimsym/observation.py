@@ -169,23 +169,34 @@ TREE_ROWS_BLOCK = 4096  # rows of pinocchio's regressor mapped at a time: a larg
 
 
 def _tree_rows(model: Model, samples: Samples, data=None) -> np.ndarray:
-    """The tree observation matrices of the samples, stacked: pinocchio's regressors written
-    into one array and mapped to the contract's columns a block of TREE_ROWS_BLOCK rows at a
-    time (a 96-joint tree stacked sample by sample spent as long copying as pinocchio took;
-    mapped whole, a W of many samples took 3.4x its own memory), IA/FV/FC set in place."""
+    """The observation matrices of the samples, stacked: pinocchio's regressors written into
+    one array and mapped to the contract's columns a block of TREE_ROWS_BLOCK rows at a time
+    (a 96-joint tree stacked sample by sample spent as long copying as pinocchio took; mapped
+    whole, a W of many samples took 3.4x its own memory), IA/FV/FC set in place; each block
+    projected on the independent coordinates by its samples' G (W_k = G_k^T W_tree,k: romeo's
+    mimic hands, one sample at a time, took 4 of the 5.7 ms of a re-drawn W)."""
     data = model.pin_model.createData() if data is None else data
     nv, n_inertial = model.pin_model.nv, model.parameter_map.shape[1]
     kinds, bodies = model.mechanism.joint_parameter_kinds, model.mechanism.joint_parameter_bodies
-    W = np.empty((len(samples) * nv, n_inertial + len(kinds) * len(bodies)))
+    n_columns = n_inertial + len(kinds) * len(bodies)
+    G = samples.projection
+    rows = nv if G is None else G.shape[2]  # rows of a sample in W
+    W = np.empty((len(samples) * rows, n_columns))
     block = max(1, TREE_ROWS_BLOCK // max(nv, 1))
     Y = np.empty((min(block, len(samples)) * nv, model.parameter_map.shape[0]))
+    tree = None if G is None else np.empty((len(Y), n_columns))  # a block's rows before G
     for start in range(0, len(samples), block):
         stop = min(start + block, len(samples))
         for k in range(start, stop):
             Y[(k - start) * nv:(k - start + 1) * nv] = pin.computeJointTorqueRegressor(
                 model.pin_model, data, samples.q[k], samples.v[k], samples.a[k]).reshape(nv, -1)
-        model.in_contract_columns(Y[:(stop - start) * nv], out=W[start * nv:stop * nv, :n_inertial])
-    _joint_columns(model, samples.v, samples.a, out=W[:, n_inertial:])
+        n = stop - start
+        out = W[start * nv:stop * nv] if G is None else tree[:n * nv]
+        model.in_contract_columns(Y[:n * nv], out=out[:, :n_inertial])
+        _joint_columns(model, samples.v[start:stop], samples.a[start:stop], out=out[:, n_inertial:])
+        if G is not None:
+            np.matmul(G[start:stop].transpose(0, 2, 1), out.reshape(n, nv, n_columns),
+                      out=W[start * rows:stop * rows].reshape(n, rows, n_columns))
     return W
 
 
@@ -235,17 +246,11 @@ def observation_matrix(model: Model, samples: Samples, observation: str = "dynam
         raise ValueError(f"observation {observation!r} with part {part!r}: expected one of {OBSERVATIONS}, "
                          f"a part of {PARTS}, and a part other than 'full' only with 'hg'")
     data = model.pin_model.createData() if data is None else data
-    if observation == "dynamic" and samples.projection is None:
+    if observation == "dynamic":
         return _tree_rows(model, samples, data)
-    blocks = []
-    for k in range(len(samples)):
-        G = None if samples.projection is None else samples.projection[k]
-        if observation == "hg":
-            blocks.append(hg_sample_matrix(model, samples.q[k], samples.v[k], G, part, data))
-            continue
-        Wk = sample_matrix(model, samples.q[k], samples.v[k], samples.a[k], data)
-        blocks.append(Wk if G is None else G.T @ Wk)
-    return np.vstack(blocks)
+    return np.vstack([hg_sample_matrix(model, samples.q[k], samples.v[k],
+                                       None if samples.projection is None else samples.projection[k], part, data)
+                      for k in range(len(samples))])
 
 
 def draw_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:

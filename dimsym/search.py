@@ -364,14 +364,27 @@ def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
 def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
                     n: int, coefs: tuple[Fraction, ...], rel_tol: float
                     ) -> tuple[list[Monomial], dict[str, int]]:
-    """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits)."""
+    """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits).
+    The coefficients join the smaller half: the alpha half where the lambda half is the larger,
+    the lambda half where it has few entries, as in a weight's angle coefficients (no length:
+    one entry), whose alpha half would otherwise hold every alpha monomial once a coefficient
+    (romeo: 175 such tables of up to 600 k entries, 3 s of sorting and copying)."""
     k = _kernels()
+    window, width = _log_window(target, rel_tol), lengths.size + 2 * angles.size
     l_logs, num, den = _length_half(lengths.tobytes(), d, n)
-    a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
-    li, ai = _matched(l_logs, a_logs, _log_window(target, rel_tol), lengths.size + 2 * angles.size,
-                      k.match_halves)
+    if l_logs.size * len(coefs) <= math.comb(4 * angles.size + n_alpha, n_alpha):
+        a_logs, a_exp, a_row, _ = _alpha_half(angles.tobytes(), n_alpha, (Fraction(1),))
+        log_c = np.log(np.array([float(c) for c in coefs]))
+        with_c = (l_logs[:, None] + log_c[None, :]).ravel()  # entry i * len(coefs) + c
+        order = np.argsort(with_c, kind="stable")  # sorted, should _matched take it as the larger half
+        lci, ai = _matched(with_c[order], a_logs, window, width, k.match_halves)
+        li, coef_idx = np.divmod(order[lci], len(coefs))
+    else:
+        a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
+        li, ai = _matched(l_logs, a_logs, window, width, k.match_halves)
+        coef_idx = a_coef[ai]
     lam_exp = k.length_exponents(num, den, li, lengths.size)
-    found = _confirmed(target, a_coef[ai], lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
+    found = _confirmed(target, coef_idx, lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats

@@ -32,6 +32,23 @@ def test_jitted_indexed_engine_equals_the_numpy_form(seed):
         assert find_monomials(targets[1], d, lengths, angles)  # the constructed target is found
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_angle_only_searches_fold_the_coefficients_into_the_lambda_half_and_find_the_same(seed):
+    """A weight's angle coefficient is searched with no length (a lambda half of one entry):
+    the coefficients then join that half, not the alpha half; the match sets stay those of the
+    numpy form, which folds them into the alpha half, at 4 and 6 factors over up to 5 angles."""
+    rng = np.random.default_rng(100 + seed)
+    angles = rng.uniform(0.1, 1.4, rng.integers(2, 6)) * rng.choice([-1, 1])
+    picked = rng.choice(angles.size, 2)
+    targets = [rng.uniform(-3, 3), float(-3 / 4 * np.sin(angles[picked[0]]) ** 2 / np.cos(angles[picked[1]]))]
+    for t in targets:
+        for factors in (4, 6):
+            a = find_monomials(t, 0, np.zeros(0), angles, engine="indexed-numba", alpha_factors=factors, rel_tol=1e-7)
+            b = find_monomials(t, 0, np.zeros(0), angles, engine="indexed-numpy", alpha_factors=factors, rel_tol=1e-7)
+            assert a == b
+    assert find_monomials(targets[1], 0, np.zeros(0), angles, engine="indexed-numba", rel_tol=1e-7)
+
+
 def _run(code: str, env: dict, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True,
                           timeout=600)

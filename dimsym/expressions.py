@@ -244,7 +244,9 @@ class _Builder:
             return self._checked(sp.Add(*[p.expr for p in parts]), node, _capped(sum(p.terms for p in parts)))
         if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Mult, ast.Div)):
             parts = [(sign, self.build(n)) for sign, n in _chain(node, "*")]
-            factors = [p.expr if sign > 0 else sp.Pow(p.expr, -1) for sign, p in parts]
+            # a divisor checked as such (at the nominal geometry too): a zero factor would hide it (0 / atan2(0, L1))
+            factors = [p.expr if sign > 0 else self._checked(sp.Pow(p.expr, -1), node, p.terms).expr
+                       for sign, p in parts]
             return self._checked(sp.Mul(*factors), node, _capped(math.prod(p.terms for _, p in parts)))
         if isinstance(node, ast.BinOp):  # the only other operator the shape check lets through: **
             return self._power(self.build(node.left), self.build(node.right), node)

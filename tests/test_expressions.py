@@ -102,6 +102,15 @@ def test_sub_expressions_must_be_real_at_the_nominal_geometry():
             parse(text, NAMES, at=VALUES)
 
 
+def test_a_divisor_zero_at_the_nominal_geometry_is_refused_behind_a_zero_factor():
+    """sympy writes 0 * x as 0: the divisor, zero there, went unchecked and 0 / atan2(0, L1) read
+    as 0 (found by the property test below)."""
+    for text in ("0 / atan2(0, L1)", "0 * L2 / (L1 - 0.7318)"):
+        with pytest.raises(ExpressionError, match="at the nominal geometry"):
+            parse(text, NAMES, at=VALUES)
+    assert parse("0 / L1", NAMES, at=VALUES) == 0
+
+
 def test_q_only_where_the_caller_allows_it():
     assert parse("q + 1", NAMES) == Q + 1
     with pytest.raises(ExpressionError, match="unknown name"):

@@ -96,10 +96,11 @@ class Model:
         return G
 
     def couple(self, q: np.ndarray) -> np.ndarray:
-        """q with every coupled joint set from its master (masters first)."""
-        q = q.copy()
+        """q (one configuration, or one a row) with every coupled joint set from its master
+        (masters first)."""
+        q = np.array(q, dtype=float)
         for body, master, ratio, offset in self.resolved_couplings:
-            q[self.q_index(body)] = ratio * q[self.q_index(master)] + offset
+            q[..., self.q_index(body)] = ratio * q[..., self.q_index(master)] + offset
         return q
 
     @cached_property

@@ -133,7 +133,7 @@ def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
             q[:, model.q_index(b.name)] += rng.uniform(-half, half, n)
     if mech.floating:
         q[:, :7] = _base_poses(n, scale, rng)
-    q = np.array([model.couple(row) for row in q])
+    q = model.couple(q)
     free = len(model.free_velocities)
     v, a = rng.standard_normal((n, free)), rng.standard_normal((n, free))
     if not mech.couplings:

@@ -335,6 +335,7 @@ class _RedrawnObservations:
         self.betas: dict[tuple, np.ndarray] = {}
         self.rows = "rank" if options.samples is None else "default"  # given samples: those at every level
         self.data = build_model(mech).pin_model.createData()  # one workspace for every geometry's W
+        self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell = lambda n: None  # progress: told the count of geometries observed
 
     @property
@@ -348,7 +349,7 @@ class _RedrawnObservations:
             few = self.nb.independent if self.few_rows else None
             Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
                                     independent=few, fewest=self.rows != "default", data=self.data))
-            if no_effect_columns(Wg, column_scales(self.mech)) != self.nb.no_effect:
+            if no_effect_columns(Wg, self.scales) != self.nb.no_effect:
                 raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")
             self.cache[key] = Wg

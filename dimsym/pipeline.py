@@ -337,6 +337,7 @@ class _RedrawnObservations:
         self.data = build_model(mech).pin_model.createData()  # one workspace for every geometry's W
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell = lambda n: None  # progress: told the count of geometries observed
+        self.observed = 0  # W computed, those dropped for more samples included (the count told)
 
     @property
     def few_rows(self) -> bool:
@@ -353,7 +354,8 @@ class _RedrawnObservations:
                 raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                      "geometry is special (a named length or angle at 0?); give generic values")
             self.cache[key] = Wg
-            self.tell(len(self.cache))
+            self.observed += 1
+            self.tell(self.observed)
         return self.cache[key]
 
     def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:

@@ -117,3 +117,22 @@ def test_a_loop_that_does_not_close_at_a_redrawn_geometry_leaves_rows_for_the_ra
     full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
     np.testing.assert_allclose(observed.beta(g, nb), full, atol=1e-9 * np.abs(full).max())
     assert observed.few_rows and len(observed(g)) < len(mech.parameter_names)
+
+
+def test_the_progress_count_of_geometries_goes_on_after_a_fall_back():
+    """The W dropped for more samples count too: progress told 1, 2, 1, 2 across a fall back."""
+    import dimsym.observation as observation
+    mech = parse_mechanism(FINGER)
+    options = AnalysisOptions()
+    nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,
+                      candidate_orders(mech)[0], column_scales(mech))
+    observed, told = _RedrawnObservations(mech, nb, options), []
+    observed.tell = told.append
+    counted = observation.subtree_columns_and_rows
+    observation.subtree_columns_and_rows = lambda mech, columns: []  # the short W then misses the finger
+    try:
+        for k in range(2):
+            observed.beta(search_geometry(mech).redraw(np.random.default_rng(k), wide=True), nb)
+    finally:
+        observation.subtree_columns_and_rows = counted
+    assert not observed.few_rows and told == list(range(1, len(told) + 1)) and len(told) == 3

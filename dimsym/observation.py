@@ -56,14 +56,33 @@ def rows_per_sample(model: Model, observation: str = "dynamic", part: str = "ful
 
 
 def default_sample_count(model: Model, observation: str = "dynamic", part: str = "full") -> int:
-    """Enough samples for rows >= 4x columns, at least 30 states (10 configurations for hg)."""
+    """Enough samples for rows >= 4x columns, at least 30 states (10 configurations for hg);
+    in the dynamics, rows >= 2x the columns of each subtree too (tightest_subtree)."""
     rows = rows_per_sample(model, observation, part)
-    return max(FEWEST_SAMPLES[observation], math.ceil(4 * len(model.mechanism.parameter_names) / rows))
+    return max(FEWEST_SAMPLES[observation], math.ceil(4 * len(model.mechanism.parameter_names) / rows),
+               math.ceil(2 * tightest_subtree(model.mechanism, observation)))
 
 
 def minimum_sample_count(model: Model, observation: str = "dynamic", part: str = "full") -> int:
-    """Fewer samples than this (rows < 2x columns) could hide dependencies in W."""
-    return math.ceil(2 * len(model.mechanism.parameter_names) / rows_per_sample(model, observation, part))
+    """Fewer samples than this (rows < 2x columns, or a subtree seen by fewer rows than its
+    columns: tightest_subtree) could hide dependencies in W."""
+    return max(math.ceil(2 * len(model.mechanism.parameter_names) / rows_per_sample(model, observation, part)),
+               math.ceil(tightest_subtree(model.mechanism, observation)))
+
+
+def tightest_subtree(mech: Mechanism, observation: str = "dynamic") -> float:
+    """The most columns of a subtree per row of a dynamic sample that sees them
+    (subtree_columns_and_rows), for the sample counts of a W whose rank is not known yet: a
+    hand of fingers that mimic one joint is seen by that joint's and its ancestors' rows
+    alone, however many rows the rest of the tree adds (a finger of 10 links beside a leg of
+    20 massless joints: 100 columns in 2 rows a state, where the whole tree's count gave 30
+    states and W rank 70 of 72). 0 for closed loops (their rows mix the branches) and for hg
+    (whose rows near the root are few and see many columns of little rank: all columns
+    would overcount there; not covered)."""
+    if mech.closures or observation != "dynamic":
+        return 0.0
+    columns = list(range(len(mech.parameters)))
+    return max((n / rows for n, rows in subtree_columns_and_rows(mech, columns) if rows), default=0.0)
 
 
 def known_split_sample_count(model: Model, independent: list[int], observation: str = "dynamic",

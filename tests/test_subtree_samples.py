@@ -1,0 +1,57 @@
+"""The samples of a nominal W count the rows that see each subtree: a hand of mimic fingers
+is seen by the rows of its master and its ancestors only, whatever rows the rest of the tree
+adds, so a count from the whole tree's rows can leave W short of its rank (a wrong base set
+that `dimsym check`, observing as many samples, would confirm)."""
+import pytest
+
+from dimsym.base import compressed, numeric_rank
+from dimsym.dimensions import column_scales
+from dimsym.mechanism import parse_mechanism
+from dimsym.model import build_model
+from dimsym.observation import default_sample_count, minimum_sample_count, observe
+
+
+def _finger_and_leg(fingers: int = 10, leg: int = 20) -> dict:
+    """A root joint carrying a finger of `fingers` links that all mimic its first (100 columns
+    seen by two rows of a sample: the root's and the master's) and a leg of `leg` joints of
+    which only the last has mass (rows with almost no columns: the whole tree looks loose)."""
+    lengths = {"T0": 0.3, "H": 0.2}
+    bodies = [{"name": "t0", "parent": "base", "joint": "revolute", "alpha": 0, "a": 0, "theta": "q", "d": 0},
+              {"name": "f0", "parent": "t0", "joint": "revolute", "alpha": "pi/2", "a": "T0", "theta": "q", "d": "H"}]
+    couplings = []
+    for f in range(1, fingers):
+        lengths[f"F{f}"] = 0.03 + 0.007 * f
+        bodies.append({"name": f"f{f}", "parent": f"f{f - 1}", "joint": "revolute", "alpha": 0, "a": f"F{f}",
+                       "theta": "q", "d": 0})
+        couplings.append({"body": f"f{f}", "master": "f0", "ratio": round(1.0 - 0.07 * f, 3)})
+    parent = "t0"
+    for k in range(leg):
+        lengths[f"G{k}"] = 0.1 + 0.01 * k
+        bodies.append({"name": f"g{k}", "parent": parent, "joint": "revolute", "alpha": "pi/2" if k % 2 else "-pi/2",
+                       "a": f"G{k}", "theta": "q", "d": 0, **({"massless": True} if k < leg - 1 else {})})
+        parent = f"g{k}"
+    return {"name": "a mimic finger and a massless leg", "lengths": lengths, "bodies": bodies, "couplings": couplings}
+
+
+def test_the_default_w_of_a_tight_subtree_has_the_rank_of_a_w_of_many_more_samples():
+    assert _default_and_many_rank(parse_mechanism(_finger_and_leg()), "dynamic") == (72, 72)  # 72: 120 or 480 states
+
+
+@pytest.mark.xfail(strict=True, reason="hg: the configurations of W count the whole tree's rows only (not fixed: "
+                                       "all columns overcount the few hg rows near the root)")
+def test_the_default_hg_w_of_a_tight_subtree_has_the_rank_of_a_w_of_many_more_samples():
+    assert _default_and_many_rank(parse_mechanism(_finger_and_leg()), "hg") == (72, 72)
+
+
+def _default_and_many_rank(mech, observation):
+    """The rank of W at the default samples and at 4x as many (nothing else depends on them)."""
+    scales = column_scales(mech)
+    n = default_sample_count(build_model(mech), observation)
+    return tuple(numeric_rank(compressed(observe(mech, None, s, 0, observation)), scales)[0] for s in (None, 4 * n))
+
+
+def test_the_sample_counts_give_each_subtree_rows_for_its_columns():
+    """By hand: the finger's 100 columns are seen by the rows of t0 and f0 alone, 2 a state:
+    the default W has twice as many rows for them, the fewest as many."""
+    model = build_model(parse_mechanism(_finger_and_leg()))
+    assert default_sample_count(model) == 100 and minimum_sample_count(model) == 50

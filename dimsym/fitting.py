@@ -705,13 +705,14 @@ TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (de
 MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
 
 
+@functools.lru_cache(maxsize=1024)
 def _trig_monomials(n_angles: int, max_degree: int = 2, each: bool = False, limit: int | None = None
-                    ) -> list[tuple[tuple[int, ...], tuple[int, ...]]] | None:
+                    ) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...] | None:
     """(sin exponents, cos exponents) with sin^2 + cos^2 = 1 used to keep them independent:
     per angle s^i c^j with j <= 1 (c^2 = 1 - s^2), total degree <= max_degree (each: the
     degree in each angle <= max_degree, the trig polynomials of that degree in every angle).
     None when there are more than `limit` (they are counted while generated: a path of 12
-    named angles has 5^12 of them in each angle)."""
+    named angles has 5^12 of them in each angle). Kept per arguments (romeo asked 2135 times)."""
     per_angle = [(i, j) for j in (0, 1) for i in range(max_degree + 1 - j)]
     out: list = []
 
@@ -722,7 +723,7 @@ def _trig_monomials(n_angles: int, max_degree: int = 2, each: bool = False, limi
         return all(extend(sines + (i,), cosines + (j,), left if each else left - i - j)
                    for i, j in per_angle if each or i + j <= left)
 
-    return out if extend((), (), max_degree) else None
+    return tuple(out) if extend((), (), max_degree) else None
 
 
 def sum_basis(dimension: int, length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int,

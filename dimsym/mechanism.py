@@ -5,6 +5,7 @@ the line where the YAML parser knows it, and what was expected.
 """
 from __future__ import annotations
 
+import collections
 import functools
 import keyword
 import math
@@ -140,6 +141,30 @@ class Mechanism:
 
     def body(self, name: str) -> Body:
         return self._bodies[name]
+
+    @functools.cached_property
+    def subtree_rows(self) -> dict[str, int]:
+        """For each body, how many rows of a dynamic sample see the parameters of its subtree:
+        those of the coordinates of its joints and of its ancestors' (a coupled joint's torque
+        is in its master's row) and the six of a floating base (observation.known_split_sample_count)."""
+        master = {c.body: c.master for c in self.couplings}
+
+        def row(name: str) -> set[str]:
+            """The coordinate whose row has the torque of a body's joint (none for a fixed one)."""
+            seen = {name}
+            while name in master and master[name] not in seen:
+                name = master[name]
+                seen.add(name)
+            return set() if self.body(name).joint == "fixed" else {name}
+
+        path: dict[str, set[str]] = {}  # the rows of a body's joint and its ancestors'
+        for b in self.bodies:  # parents before children
+            path[b.name] = path.get(b.parent, set()) | row(b.name)
+        inside: dict[str, set[str]] = collections.defaultdict(set)  # the rows of the subtree's joints
+        for b in reversed(self.bodies):  # children before parents
+            inside[b.name] |= row(b.name)
+            inside[b.parent] |= inside[b.name]
+        return {b.name: len(path[b.name] | inside[b.name]) + 6 * self.floating for b in self.bodies}
 
     @functools.cached_property
     def _bodies(self) -> dict[str, Body]:

@@ -106,35 +106,18 @@ def known_split_sample_count(model: Model, independent: list[int], observation: 
 
 
 def subtree_columns_and_rows(mech: Mechanism, columns: list[int]) -> list[tuple[int, int]]:
-    """For the subtree of each body: how many of `columns` are parameters of its bodies, and
-    how many rows of a dynamic sample see them, those of the coordinates of its joints and of
-    its ancestors' (a coupled joint's torque is in its master's row) and the six of a
-    floating base: no other row of W has a column of the subtree."""
+    """For the subtree of each body (children before parents): how many of `columns` are
+    parameters of its bodies, and how many rows of a dynamic sample see them
+    (Mechanism.subtree_rows: no other row of W has a column of the subtree)."""
     body_of = [b for _, b in mech.parameters]
     count = collections.Counter(body_of[k] for k in columns)
-    master = {c.body: c.master for c in mech.couplings}
-
-    def row(name: str) -> set[str]:
-        """The coordinate whose row has the torque of a body's joint (none for a fixed one)."""
-        seen = {name}
-        while name in master and master[name] not in seen:
-            name = master[name]
-            seen.add(name)
-        return set() if mech.body(name).joint == "fixed" else {name}
-
-    path: dict[str, set[str]] = {}  # the rows of a body's joint and its ancestors'
-    for b in mech.bodies:  # parents before children
-        path[b.name] = path.get(b.parent, set()) | row(b.name)
     columns_in: dict[str, int] = collections.defaultdict(int)
-    rows_in: dict[str, set[str]] = collections.defaultdict(set)  # the rows of the subtree's joints
     out = []
     for b in reversed(mech.bodies):  # children before parents
         columns_in[b.name] += count[b.name]
-        rows_in[b.name] |= row(b.name)
         columns_in[b.parent] += columns_in[b.name]
-        rows_in[b.parent] |= rows_in[b.name]
         if columns_in[b.name]:
-            out.append((columns_in[b.name], len(path[b.name] | rows_in[b.name]) + 6 * mech.floating))
+            out.append((columns_in[b.name], mech.subtree_rows[b.name]))
     return out
 
 

@@ -64,7 +64,7 @@ def no_effect_columns(W: np.ndarray, scales: np.ndarray | None = None) -> list[i
     characteristic length) puts columns of inertias, first moments and masses on one footing,
     so that a robot measured in large or small units loses no column."""
     norms = np.linalg.norm(W, axis=0) * (1.0 if scales is None else scales)
-    return [k for k in range(W.shape[1]) if norms[k] <= ZERO_COLUMN_TOL * max(norms.max(), 1e-300)]
+    return np.flatnonzero(norms <= ZERO_COLUMN_TOL * max(norms.max(initial=0.0), 1e-300)).tolist()
 
 
 def numeric_rank(W: np.ndarray, scales: np.ndarray | None = None) -> tuple[int, np.ndarray]:

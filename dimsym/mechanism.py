@@ -221,8 +221,12 @@ class Mechanism:
     def parameters(self) -> list[tuple[str, str]]:
         """(kind, body) of each standard parameter, in the order of the observation matrix
         columns: the inertial ones of each body with mass, then IA/FV/FC of each joint."""
+        return list(self._parameters)
+
+    @functools.cached_property
+    def _parameters(self) -> tuple[tuple[str, str], ...]:  # built once: asked at every observation and fit
         out = [(p, b.name) for b in self.bodies if not b.massless for p in INERTIAL]
-        return out + [(p, b) for b in self.joint_parameter_bodies for p in self.joint_parameter_kinds]
+        return tuple(out + [(p, b) for b in self.joint_parameter_bodies for p in self.joint_parameter_kinds])
 
     @property
     def joint_parameter_kinds(self) -> tuple[str, ...]:
@@ -231,7 +235,11 @@ class Mechanism:
 
     @property
     def parameter_names(self) -> list[str]:
-        return [kind + body for kind, body in self.parameters]
+        return list(self._parameter_names)
+
+    @functools.cached_property
+    def _parameter_names(self) -> tuple[str, ...]:
+        return tuple(kind + body for kind, body in self._parameters)
 
 
 def characteristic_length(lengths) -> float:

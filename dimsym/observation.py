@@ -75,14 +75,28 @@ def tightest_subtree(mech: Mechanism, observation: str = "dynamic") -> float:
     (subtree_columns_and_rows), for the sample counts of a W whose rank is not known yet: a
     hand of fingers that mimic one joint is seen by that joint's and its ancestors' rows
     alone, however many rows the rest of the tree adds (a finger of 10 links beside a leg of
-    20 massless joints: 100 columns in 2 rows a state, where the whole tree's count gave 30
-    states and W rank 70 of 72). 0 for closed loops (their rows mix the branches) and for hg
-    (whose rows near the root are few and see many columns of little rank: all columns
-    would overcount there; not covered)."""
+    20 massless joints: 110 columns, the finger's and the root's, in 2 rows a state, where the
+    whole tree's count gave 30 states and W rank 70 of 72). 0 for closed loops (their rows
+    mix the branches) and for hg (whose rows near the root are few and see many columns of
+    little rank: all columns would overcount there; not covered)."""
     if mech.closures or observation != "dynamic":
         return 0.0
-    columns = list(range(len(mech.parameters)))
-    return max((n / rows for n, rows in subtree_columns_and_rows(mech, columns) if rows), default=0.0)
+    return max((n / rows for n, rows in subtree_columns_and_rows(mech, _rigid_columns(mech)) if rows), default=0.0)
+
+
+def _rigid_columns(mech: Mechanism) -> list[int]:
+    """The columns of W but the inertial ones of bodies welded to another: bodies on fixed
+    joints move as one rigid body with the one they hang from, ten columns between them
+    (tiago_dual --keep-fixed: its welded bodies' own columns made 37 a row, and 74 samples of 52)."""
+    rigid = {}  # body -> the body it moves with
+    for b in mech.bodies:  # parents before children
+        rigid[b.name] = rigid.get(b.parent, b.name) if b.joint == "fixed" and b.parent != "base" else b.name
+    kept, seen = [], set()
+    for k, (kind, body) in enumerate(mech.parameters):
+        if kind in ("IA", "FV", "FC") or (rigid[body], kind) not in seen:
+            kept.append(k)
+            seen.add((rigid[body], kind))
+    return kept
 
 
 def known_split_sample_count(model: Model, independent: list[int], observation: str = "dynamic",
@@ -106,18 +120,22 @@ def known_split_sample_count(model: Model, independent: list[int], observation: 
 
 
 def subtree_columns_and_rows(mech: Mechanism, columns: list[int]) -> list[tuple[int, int]]:
-    """For the subtree of each body (children before parents): how many of `columns` are
-    parameters of its bodies, and how many rows of a dynamic sample see them
+    """For the subtree of each body (children before parents): how many of `columns` the rows
+    that see it see, the subtree's and its ancestors' (a body's parameters are in the rows of
+    its joint and its ancestors' only), and how many rows of a dynamic sample see it
     (Mechanism.subtree_rows: no other row of W has a column of the subtree)."""
     body_of = [b for _, b in mech.parameters]
     count = collections.Counter(body_of[k] for k in columns)
+    above: dict[str, int] = {}  # the columns of a body's ancestors
+    for b in mech.bodies:  # parents before children
+        above[b.name] = above.get(b.parent, 0) + count[b.parent]
     columns_in: dict[str, int] = collections.defaultdict(int)
     out = []
     for b in reversed(mech.bodies):  # children before parents
         columns_in[b.name] += count[b.name]
         columns_in[b.parent] += columns_in[b.name]
         if columns_in[b.name]:
-            out.append((columns_in[b.name], mech.subtree_rows[b.name]))
+            out.append((columns_in[b.name] + above[b.name], mech.subtree_rows[b.name]))
     return out
 
 

@@ -75,16 +75,17 @@ def test_a_mimic_finger_gets_the_rows_its_columns_need_and_the_weights_of_a_full
 
 def test_the_rows_that_see_a_subtree_are_its_joints_and_its_ancestors_masters_for_mimics():
     """By hand on FINGER: f2's subtree (f2, f3, f4, all mimicking f0) is seen by the rows of
-    torso and f0 only; a3's (a3..a6) by torso, a1..a6; a floating base adds its six rows."""
+    torso and f0 only, which see its ancestors' f1, f0 and torso too (60 columns); a3's
+    (a3..a6, and a2, a1, torso above) by torso, a1..a6; a floating base adds its six rows."""
     mech = parse_mechanism(FINGER)
     names = mech.parameter_names
     everything = list(range(len(names)))
     subtrees = dict(zip([b.name for b in reversed(mech.bodies)], subtree_columns_and_rows(mech, everything)))
-    assert subtrees["f2"] == (30, 2) and subtrees["f0"] == (50, 2)
-    assert subtrees["a3"] == (40, 7) and subtrees["torso"] == (len(names), 8)
+    assert subtrees["f2"] == (60, 2) and subtrees["f0"] == (60, 2)
+    assert subtrees["a3"] == (70, 7) and subtrees["torso"] == (len(names), 8)
     floating = parse_mechanism({**FINGER, "base": "floating"})
     assert dict(zip([b.name for b in reversed(floating.bodies)],
-                    subtree_columns_and_rows(floating, everything)))["f2"] == (30, 8)
+                    subtree_columns_and_rows(floating, everything)))["f2"] == (60, 8)
 
 
 def test_columns_that_few_rows_do_not_excite_fall_back_to_a_full_w():

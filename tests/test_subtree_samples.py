@@ -2,13 +2,17 @@
 is seen by the rows of its master and its ancestors only, whatever rows the rest of the tree
 adds, so a count from the whole tree's rows can leave W short of its rank (a wrong base set
 that `dimsym check`, observing as many samples, would confirm)."""
+import numpy as np
 import pytest
 
-from dimsym.base import compressed, numeric_rank
+from dimsym.base import beta_qr, compressed, numeric_base, numeric_rank
 from dimsym.dimensions import column_scales
 from dimsym.mechanism import parse_mechanism
 from dimsym.model import build_model
+from dimsym.geometry import search_geometry
 from dimsym.observation import default_sample_count, minimum_sample_count, observe
+from dimsym.pipeline import _RedrawnObservations, candidate_orders
+from dimsym.types import AnalysisOptions
 
 
 def _finger_and_leg(fingers: int = 10, leg: int = 20) -> dict:
@@ -51,7 +55,43 @@ def _default_and_many_rank(mech, observation):
 
 
 def test_the_sample_counts_give_each_subtree_rows_for_its_columns():
-    """By hand: the finger's 100 columns are seen by the rows of t0 and f0 alone, 2 a state:
-    the default W has twice as many rows for them, the fewest as many."""
+    """By hand: the rows of t0 and f0 alone, 2 a state, see the finger's 100 columns and t0's
+    10: the default W has twice as many rows for them, the fewest as many."""
     model = build_model(parse_mechanism(_finger_and_leg()))
-    assert default_sample_count(model) == 100 and minimum_sample_count(model) == 50
+    assert default_sample_count(model) == 110 and minimum_sample_count(model) == 55
+
+
+def _hand_under_a_short_torso(links: int = 8) -> dict:
+    """Two joints (r, r2), a master m0 on r2 with `links` mimic links, and one plain joint a0
+    on r2: the hand's columns, with those of r and r2 above it, are seen by 3 rows of 4."""
+    lengths = {"R0": 0.25, "A0": 0.2, "H0": 0.1, "D0": 0.05}
+    bodies = [{"name": "r", "parent": "base", "joint": "revolute", "alpha": "pi/2", "a": 0, "theta": "q", "d": 0},
+              {"name": "r2", "parent": "r", "joint": "revolute", "alpha": "pi/2", "a": "R0", "theta": "q", "d": 0},
+              {"name": "a0", "parent": "r2", "joint": "revolute", "alpha": "-pi/2", "a": "A0", "theta": "q", "d": 0},
+              {"name": "m0", "parent": "r2", "joint": "revolute", "alpha": "pi/2", "a": "H0", "theta": "q", "d": "D0"}]
+    couplings = []
+    for f in range(links):
+        lengths[f"F{f}"] = 0.03 + 0.005 * f
+        bodies.append({"name": f"f{f}", "parent": "m0" if f == 0 else f"f{f - 1}", "joint": "revolute",
+                       "alpha": "pi/2" if f % 3 == 2 else 0, "a": f"F{f}", "theta": "q", "d": 0})
+        couplings.append({"body": f"f{f}", "master": "m0", "ratio": round(0.95 - 0.11 * f, 3)})
+    return {"name": "a mimic hand under a short torso", "lengths": lengths, "bodies": bodies, "couplings": couplings}
+
+
+def test_the_rows_of_a_subtree_count_its_ancestors_columns_and_the_short_w_serves():
+    """The rows that see the hand see r's and r2's columns too (their joints are among them):
+    counted without those, the hand was within 1.2x of the whole tree's columns per row, the
+    short W missed the split at every re-drawn geometry and fell back to twice the columns
+    in rows; counted with them, it holds, and gives the weights of a W of 4x the columns in rows."""
+    mech = parse_mechanism(_hand_under_a_short_torso())
+    options = AnalysisOptions()
+    nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,
+                      candidate_orders(mech)[0], column_scales(mech))
+    observed = _RedrawnObservations(mech, nb, options)
+    for seed in (3, 4):
+        g = search_geometry(mech).redraw(np.random.default_rng(seed), wide=True)
+        fast = observed.beta(g, nb)
+        full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
+        big = np.abs(full) > 1e-9 * np.abs(full).max()
+        assert observed.few_rows
+        np.testing.assert_allclose(fast[big], full[big], rtol=1e-8)

@@ -5,6 +5,11 @@ expressions and the observation matrix W must have the same row space:
 rank([W; M]) == rank(W) == rank(M) == n_base. An expression whose coefficients are
 bare decimals (numeric weights) can only hold at the nominal geometry and is checked
 there alone. Every expression outside the row space of W is named.
+
+A re-drawn geometry judges only where W determines its row space (_can_judge): near a
+special geometry (a twist re-drawn at 0.0016 rad) a correct set's rows lie off W's
+computed row space by W's rounding over its smallest kept singular value, and such a
+geometry is drawn again instead of calling the set wrong.
 """
 from __future__ import annotations
 
@@ -21,6 +26,8 @@ from .linalg import RANK_TOL, matrix_rank, rank, unit_columns, with_capped_blas_
 from .dimensions import column_scales
 
 RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions
+JUDGE_MARGIN = 0.1  # a re-drawn geometry judges where W's row space is known to this fraction of the residual test
+NOMINAL_MARGIN = 10  # ... or no more than this many times less well than at the nominal geometry
 
 
 @dataclass
@@ -31,6 +38,7 @@ class GeometryCheck:
     rank_WM: int
     outside: list[str]  # expressions not in the row space of W
     n_rows: int = 0  # expressions checked here
+    uncertainty: float = 0.0  # of W's computed row space (row_space_uncertainty)
 
     def consistent(self, rank: int) -> bool:
         """Ranks as for a correct set: W of the expected rank, M independent, [W; M] no larger."""
@@ -216,8 +224,40 @@ def _coefficient_function(coefs, names: list[str], n_columns: int = 0):
 
 
 
+def row_space_uncertainty(s: np.ndarray, r: int) -> float:
+    """How far the row space of W's first r right singular vectors may be from the true one,
+    estimated as Wedin's bound on the sine of the angle: W's rounding over its smallest kept
+    singular value, s_r+1 / s_r, the largest dropped one standing for the rounding (0 when
+    none is dropped: the row space is everything)."""
+    return float(s[r] / s[r - 1]) if 0 < r < len(s) else 0.0
+
+
+def _can_judge(r: int, uncertainty: float, tolerance: float, nominal: GeometryCheck) -> None:
+    """Raise MechanismError (the pool then draws another geometry) where a re-drawn W cannot
+    judge a set. Its rank below the nominal geometry's: it is special (W's rank is largest at
+    generic geometries; a higher one is judged: it makes the nominal geometry special). Its
+    row space less certain than JUDGE_MARGIN of the residual test `tolerance` and than
+    NOMINAL_MARGIN times the nominal geometry's (which judges whatever it is): a correct row
+    is off W's computed row space by up to about that uncertainty (at most 0.92 of it where it
+    was above 1e-12: 23 of 1188 re-drawn geometries of random robots, three parts), and near
+    a special geometry (a twist of 0.0016 rad: s_r 1.5e-7 of s_1, uncertainty 4.9e-6) that is
+    far above the test. Neither depends on the set, so no wrong set passes by it: it is wrong
+    at generic geometries, which judge, and a set checked at fewer judging geometries than
+    asked is not confirmed."""
+    if r < nominal.rank_W:
+        raise MechanismError(f"W has rank {r} at this geometry, {nominal.rank_W} at the nominal one: a special "
+                             "geometry cannot judge the set")
+    if uncertainty > max(JUDGE_MARGIN * tolerance, NOMINAL_MARGIN * nominal.uncertainty):
+        raise MechanismError(f"W determines its row space to {uncertainty:.1e} only at this geometry (s_{r + 1} / "
+                             f"s_{r}; {nominal.uncertainty:.1e} at the nominal one), too coarse for the residual "
+                             f"test at {tolerance:.1e}: it is near a special one")
+
+
 def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, observation="dynamic",
-              part="full") -> GeometryCheck:
+              part="full", nominal: GeometryCheck | None = None) -> GeometryCheck:
+    """The ranks and the expressions outside W's row space at a geometry. With the `nominal`
+    geometry's check (at a re-drawn one), a geometry that cannot judge the set raises
+    MechanismError (_can_judge)."""
     from .observation import observe  # here, not at the top: a bad result file is refused before pinocchio loads
     W = compressed(observe(mech, geometry, samples, seed, observation, part))  # the same row space, fewer rows
     Wn, D = unit_columns(W, zero=no_effect_columns(W, column_scales(mech)))
@@ -227,9 +267,12 @@ def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, o
     M = unit_columns(M.T)[0].T  # unit rows
     _, s, Vt = np.linalg.svd(Wn, full_matrices=False)
     r = rank(s)
+    tolerance, uncertainty = RANK_TOL * s[0], row_space_uncertainty(s, r)  # the tolerance as the rank test's
+    if nominal is not None:
+        _can_judge(r, uncertainty, tolerance, nominal)
     residual = np.linalg.norm(M - (M @ Vt[:r].T) @ Vt[:r], axis=1)
-    outside = [names[k] for k, res in zip(keep, residual) if res > RANK_TOL * s[0]]  # as the rank test
-    return GeometryCheck(label, r, matrix_rank(M), matrix_rank(np.vstack([Wn, M])), outside, len(keep))
+    outside = [names[k] for k, res in zip(keep, residual) if res > tolerance]
+    return GeometryCheck(label, r, matrix_rank(M), matrix_rank(np.vstack([Wn, M])), outside, len(keep), uncertainty)
 
 
 @with_capped_blas_threads
@@ -259,12 +302,14 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     if isinstance(claimed_part, str) and claimed_part != part:
         report.notes.append(f"the file's settings say part {claimed_part[:20]!r}; checked here as part {part!r} "
                             f"(dimsym check --part {claimed_part[:20]} checks it as such)")
-    report.checks.append(_check_at("nominal geometry", mech, coefficients, names, list(range(len(names))),
-                                   mech.geometry, samples, seed, observation, part))
+    nominal = _check_at("nominal geometry", mech, coefficients, names, list(range(len(names))), mech.geometry,
+                        samples, seed, observation, part)
+    report.checks.append(nominal)
     pool = RedrawnWeights(geometry, lambda g: _check_at("", mech, coefficients, names, keep, g, samples, seed,
-                                                        observation, part),
+                                                        observation, part, nominal),
                           np.random.default_rng(seed + 7), wide=not mech.closures)
     for k, (_, check) in enumerate(pool.take(report.redraws_wanted)):
         check.label = f"re-drawn geometry {k + 1}"
         report.checks.append(check)
+    report.notes += [f"a re-drawn geometry was drawn again: {reason}" for reason in dict.fromkeys(pool.failures)]
     return report

@@ -22,6 +22,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import math
+import weakref
 
 import numpy as np
 import pinocchio as pin
@@ -81,7 +82,16 @@ def tightest_subtree(mech: Mechanism, observation: str = "dynamic") -> float:
     little rank: all columns would overcount there; not covered)."""
     if mech.closures or observation != "dynamic":
         return 0.0
-    return max((n / rows for n, rows in subtree_columns_and_rows(mech, _rigid_columns(mech)) if rows), default=0.0)
+    key = id(mech)
+    if key not in _TIGHTEST:
+        _TIGHTEST[key] = max((n / rows for n, rows in subtree_columns_and_rows(mech, _rigid_columns(mech)) if rows),
+                             default=0.0)
+        weakref.finalize(mech, _TIGHTEST.pop, key, None)
+    return _TIGHTEST[key]
+
+
+_TIGHTEST: dict[int, float] = {}  # tightest_subtree of each live mechanism: asked twice at every observation
+# (0.8 ms on romeo, 1.5 ms on tiago_dual each time); dropped with the mechanism
 
 
 def _rigid_columns(mech: Mechanism) -> list[int]:

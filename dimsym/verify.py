@@ -104,7 +104,9 @@ class CheckReport:
         out += [f"terms and expression disagree: {d}" for d in self.disagreeing]
         if self.redraws_done < self.redraws_wanted:
             out.append(f"only {self.redraws_done} of {self.redraws_wanted} re-drawn geometries could be evaluated "
-                       "(loops that do not close, or a rank that changes): the symbolic expressions are unchecked")
+                       "(loops that do not close, coefficients not real there, or a W that cannot judge the set: "
+                       "see the notes above): "
+                       "the symbolic expressions are unchecked")
         out.append(self.verdict)
         return out
 

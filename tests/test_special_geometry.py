@@ -148,3 +148,16 @@ def test_a_wrong_set_is_still_wrong_where_a_geometry_is_drawn_again(near_special
         assert outside[0] == ["ZZR1"]
     else:
         assert report.nominal_only and outside == [[]] + [["ZZR1"]] * 3
+
+
+def test_a_set_no_re_drawn_geometry_can_judge_is_not_confirmed(near_special, monkeypatch):
+    """With margins that let no re-drawn W judge (every one has some uncertainty), the correct
+    set is neither correct nor wrong: not confirmed, with the reason in the notes."""
+    monkeypatch.setattr(verify, "JUDGE_MARGIN", 0.0)
+    monkeypatch.setattr(verify, "NOMINAL_MARGIN", 0.0)
+    mech, data = near_special
+    report = check_result(mech, data, part="inertia")
+    assert report.redraws_done == 0 and not report.ok and not report.wrong
+    assert report.verdict.startswith("not confirmed")
+    assert any("cannot judge the set" in line for line in report.lines())
+    assert any("drawn again" in n and "row space" in n for n in report.notes)

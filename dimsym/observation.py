@@ -49,60 +49,76 @@ def coordinates(model: Model) -> int:
 
 def rows_per_sample(model: Model, observation: str = "dynamic", part: str = "full") -> int:
     """Rows one sample adds to W: n torques, or n(n+1)/2 entries of H, n of tau_g and the friction rows."""
-    n = coordinates(model)
+    return _rows_of(coordinates(model), model.mechanism, observation, part)
+
+
+def _rows_of(n: int, mech: Mechanism, observation: str, part: str) -> int:
+    """rows_per_sample for n coordinates: all of them, or those that see a subtree."""
     if observation == "dynamic":
         return n
-    friction = n if {"FV", "FC"} & set(model.mechanism.joint_parameter_kinds) else 0
+    friction = n if {"FV", "FC"} & set(mech.joint_parameter_kinds) else 0
     return {"full": n * (n + 1) // 2 + n + friction, "inertia": n * (n + 1) // 2, "gravity": n}[part]
 
 
 def default_sample_count(model: Model, observation: str = "dynamic", part: str = "full") -> int:
-    """Enough samples for rows >= 4x columns, at least 30 states (10 configurations for hg);
-    in the dynamics, rows >= 2x the columns of each subtree too (tightest_subtree)."""
+    """Enough samples for rows >= 4x columns, at least 30 states (10 configurations for hg),
+    and rows >= 2x the columns of each subtree (tightest_subtree)."""
     rows = rows_per_sample(model, observation, part)
     return max(FEWEST_SAMPLES[observation], math.ceil(4 * len(model.mechanism.parameter_names) / rows),
-               math.ceil(2 * tightest_subtree(model.mechanism, observation)))
+               math.ceil(2 * tightest_subtree(model.mechanism, observation, part)))
 
 
 def minimum_sample_count(model: Model, observation: str = "dynamic", part: str = "full") -> int:
-    """Fewer samples than this (rows < 2x columns, or a subtree seen by fewer rows than its
-    columns: tightest_subtree) could hide dependencies in W."""
+    """Fewer samples than this (rows < 2x columns, or in the dynamics a subtree seen by fewer
+    rows than its columns: tightest_subtree) could hide dependencies in W."""
     return max(math.ceil(2 * len(model.mechanism.parameter_names) / rows_per_sample(model, observation, part)),
-               math.ceil(tightest_subtree(model.mechanism, observation)))
+               math.ceil(tightest_subtree(model.mechanism) if observation == "dynamic" else 0.0))
 
 
-def tightest_subtree(mech: Mechanism, observation: str = "dynamic") -> float:
-    """The most columns of a subtree per row of a dynamic sample that sees them
-    (subtree_columns_and_rows), for the sample counts of a W whose rank is not known yet: a
-    hand of fingers that mimic one joint is seen by that joint's and its ancestors' rows
-    alone, however many rows the rest of the tree adds (a finger of 10 links beside a leg of
-    20 massless joints: 110 columns, the finger's and the root's, in 2 rows a state, where the
-    whole tree's count gave 30 states and W rank 70 of 72). 0 for closed loops (their rows
-    mix the branches) and for hg (whose rows near the root are few and see many columns of
-    little rank: all columns would overcount there; not covered)."""
-    if mech.closures or observation != "dynamic":
+def tightest_subtree(mech: Mechanism, observation: str = "dynamic", part: str = "full") -> float:
+    """The most columns of a subtree per row of a sample that sees them (subtree_columns_and_rows;
+    hg: the entries of H and tau_g between those rows' coordinates), for the sample counts of a
+    W whose rank is not known yet: a hand of fingers that mimic one joint is seen by that
+    joint's and its ancestors' rows alone, however many rows the rest of the tree adds (a
+    finger of 10 links beside a leg of 20 massless joints: 110 columns, the finger's and the
+    root's, in 2 rows a state, where the whole tree's count gave 30 states and W rank 70 of
+    72; hg: 5 rows a configuration, 10 configurations and rank 50). Kept per mechanism: asked
+    at every observation. 0 for closed loops (their rows mix the branches) and for hg's
+    inertia part (the one entry of H of a joint next to the base sees its body's ten columns
+    at rank one: all columns would overcount there; not covered)."""
+    if mech.closures or (observation, part) == ("hg", "inertia"):
         return 0.0
-    key = id(mech)
-    if key not in _TIGHTEST:
-        _TIGHTEST[key] = max((n / rows for n, rows in subtree_columns_and_rows(mech, _rigid_columns(mech)) if rows),
-                             default=0.0)
-        weakref.finalize(mech, _TIGHTEST.pop, key, None)
-    return _TIGHTEST[key]
+    if id(mech) not in _TIGHTEST:
+        _TIGHTEST[id(mech)] = {}
+        weakref.finalize(mech, _TIGHTEST.pop, id(mech), None)
+    counts = _TIGHTEST[id(mech)]
+    if (observation, part) not in counts:
+        columns = _rigid_columns(mech, PART_KINDS.get(part) if observation == "hg" else None)
+        counts[observation, part] = max((n / _rows_of(rows, mech, observation, part)
+                                         for n, rows in subtree_columns_and_rows(mech, columns) if rows), default=0.0)
+    return counts[observation, part]
 
 
-_TIGHTEST: dict[int, float] = {}  # tightest_subtree of each live mechanism: asked twice at every observation
-# (0.8 ms on romeo, 1.5 ms on tiago_dual each time); dropped with the mechanism
+_TIGHTEST: dict[int, dict[tuple[str, str], float]] = {}  # tightest_subtree of each live mechanism, dropped with it
+# (asked twice at every observation: 0.8 ms on romeo, 1.5 ms on tiago_dual each time)
+PART_KINDS = {"gravity": ("M", "MX", "MY", "MZ")}  # the columns a part sees, where not all
 
 
-def _rigid_columns(mech: Mechanism) -> list[int]:
-    """The columns of W but the inertial ones of bodies welded to another: bodies on fixed
-    joints move as one rigid body with the one they hang from, ten columns between them
-    (tiago_dual --keep-fixed: its welded bodies' own columns made 37 a row, and 74 samples of 52)."""
-    rigid = {}  # body -> the body it moves with
+def _rigid_columns(mech: Mechanism, kinds: tuple[str, ...] | None = None) -> list[int]:
+    """The columns of W (of `kinds` only, if given) but the inertial ones of bodies welded to
+    another: bodies on fixed joints move as one rigid body with the one they hang from, ten
+    columns between them (tiago_dual --keep-fixed: its welded bodies' own columns made 37 a
+    row, and 74 samples of 52), and none of bodies welded to a fixed base (they do not move)."""
+    rigid = {}  # body -> the body it moves with (None: it does not move)
     for b in mech.bodies:  # parents before children
-        rigid[b.name] = rigid.get(b.parent, b.name) if b.joint == "fixed" and b.parent != "base" else b.name
+        if b.joint != "fixed" or (b.parent == "base" and mech.floating):
+            rigid[b.name] = b.name
+        else:
+            rigid[b.name] = rigid.get(b.parent)
     kept, seen = [], set()
     for k, (kind, body) in enumerate(mech.parameters):
+        if (kinds is not None and kind not in kinds) or rigid[body] is None:
+            continue
         if kind in ("IA", "FV", "FC") or (rigid[body], kind) not in seen:
             kept.append(k)
             seen.add((rigid[body], kind))

@@ -41,10 +41,16 @@ def test_the_default_w_of_a_tight_subtree_has_the_rank_of_a_w_of_many_more_sampl
     assert _default_and_many_rank(parse_mechanism(_finger_and_leg()), "dynamic") == (72, 72)  # 72: 120 or 480 states
 
 
-@pytest.mark.xfail(strict=True, reason="hg: the configurations of W count the whole tree's rows only (not fixed: "
-                                       "all columns overcount the few hg rows near the root)")
 def test_the_default_hg_w_of_a_tight_subtree_has_the_rank_of_a_w_of_many_more_samples():
+    """hg: 10 configurations gave rank 50 (5 rows a configuration see the finger)."""
     assert _default_and_many_rank(parse_mechanism(_finger_and_leg()), "hg") == (72, 72)
+
+
+def test_the_hg_counts_give_each_subtree_rows_for_its_columns():
+    """By hand: t0's and f0's coordinates see the finger's and t0's 110 columns in the 3 entries
+    of H and 2 of tau_g between them, and 44 of the gravity part in those 2: rows >= 2x those."""
+    model = build_model(parse_mechanism(_finger_and_leg()))
+    assert default_sample_count(model, "hg") == 44 and default_sample_count(model, "hg", "gravity") == 44
 
 
 def _default_and_many_rank(mech, observation):

@@ -136,13 +136,24 @@ def known_split_sample_count(model: Model, independent: list[int], observation: 
     share its rows. romeo's arm has 128 in 9 rows, 14.2 samples to the tree's 10.6; at 1.1x
     its beta was 1e-7 off and 20 of its weights went unmatched (talos' and tiago_pro's
     tightest subtrees, 1.1x the tree's, need nothing more than its count)."""
-    whole = len(independent) / rows_per_sample(model, observation, part)
-    need = 1.1 * whole
-    mech = model.mechanism
-    if observation == "dynamic" and not mech.closures:
-        tight = [n / rows for n, rows in subtree_columns_and_rows(mech, independent) if n / rows >= TIGHT_SUBTREE * whole]
-        need = max([need] + [1.3 * per_row for per_row in tight])
+    need = 1.1 * len(independent) / rows_per_sample(model, observation, part)
+    tight = tight_subtree(model, independent, observation, part)
+    if tight is not None:
+        need = max(need, 1.3 * tight)
     return min(minimum_sample_count(model, observation, part), math.ceil(need) + 1)
+
+
+def tight_subtree(model: Model, independent: list[int], observation: str = "dynamic",
+                  part: str = "full") -> float | None:
+    """The independent columns per row of a sample of the tightest subtree with TIGHT_SUBTREE
+    times the whole tree's (known_split_sample_count), in the dynamics of an open tree; None
+    where there is none."""
+    mech = model.mechanism
+    if observation != "dynamic" or mech.closures:
+        return None
+    whole = len(independent) / rows_per_sample(model, observation, part)
+    tight = [n / rows for n, rows in subtree_columns_and_rows(mech, independent) if n / rows >= TIGHT_SUBTREE * whole]
+    return max(tight, default=None)
 
 
 def subtree_columns_and_rows(mech: Mechanism, columns: list[int]) -> list[tuple[int, int]]:

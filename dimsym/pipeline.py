@@ -19,7 +19,7 @@ from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, slot_mechanism, with_q0
 from .model import build_model
-from .observation import PART_QUANTITY, observe, resolve_observation
+from .observation import PART_QUANTITY, observe, resolve_observation, tight_subtree
 from .geometry import Geometry, radicals, search_geometry
 from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
@@ -321,20 +321,25 @@ class _RedrawnObservations:
     """W at re-drawn geometries, computed once and shared by every candidate split, and the
     weights of a split there (`beta`). The split is known, so W needs rows for its rank only
     (known_split_sample_count: a W of half the rows or fewer, the cost of a fit's geometry), and
-    is used only where its independent columns are WELL_CONDITIONED. Where that W does not show
+    is used only where its independent columns are WELL_CONDITIONED, and, where a tight subtree
+    set its rows, where its weights agree with a full W's at the first geometry. Where that W does not show
     the split, W is observed with more samples, for good: the fewest of a full W (joints that
     mimic others leave a hand's fingers one row a sample), then the nominal W's own count (the
     hg rows of a configuration are far from independent: a tree's W_hg can miss its rank at the
     fewest configurations that rows alone would give)."""
 
     ROWS = ("rank", "fewest", "default")  # the samples of W, fewest first (see observe)
+    AGREEMENT = 1e-8  # relative, each weight: the short W's beta against the fewest samples' (_accurate)
 
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
         self.cache: dict[tuple, np.ndarray] = {}
         self.betas: dict[tuple, np.ndarray] = {}
         self.rows = "rank" if options.samples is None else "default"  # given samples: those at every level
-        self.data = build_model(mech).pin_model.createData()  # one workspace for every geometry's W
+        model = build_model(mech)
+        self.data = model.pin_model.createData()  # one workspace for every geometry's W
+        self.unproven = self.few_rows and tight_subtree(model, nb.independent, options.observation_used,
+                                                        options.part) is not None  # see _accurate
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell = lambda n: None  # progress: told the count of geometries observed
         self.observed = 0  # W computed, those dropped for more samples included (the count told)
@@ -365,14 +370,38 @@ class _RedrawnObservations:
         if key not in self.betas:
             W = self(geometry)  # a geometry without W (loops that do not close) fails with any rows
             try:
-                self.betas[key] = beta_split_holds(W, split.independent, split.dependent,
-                                                   WELL_CONDITIONED if self.few_rows else RANK_TOL)
+                B = beta_split_holds(W, split.independent, split.dependent,
+                                     WELL_CONDITIONED if self.few_rows else RANK_TOL)
+                if self.unproven:
+                    self.unproven = False
+                    self._accurate(geometry, split, W, B)
+                self.betas[key] = B
             except MechanismError:
                 if self.rows == "default":
                     raise
                 self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
                 return self.beta(geometry, split)
         return self.betas[key]
+
+    def _accurate(self, geometry: dict[str, float], split: NumericBase, W: np.ndarray, B: np.ndarray) -> None:
+        """MechanismError unless beta from the short W agrees with beta from the fewest samples of a
+        full W, to AGREEMENT in each weight, at the first geometry: asked where a tight subtree set
+        the short W's rows, whose margin is a count (a W of romeo's at 18 samples for its 20 passed
+        the conditioning test, its beta 1e-7 off: the fits' own tolerance). One W more for the
+        analysis; the weights that join none of the columns' scale (scaled below 1e-6) are not compared."""
+        o = self.options
+        full = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part, fewest=True,
+                                  data=self.data))
+        try:
+            reference = beta_split_holds(full, split.independent, split.dependent, RANK_TOL)
+        except MechanismError:
+            return  # the full W cannot tell either: the short one stands
+        norms = np.linalg.norm(W, axis=0)
+        scaled = np.abs(reference) * norms[split.independent][:, None] / np.maximum(norms[split.dependent], 1e-300)
+        weights = scaled > 1e-6
+        error = np.abs(B - reference)[weights] / np.abs(reference)[weights]
+        if error.size and error.max() > self.AGREEMENT:
+            raise MechanismError(f"the short W's weights are {error.max():.1e} off those of a full W")
 
 
 def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions, slot_observed=None):

@@ -137,3 +137,19 @@ def test_the_progress_count_of_geometries_goes_on_after_a_fall_back():
     finally:
         observation.subtree_columns_and_rows = counted
     assert not observed.few_rows and told == list(range(1, len(told) + 1)) and len(told) == 3
+
+
+def test_a_short_w_set_by_a_tight_subtree_must_agree_with_a_full_one_or_gives_way(monkeypatch):
+    """Where a tight subtree set the short W's rows (FINGER), its beta at the first geometry is
+    compared with a full W's: within _RedrawnObservations.AGREEMENT it stands (as here), beyond
+    it W steps up to the fewest samples of a full W for good (forced with AGREEMENT = 0), and
+    the weights are a full W's either way. A tree without a tight subtree is not compared."""
+    mech = parse_mechanism(FINGER)
+    fast, full, few_rows, _ = _redrawn_against_a_full_w(mech)
+    assert few_rows
+    monkeypatch.setattr(_RedrawnObservations, "AGREEMENT", 0.0)
+    fast, full, few_rows, _ = _redrawn_against_a_full_w(mech)
+    assert not few_rows
+    np.testing.assert_allclose(fast, full, rtol=1e-9, atol=1e-12 * np.abs(full).max())
+    fast, full, few_rows, _ = _redrawn_against_a_full_w(dimsym.load(CASES / "humanoid.yaml"))
+    assert few_rows  # no tight subtree: no comparison, whatever AGREEMENT says

@@ -137,17 +137,18 @@ def known_split_sample_count(model: Model, independent: list[int], observation: 
     its beta was 1e-7 off and 20 of its weights went unmatched (talos' and tiago_pro's
     tightest subtrees, 1.1x the tree's, need nothing more than its count)."""
     need = 1.1 * len(independent) / rows_per_sample(model, observation, part)
-    tight = tight_subtree(model, independent, observation, part)
+    tight = tight_subtree_of_split(model, independent, observation, part)
     if tight is not None:
         need = max(need, 1.3 * tight)
     return min(minimum_sample_count(model, observation, part), math.ceil(need) + 1)
 
 
-def tight_subtree(model: Model, independent: list[int], observation: str = "dynamic",
-                  part: str = "full") -> float | None:
-    """The independent columns per row of a sample of the tightest subtree with TIGHT_SUBTREE
-    times the whole tree's (known_split_sample_count), in the dynamics of an open tree; None
-    where there is none."""
+def tight_subtree_of_split(model: Model, independent: list[int], observation: str = "dynamic",
+                           part: str = "full") -> float | None:
+    """The independent columns of a known split per row of a sample, of its tightest subtree
+    with TIGHT_SUBTREE times the whole tree's (known_split_sample_count), in the dynamics of an
+    open tree; None where there is none (tightest_subtree is the same over all the columns, for
+    a W whose split is not known yet)."""
     mech = model.mechanism
     if observation != "dynamic" or mech.closures:
         return None

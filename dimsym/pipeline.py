@@ -19,7 +19,7 @@ from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, slot_mechanism, with_q0
 from .model import build_model
-from .observation import PART_QUANTITY, observe, resolve_observation, tight_subtree
+from .observation import PART_QUANTITY, observe, resolve_observation, tight_subtree_of_split
 from .geometry import Geometry, radicals, search_geometry
 from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
@@ -338,8 +338,8 @@ class _RedrawnObservations:
         self.rows = "rank" if options.samples is None else "default"  # given samples: those at every level
         model = build_model(mech)
         self.data = model.pin_model.createData()  # one workspace for every geometry's W
-        self.unproven = self.few_rows and tight_subtree(model, nb.independent, options.observation_used,
-                                                        options.part) is not None  # see _accurate
+        tight = tight_subtree_of_split(model, nb.independent, options.observation_used, options.part)
+        self.unproven = self.few_rows and tight is not None  # the short W's accuracy: see _accurate
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell = lambda n: None  # progress: told the count of geometries observed
         self.observed = 0  # W computed, those dropped for more samples included (the count told)

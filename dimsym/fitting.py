@@ -338,7 +338,7 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
             continue
         basis = [full[k] for k in support]
         den = (0,) * n_l
-        per_set = [_solve(basis, den, [it], geometry, p.take(len(basis) + 3))[0] for p in pools]
+        per_set = [_solve(basis, den, [it], *_points_and_lengths(p, len(basis) + 3))[0] for p in pools]
         if any(c is None for c in per_set):
             still.append(it)
         else:
@@ -376,7 +376,7 @@ def _solve_at_sets(basis, den, group: list[Unresolved], geometry: Geometry, pool
     first = pools[0].take(len(basis) + 3)
     if len(first) < len(basis) + 3:
         return None
-    out = [_solve(basis, den, group, geometry, first)]
+    out = [_solve(basis, den, group, first, pools[0].arrays(len(first))[0])]
     found = [c for c in out[0] if c is not None]
     support = sorted({int(k) for c in found for k in np.flatnonzero(np.abs(c) > 1e-9 * np.abs(c).max(initial=0))})
     if not support:  # no weight fits at the first set (or all fit 0): nothing to solve at the others
@@ -385,7 +385,7 @@ def _solve_at_sets(basis, den, group: list[Unresolved], geometry: Geometry, pool
         points = pool.take(len(support) + 3)
         if len(points) < len(support) + 3:
             return None
-        on_support = _solve([basis[k] for k in support], den, group, geometry, points)
+        on_support = _solve([basis[k] for k in support], den, group, points, pool.arrays(len(points))[0])
         out.append([None if c is None else _spread(c, support, len(basis)) for c in on_support])
     return out
 
@@ -396,11 +396,17 @@ def _spread(c: np.ndarray, support: list[int], n: int) -> np.ndarray:
     return full
 
 
-def _solve(basis, den, group: list[Unresolved], geometry: Geometry, points) -> list[np.ndarray | None]:
+def _points_and_lengths(pool: RedrawnWeights, k: int) -> tuple[list, np.ndarray]:
+    """The first k points of a pool and their lengths, one point a row."""
+    points = pool.take(k)
+    return points, pool.arrays(len(points))[0]
+
+
+def _solve(basis, den, group: list[Unresolved], points, lengths: np.ndarray) -> list[np.ndarray | None]:
     """Coefficients of the length monomials of each weight of the group times the denominator,
-    at one angle set (None for a weight the fit does not reproduce exactly)."""
-    lengths = [geometry.arrays(g)[0] for g, _ in points]
-    X = _length_values(basis, np.array(lengths))
+    at one angle set (None for a weight the fit does not reproduce exactly); `lengths`: those of
+    the points, one a row (RedrawnWeights.arrays: the fits ask for the same points thousands of times)."""
+    X = _length_values(basis, lengths)
     Y = np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points)]) * \
         np.array([np.prod(x ** np.array(den)) for x in lengths])[:, None]
     norms = np.linalg.norm(X, axis=0)

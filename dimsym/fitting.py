@@ -229,7 +229,7 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
     for group in groups.values():
         pending = list(group)
         for basis, den in length_bases(group[0], n_l, most):
-            coefficients = _solve_at_sets(basis, den, pending, geometry, pools)
+            coefficients = _solve_at_sets(basis, den, pending, pools)
             if coefficients is None:
                 break
             still = []
@@ -366,26 +366,26 @@ def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) 
     return None
 
 
-def _solve_at_sets(basis, den, group: list[Unresolved], geometry: Geometry, pools: list[RedrawnWeights]
+def _solve_at_sets(basis, den, group: list[Unresolved], pools: list[RedrawnWeights]
                    ) -> list[list[np.ndarray | None]] | None:
     """_solve at each angle set: over the whole basis at the first, over the monomials some
     weight of the group has there at the others (a coefficient that vanishes at random
     angles is zero: the few terms need few re-drawn geometries, a third of the W of a robot
     with named angles), each vector of coefficients over the whole basis. None when the
     geometries cannot be drawn."""
-    first = pools[0].take(len(basis) + 3)
+    first, lengths = _points_and_lengths(pools[0], len(basis) + 3)
     if len(first) < len(basis) + 3:
         return None
-    out = [_solve(basis, den, group, first, pools[0].arrays(len(first))[0])]
+    out = [_solve(basis, den, group, first, lengths)]
     found = [c for c in out[0] if c is not None]
     support = sorted({int(k) for c in found for k in np.flatnonzero(np.abs(c) > 1e-9 * np.abs(c).max(initial=0))})
     if not support:  # no weight fits at the first set (or all fit 0): nothing to solve at the others
         return out + [[None] * len(group) for _ in pools[1:]]
     for pool in pools[1:]:
-        points = pool.take(len(support) + 3)
+        points, lengths = _points_and_lengths(pool, len(support) + 3)
         if len(points) < len(support) + 3:
             return None
-        on_support = _solve([basis[k] for k in support], den, group, points, pool.arrays(len(points))[0])
+        on_support = _solve([basis[k] for k in support], den, group, points, lengths)
         out.append([None if c is None else _spread(c, support, len(basis)) for c in on_support])
     return out
 

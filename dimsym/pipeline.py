@@ -396,8 +396,8 @@ class _RedrawnObservations:
             reference = beta_split_holds(full, split.independent, split.dependent, RANK_TOL)
         except MechanismError:
             return  # the full W cannot tell either: the short one stands
-        norms = np.linalg.norm(W, axis=0)
-        scaled = np.abs(reference) * norms[split.independent][:, None] / np.maximum(norms[split.dependent], 1e-300)
+        norms = column_norms(W)
+        scaled = np.abs(reference) * norms[split.independent][:, None] / norms[split.dependent]
         weights = scaled > 1e-6
         error = np.abs(B - reference)[weights] / np.abs(reference)[weights]
         if error.size and error.max() > self.AGREEMENT:

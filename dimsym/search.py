@@ -329,7 +329,7 @@ def table_halves(n_lengths: int, n_angles: int, dimension: int, alpha_factors: i
     built once and kept, each entry of the smaller is matched into it."""
     n = _length_factors(dimension, length_factors, n_lengths)
     return (_length_capacity(n_lengths, dimension, (n - dimension) // 2),
-            math.comb(4 * n_angles + alpha_factors, alpha_factors) * n_coefficients)
+            _alpha_capacity(n_angles, alpha_factors) * n_coefficients)
 
 
 def _length_capacity(N: int, d: int, m: int) -> int:
@@ -348,15 +348,23 @@ def _length_half(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.n
     return logs[order], num[order], den[order]
 
 
+def _alpha_capacity(n_angles: int, n_alpha: int) -> int:
+    """Entries of an alpha half of n_angles angles within n_alpha factors at most, one coefficient."""
+    return math.comb(4 * n_angles + n_alpha, n_alpha)
+
+
+def _log_coefficients(coefs: tuple[Fraction, ...]) -> np.ndarray:
+    return np.log(np.array([float(c) for c in coefs]))
+
+
 @_bounded_cache
 def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The alpha half x coefficients, sorted by log|value|: (logs, exponent rows, row of each
     entry, coefficient of each entry), from the kernel."""
     angles = np.frombuffer(angles_bytes, dtype=np.float64)
-    capacity = math.comb(4 * angles.size + n_alpha, n_alpha)
-    log_c = np.log(np.array([float(c) for c in coefs]))
-    logs, exps, index = _kernels().alpha_half(np.log(np.abs(_function_values(angles))), n_alpha, log_c, capacity)
+    logs, exps, index = _kernels().alpha_half(np.log(np.abs(_function_values(angles))), n_alpha, _log_coefficients(coefs),
+                                              _alpha_capacity(angles.size, n_alpha))
     order = np.argsort(logs)  # not stable: 3x faster on 2.5 M entries (5 angles at 6 factors, 0.3 s), same matches
     return logs[order], exps, index[0][order], index[1][order]
 
@@ -372,10 +380,9 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
     k = _kernels()
     window, width = _log_window(target, rel_tol), lengths.size + 2 * angles.size
     l_logs, num, den = _length_half(lengths.tobytes(), d, n)
-    if l_logs.size * len(coefs) <= math.comb(4 * angles.size + n_alpha, n_alpha):
+    if l_logs.size * len(coefs) <= _alpha_capacity(angles.size, n_alpha):
         a_logs, a_exp, a_row, _ = _alpha_half(angles.tobytes(), n_alpha, (Fraction(1),))
-        log_c = np.log(np.array([float(c) for c in coefs]))
-        with_c = (l_logs[:, None] + log_c[None, :]).ravel()  # entry i * len(coefs) + c
+        with_c = (l_logs[:, None] + _log_coefficients(coefs)[None, :]).ravel()  # entry i * len(coefs) + c
         order = np.argsort(with_c, kind="stable")  # sorted, should _matched take it as the larger half
         lci, ai = _matched(with_c[order], a_logs, window, width, k.match_halves)
         li, coef_idx = np.divmod(order[lci], len(coefs))
@@ -468,8 +475,7 @@ def _alpha_table(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
     # keep each canonical vector once: the combination without a factor and its inverse
     exps = exps[np.abs(exps).sum(axis=1) == (combos > 0).sum(axis=1)]
     log_fun = exps.astype(np.float64) @ np.log(np.abs(_function_values(angles)))
-    log_c = np.log(np.array([float(c) for c in coefs]))
-    logs = (log_fun[:, None] + log_c[None, :]).ravel()
+    logs = (log_fun[:, None] + _log_coefficients(coefs)[None, :]).ravel()
     fi, ci = np.divmod(np.arange(logs.size), len(coefs))
     order = np.argsort(logs)
     return logs[order], exps[fi[order]], ci[order]

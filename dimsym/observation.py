@@ -133,9 +133,9 @@ def known_split_sample_count(model: Model, independent: list[int], observation: 
     dynamics of an open tree, a subtree with TIGHT_SUBTREE times the whole tree's independent
     columns per row of a sample (subtree_columns_and_rows: a hand of mimic fingers under an
     arm) is counted for too, at 1.3x its columns: its nested subtrees are nearly as tight and
-    share its rows. romeo's arm has 128 in 9 rows, 14.2 samples to the tree's 10.6; at 1.1x
-    its beta was 1e-7 off and 20 of its weights went unmatched (talos' and tiago_pro's
-    tightest subtrees, 1.1x the tree's, need nothing more than its count)."""
+    share its rows. romeo's arm has 129 in 9 rows (its ancestors' counted), 14.3 samples to
+    the tree's 10.6; at 1.1x its beta was 1e-7 off and 20 of its weights went unmatched
+    (talos' and tiago_pro's tightest subtrees, 1.1x the tree's, need nothing more than its count)."""
     need = 1.1 * len(independent) / rows_per_sample(model, observation, part)
     tight = tight_subtree_of_split(model, independent, observation, part)
     if tight is not None:

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
 CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml", ".urdf", ".xml")  # robots with default import options
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
-                    "VECLIB_MAXIMUM_THREADS")
+                    "VECLIB_MAXIMUM_THREADS", "DIMSYM_WORKERS")
 
 
 @dataclass(frozen=True)

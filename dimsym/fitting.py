@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees
+from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees, prefetch
 from .monomials import safe_value, structural_factors
 from .search import Monomial, TableTooLarge, find_monomials
 
@@ -823,20 +823,27 @@ def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Ca
                        names: set[str] | None = None) -> dict[str, np.ndarray]:
     """For each named constant (of `names`, default all), a mask of the weights that change
     when it alone changes."""
-    return {n: moved_by(geometry, beta_nominal, beta_at, [n]) for n in geometry.values if names is None or n in names}
+    probed = [n for n in geometry.values if names is None or n in names]
+    prefetch(beta_at, [_moved(geometry, [n]) for n in probed])
+    return {n: moved_by(geometry, beta_nominal, beta_at, [n]) for n in probed}
 
 
-def moved_by(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[dict], np.ndarray],
-             names) -> np.ndarray:
-    """A mask of the weights that change when the constants `names` change together, each by
-    its own step (equal steps could keep a ratio of two lengths); all True where that
-    geometry cannot be drawn (cannot tell)."""
+def _moved(geometry: Geometry, names) -> dict[str, float]:
+    """The geometry with the constants `names` moved, each by its own step (equal steps could
+    keep a ratio of two lengths)."""
     g = dict(geometry.values)
     for k, name in enumerate(sorted(names)):
         step = 0.1 + 0.1 * (k * GOLDEN % 1)  # no two alike (k % 7 kept L_k / L_k+7)
         g[name] = g[name] * (1 + step) if name in geometry.lengths and g[name] != 0 else g[name] + step
+    return g
+
+
+def moved_by(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Callable[[dict], np.ndarray],
+             names) -> np.ndarray:
+    """A mask of the weights that change when the constants `names` change together (_moved);
+    all True where that geometry cannot be drawn (cannot tell)."""
     try:
-        b = beta_at(g)
+        b = beta_at(_moved(geometry, names))
     except UNDRAWABLE:
         return np.ones_like(beta_nominal, dtype=bool)
     return np.abs(b - beta_nominal) > 1e-7 * np.maximum(np.abs(beta_nominal), np.abs(b))

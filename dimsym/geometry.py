@@ -4,6 +4,7 @@ geometries (through a `beta_at` callable handed in: this module never calls the 
 stages itself)."""
 from __future__ import annotations
 
+import copy
 import functools
 import math
 from collections.abc import Iterable
@@ -19,6 +20,15 @@ from .mechanism import characteristic_length
 MATCH_TOL = 1e-6  # relative agreement of a candidate with a re-drawn weight
 UNDRAWABLE = (MechanismError, np.linalg.LinAlgError)  # a geometry where W cannot be had: draw another
 COVERED_ANGLES = (0.0, math.pi / 6, math.pi / 4)  # sin, cos are rationals times the structural factors
+
+
+def prefetch(beta_at: Callable[[dict], np.ndarray], geometries: list[dict[str, float]]) -> None:
+    """Tell `beta_at` the geometries it is about to be asked, in that order, when it can compute
+    them ahead (a `prefetch` method: the pipeline's computes them on worker threads). A hint
+    only: what beta_at then returns, or raises, is what it would have without it."""
+    ahead = getattr(beta_at, "prefetch", None)
+    if ahead is not None and len(geometries) > 1:
+        ahead(geometries)
 
 
 def agrees(a: float, b: float, scale: float) -> bool:
@@ -115,7 +125,12 @@ class RedrawnWeights:
         return bool(self.geometry.values)
 
     def take(self, k: int) -> list[tuple[dict[str, float], np.ndarray]]:
-        """At least k re-drawn geometries with their weights (fewer only if none can be drawn)."""
+        """At least k re-drawn geometries with their weights (fewer only if none can be drawn).
+        The geometries the draws will give, when every one can be evaluated, are told to beta_at
+        ahead (drawn from a copy of the generator: the draws themselves are unchanged)."""
+        if self.possible and k - len(self.points) > 1:
+            rng = copy.deepcopy(self.rng)
+            prefetch(self.beta_at, [self._redrawn(rng, 0) for _ in range(k - len(self.points))])
         while self.possible and len(self.points) < k:
             point = self._draw()
             if point is None:
@@ -133,10 +148,12 @@ class RedrawnWeights:
                                    np.vstack([A] + [angles[None] for _, angles in new]))
         return L[:k], A[:k]
 
+    def _redrawn(self, rng: np.random.Generator, attempt: int) -> dict[str, float]:
+        return self.geometry.redraw(rng, spread=0.8 ** attempt, wide=self.wide, angles=self.angles, signs=self.signs)
+
     def _draw(self):
         for attempt in range(12):
-            g = self.geometry.redraw(self.rng, spread=0.8 ** attempt, wide=self.wide, angles=self.angles,
-                                     signs=self.signs)
+            g = self._redrawn(self.rng, attempt)
             try:
                 return g, self.beta_at(g)
             except UNDRAWABLE as exc:

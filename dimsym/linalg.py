@@ -7,7 +7,9 @@ matrix whose columns have different units is compared with unit-norm columns
 (`unit_columns`), so that tolerances do not depend on the units of the parameters.
 dimsym's matrices are small (hundreds of columns), where a multi-threaded BLAS on a loaded
 machine costs far more than it gains: `capped_blas_threads` runs analyze and check on one
-BLAS thread (environment DIMSYM_BLAS_THREADS=N for N, =off to leave BLAS as it is).
+BLAS thread (environment DIMSYM_BLAS_THREADS=N for N, =off to leave BLAS as it is). The
+re-drawn geometries' W are computed on `worker_threads()` threads instead, each on one BLAS
+thread (DIMSYM_WORKERS=N).
 """
 from __future__ import annotations
 
@@ -55,6 +57,21 @@ def unit_columns(W: np.ndarray, zero: Iterable[int] = ()) -> tuple[np.ndarray, n
     """W with unit-norm columns, and the norms it was divided by (see column_norms)."""
     norms = column_norms(W, zero)
     return W / norms, norms
+
+
+WORKERS_VARIABLE = "DIMSYM_WORKERS"
+
+
+def worker_threads() -> int:
+    """Threads that compute the observation matrices of re-drawn geometries at once: 2 (one
+    builds a W, whose pinocchio calls hold the GIL, while the other's QR runs without it; more
+    gain little, since building W is serial), DIMSYM_WORKERS=N for N; 1 on one CPU, and in
+    the processes of a parallel batch (which use the CPUs already)."""
+    default = min(2, os.cpu_count() or 1)
+    try:
+        return max(1, int(os.environ.get(WORKERS_VARIABLE, default)))
+    except ValueError:
+        return default
 
 
 BLAS_THREADS_VARIABLE = "DIMSYM_BLAS_THREADS"

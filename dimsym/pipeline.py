@@ -2,9 +2,12 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +17,8 @@ from .base import (SPLIT_ORDER, NumericBase, beta_qr, beta_split_holds, compress
                    numeric_base, numeric_rank, priority_order)
 from .dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import InputError, MechanismError
-from .linalg import RANK_TOL, WELL_CONDITIONED, column_norms, rank, unit_columns, with_capped_blas_threads
+from .linalg import (RANK_TOL, WELL_CONDITIONED, column_norms, rank, unit_columns, with_capped_blas_threads,
+                     worker_threads)
 from .identifiability import identifiability_report
 from .loops import freed_nominal
 from .mechanism import Mechanism, load, slot_mechanism, with_q0
@@ -330,6 +334,9 @@ class _RedrawnObservations:
 
     ROWS = ("rank", "fewest", "default")  # the samples of W, fewest first (see observe)
     AGREEMENT = 1e-8  # relative, each weight: the short W's beta against the fewest samples' (_accurate)
+    THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which prefetch uses threads: two W at once
+    # took 0.98 of the time of one after the other at 7e7 (g1 with hands), 0.66 at romeo's 2e8, 0.61 at
+    # tiago_dual's 8e8; below, the threads contend for the GIL (a loop of 130 columns took 1.6x as long)
 
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
@@ -343,22 +350,18 @@ class _RedrawnObservations:
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell = lambda n: None  # progress: told the count of geometries observed
         self.observed = 0  # W computed, those dropped for more samples included (the count told)
+        self.ahead: dict[tuple, object] = {}  # prefetched: (geometry, rows[, split]) -> W, beta or what it raised
+        self.local = threading.local()  # a worker thread's pinocchio workspace
 
     @property
     def few_rows(self) -> bool:
         return self.rows == "rank"
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
-        key = tuple(sorted(geometry.items()))
+        key = _key(geometry)
         if key not in self.cache:
-            o = self.options
-            few = self.nb.independent if self.few_rows else None
-            Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
-                                    independent=few, fewest=self.rows != "default", data=self.data))
-            if no_effect_columns(Wg, self.scales) != self.nb.no_effect:
-                raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
-                                     "geometry is special (a named length or angle at 0?); give generic values")
-            self.cache[key] = Wg
+            W = self._ahead((key, self.rows))
+            self.cache[key] = self._observed(geometry, self.rows, self.data) if W is None else W
             self.observed += 1
             self.tell(self.observed)
         return self.cache[key]
@@ -366,12 +369,12 @@ class _RedrawnObservations:
     def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:
         """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes
         (beta_split_holds: one QR for the weights and that check)."""
-        key = (tuple(sorted(geometry.items())), tuple(split.independent))
+        key = (_key(geometry), tuple(split.independent))
         if key not in self.betas:
             W = self(geometry)  # a geometry without W (loops that do not close) fails with any rows
             try:
-                B = beta_split_holds(W, split.independent, split.dependent,
-                                     WELL_CONDITIONED if self.few_rows else RANK_TOL)
+                B = self._ahead((*key, self.rows))
+                B = self._weights(W, split, self.rows) if B is None else B
                 if self.unproven:
                     self.unproven = False
                     self._accurate(geometry, split, W, B)
@@ -380,8 +383,74 @@ class _RedrawnObservations:
                 if self.rows == "default":
                     raise
                 self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
+                self.ahead.clear()
                 return self.beta(geometry, split)
         return self.betas[key]
+
+    def weights_of(self, split: NumericBase) -> "_SplitWeights":
+        """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
+        return _SplitWeights(self, split)
+
+    def prefetch(self, geometries: list[dict[str, float]], split: NumericBase) -> None:
+        """W and the weights of `split` at the geometries not known yet, with the rows of now,
+        computed on worker_threads() threads (one builds W, whose pinocchio calls hold the GIL,
+        while another's QR runs without it: romeo's 277 W in 0.65 of the time) and kept for
+        __call__ and beta, which use them exactly as what they would have computed."""
+        workers, rows, split_key = worker_threads(), self.rows, tuple(split.independent)
+        if workers < 2 or not geometries:
+            return
+        if not self.cache:  # one W of now's rows tells whether threads gain: the first one asked
+            try:
+                self(geometries[0])
+            except Exception:  # noqa: BLE001 (raised again when it is asked)
+                return
+        W = next(iter(self.cache.values()))
+        if W.shape[0] * W.shape[1] ** 2 < self.THREADED_WORK:
+            return
+        todo = {_key(g): g for g in geometries if (_key(g), split_key) not in self.betas}
+        todo = {k: g for k, g in todo.items() if (k, split_key, rows) not in self.ahead}
+        for k, (W, B) in zip(todo, _executor(workers).map(
+                lambda kg: self._outcome(kg[1], self.cache.get(kg[0]), split, rows), todo.items())):
+            if k not in self.cache:
+                self.ahead[k, rows] = W
+            self.ahead[k, split_key, rows] = B
+
+    def _ahead(self, key: tuple):
+        """What prefetch computed for `key` (None: nothing): returned once, or raised if it raised."""
+        outcome = self.ahead.pop(key, None)
+        if isinstance(outcome, Exception):
+            raise outcome
+        return outcome
+
+    def _outcome(self, geometry: dict[str, float], W: np.ndarray | None, split: NumericBase, rows: str) -> tuple:
+        """(W, beta) at a geometry on a worker thread, each replaced by the exception it raised."""
+        if W is None:
+            if not hasattr(self.local, "data"):
+                self.local.data = build_model(self.mech).pin_model.createData()
+            try:
+                W = self._observed(geometry, rows, self.local.data)
+            except Exception as exc:  # noqa: BLE001 (raised again where it is used, as it would have been)
+                return exc, exc
+        try:
+            return W, self._weights(W, split, rows)
+        except Exception as exc:  # noqa: BLE001
+            return W, exc
+
+    def _observed(self, geometry: dict[str, float], rows: str, data) -> np.ndarray:
+        """W at a geometry with the samples of `rows` (see ROWS); MechanismError where the
+        parameters with no effect are others than at the nominal geometry."""
+        o = self.options
+        few = self.nb.independent if rows == "rank" else None
+        Wg = compressed(observe(self.mech, geometry, o.samples, o.seed, o.observation_used, o.part,
+                                independent=few, fewest=rows != "default", data=data))
+        if no_effect_columns(Wg, self.scales) != self.nb.no_effect:
+            raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
+                                 "geometry is special (a named length or angle at 0?); give generic values")
+        return Wg
+
+    @staticmethod
+    def _weights(W: np.ndarray, split: NumericBase, rows: str) -> np.ndarray:
+        return beta_split_holds(W, split.independent, split.dependent, WELL_CONDITIONED if rows == "rank" else RANK_TOL)
 
     def _accurate(self, geometry: dict[str, float], split: NumericBase, W: np.ndarray, B: np.ndarray) -> None:
         """MechanismError unless beta from the short W agrees with beta from the fewest samples of a
@@ -404,6 +473,31 @@ class _RedrawnObservations:
             raise MechanismError(f"the short W's weights are {error.max():.1e} off those of a full W")
 
 
+def _key(geometry: dict[str, float]) -> tuple:
+    return tuple(sorted(geometry.items()))
+
+
+@dataclasses.dataclass(frozen=True)
+class _SplitWeights:
+    """The weights of one split at re-drawn geometries (a `beta_at` of the symbolic stage), with
+    prefetch (geometry.prefetch)."""
+
+    observed: _RedrawnObservations
+    split: NumericBase
+
+    def __call__(self, geometry: dict[str, float]) -> np.ndarray:
+        return self.observed.beta(geometry, self.split)
+
+    def prefetch(self, geometries: list[dict[str, float]]) -> None:
+        self.observed.prefetch(geometries, self.split)
+
+
+@functools.lru_cache(maxsize=None)
+def _executor(workers: int) -> ThreadPoolExecutor:
+    """The worker threads of prefetch (one pool of each size, kept for the process)."""
+    return ThreadPoolExecutor(workers, thread_name_prefix="dimsym-redrawn")
+
+
 def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions, slot_observed=None):
     """Symbolic weights of one split, checked at the re-drawn geometries. `observed` is the W
     at re-drawn geometries; `slot_observed` the slot mechanism and its own, when the rows have slots."""
@@ -415,10 +509,10 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     if slot_observed is not None:
         slotted, at_slots = slot_observed
         slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles), radicals=radicals(mech)),
-                      lambda g: at_slots.beta(g, nb), _paths(slotted, nb),
+                      at_slots.weights_of(nb), _paths(slotted, nb),
                       bool(mech.couplings), {sp.Symbol(s.name): s.expression for s in mech.slots})
     named = Space(search_geometry(mech),
-                  lambda g: observed.beta(g, nb), _paths(mech, nb),
+                  observed.weights_of(nb), _paths(mech, nb),
                   bool(mech.couplings))
     return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), named,
                             np.random.default_rng(options.seed + 1), options, slots=slots,

@@ -1,0 +1,136 @@
+"""Re-drawn W computed ahead on worker threads (pipeline._RedrawnObservations.prefetch): a hint
+only, so every weight, expression, failure and fall back is what one geometry at a time gives."""
+import numpy as np
+import pytest
+
+import dimsym
+import dimsym.observation as observation
+from dimsym.base import compressed, numeric_base
+from dimsym.dimensions import column_scales
+from dimsym.errors import MechanismError
+from dimsym.geometry import RedrawnWeights, search_geometry
+from dimsym.linalg import worker_threads
+from dimsym.mechanism import parse_mechanism
+from dimsym.observation import observe
+from dimsym.pipeline import _RedrawnObservations, candidate_orders
+from dimsym.types import AnalysisOptions
+
+from conftest import CASES
+from test_redrawn import FINGER
+
+
+@pytest.fixture
+def counted_prefetch(monkeypatch):
+    """Threads for every W however small, and a count of the prefetched outcomes used."""
+    monkeypatch.setattr(_RedrawnObservations, "THREADED_WORK", 0)
+    used = []
+    ahead = _RedrawnObservations._ahead
+
+    def counting(self, key):
+        outcome = ahead(self, key)
+        used.append(outcome is not None)
+        return outcome
+    monkeypatch.setattr(_RedrawnObservations, "_ahead", counting)
+    return used
+
+
+def _nominal_split(mech, options=AnalysisOptions()):
+    W = observe(mech, None, None, options.seed)
+    return numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
+
+
+def _outcome(mech):
+    r = dimsym.analyze(mech)
+    return ([(p.name, str(p.expression)) for p in r.base_parameters], r.status_counts(), r.warnings,
+            [(str(u), ) for u in r.unresolved])
+
+
+@pytest.mark.parametrize("case", ["puma560.yaml", "fourbar.yaml", "prs3.yaml", "finger"])
+def test_prefetched_weights_are_those_of_one_geometry_at_a_time(case, counted_prefetch, monkeypatch):
+    """The whole analysis with two worker threads equals the one with none: an open chain, a
+    four-bar, the 3-PRS (the rational path, its relevance probed around a geometry), and the
+    mimic finger whose short W falls back to more samples (its tight subtree not counted)."""
+    if case == "finger":
+        monkeypatch.setattr(observation, "subtree_columns_and_rows", lambda mech, columns: [])
+        mech = parse_mechanism(FINGER)
+    else:
+        mech = dimsym.load(CASES / case)
+    monkeypatch.setenv("DIMSYM_WORKERS", "1")
+    alone = _outcome(mech)
+    assert not any(counted_prefetch)
+    monkeypatch.setenv("DIMSYM_WORKERS", "2")
+    assert _outcome(mech) == alone
+    assert any(counted_prefetch)
+
+
+def test_a_failure_computed_ahead_is_raised_where_its_geometry_is_asked(counted_prefetch, monkeypatch):
+    """A five-bar geometry whose loop cannot close, prefetched with a good one: asked, it raises
+    the MechanismError it would have; the good one's weights are bit for bit those computed
+    without prefetch."""
+    monkeypatch.setenv("DIMSYM_WORKERS", "2")
+    mech = dimsym.load(CASES / "fivebar.yaml")
+    nb, options = _nominal_split(mech), AnalysisOptions()
+    geometry = search_geometry(mech)
+    first, good = (geometry.redraw(np.random.default_rng(k)) for k in (3, 4))
+    bad = dict(mech.geometry, L2=0.01, L4=0.01)  # distal links too short to meet
+    observed = _RedrawnObservations(mech, nb, options)
+    observed.prefetch([first, bad, good], nb)  # the first W, computed now, tells whether threads gain
+    with pytest.raises(MechanismError):
+        observed.beta(bad, nb)
+    B = observed.beta(good, nb)
+    assert counted_prefetch[-1] and observed.few_rows
+    np.testing.assert_array_equal(B, _RedrawnObservations(mech, nb, options).beta(good, nb))
+
+
+def test_what_was_computed_ahead_with_fewer_rows_is_dropped_when_w_steps_up(counted_prefetch, monkeypatch):
+    """The finger without its tight subtree counted: the short W fails at the second geometry,
+    prefetched with a third at the short rows; W steps up to more samples, and the third's
+    weights are then those of more samples, as without prefetch."""
+    monkeypatch.setenv("DIMSYM_WORKERS", "2")
+    monkeypatch.setattr(observation, "subtree_columns_and_rows", lambda mech, columns: [])
+    mech = parse_mechanism(FINGER)
+    nb, options = _nominal_split(mech), AnalysisOptions()
+    g0, g1, g2 = (search_geometry(mech).redraw(np.random.default_rng(k), wide=True) for k in range(3))
+    observed = _RedrawnObservations(mech, nb, options)
+    with pytest.raises(MechanismError):  # the W of g0 alone, to have one W: the short W fails
+        observed._weights(observed(g0), nb, "rank")
+    observed.prefetch([g1, g2], nb)
+    assert len(observed.ahead) == 4
+    observed.beta(g1, nb)
+    assert not observed.few_rows and not observed.ahead
+    one_by_one = _RedrawnObservations(mech, nb, options)
+    for g in (g1, g2):
+        np.testing.assert_array_equal(observed.beta(g, nb), one_by_one.beta(g, nb))
+
+
+class _Told:
+    """A beta_at that records what it is told ahead and what it is asked."""
+
+    def __init__(self):
+        self.told, self.asked = [], []
+
+    def __call__(self, g):
+        self.asked.append(g)
+        return np.array([[sum(g.values())]])
+
+    def prefetch(self, geometries):
+        self.told.extend(geometries)
+
+
+def test_a_pool_tells_ahead_the_geometries_it_then_draws():
+    """RedrawnWeights.take tells beta_at the geometries of the points it is about to draw, in
+    order, and draws the very points a pool without prefetch draws."""
+    geometry = search_geometry(dimsym.load(CASES / "puma560.yaml"))
+    told = _Told()
+    pool = RedrawnWeights(geometry, told, np.random.default_rng(5), wide=True)
+    plain = RedrawnWeights(geometry, lambda g: np.array([[sum(g.values())]]), np.random.default_rng(5), wide=True)
+    pool.take(1)
+    pool.take(6)
+    assert told.told == told.asked[1:] and len(told.told) == 5
+    assert [g for g, _ in pool.points] == [g for g, _ in plain.take(6)]
+
+
+@pytest.mark.parametrize("value, expected", [("3", 3), ("0", 1), ("many", min(2, __import__("os").cpu_count() or 1))])
+def test_worker_threads_are_read_from_the_environment(value, expected, monkeypatch):
+    monkeypatch.setenv("DIMSYM_WORKERS", value)
+    assert worker_threads() == expected

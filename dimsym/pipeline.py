@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -494,8 +495,13 @@ class _SplitWeights:
 
 @functools.lru_cache(maxsize=None)
 def _executor(workers: int) -> ThreadPoolExecutor:
-    """The worker threads of prefetch (one pool of each size, kept for the process)."""
+    """The worker threads of prefetch (one pool of each size, kept for the process; a forked
+    child makes its own: it inherits the pools but not their threads, and would wait forever)."""
     return ThreadPoolExecutor(workers, thread_name_prefix="dimsym-redrawn")
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_executor.cache_clear)
 
 
 def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions, slot_observed=None):

@@ -1,5 +1,8 @@
 """Re-drawn W computed ahead on worker threads (pipeline._RedrawnObservations.prefetch): a hint
 only, so every weight, expression, failure and fall back is what one geometry at a time gives."""
+import multiprocessing
+import os
+
 import numpy as np
 import pytest
 
@@ -134,3 +137,28 @@ def test_a_pool_tells_ahead_the_geometries_it_then_draws():
 def test_worker_threads_are_read_from_the_environment(value, expected, monkeypatch):
     monkeypatch.setenv("DIMSYM_WORKERS", value)
     assert worker_threads() == expected
+
+
+@pytest.mark.skipif(not hasattr(os, "register_at_fork"), reason="no fork here")
+def test_a_process_forked_after_prefetch_ran_threads_gets_threads_of_its_own(counted_prefetch, monkeypatch):
+    """A child forked once prefetch's worker threads run (multiprocessing's default on Linux)
+    inherits their pool but not the threads: its prefetch must not wait for them forever. The
+    child's analysis finishes, with prefetched outcomes, and gives the parent's n_base."""
+    monkeypatch.setenv("DIMSYM_WORKERS", "2")
+    mech = dimsym.load(CASES / "puma560.yaml")
+    n_base = dimsym.analyze(mech).n_base
+    assert any(counted_prefetch)  # the parent's pool has run
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+
+    def child():
+        counted_prefetch.clear()
+        queue.put((dimsym.analyze(mech).n_base, any(counted_prefetch)))
+    process = context.Process(target=child)
+    process.start()
+    process.join(30)
+    hung = process.is_alive()
+    if hung:
+        process.kill()
+    assert not hung and process.exitcode == 0
+    assert queue.get(timeout=5) == (n_base, True)

@@ -403,7 +403,8 @@ class _RedrawnObservations:
         if not self.cache:  # one W of now's rows tells whether threads gain: the first one asked
             try:
                 self(geometries[0])
-            except Exception:  # noqa: BLE001 (raised again when it is asked)
+            except Exception as exc:  # noqa: BLE001 (raised where it is asked, not computed again)
+                self.ahead[_key(geometries[0]), rows] = exc
                 return
         W = next(iter(self.cache.values()))
         if W.shape[0] * W.shape[1] ** 2 < self.THREADED_WORK:

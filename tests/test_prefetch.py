@@ -162,3 +162,23 @@ def test_a_process_forked_after_prefetch_ran_threads_gets_threads_of_its_own(cou
         process.kill()
     assert not hung and process.exitcode == 0
     assert queue.get(timeout=5) == (n_base, True)
+
+
+def test_below_the_threaded_work_prefetch_computes_no_w_more(monkeypatch):
+    """Where threads do not gain, DIMSYM_WORKERS=2 computes the very W that 1 does: the five-bar,
+    whose first re-drawn geometry cannot close (the W prefetch computes to decide, failed there,
+    is raised where it is asked, not computed a second time)."""
+    observed = _RedrawnObservations._observed
+    computed = []
+
+    def counting(self, geometry, rows, data):
+        computed.append((tuple(sorted(geometry.items())), rows))
+        return observed(self, geometry, rows, data)
+    monkeypatch.setattr(_RedrawnObservations, "_observed", counting)
+    mech = dimsym.load(CASES / "fivebar.yaml")
+    counts = {}
+    for workers in ("1", "2"):
+        monkeypatch.setenv("DIMSYM_WORKERS", workers)
+        computed.clear()
+        counts[workers] = (_outcome(mech), list(computed))
+    assert counts["2"] == counts["1"]

@@ -211,19 +211,18 @@ _ALIGNED = {"revolute": (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ),
 def joint_model(kind: str, axis: tuple[float, float, float]):
     """Pinocchio's joint for a revolute or prismatic joint about (along) a unit axis: the
     aligned models for +x, +y, +z, the unaligned ones for any other direction (as
-    pinocchio's own URDF reader chooses)."""
-    k = _aligned_axis(tuple(float(c) for c in axis))
+    pinocchio's own URDF reader chooses). One object per kind and axis, shared: addJoint
+    copies it (a model is built at every re-drawn geometry, 55 joints for romeo)."""
+    return _joint_model(kind, tuple(float(c) for c in axis))
+
+
+@lru_cache(maxsize=1024)
+def _joint_model(kind: str, axis: tuple[float, float, float]):
+    k = next((k for k, unit in enumerate(np.eye(3)) if np.array_equal(np.asarray(axis), unit)), None)
     if k is not None:
         return _ALIGNED[kind][k]()
     unaligned = pin.JointModelRevoluteUnaligned if kind == "revolute" else pin.JointModelPrismaticUnaligned
     return unaligned(np.asarray(axis, dtype=float))
-
-
-@lru_cache(maxsize=1024)
-def _aligned_axis(axis: tuple[float, float, float]) -> int | None:
-    """0, 1, 2 for the axis +x, +y, +z, None for any other (asked for every joint of every
-    model: a model is built at each re-drawn geometry)."""
-    return next((k for k, unit in enumerate(np.eye(3)) if np.array_equal(np.asarray(axis), unit)), None)
 
 
 @lru_cache(maxsize=64)

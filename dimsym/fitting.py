@@ -180,23 +180,33 @@ def length_bases(it: Unresolved, n_lengths: int, most: int = MAX_LENGTH_BASIS
     return out
 
 
+MovingAngles = Callable[[tuple[int, int], list[int]], list[int]]  # the angles (indices) of a list that move a weight
+
+
 class FitPools:
     """The re-drawn geometries of the separated fits of one search, shared by all of them:
     pools of signed lengths at fixed angle sets (drawn when first needed) and one pool of
-    lengths and angles together."""
+    lengths and angles together; `moving_angles`, when given, tells which of a weight's angles
+    move it (fit_trig_sums asks it before its largest family). Each pool draws from a stream of
+    its own (Generator.spawn, which leaves `rng` as it is), so what one fit asks of its pool
+    moves no other pool's geometries (romeo's weights at the edge of the fits' tolerance came
+    and went with the size of the joint pool)."""
 
-    def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator):
-        self.geometry, self.beta_at, self.rng = geometry, beta_at, rng
+    def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
+                 moving_angles: MovingAngles | None = None):
+        self.geometry, self.beta_at, self.rng = geometry, beta_at, rng.spawn(1)[0]
+        self.moving_angles = moving_angles
         self.angle_sets: list[dict[str, float]] = []
         self.pools: list[RedrawnWeights] = []
-        self.joint = RedrawnWeights(geometry, beta_at, rng, wide=True)
+        self.joint = RedrawnWeights(geometry, beta_at, self.rng.spawn(1)[0], wide=True)
 
     def sets(self, n: int) -> tuple[list[dict[str, float]], list[RedrawnWeights]]:
         """The first n angle sets and their pools of re-drawn lengths."""
         while len(self.pools) < n:
             A = {k: v for k, v in self.geometry.redraw(self.rng, wide=True).items() if k in self.geometry.angles}
             self.angle_sets.append(A)
-            self.pools.append(RedrawnWeights(self.geometry, self.beta_at, self.rng, wide=True, angles=A, signs=True))
+            self.pools.append(RedrawnWeights(self.geometry, self.beta_at, self.rng.spawn(1)[0], wide=True, angles=A,
+                                             signs=True))
         return self.angle_sets[:n], self.pools[:n]
 
 
@@ -239,11 +249,11 @@ def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable
                     still.append(it)
                 else:
                     out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
-                                           joint, failures)
+                                           joint, failures, shared.moving_angles)
             pending = still
             if not pending:
                 break
-        pending = _sparse(pending, pools, geometry, angle_sets, named_angles, engine, joint, out)
+        pending = _sparse(pending, pools, geometry, angle_sets, named_angles, engine, joint, out, shared.moving_angles)
         for it in pending:
             out[it.ab] = (None, "no polynomial of its dimension in the lengths of its path (within "
                                 f"{most} monomials, over at most one length of its end rows), "
@@ -320,7 +330,7 @@ def fit_over_divisors(items: list[Unresolved], geometry: Geometry, pools: FitPoo
 
 
 def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, named_angles, engine, joint,
-            out: dict) -> list[Unresolved]:
+            out: dict, moving_angles: MovingAngles | None = None) -> list[Unresolved]:
     """Weights whose path has too many length monomials for a full solve: the few monomials of
     the full basis that reproduce the weight exactly (orthogonal matching pursuit on the
     geometries drawn already), solved again at every angle set; the weights left."""
@@ -342,7 +352,8 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
         if any(c is None for c in per_set):
             still.append(it)
         else:
-            out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine, joint)
+            out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine, joint,
+                                   moving_angles=moving_angles)
     return still
 
 
@@ -418,18 +429,20 @@ def _solve(basis, den, group: list[Unresolved], points, lengths: np.ndarray) -> 
 
 
 def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
-              joint: RedrawnWeights, failures: dict | None = None) -> tuple[sp.Expr | None, str]:
+              joint: RedrawnWeights, failures: dict | None = None, moving_angles: MovingAngles | None = None
+              ) -> tuple[sp.Expr | None, str]:
     """_angle_coefficients, its failure kept in `failures` (an item over a divisor asks another
     question than the same weight without it: not kept)."""
     expr, why, failure = _angle_coefficients(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
-                                             joint)
+                                             joint, moving_angles)
     if expr is None and failures is not None and it.divisor is None:
         failures[it.ab] = failure
     return expr, why
 
 
 def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
-                        joint: RedrawnWeights) -> tuple[sp.Expr | None, str, AngleFailure | None]:
+                        joint: RedrawnWeights, moving_angles: MovingAngles | None = None
+                        ) -> tuple[sp.Expr | None, str, AngleFailure | None]:
     """The sum of (monomial in the angles) * (length monomial), verified at the item's checks;
     when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums); with the
     AngleFailure of a failure."""
@@ -463,7 +476,8 @@ def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometr
     if found is None:
         if it.divisor is not None:
             return None, "a coefficient of its numerator is no monomial in the angles", asked
-        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint, not any(limited))
+        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint, not any(limited),
+                             moving_angles)
     factor, angle_part = found
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
@@ -549,7 +563,8 @@ def _trig_denominators(n_angles: int) -> list[tuple[tuple[int, ...], tuple[int, 
 
 
 def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry, joint: RedrawnWeights,
-                  monomials_in_full: bool = False) -> tuple[sp.Expr | None, str, AngleFailure | None]:
+                  monomials_in_full: bool = False, moving_angles: MovingAngles | None = None
+                  ) -> tuple[sp.Expr | None, str, AngleFailure | None]:
     """The weight as sum over its length monomials of (sum of sin/cos monomials of the path's
     named angles, small rational coefficients), over 1 or a sin/cos monomial of one of them
     (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
@@ -562,7 +577,10 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     rationals, nor over any structural factor (they are unique, so no other family,
     denominator or set of angles can give one: the search ends there); in full when every
     family and denominator was tried, none skipped for its size, and the monomial searches of
-    the coefficients before them were made in full (`monomials_in_full`)."""
+    the coefficients before them were made in full (`monomials_in_full`). Before a family of
+    more than MAX_JOINT_BASIS unknowns, the angles that do not move the weight are dropped
+    (`moving_angles`, when given) and the families are fitted over the others (_over_moving_angles).
+    """
     why = "its angle coefficients need more than a few sin/cos monomials"
     n_a = len(it.angles)
     dens = _trig_denominators(n_a)
@@ -575,6 +593,10 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
         cols = [(e, s, c) for e in support for s, c in trig]
         if len(cols) > most:
             continue
+        if moving_angles is not None and len(cols) > MAX_JOINT_BASIS:
+            fewer = moving_angles(it.ab, list(it.angles))
+            if len(fewer) < n_a:
+                return _over_moving_angles(it, fewer, support, geometry, joint, monomials_in_full)
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
             return None, "lengths and angles could not be re-drawn", AngleFailure(frozenset(it.angles))
@@ -593,6 +615,21 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
                 return None, why, AngleFailure(frozenset(it.angles), final=True)
     in_full = monomials_in_full and _sums_in_full(n_a, len(support))
     return None, why, AngleFailure(frozenset(it.angles), in_full=in_full)
+
+
+def _over_moving_angles(it: Unresolved, fewer: list[int], support, geometry: Geometry, joint: RedrawnWeights,
+                        monomials_in_full: bool) -> tuple[sp.Expr | None, str, AngleFailure | None]:
+    """fit_trig_sums over the angles that move the weight. A coefficient that does not change
+    with an angle is the same trig sum without it (the sums' monomials are independent), and
+    the families over fewer angles hold those over more (romeo's shoulders, 1 - sin(r)^2 cos(p)^2
+    of 3 angles: 45 geometries of lengths and angles instead of 129). A failure stands for the
+    item's own angles, as fitted over all of them (in full as that would be: a fit over other
+    lengths asks again where it was not), final where the fit was exact (its coefficients unique)."""
+    expr, why, failure = fit_trig_sums(replace(it, angles=fewer), support, geometry, joint, monomials_in_full)
+    if expr is not None:
+        return expr, why, None
+    in_full = monomials_in_full and _sums_in_full(len(it.angles), len(support))
+    return None, why, AngleFailure(frozenset(it.angles), in_full=in_full, final=failure.final)
 
 
 _DESIGNS: "weakref.WeakKeyDictionary[RedrawnWeights, dict]" = weakref.WeakKeyDictionary()

@@ -230,7 +230,14 @@ def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWe
     every search was made in full, nor at all once the failure is final (romeo: tilted joint
     axes put numbers of the file in its coefficients)."""
     geometry = space.geometry
-    pools = FitPools(geometry, space.beta_at, pool.rng)
+    angle_names = list(geometry.angles)
+
+    def moving_angles(ab: tuple[int, int], angles: list[int]) -> list[int]:
+        """The angles of the list (into geometry.angles) that move the weight (relevance probe)."""
+        masks = relevance.probe({angle_names[k] for k in angles})
+        return [k for k in angles if angle_names[k] not in masks or masks[angle_names[k]][ab]]
+
+    pools = FitPools(geometry, space.beta_at, pool.rng, moving_angles)
 
     def item(w: _Left, rows: list[set[str]]) -> Unresolved:
         names = set().union(*rows)

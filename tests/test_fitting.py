@@ -149,6 +149,64 @@ def test_a_trig_sum_over_a_denominator_is_found_with_every_denominator_solved_at
     assert sp.simplify(expr - expected) == 0
 
 
+def _moving_angles_of(expected: sp.Expr, geometry: Geometry, asked: list):
+    """A moving_angles that reads the angles a formula has (and records what it was asked)."""
+    names = list(geometry.angles)
+
+    def moving(ab, angles):
+        asked.append(list(angles))
+        return [k for k in angles if sp.Symbol(names[k]) in expected.free_symbols]
+    return moving
+
+
+def test_a_trig_sum_of_fewer_angles_than_its_path_is_fitted_over_those_it_moves_with():
+    """L1 (1 - sin(r)^2 cos(p)^2) on a path of three angles r, p, y (romeo's tilted shoulder
+    axes): over all three only degree 2 in each fits it, 125 unknowns at 129 geometries of
+    lengths and angles; over the two it moves with (moving_angles, asked once, before that
+    family), total degree 4 does, 41 unknowns at 45. The same weight either way."""
+    from dimsym.fitting import fit_trig_sums
+    L1, r, p = sp.symbols("L1 r p")
+    expected = L1 * (1 - sp.sin(r) ** 2 * sp.cos(p) ** 2)
+    found = []
+    for narrow in (False, True):
+        it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"r": 0.3, "p": 1.1, "y": 0.7},
+                                         np.random.default_rng(4))
+        asked = []
+        moving = _moving_angles_of(expected, geometry, asked) if narrow else None
+        expr, why, failure = fit_trig_sums(it, [np.array([1])], geometry, joint, moving_angles=moving)
+        assert expr is not None and sp.simplify(expr - expected) == 0, why
+        found.append((expr, len(joint.points), asked))
+    assert found[0][0] == found[1][0]
+    assert found[0][1] == 129 and found[1][1] == 45 and found[1][2] == [[0, 1, 2]]
+
+
+def test_a_trig_sum_that_moves_with_every_angle_of_its_path_is_fitted_over_all_of_them():
+    """L1 (1 - sin(r)^2 cos(p)^2 cos(y)^2) moves with its three angles: nothing to drop, the
+    largest family is fitted as without moving_angles (degree 2 in each, 129 geometries)."""
+    from dimsym.fitting import fit_trig_sums
+    L1, r, p, y = sp.symbols("L1 r p y")
+    expected = L1 * (1 - sp.sin(r) ** 2 * sp.cos(p) ** 2 * sp.cos(y) ** 2)
+    it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"r": 0.3, "p": 1.1, "y": 0.7}, np.random.default_rng(4))
+    expr, why, failure = fit_trig_sums(it, [np.array([1])], geometry, joint,
+                                       moving_angles=_moving_angles_of(expected, geometry, []))
+    assert expr is not None and sp.simplify(expr - expected) == 0, why
+    assert len(joint.points) == 129
+
+
+def test_a_failure_over_the_angles_a_weight_moves_with_stands_for_the_angles_of_its_path():
+    """L1 exp(sin(r)) on a path of r, p, y: fitted over r alone it fits no trig sum; the failure
+    is kept for {r, p, y}, in full as the fit over those three would be (not: over three
+    angles the families stop at limits of their size), so a later fit over other lengths
+    with the same angles is not skipped for it."""
+    from dimsym.fitting import fit_trig_sums
+    L1, r = sp.symbols("L1 r")
+    expected = L1 * sp.exp(sp.sin(r))
+    it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"r": 0.3, "p": 1.1, "y": 0.7}, np.random.default_rng(5))
+    expr, why, failure = fit_trig_sums(it, [np.array([1])], geometry, joint, monomials_in_full=True,
+                                       moving_angles=_moving_angles_of(expected, geometry, []))
+    assert expr is None and failure.angles == frozenset({0, 1, 2}) and not failure.in_full and not failure.final
+
+
 def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_monomials(monkeypatch):
     """L1 exp(sin(a)) is no trig sum: over one angle the trig families of degree 4 and of degree
     4 in each angle are the same monomials, so two factorisations in all (one a family, each

@@ -21,6 +21,7 @@ dimensionless J (length rows / L, prismatic columns * L).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
@@ -346,6 +347,7 @@ def _nominal_at_file_geometry(loops: LoopConstraints) -> np.ndarray:
 
 
 _FILE_NOMINAL: dict[int, tuple[Mechanism, np.ndarray, tuple[str, ...]]] = {}
+_FILE_NOMINAL_LOCK = threading.Lock()  # prefetch's worker threads fill it at once (a floating loop: each W a new mech)
 
 
 def file_nominal(mech: Mechanism, loops: LoopConstraints | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
@@ -354,9 +356,10 @@ def file_nominal(mech: Mechanism, loops: LoopConstraints | None = None) -> tuple
     hit = _FILE_NOMINAL.get(id(mech))
     if hit is None or hit[0] is not mech or not LOOP_CACHES:
         q, freed = closed_nominal(loops or LoopConstraints(build_model(mech)))
-        if len(_FILE_NOMINAL) >= 16:
-            _FILE_NOMINAL.pop(next(iter(_FILE_NOMINAL)))
-        hit = _FILE_NOMINAL[id(mech)] = (mech, q, freed)  # holding mech keeps its id from being reused
+        with _FILE_NOMINAL_LOCK:
+            if len(_FILE_NOMINAL) >= 16:
+                _FILE_NOMINAL.pop(next(iter(_FILE_NOMINAL)))
+            hit = _FILE_NOMINAL[id(mech)] = (mech, q, freed)  # holding mech keeps its id from being reused
     return hit[1].copy(), hit[2]
 
 

@@ -182,3 +182,39 @@ def test_below_the_threaded_work_prefetch_computes_no_w_more(monkeypatch):
         computed.clear()
         counts[workers] = (_outcome(mech), list(computed))
     assert counts["2"] == counts["1"]
+
+
+def test_the_loops_file_nominal_is_shared_safely_by_worker_threads(monkeypatch):
+    """prefetch's workers observe a floating closed loop at once, each W a fresh fixed-base
+    mechanism, so each misses loops.file_nominal's cache and evicts its oldest entry: from
+    several threads that switch often, no call fails (main: 'dictionary changed size during
+    iteration', a KeyError where two popped the same entry) and the cache keeps its 16 at most."""
+    import sys
+    import threading
+    from dimsym import loops
+
+    class _Mech:
+        """Stands for a fresh mechanism: file_nominal keys by it and keeps it."""
+
+    monkeypatch.setattr(loops, "closed_nominal", lambda lc: (np.zeros(2), ()))  # the eviction alone
+    monkeypatch.setattr(loops, "_FILE_NOMINAL", {})
+    failures, sizes = [], []
+
+    def evicting():
+        try:
+            for _ in range(3000):
+                loops.file_nominal(_Mech(), loops=object())
+                sizes.append(len(loops._FILE_NOMINAL))
+        except Exception as exc:  # noqa: BLE001 (what the worker would have stored and raised)
+            failures.append(exc)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=evicting) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert not failures and max(sizes) <= 16

@@ -861,7 +861,8 @@ def relevant_constants(geometry: Geometry, beta_nominal: np.ndarray, beta_at: Ca
     """For each named constant (of `names`, default all), a mask of the weights that change
     when it alone changes."""
     probed = [n for n in geometry.values if names is None or n in names]
-    prefetch(beta_at, [_moved(geometry, [n]) for n in probed])
+    if len(probed) > 1:
+        prefetch(beta_at, (_moved(geometry, [n]) for n in probed))
     return {n: moved_by(geometry, beta_nominal, beta_at, [n]) for n in probed}
 
 

@@ -22,12 +22,14 @@ UNDRAWABLE = (MechanismError, np.linalg.LinAlgError)  # a geometry where W canno
 COVERED_ANGLES = (0.0, math.pi / 6, math.pi / 4)  # sin, cos are rationals times the structural factors
 
 
-def prefetch(beta_at: Callable[[dict], np.ndarray], geometries: list[dict[str, float]]) -> None:
+def prefetch(beta_at: Callable[[dict], np.ndarray], geometries: Iterable[dict[str, float]]) -> None:
     """Tell `beta_at` the geometries it is about to be asked, in that order, when it can compute
-    them ahead (a `prefetch` method: the pipeline's computes them on worker threads). A hint
-    only: what beta_at then returns, or raises, is what it would have without it."""
+    them ahead (a `prefetch` method: the pipeline's computes them on worker threads, and reads
+    `geometries` only as far as it uses them: drawn lazily, they cost nothing where no thread
+    computes them). A hint only: what beta_at then returns, or raises, is what it would have
+    without it."""
     ahead = getattr(beta_at, "prefetch", None)
-    if ahead is not None and len(geometries) > 1:
+    if ahead is not None:
         ahead(geometries)
 
 
@@ -130,7 +132,7 @@ class RedrawnWeights:
         ahead (drawn from a copy of the generator: the draws themselves are unchanged)."""
         if self.possible and k - len(self.points) > 1:
             rng = copy.deepcopy(self.rng)
-            prefetch(self.beta_at, [self._redrawn(rng, 0) for _ in range(k - len(self.points))])
+            prefetch(self.beta_at, (self._redrawn(rng, 0) for _ in range(k - len(self.points))))
         while self.possible and len(self.points) < k:
             point = self._draw()
             if point is None:

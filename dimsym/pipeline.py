@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import math
 import os
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -392,20 +393,26 @@ class _RedrawnObservations:
         """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
         return _SplitWeights(self, split)
 
-    def prefetch(self, geometries: list[dict[str, float]], split: NumericBase) -> None:
+    def prefetch(self, geometries: Iterable[dict[str, float]], split: NumericBase) -> None:
         """W and the weights of `split` at the geometries not known yet, with the rows of now,
         computed on worker_threads() threads (one builds W, whose pinocchio calls hold the GIL,
         while another's QR runs without it: romeo's 277 W in 0.65 of the time) and kept for
-        __call__ and beta, which use them exactly as what they would have computed."""
+        __call__ and beta, which use them exactly as what they would have computed. The
+        geometries are read only as far as they are used: none on one thread."""
         workers, rows, split_key = worker_threads(), self.rows, tuple(split.independent)
-        if workers < 2 or not geometries:
+        if workers < 2:
             return
+        geometries = iter(geometries)
         if not self.cache:  # one W of now's rows tells whether threads gain: the first one asked
-            try:
-                self(geometries[0])
-            except Exception as exc:  # noqa: BLE001 (raised where it is asked, not computed again)
-                self.ahead[_key(geometries[0]), rows] = exc
+            first = next(geometries, None)
+            if first is None:
                 return
+            try:
+                self(first)
+            except Exception as exc:  # noqa: BLE001 (raised where it is asked, not computed again)
+                self.ahead[_key(first), rows] = exc
+                return
+            geometries = itertools.chain([first], geometries)
         W = next(iter(self.cache.values()))
         if W.shape[0] * W.shape[1] ** 2 < self.THREADED_WORK:
             return
@@ -490,7 +497,7 @@ class _SplitWeights:
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
         return self.observed.beta(geometry, self.split)
 
-    def prefetch(self, geometries: list[dict[str, float]]) -> None:
+    def prefetch(self, geometries: Iterable[dict[str, float]]) -> None:
         self.observed.prefetch(geometries, self.split)
 
 

@@ -218,3 +218,20 @@ def test_the_loops_file_nominal_is_shared_safely_by_worker_threads(monkeypatch):
     finally:
         sys.setswitchinterval(interval)
     assert not failures and max(sizes) <= 16
+
+
+@pytest.mark.parametrize("workers, most", [("1", 0), ("2", 1)])
+def test_where_no_thread_computes_them_the_geometries_ahead_are_not_drawn(workers, most, monkeypatch):
+    """A pool's geometries ahead are drawn (from a copy of its generator, their cost: 1% of
+    tiago_dual's analysis) only as far as prefetch uses them: none with one worker, and below
+    THREADED_WORK only the first, whose W tells whether threads gain (then used as asked)."""
+    monkeypatch.setenv("DIMSYM_WORKERS", workers)
+    redrawn = RedrawnWeights._redrawn
+    ahead = []
+
+    def counting(self, rng, attempt):
+        ahead.append(rng is not self.rng)
+        return redrawn(self, rng, attempt)
+    monkeypatch.setattr(RedrawnWeights, "_redrawn", counting)
+    dimsym.analyze(dimsym.load(CASES / "puma560.yaml"))
+    assert len(ahead) > sum(ahead) and sum(ahead) <= most

@@ -9,7 +9,6 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -418,8 +417,12 @@ class _RedrawnObservations:
             return
         todo = {_key(g): g for g in geometries if (_key(g), split_key) not in self.betas}
         todo = {k: g for k, g in todo.items() if (k, split_key, rows) not in self.ahead}
-        for k, (W, B) in zip(todo, _executor(workers).map(
-                lambda kg: self._outcome(kg[1], self.cache.get(kg[0]), split, rows), todo.items())):
+        try:
+            outcomes = _executor(workers).map(lambda kg: self._outcome(kg[1], self.cache.get(kg[0]), split, rows),
+                                              todo.items())
+        except RuntimeError:  # no thread takes work (the interpreter shuts down: a thread outliving the main one)
+            return
+        for k, (W, B) in zip(todo, outcomes):
             if k not in self.cache:
                 self.ahead[k, rows] = W
             self.ahead[k, split_key, rows] = B
@@ -502,9 +505,12 @@ class _SplitWeights:
 
 
 @functools.lru_cache(maxsize=None)
-def _executor(workers: int) -> ThreadPoolExecutor:
+def _executor(workers: int):
     """The worker threads of prefetch (one pool of each size, kept for the process; a forked
-    child makes its own: it inherits the pools but not their threads, and would wait forever)."""
+    child makes its own: it inherits the pools but not their threads, and would wait forever).
+    Imported here: importing concurrent.futures' threads registers an exit hook, which fails
+    once the interpreter shuts down (RuntimeError)."""
+    from concurrent.futures import ThreadPoolExecutor
     return ThreadPoolExecutor(workers, thread_name_prefix="dimsym-redrawn")
 
 

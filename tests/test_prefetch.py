@@ -2,6 +2,8 @@
 only, so every weight, expression, failure and fall back is what one geometry at a time gives."""
 import multiprocessing
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -18,7 +20,7 @@ from dimsym.observation import observe
 from dimsym.pipeline import _RedrawnObservations, candidate_orders
 from dimsym.types import AnalysisOptions
 
-from conftest import CASES
+from conftest import CASES, ROOT
 from test_redrawn import FINGER
 
 
@@ -235,3 +237,30 @@ def test_where_no_thread_computes_them_the_geometries_ahead_are_not_drawn(worker
     monkeypatch.setattr(RedrawnWeights, "_redrawn", counting)
     dimsym.analyze(dimsym.load(CASES / "puma560.yaml"))
     assert len(ahead) > sum(ahead) and sum(ahead) <= most
+
+
+_LATE = """
+import sys, threading
+import dimsym
+if sys.argv[2] == "imported":
+    import dimsym.pipeline
+def work():
+    threading.main_thread().join()  # the main thread has ended: the interpreter is shutting down
+    from dimsym.pipeline import _RedrawnObservations
+    _RedrawnObservations.THREADED_WORK = 0
+    print(dimsym.analyze(sys.argv[1]).n_base)
+threading.Thread(target=work).start()
+"""
+
+
+@pytest.mark.parametrize("pipeline", ["imported", "not imported"])
+def test_an_analysis_in_a_thread_that_outlives_the_main_one_is_done_one_geometry_at_a_time(pipeline):
+    """Python lets a thread run on after the main one, but its thread pools then take no work
+    and the first import of concurrent.futures' threads fails: prefetch, a hint, leaves the
+    geometries to the sequential path there, and importing the pipeline starts no pool (main:
+    RuntimeError 'cannot schedule new futures after interpreter shutdown', and 'can't register
+    atexit after shutdown' where the thread imported the pipeline)."""
+    case = CASES / "puma560.yaml"
+    proc = subprocess.run([sys.executable, "-c", _LATE, str(case), pipeline], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT, env={**os.environ, "DIMSYM_WORKERS": "2", "PYTHONPATH": str(ROOT)})
+    assert proc.stdout.split() == [str(dimsym.analyze(case).n_base)], proc.stderr[-400:]

@@ -71,10 +71,11 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     lap("load")
     tell("numeric", 0, 1)
     W = observe(mech, None, options.samples, options.seed, options.observation_used, options.part)
+    redrawn = _soon(W, _redrawn_rank, mech, options) if options.redraws else None  # beside the numeric base
     R = compressed(W)  # the splits and weights need W^T W only
     nb = numeric_base(R, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     lap("numeric")
-    special = special_geometry(mech, nb, options) if options.redraws else []
+    special = special_geometry(mech, nb, options, redrawn) if options.redraws else []
     if options.method == "mlc1994":  # serial chains: no nominal configuration to choose
         result = _closed_form(mech, nb, W, options, timings, lap)
         tell("done", 1, 1)
@@ -211,26 +212,36 @@ def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParamete
     return [p.name for p, row in zip(params, P) if np.linalg.norm(row - (row @ V.T) @ V) > 1e-7]
 
 
-def special_geometry(mech: Mechanism, nb: NumericBase, options: AnalysisOptions) -> list[str]:
-    """Compare W at a re-drawn geometry with the nominal one. The same rank and parameters
-    with no effect: nothing to say. A different rank (a named length at 0 aligning two axes)
-    is refused: the set would be a base set at the nominal geometry alone. The same rank but
-    other parameters with no effect: a warning that the result holds at the nominal
-    geometry only, as `dimsym check` then finds."""
+def _redrawn_rank(mech: Mechanism, options: AnalysisOptions) -> tuple[int, list[int]] | None:
+    """The rank and the parameters with no effect of W at a re-drawn geometry (seeded); None
+    where there are no named constants, or no geometry near the nominal one can be evaluated."""
     geometry = search_geometry(mech)
     if not geometry.values:
-        return []
+        return None
     rng, scales = np.random.default_rng(options.seed + 5), column_scales(mech)
     for attempt in range(4):
         g = geometry.redraw(rng, spread=0.8 ** attempt, wide=not mech.closures)
         try:
             Wg = compressed(observe(mech, g, options.samples, options.seed, options.observation_used, options.part))
-            break
+            return numeric_rank(Wg, scales)[0], no_effect_columns(Wg, scales)
         except UNDRAWABLE:
             continue
-    else:
-        return []  # no geometry near the nominal one can be evaluated: the symbolic stage says so
-    rank, zero = numeric_rank(Wg, scales)[0], no_effect_columns(Wg, scales)
+    return None  # the symbolic stage says so
+
+
+def special_geometry(mech: Mechanism, nb: NumericBase, options: AnalysisOptions,
+                     redrawn: Callable[[], tuple[int, list[int]] | None] | None = None) -> list[str]:
+    """Compare W at a re-drawn geometry with the nominal one (`redrawn`: _redrawn_rank, as
+    _soon started it). The same rank and parameters with no effect: nothing to say. A
+    different rank (a named length at 0 aligning two axes) is refused: the set would be a
+    base set at the nominal geometry alone. The same rank but other parameters with no
+    effect: a warning that the result holds at the nominal geometry only, as `dimsym check`
+    then finds."""
+    found = redrawn() if redrawn is not None else _redrawn_rank(mech, options)
+    if found is None:
+        return []
+    geometry = search_geometry(mech)
+    rank, zero = found
     if rank == nb.rank and zero == nb.no_effect:
         return []
     suspects = [(f"lengths.{n}", f"{n} = 0") for n, v in mech.lengths.items() if v == 0] + \
@@ -322,6 +333,20 @@ def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry:
     return needed(groups) or groups
 
 
+THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second W is computed on a thread: two W at
+# once took 0.98 of the time of one after the other at 7e7 (g1 with hands), 0.66 at romeo's 2e8, 0.61 at tiago_dual's
+# 8e8; below, the threads contend for the GIL (a loop of 130 columns took 1.6x as long)
+
+
+def _soon(W: np.ndarray, function: Callable, *args) -> Callable[[], object]:
+    """function(*args) started now on a worker thread where W (of the size the function will
+    observe) is large enough for threads to gain, else run when asked: what it returns, or
+    raises, when asked (tiago_dual's re-drawn W of special_geometry beside its numeric base)."""
+    if worker_threads() >= 2 and W.shape[0] * W.shape[1] ** 2 >= THREADED_WORK:
+        return _executor(worker_threads()).submit(function, *args).result
+    return lambda: function(*args)
+
+
 class _RedrawnObservations:
     """W at re-drawn geometries, computed once and shared by every candidate split, and the
     weights of a split there (`beta`). The split is known, so W needs rows for its rank only
@@ -335,9 +360,6 @@ class _RedrawnObservations:
 
     ROWS = ("rank", "fewest", "default")  # the samples of W, fewest first (see observe)
     AGREEMENT = 1e-8  # relative, each weight: the short W's beta against the fewest samples' (_accurate)
-    THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which prefetch uses threads: two W at once
-    # took 0.98 of the time of one after the other at 7e7 (g1 with hands), 0.66 at romeo's 2e8, 0.61 at
-    # tiago_dual's 8e8; below, the threads contend for the GIL (a loop of 130 columns took 1.6x as long)
 
     def __init__(self, mech: Mechanism, nb: NumericBase, options: AnalysisOptions):
         self.mech, self.nb, self.options = mech, nb, options
@@ -413,7 +435,7 @@ class _RedrawnObservations:
                 return
             geometries = itertools.chain([first], geometries)
         W = next(iter(self.cache.values()))
-        if W.shape[0] * W.shape[1] ** 2 < self.THREADED_WORK:
+        if W.shape[0] * W.shape[1] ** 2 < THREADED_WORK:
             return
         todo = {_key(g): g for g in geometries if (_key(g), split_key) not in self.betas}
         todo = {k: g for k, g in todo.items() if (k, split_key, rows) not in self.ahead}

@@ -4,12 +4,14 @@ import multiprocessing
 import os
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
 
 import dimsym
 import dimsym.observation as observation
+import dimsym.pipeline as pipeline
 from dimsym.base import compressed, numeric_base
 from dimsym.dimensions import column_scales
 from dimsym.errors import MechanismError
@@ -27,7 +29,7 @@ from test_redrawn import FINGER
 @pytest.fixture
 def counted_prefetch(monkeypatch):
     """Threads for every W however small, and a count of the prefetched outcomes used."""
-    monkeypatch.setattr(_RedrawnObservations, "THREADED_WORK", 0)
+    monkeypatch.setattr(pipeline, "THREADED_WORK", 0)
     used = []
     ahead = _RedrawnObservations._ahead
 
@@ -192,7 +194,6 @@ def test_the_loops_file_nominal_is_shared_safely_by_worker_threads(monkeypatch):
     several threads that switch often, no call fails (main: 'dictionary changed size during
     iteration', a KeyError where two popped the same entry) and the cache keeps its 16 at most."""
     import sys
-    import threading
     from dimsym import loops
 
     class _Mech:
@@ -246,8 +247,8 @@ if sys.argv[2] == "imported":
     import dimsym.pipeline
 def work():
     threading.main_thread().join()  # the main thread has ended: the interpreter is shutting down
-    from dimsym.pipeline import _RedrawnObservations
-    _RedrawnObservations.THREADED_WORK = 0
+    import dimsym.pipeline
+    dimsym.pipeline.THREADED_WORK = 0
     print(dimsym.analyze(sys.argv[1]).n_base)
 threading.Thread(target=work).start()
 """
@@ -264,3 +265,31 @@ def test_an_analysis_in_a_thread_that_outlives_the_main_one_is_done_one_geometry
     proc = subprocess.run([sys.executable, "-c", _LATE, str(case), pipeline], capture_output=True, text=True,
                           timeout=120, cwd=ROOT, env={**os.environ, "DIMSYM_WORKERS": "2", "PYTHONPATH": str(ROOT)})
     assert proc.stdout.split() == [str(dimsym.analyze(case).n_base)], proc.stderr[-400:]
+
+
+def test_the_redrawn_rank_computed_beside_the_numeric_base_says_what_it_says_after_it(monkeypatch, tmp_path):
+    """special_geometry's W at a re-drawn geometry, on a worker thread beside the numeric base
+    (_soon, forced on small W): the planar 2R with L1 = 0 warns as before, and the 2R whose
+    twist al = 0 is refused with the same message; a thread ran each time."""
+    from test_special_geometry import TWISTED
+    from dimsym.errors import InputError
+    monkeypatch.setattr(pipeline, "THREADED_WORK", 0)
+    threads = []
+    redrawn_rank = pipeline._redrawn_rank
+
+    def recorded(*args):
+        threads.append(threading.current_thread().name.startswith("dimsym-redrawn"))
+        return redrawn_rank(*args)
+    monkeypatch.setattr(pipeline, "_redrawn_rank", recorded)
+    zero = tmp_path / "l0.yaml"
+    zero.write_text((CASES / "planar2r.yaml").read_text().replace("L1: 0.5", "L1: 0"))
+    twisted = tmp_path / "twisted.yaml"
+    twisted.write_text(TWISTED)
+    outcomes = []
+    for workers in ("1", "2"):
+        monkeypatch.setenv("DIMSYM_WORKERS", workers)
+        with pytest.raises(InputError) as refused:
+            dimsym.analyze(twisted)
+        outcomes.append((dimsym.analyze(zero).warnings, str(refused.value)))
+    assert outcomes[0] == outcomes[1] and any("holds at the nominal geometry only" in w for w in outcomes[0][0])
+    assert threads == [False, False, True, True]

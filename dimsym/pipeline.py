@@ -343,7 +343,10 @@ def _soon(W: np.ndarray, function: Callable, *args) -> Callable[[], object]:
     observe) is large enough for threads to gain, else run when asked: what it returns, or
     raises, when asked (tiago_dual's re-drawn W of special_geometry beside its numeric base)."""
     if worker_threads() >= 2 and W.shape[0] * W.shape[1] ** 2 >= THREADED_WORK:
-        return _executor(worker_threads()).submit(function, *args).result
+        try:
+            return _executor(worker_threads()).submit(function, *args).result
+        except RuntimeError:  # no thread can start (the interpreter shuts down): when asked, as on one
+            pass
     return lambda: function(*args)
 
 

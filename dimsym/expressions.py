@@ -240,14 +240,16 @@ class _Builder:
             inner = self.build(node.operand)
             return inner if isinstance(node.op, ast.UAdd) else self._checked(-inner.expr, node, inner.terms)
         if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub)):
-            parts = [self.build(n) if sign > 0 else self._negated(self.build(n)) for sign, n in _chain(node, "+")]
+            parts = [self.build(n) if sign > 0 else self._negated(self.build(n)) for sign, n, _ in _chain(node, "+")]
             return self._checked(sp.Add(*[p.expr for p in parts]), node, _capped(sum(p.terms for p in parts)))
         if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Mult, ast.Div)):
-            parts = [(sign, self.build(n)) for sign, n in _chain(node, "*")]
-            # a divisor checked as such (at the nominal geometry too): a zero factor would hide it (0 / atan2(0, L1))
-            factors = [p.expr if sign > 0 else self._checked(sp.Pow(p.expr, -1), node, p.terms).expr
-                       for sign, p in parts]
-            return self._checked(sp.Mul(*factors), node, _capped(math.prod(p.terms for _, p in parts)))
+            parts = [(sign, divisor, self.build(n)) for sign, n, divisor in _chain(node, "*")]
+            # each part of a divisor checked as one (at the nominal geometry too): a zero factor would hide it
+            # (0 / atan2(0, L1)), and so would the chain, where the divisor of a divisor multiplies (pi / (pi / 0))
+            inverses = [self._checked(sp.Pow(p.expr, -1), node, p.terms).expr if divisor else None
+                        for _, divisor, p in parts]
+            factors = [p.expr if sign > 0 else inverse for (sign, _, p), inverse in zip(parts, inverses)]
+            return self._checked(sp.Mul(*factors), node, _capped(math.prod(p.terms for _, _, p in parts)))
         if isinstance(node, ast.BinOp):  # the only other operator the shape check lets through: **
             return self._power(self.build(node.left), self.build(node.right), node)
         if isinstance(node, ast.Call):
@@ -323,18 +325,19 @@ def _real_value(expr: sp.Expr, where: Callable[[], str], at: str = "") -> float:
     return re
 
 
-def _chain(node: ast.BinOp, kind: str) -> list[tuple[int, ast.AST]]:
+def _chain(node: ast.BinOp, kind: str) -> list[tuple[int, ast.AST, bool]]:
     """The operands of a chain a + b - c (or a * b / c) with their signs, left to right,
-    collected without recursion."""
-    out, stack = [], [(1, node)]
+    collected without recursion, and whether each is part of a divisor (in a / (b / c), b
+    and c: c multiplies, but b / c must be defined and not zero)."""
+    out, stack = [], [(1, node, False)]
     while stack:
-        sign, n = stack.pop()
+        sign, n, divisor = stack.pop()
         if _chain_kind(n) == kind:
             inverse = isinstance(n.op, (ast.Sub, ast.Div))
-            stack.append((-sign if inverse else sign, n.right))
-            stack.append((sign, n.left))
+            stack.append((-sign if inverse else sign, n.right, divisor or isinstance(n.op, ast.Div)))
+            stack.append((sign, n.left, divisor))
         else:
-            out.append((sign, n))
+            out.append((sign, n, divisor))
     return out
 
 

@@ -111,6 +111,17 @@ def test_a_divisor_zero_at_the_nominal_geometry_is_refused_behind_a_zero_factor(
     assert parse("0 / L1", NAMES, at=VALUES) == 0
 
 
+def test_the_divisor_of_a_divisor_is_checked_though_it_multiplies():
+    """a / (b / c) is read as a c / b, where c multiplies: pi / (pi / 0) read as 0 (the property
+    test below found -((pi) / ((pi) / (0)))); each part of a divisor is now checked as one,
+    constant or zero at the nominal geometry."""
+    with pytest.raises(ExpressionError, match="not finite"):
+        parse("-((pi) / ((pi) / (0)))", NAMES)
+    with pytest.raises(ExpressionError, match="at the nominal geometry"):
+        parse("L2 / (L2 / (L1 - 0.7318))", NAMES, at=VALUES)
+    assert parse("L1 / (L2 / 3)", NAMES, at=VALUES) == 3 * L1 / NAMES["L2"]
+
+
 def test_q_only_where_the_caller_allows_it():
     assert parse("q + 1", NAMES) == Q + 1
     with pytest.raises(ExpressionError, match="unknown name"):

@@ -296,12 +296,14 @@ class _Builder:
         if expr.free_symbols:
             if expr.has(sp.I):
                 raise ExpressionError(f"{where()} is not real")
-            if self.at:
-                _real_value(expr.xreplace(self.at), where, " at the nominal geometry")
+            _check_doubles(expr, where)
+            if self.at and not math.isfinite(_real_value(_at(expr, self.at, where), where, " at the nominal geometry")):
+                raise ExpressionError(f"{where()} is not finite at the nominal geometry")  # math refuses exp(800)
             return _Value(expr, None, terms)
         value = _real_value(expr, where)
         if abs(value) > self.bound:
             raise ExpressionError(f"expected values below {self.bound:g} in size, got {where()}")
+        _check_doubles(expr, where)  # the bound sees no tiny value: ((1/2)**32)**32 ... held 2**(2**30)
         return _Value(expr, value, terms)
 
 
@@ -323,6 +325,23 @@ def _real_value(expr: sp.Expr, where: Callable[[], str], at: str = "") -> float:
     if abs(im) > 1e-12 * max(1.0, abs(re)) or (im != 0 and expr.has(sp.I)):
         raise ExpressionError(f"{where()} is not real{at}")
     return re
+
+
+def _check_doubles(expr: sp.Expr, where: Callable[[], str]) -> None:
+    """Refused unless every number in the expression fits a float (a fraction: its numerator
+    and denominator), checked at each step: each power may multiply their digits by 32."""
+    for n in expr.atoms(sp.Number):
+        fits = max(abs(n.p), n.q).bit_length() <= 1075 if isinstance(n, sp.Rational) else math.isfinite(float(n))
+        if not fits:  # 1075 bits: 2**-1074 is the smallest double
+            raise ExpressionError(f"{where()} holds a number beyond the range of floating point")
+
+
+def _at(expr: sp.Expr, values: dict, where: Callable[[], str]) -> sp.Expr:
+    """The expression at the nominal geometry, evaluated by sympy as the values replace the names."""
+    try:
+        return expr.xreplace(values)
+    except (TypeError, ValueError, OverflowError, ZeroDivisionError):  # mpmath: 'too many digits in integer'
+        raise ExpressionError(f"{where()} does not evaluate to a number at the nominal geometry") from None
 
 
 def _chain(node: ast.BinOp, kind: str) -> list[tuple[int, ast.AST, bool]]:

@@ -122,6 +122,28 @@ def test_the_divisor_of_a_divisor_is_checked_though_it_multiplies():
     assert parse("L1 / (L2 / 3)", NAMES, at=VALUES) == 3 * L1 / NAMES["L2"]
 
 
+@pytest.mark.parametrize("text", ["(((1/2)**32)**32)**32", "L1 * ((((1/3)**32)**32)**32)**32",
+                                  "(((L2*1000)**32)**32)**32"])
+def test_a_number_beyond_floating_point_is_refused_before_its_digits_grow(text):
+    """Each power may multiply a number's digits by 32 and the magnitude bound sees only constant
+    values, not 2**-1024 nor the coefficients of a product: two more powers on the first text held
+    2**(2**30) and the reader ran out of memory (a file hung `dimsym run`)."""
+    with pytest.raises(ExpressionError, match="beyond the range of floating point"):
+        parse(text, NAMES, at=VALUES)
+    assert parse("((1/2)**32)**32 * L1", NAMES, at=VALUES) == sp.Rational(1, 2 ** 1024) * L1  # 5.6e-309
+
+
+@pytest.mark.parametrize("text", ["exp(exp(exp(exp(L2))))", "sin(exp(exp(exp(exp(L1)))))",
+                                  "exp(exp(exp(exp(exp(exp(L1))))))"])
+def test_a_value_beyond_floating_point_at_the_nominal_geometry_is_refused(text):
+    """math refuses exp(exp(exp(exp(L2)))) at L2 = 1.29 (OverflowError), sympy read it, and the next
+    exp made mpmath raise an OverflowError out of the reader (a traceback) or, from exp(exp(exp(exp(1)))),
+    compute for ever."""
+    with pytest.raises(InputError, match="not finite at the nominal geometry"):
+        read_expression(text, NAMES, file="f.yaml", key="k", at=VALUES)
+    assert parse("exp(exp(exp(L1)))", NAMES, at=VALUES) == sp.exp(sp.exp(sp.exp(L1)))
+
+
 def test_q_only_where_the_caller_allows_it():
     assert parse("q + 1", NAMES) == Q + 1
     with pytest.raises(ExpressionError, match="unknown name"):

@@ -133,7 +133,7 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
             raise InputError(path, key if isinstance(row, dict) else f"base_parameters[{i}]",
                              f"expected a mapping with an expression string, got {got}")
         expr = expressions.read_expression(
-            row["expression"], local, file=path, key=key, max_magnitude=RESULT_MAGNITUDE,
+            row["expression"], local, file=path, key=key, max_magnitude=RESULT_MAGNITUDE, at=mech.geometry,
             unknown_hint="expected the mechanism's parameter names and named lengths/angles")
         coef = _linear_coefficients(expr, params)
         if coef is None:
@@ -165,7 +165,7 @@ def terms_disagreeing(mech: Mechanism, data: dict, path: str, coefs: list[list[s
             if t["parameter"] not in names:
                 raise InputError(path, key + ".parameter", f"expected a standard parameter, got {t['parameter'][:40]!r}")
             weight = expressions.read_expression(t["weight"], constants, file=path, key=key + ".weight",
-                                                 max_magnitude=RESULT_MAGNITUDE,
+                                                 max_magnitude=RESULT_MAGNITUDE, at=mech.geometry,
                                                  unknown_hint="expected the mechanism's named lengths and angles")
             given = complex(weight.evalf(subs=at))
             expected = complex(coef[names.index(t["parameter"])].evalf(subs=at))

@@ -120,6 +120,15 @@ CORPUS: list[Hostile] = [
     run(_two_r("a: L1, theta: q", "a: L1**L1, theta: q"), "symbolic-exponent", "bodies[1].a"),
     check(_result("ZZ1 + 10**10**10*M2"), "power-tower-check"),
     check(_result("ZZ1 + ((L1 + 1)**32)**32*M2"), "expansion-bomb-check"),
+    run(_two_r("a: L1, theta: q", 'a: "L1 + (((((1/2)**32)**32)**32)**32)**32", theta: q'), "fraction-power-tower",
+        "bodies[1].a"),  # 2**-(2**25), then 2**-(2**30): a tiny value, which the magnitude bound let through
+    run(_two_r("a: L1, theta: q", 'a: "L1 + 0*exp(exp(exp(exp(exp(2*L1)))))", theta: q'), "exp-tower-at-nominal",
+        "bodies[1].a"),  # exp(exp(exp(exp(1)))) is beyond a float; one more exp never ended
+    check(_result("ZZ1 + (((((1/2)**32)**32)**32)**32)**32*M2"), "fraction-power-tower-check"),
+    check(_result("ZZ1 + exp(exp(exp(exp(exp(2*L1)))))*M2"), "exp-tower-check"),
+    check(json.dumps({"n_base": 6, "base_parameters": [
+        {"expression": HAND_RESULT[0], "terms": [{"parameter": "M2", "weight": "exp(exp(exp(exp(exp(2*L1)))))"}]}]
+        + [{"expression": e} for e in HAND_RESULT[1:]]}), "exp-tower-weight", "base_parameters[0].terms[0].weight"),
     run(_bomb(), "yaml-billion-laughs", None),
     run("bodies: &a [*a]\n", "yaml-recursive-alias", "bodies[0]"),
     run("a: &a 1\nbodies: [" + ", ".join(["*a"] * 101) + "]\n", "yaml-too-many-aliases", None),

@@ -65,13 +65,23 @@ WORKERS_VARIABLE = "DIMSYM_WORKERS"
 def worker_threads() -> int:
     """Threads that compute the observation matrices of re-drawn geometries at once: 2 (one
     builds a W, whose pinocchio calls hold the GIL, while the other's QR runs without it; more
-    gain little, since building W is serial), DIMSYM_WORKERS=N for N; 1 on one CPU, and in
-    the processes of a parallel batch (which use the CPUs already)."""
-    default = min(2, os.cpu_count() or 1)
+    gain little, since building W is serial) where a CPU is free beside this process, else 1;
+    DIMSYM_WORKERS=N for N whatever the load. Free: the 1-minute load average at most the CPU
+    count less a half (this process's own work counts about 1). With a CPU busy elsewhere, two
+    threads on 2 cores took 1.05-1.15x the time of one (tiago_dual, load 2.5-3); 1 in the
+    processes of a parallel batch, which use the CPUs already."""
+    text = os.environ.get(WORKERS_VARIABLE)
+    if text is not None:
+        try:
+            return max(1, int(text))
+        except ValueError:
+            pass
+    cpus = os.cpu_count() or 1
     try:
-        return max(1, int(os.environ.get(WORKERS_VARIABLE, default)))
-    except ValueError:
-        return default
+        load = os.getloadavg()[0]
+    except OSError:  # not on this system: as if idle
+        load = 0.0
+    return 2 if cpus >= 2 and load <= cpus - 0.5 else 1
 
 
 BLAS_THREADS_VARIABLE = "DIMSYM_BLAS_THREADS"

@@ -137,9 +137,17 @@ def test_a_pool_tells_ahead_the_geometries_it_then_draws():
     assert [g for g, _ in pool.points] == [g for g, _ in plain.take(6)]
 
 
-@pytest.mark.parametrize("value, expected", [("3", 3), ("0", 1), ("many", min(2, __import__("os").cpu_count() or 1))])
-def test_worker_threads_are_read_from_the_environment(value, expected, monkeypatch):
-    monkeypatch.setenv("DIMSYM_WORKERS", value)
+@pytest.mark.parametrize("value, load, expected", [("3", 9.0, 3), ("0", 0.0, 1), ("many", 0.3, 2), ("many", 1.6, 1),
+                                                   (None, 1.4, 2), (None, 2.7, 1)])
+def test_worker_threads_are_read_from_the_environment_or_the_load(value, load, expected, monkeypatch):
+    """DIMSYM_WORKERS=N whatever the load; otherwise 2 on 2 CPUs where the 1-minute load
+    average leaves one free (at most 1.5), 1 where another process keeps one busy."""
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
+    if value is None:
+        monkeypatch.delenv("DIMSYM_WORKERS", raising=False)
+    else:
+        monkeypatch.setenv("DIMSYM_WORKERS", value)
     assert worker_threads() == expected
 
 

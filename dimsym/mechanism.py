@@ -303,7 +303,7 @@ def parse_expression(text: Any, allowed: dict[str, sp.Symbol], ctx: _Ctx, key: t
         return _checked_magnitude(sp.Integer(text) if isinstance(text, int) else sp.Float(text), text, ctx, key)
     known = ", ".join(n for n in allowed if n != "q") or "none"
     try:
-        expr = expressions.parse(text, allowed, max_magnitude=MAX_MAGNITUDE, at=ctx.geometry,
+        expr = expressions.parse(text, allowed, max_magnitude=MAX_MAGNITUDE, at={**ctx.geometry, "q": 0.0},
                                  unknown_hint=f"known: {known} (declare lengths and angles at the top)")
     except expressions.ExpressionError as exc:
         raise ctx.error(key, str(exc)) from None

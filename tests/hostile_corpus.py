@@ -124,6 +124,8 @@ CORPUS: list[Hostile] = [
         "bodies[1].a"),  # 2**-(2**25), then 2**-(2**30): a tiny value, which the magnitude bound let through
     run(_two_r("a: L1, theta: q", 'a: "L1 + 0*exp(exp(exp(exp(exp(2*L1)))))", theta: q'), "exp-tower-at-nominal",
         "bodies[1].a"),  # exp(exp(exp(exp(1)))) is beyond a float; one more exp never ended
+    run(_two_r("a: L1, theta: q", 'a: L1, theta: "q + exp(exp(exp(exp(exp(q + 1)))))"'), "exp-tower-in-q",
+        "bodies[1].theta"),  # the reader had no value of q, and the nominal check at q = 0 computed it for ever
     check(_result("ZZ1 + (((((1/2)**32)**32)**32)**32)**32*M2"), "fraction-power-tower-check"),
     check(_result("ZZ1 + exp(exp(exp(exp(exp(2*L1)))))*M2"), "exp-tower-check"),
     check(json.dumps({"n_base": 6, "base_parameters": [

@@ -338,13 +338,19 @@ THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second
 # 8e8; below, the threads contend for the GIL (a loop of 130 columns took 1.6x as long)
 
 
+def _large(W: np.ndarray) -> bool:
+    """Whether W is large enough for a second one on a thread to gain (THREADED_WORK)."""
+    return W.shape[0] * W.shape[1] ** 2 >= THREADED_WORK
+
+
 def _soon(W: np.ndarray, function: Callable, *args) -> Callable[[], object]:
     """function(*args) started now on a worker thread where W (of the size the function will
     observe) is large enough for threads to gain, else run when asked: what it returns, or
     raises, when asked (tiago_dual's re-drawn W of special_geometry beside its numeric base)."""
-    if worker_threads() >= 2 and W.shape[0] * W.shape[1] ** 2 >= THREADED_WORK:
+    workers = worker_threads()
+    if workers >= 2 and _large(W):
         try:
-            return _executor(worker_threads()).submit(function, *args).result
+            return _executor(workers).submit(function, *args).result
         except RuntimeError:  # no thread can start (the interpreter shuts down): when asked, as on one
             pass
     return lambda: function(*args)
@@ -420,7 +426,7 @@ class _RedrawnObservations:
     def prefetch(self, geometries: Iterable[dict[str, float]], split: NumericBase) -> None:
         """W and the weights of `split` at the geometries not known yet, with the rows of now,
         computed on worker_threads() threads (one builds W, whose pinocchio calls hold the GIL,
-        while another's QR runs without it: romeo's 277 W in 0.65 of the time) and kept for
+        while another's QR runs without it: romeo's re-drawn W in 0.66 of the time) and kept for
         __call__ and beta, which use them exactly as what they would have computed. The
         geometries are read only as far as they are used: none on one thread."""
         workers, rows, split_key = worker_threads(), self.rows, tuple(split.independent)
@@ -437,8 +443,7 @@ class _RedrawnObservations:
                 self.ahead[_key(first), rows] = exc
                 return
             geometries = itertools.chain([first], geometries)
-        W = next(iter(self.cache.values()))
-        if W.shape[0] * W.shape[1] ** 2 < THREADED_WORK:
+        if not _large(next(iter(self.cache.values()))):
             return
         todo = {_key(g): g for g in geometries if (_key(g), split_key) not in self.betas}
         todo = {k: g for k, g in todo.items() if (k, split_key, rows) not in self.ahead}

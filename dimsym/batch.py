@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .errors import InputError, MechanismError
-from .files import write_output, written_by_dimsym
+from .io.files import write_output, written_by_dimsym
 
 if TYPE_CHECKING:
     from .types import AnalysisOptions
@@ -75,9 +75,9 @@ def _remove_stale_temporaries(out: Path, stem: str) -> None:
 
 def run_case(case: str, out: str, stem: str, options: "AnalysisOptions") -> Outcome:
     """Analyse one case and write its outputs; never raises (a failure is an Outcome)."""
-    from .mechanism import load
+    from .io.mechanism import load
     from .pipeline import analyze
-    from .report import summary_line
+    from .report.render import summary_line
     path, start = Path(case), time.perf_counter()
     try:
         with _thread_cap():

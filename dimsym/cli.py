@@ -15,19 +15,14 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from .choices import ENGINES, METHODS, OBSERVATIONS, PARTS
 from .errors import InputError, MechanismError
-from .files import check_folder, check_output, write_output
+from .io.files import check_folder, check_output, write_output
 
 # Only the standard library and the light modules are imported here: `--help`, `--version`
 # and a file that does not parse are answered before sympy, pinocchio and numba are
 # imported (each import is in the function that needs it).
 CASE_SUFFIXES = (".yaml", ".yml", ".json", ".toml")
-# search.ENGINES, types.METHODS, observation.OBSERVATIONS and PARTS (a test keeps them equal),
-# named here to keep --help light
-ENGINES = ("indexed", "enumerate")
-METHODS = ("iriarte", "mlc1994")
-OBSERVATIONS = ("dynamic", "hg")
-PARTS = ("full", "inertia", "gravity")
 
 # the flags of `dimsym excite` with a value (excite.ExciteOptions checks them)
 EXCITE_OPTIONS = (("--harmonics", int, 5, "harmonics of the Fourier series (default 5)"),
@@ -159,7 +154,7 @@ def _options(args, **more):
 
 def _observation(args) -> str:
     """The observation of rank and check (a part with --observation dynamic: exit 2)."""
-    from .observation import resolve_observation
+    from .choices import resolve_observation
     try:
         return resolve_observation(args.observation, args.part)
     except ValueError as exc:
@@ -171,11 +166,11 @@ def load_case(path: str | Path, args=None):
     before sympy is imported; other kinds (URDF, MJCF) go through mechanism.load, with the
     command's import options."""
     if Path(path).suffix.lower() in CASE_SUFFIXES:
-        from .reading import read_document
+        from .io.reading import read_document
         data, lines = read_document(path)
-        from .mechanism import parse_mechanism
+        from .io.mechanism import parse_mechanism
         return parse_mechanism(data, str(path), lines)
-    from .mechanism import load
+    from .io.mechanism import load
     return load(path, **(_robot_options(args) if hasattr(args, "merge_equal") else {}))
 
 
@@ -201,11 +196,11 @@ def cmd_run(args) -> int:
                          progress=progress)
     _note(args, result)
     if args.plot_spectrum:
-        from .plot import plot_spectrum
+        from .report.plot import plot_spectrum
         plot_spectrum(result, Path(args.plot_spectrum), protected=(case,))
     printed = result
     if args.factor:
-        from .latex import factored_result
+        from .report.latex import factored_result
         printed = factored_result(result)
     outputs = [(args.json, result.to_json), (args.markdown, printed.to_markdown), (args.latex, printed.to_latex)]
     for target, render in outputs:  # before printing: a closed pipe must not lose them
@@ -217,7 +212,7 @@ def cmd_run(args) -> int:
 
 def _nominal_values(path: str, names: list[str]) -> dict[str, float]:
     """A mapping of standard parameter names to numbers (YAML/JSON/TOML), for relative std."""
-    from .reading import read_document
+    from .io.reading import read_document
     data, _ = read_document(path)
     if not isinstance(data, dict):
         raise InputError(path, None, "expected a mapping of standard parameter names to values (M2: 4.8)")
@@ -244,8 +239,8 @@ def cmd_batch(args) -> int:
 
 
 def cmd_import(args) -> int:
-    from .convert import document_text
-    from .mechanism import ROBOT_SUFFIXES, parse_mechanism, robot_document
+    from .io.convert import document_text
+    from .io.mechanism import ROBOT_SUFFIXES, parse_mechanism, robot_document
     source, target = Path(args.robot), Path(args.output)
     if source.suffix.lower() not in ROBOT_SUFFIXES:
         raise InputError(str(source), None, "expected a URDF (.urdf) or MJCF (.xml) file")
@@ -281,18 +276,18 @@ def cmd_check(args) -> int:
                                                  "file has no engine of its own")
     if args.physics and args.part != "full":
         raise InputError(None, "--physics", "expected --part full: the engine's torques are those of the full model")
-    from .reading import read_document
+    from .io.reading import read_document
     data, _ = read_document(args.result)
     if not isinstance(data, dict):
         raise InputError(args.result, None, "expected a result file (a mapping with base_parameters)")
     mech = load_case(args.case, args)
-    from .verify import check_result
+    from .checks.verify import check_result
     report = check_result(mech, data, args.result, redraws=args.redraws, seed=args.seed, samples=args.samples,
                           observation=_observation(args), part=args.part)
     print("\n".join(report.lines()))
     if not args.physics:
         return 0 if report.ok else 1
-    from .physics import check_physics
+    from .checks.physics import check_physics
     physical = check_physics(args.case, mech, data, args.result, seed=args.seed)
     print("\n".join(physical.lines()))
     return 0 if report.ok and physical.ok else 1
@@ -327,7 +322,7 @@ def cmd_codegen(args) -> int:
 
 
 def cmd_identify(args) -> int:
-    from . import identify as ident
+    from .identification import identify as ident
     case, data = Path(args.case), Path(args.data)
     targets = [Path(t).resolve() for t in (args.json, args.markdown, args.plot) if t]
     if len(set(targets)) < len(targets):
@@ -341,7 +336,7 @@ def cmd_identify(args) -> int:
             raise InputError(args.plot, None, "is a folder; expected a file name for the plot")
         check_folder(Path(args.plot).parent, args.plot)
     options = _identify_options(args)
-    from . import feasible_cli
+    from .identification import feasible_cli
     feasible_cli.check_before(args, case, data)
     result = _analyze(case, args)
     estimate = ident.identify(result, data, options=options)
@@ -374,8 +369,8 @@ def _gain(text: str) -> tuple[str, float]:
 
 def _identify_options(args):
     """The frozen options of `dimsym identify`, checked (OptionError: exit 2)."""
-    from .identify import Drives, IdentifyOptions
-    from .signals import Processing
+    from .identification.identify import Drives, IdentifyOptions
+    from .identification.signals import Processing
     from .types import OptionError
     try:
         processing = Processing(args.filter, args.cutoff, args.order, args.decimate, args.rest_speed)
@@ -385,7 +380,7 @@ def _identify_options(args):
 
 
 def cmd_excite(args) -> int:
-    from .excite import command
+    from .identification.excite import command
     return command(args, lambda: load_case(args.case, args), _progress)
 
 
@@ -393,7 +388,7 @@ def cmd_equiv(args) -> int:
     mech = load_case(args.case)
     if args.json and args.json != "-":
         check_output(Path(args.json), protected=(Path(args.case), Path(args.a), Path(args.b)))
-    from .equiv import equivalence
+    from .theory.equiv import equivalence
     result = equivalence(args.a, args.b, mech, redraws=args.redraws, seed=args.seed, samples=args.samples)
     if args.json == "-":
         print(result.to_json(), end="")
@@ -470,7 +465,7 @@ def parser() -> argparse.ArgumentParser:
                      help="drive gain of a joint logged as current i_BODY (tau = K i); without it, identified")
     _analysis_options(idf)
     _import_options(idf)
-    from .feasible_cli import add_arguments
+    from .identification.feasible_cli import add_arguments
     add_arguments(idf)
     exc = sub.add_parser("excite", help="an optimised excitation trajectory (CSV: t, q_, qd_, qdd_) to record "
                                         "identification data with (docs/excitation.md)")

@@ -267,7 +267,7 @@ def _julia(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
 # ---------------------------------------------------------------- the base regressor (Python)
 def regressor_python(result: "Result") -> str:
     """A standalone module (numpy + pinocchio) with `base_regressor(q, qd, qdd[, G])`."""
-    from .regressor import BaseRegressor
+    from .numeric.regressor import BaseRegressor
     reg = BaseRegressor(result)
     pm, mech = reg.model.pin_model, result.mechanism
     body_of = {reg.model.joint_id[b.name]: b for b in mech.bodies if b.joint != "fixed"}

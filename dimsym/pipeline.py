@@ -14,19 +14,20 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .base import (SPLIT_ORDER, NumericBase, beta_qr, beta_split_holds, compressed, greedy_split, no_effect_columns,
+from .numeric.base import (SPLIT_ORDER, NumericBase, beta_qr, beta_split_holds, compressed, greedy_split, no_effect_columns,
                    numeric_base, numeric_rank, priority_order)
-from .dimensions import column_scales, parameter_dimensions, weight_dimension
+from .numeric.dimensions import column_scales, parameter_dimensions, weight_dimension
 from .errors import InputError, MechanismError
 from .linalg import (RANK_TOL, WELL_CONDITIONED, column_norms, rank, unit_columns, with_capped_blas_threads,
                      worker_threads)
-from .identifiability import identifiability_report
-from .loops import freed_nominal
-from .mechanism import Mechanism, load, slot_mechanism, tie_constants, tied_text, with_q0
-from .model import build_model
-from .observation import PART_QUANTITY, observe, resolve_observation, tight_subtree_of_split
-from .geometry import Geometry, radicals, search_geometry
-from .symbolic import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
+from .numeric.identifiability import identifiability_report
+from .numeric.loops import freed_nominal
+from .io.mechanism import Mechanism, load, slot_mechanism, tie_constants, tied_text, with_q0
+from .numeric.model import build_model
+from .choices import resolve_observation
+from .numeric.observation import PART_QUANTITY, observe, tight_subtree_of_split
+from .symbolic.geometry import Geometry, radicals, search_geometry
+from .symbolic.weights import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 
 
@@ -184,7 +185,7 @@ def make_options(options: AnalysisOptions | None = None, **overrides) -> Analysi
 def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, options: AnalysisOptions, timings: dict,
                  lap) -> Result:
     """Theorem 5's set (1994) as the result; W only gives the rank it is compared with."""
-    from .mlc1994 import theorem5_set
+    from .theory.mlc1994 import theorem5_set
     rows, notes = theorem5_set(mech)
     lap("symbolic")
     params = [BaseParameter(name, lead, terms) for name, lead, terms in rows]

@@ -13,16 +13,14 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
-from . import latex, report
-from .observation import OBSERVATIONS, PARTS, resolve_observation
-from .search import ENGINES
-
-METHODS = ("iriarte", "mlc1994")  # how the base parameters are found (AnalysisOptions.method)
+from .report import latex
+from .report import render as report
+from .choices import ENGINES, METHODS, OBSERVATIONS, PARTS, resolve_observation
 
 if TYPE_CHECKING:
-    from .base import NumericBase
-    from .identifiability import Identifiability
-    from .mechanism import Mechanism
+    from .numeric.base import NumericBase
+    from .numeric.identifiability import Identifiability
+    from .io.mechanism import Mechanism
 
 
 class Status(str, Enum):
@@ -87,7 +85,7 @@ class AnalysisOptions:
     """How `analyze` works; every value is checked here, once (ValueError naming the option).
 
     method: 'iriarte' (default: numeric base, dimensional search) or 'mlc1994' (the closed
-    form of Theorem 5 for serial chains, dimsym/mlc1994.py; the search options unused);
+    form of Theorem 5 for serial chains, dimsym/theory/mlc1994.py; the search options unused);
     engine: 'indexed' (default) or 'enumerate' (the published search); alpha_factors: how
     many sin/cos factors a monomial may have; sums: fit non-monomial weights as sums;
     redraws: geometries at which each weight is re-checked (K >= 3 advised); samples: random

@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 import dimsym
-from dimsym.excite import ExciteOptions, design
-from dimsym.limits import joint_limits
+from dimsym.identification.excite import ExciteOptions, design
+from dimsym.identification.limits import joint_limits
 from dimsym.pipeline import analyze
 
 import benchlib

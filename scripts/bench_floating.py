@@ -13,8 +13,8 @@ from pathlib import Path
 import yaml
 
 import dimsym
-from dimsym.loops import freed_nominal
-from dimsym.mechanism import floating, parse_mechanism
+from dimsym.numeric.loops import freed_nominal
+from dimsym.io.mechanism import floating, parse_mechanism
 
 import benchlib
 

@@ -39,7 +39,7 @@ def time_case(case) -> tuple[float, int, str]:
 
 
 def main_bench() -> None:
-    import dimsym.mechanism  # noqa: F401  (sympy) imported before the clock, as a session would
+    import dimsym.io.mechanism  # noqa: F401  (sympy) imported before the clock, as a session would
     table = benchlib.Table("bench_hostile: seconds of one run of each hostile input through dimsym.cli.main, "
                            "in this process")
     rows = []

@@ -22,9 +22,9 @@ import numpy as np
 import pinocchio as pin
 
 import dimsym
-from dimsym import feasible
-from dimsym.identify import identify, read_trajectory
-from dimsym.model import build_model
+from dimsym.identification import feasible
+from dimsym.identification.identify import identify, read_trajectory
+from dimsym.numeric.model import build_model
 
 import benchlib
 

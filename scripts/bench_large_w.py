@@ -21,9 +21,9 @@ from benchlib import ROOT
 
 sys.path.insert(0, str(ROOT))  # this checkout's dimsym
 
-from dimsym.mechanism import parse_mechanism  # noqa: E402
-from dimsym.model import build_model  # noqa: E402
-from dimsym.observation import observation_matrix, random_samples  # noqa: E402
+from dimsym.io.mechanism import parse_mechanism  # noqa: E402
+from dimsym.numeric.model import build_model  # noqa: E402
+from dimsym.numeric.observation import observation_matrix, random_samples  # noqa: E402
 
 OUT = Path(__file__).with_name("bench_large_w.txt")
 ARM = {"name": "arm with welded bodies and friction", "lengths": {"L1": 0.3, "L2": 0.25, "L3": 0.2, "W1": 0.05},

@@ -2,7 +2,7 @@
 
     python scripts/bench_loops.py [cases ...] [--before CHECKOUT] [--save]
 
-For each case, `analyze` with dimsym.loops' caches off (every re-drawn geometry closes the
+For each case, `analyze` with dimsym.numeric.loops' caches off (every re-drawn geometry closes the
 file's loops again and builds its LoopConstraints from sympy transforms) and on, in this
 order, in one process after a warm-up; prints the seconds of each stage, the number of
 LoopConstraints built, and the ratio. The results must be the same (asserted). With
@@ -21,7 +21,7 @@ from benchlib import ROOT
 sys.path.insert(0, str(ROOT))  # the dimsym of this checkout
 
 import dimsym  # noqa: E402
-from dimsym import loops  # noqa: E402
+from dimsym.numeric import loops  # noqa: E402
 
 OUT = Path(__file__).with_name("bench_loops.txt")
 CASES = ("delta", "gough_stewart")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark of dimsym.search: the paper's enumeration, the indexed engine's numba kernels
+"""Benchmark of dimsym.symbolic.search: the paper's enumeration, the indexed engine's numba kernels
 (what `analyze` runs, except on halves of at most SMALL_TABLES entries while numba is not
 loaded) and the same indexed search in numpy (searchsorted; the former default).
 
@@ -27,8 +27,8 @@ import numpy as np
 import benchlib
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the dimsym of this checkout
-from dimsym import kernels  # noqa: E402
-from dimsym.search import (  # noqa: E402
+from dimsym.symbolic import kernels  # noqa: E402
+from dimsym.symbolic.search import (  # noqa: E402
     DEFAULT_COEFFICIENTS,
     DEFAULT_LENGTH_FACTORS,
     Monomial,

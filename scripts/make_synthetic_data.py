@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 import dimsym
-from dimsym.model import build_model
+from dimsym.numeric.model import build_model
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED = 20240611

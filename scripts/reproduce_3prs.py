@@ -42,7 +42,7 @@ import numpy as np
 import sympy as sp
 
 import dimsym
-from dimsym.observation import observe
+from dimsym.numeric.observation import observe
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "prs3.yaml"
 lm, lr, al = sp.symbols("lm lr alpha")

@@ -13,7 +13,7 @@ import pytest
 from dimsym.batch import run_batch
 from dimsym.types import AnalysisOptions
 from dimsym.cli import main
-from dimsym.files import atomic_write
+from dimsym.io.files import atomic_write
 
 from conftest import CASES, ROOT
 

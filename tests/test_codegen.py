@@ -12,10 +12,10 @@ import sympy as sp
 
 import dimsym
 from dimsym.codegen import generate
-from dimsym.loops import closed_samples
-from dimsym.model import build_model
-from dimsym.observation import random_samples
-from dimsym.regressor import base_regressor, base_values
+from dimsym.numeric.loops import closed_samples
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import random_samples
+from dimsym.numeric.regressor import base_regressor, base_values
 
 from conftest import CASES
 from test_regressor import analysed
@@ -222,7 +222,7 @@ def test_generated_base_regressor_matches_dimsyms(tmp_path, case, write_case):
 def test_generated_base_regressor_of_a_floating_base_matches_dimsyms(tmp_path, write_case, case):
     """The two-armed torso and the mimic gripper on a floating base: free-flyer coordinates
     first, wrench rows first (the gripper's coupled joints applied by the generated module)."""
-    from dimsym.mechanism import floating
+    from dimsym.io.mechanism import floating
     from test_coupled_trees import GRIPPER
     path = write_case(GRIPPER.replace("ratio: -1}", "ratio: -1, offset: 0.2}")) if case == "gripper" else CASES / case
     result = dimsym.analyze(floating(dimsym.load(path)))

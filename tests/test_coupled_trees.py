@@ -19,9 +19,9 @@ import yaml
 import dimsym
 from dimsym.cli import main
 from dimsym.errors import InputError
-from dimsym.mechanism import load, parse_mechanism
+from dimsym.io.mechanism import load, parse_mechanism
 from dimsym.types import Status
-from dimsym.verify import check_result
+from dimsym.checks.verify import check_result
 
 from conftest import CASES
 from robot_data import TALOS_FULL, robot_file

@@ -11,9 +11,9 @@ import yaml
 
 import dimsym
 from dimsym.errors import InputError
-from dimsym.mechanism import parse_mechanism
-from dimsym.model import build_model
-from dimsym.observation import observation_matrix, random_samples
+from dimsym.io.mechanism import parse_mechanism
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import observation_matrix, random_samples
 from test_loops import _physical_parameters
 
 COUPLED_2R = """\

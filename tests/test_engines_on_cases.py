@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import dimsym
-from dimsym.dimensions import parameter_dimensions, weight_dimension
+from dimsym.numeric.dimensions import parameter_dimensions, weight_dimension
 from dimsym.pipeline import numeric_stage
-from dimsym.search import find_monomials
-from dimsym.geometry import Geometry
+from dimsym.symbolic.search import find_monomials
+from dimsym.symbolic.geometry import Geometry
 
 from conftest import CASES
 

@@ -153,5 +153,5 @@ def test_the_python_api_is_the_function_even_after_its_module_is_imported():
     """`dimsym.equivalence` is the function, whatever was imported before (a module of the
     same name would shadow it)."""
     import importlib
-    importlib.import_module("dimsym.equiv")
+    importlib.import_module("dimsym.theory.equiv")
     assert callable(dimsym.equivalence) and dimsym.equivalence.__name__ == "equivalence"

@@ -13,10 +13,10 @@ import pytest
 from test_observation import rnea_torque
 
 import dimsym
-from dimsym.excite import ExciteOptions, FourierBasis
-from dimsym.limits import DEFAULTS, joint_limits
-from dimsym.model import build_model
-from dimsym.regressor import base_regressor, base_values
+from dimsym.identification.excite import ExciteOptions, FourierBasis
+from dimsym.identification.limits import DEFAULTS, joint_limits
+from dimsym.numeric.model import build_model
+from dimsym.numeric.regressor import base_regressor, base_values
 
 from conftest import CASES
 
@@ -332,7 +332,7 @@ def test_options_are_checked_when_built():
 def test_the_design_s_batched_regressor_is_dimsym_s(name):
     """Stacker (BaseRegressor.trees, one product) against BaseRegressor's own call, state by
     state, with friction and armature columns and on a tree."""
-    from dimsym.excite import Stacker
+    from dimsym.identification.excite import Stacker
     Wb = base_regressor(dimsym.analyze(CASES / name))
     rng = np.random.default_rng(4)
     q, qd, qdd = rng.standard_normal((3, 20, len(Wb.coordinates)))

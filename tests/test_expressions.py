@@ -8,9 +8,9 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dimsym import expressions
+from dimsym.io import expressions
 from dimsym.errors import InputError
-from dimsym.expressions import ExpressionError, parse, read_expression
+from dimsym.io.expressions import ExpressionError, parse, read_expression
 
 L1, L2, Q = sp.symbols("L1 L2 q")
 NAMES = {"L1": L1, "L2": L2, "q": Q}

@@ -13,11 +13,11 @@ import pinocchio as pin
 import pytest
 
 import dimsym
-from dimsym import feasible
+from dimsym.identification import feasible
 from dimsym.cli import main
 from dimsym.errors import InputError
-from dimsym.identify import read_trajectory
-from dimsym.regressor import base_regressor, coefficient_matrix, minimum_norm_standard
+from dimsym.identification.identify import read_trajectory
+from dimsym.numeric.regressor import base_regressor, coefficient_matrix, minimum_norm_standard
 
 from conftest import CASES
 
@@ -286,7 +286,7 @@ def test_a_mechanism_file_with_friction_exported_as_urdf(tmp_path, capsys):
     friction; the feasible friction is >= 0, the URDF written from the table has the table's
     joints and joint variable, pinocchio reads its damping and friction, and its RNEA plus the
     joint terms gives W_b phi_b."""
-    from dimsym.model import build_model
+    from dimsym.numeric.model import build_model
 
     case = CASES / "puma560_friction.yaml"
     mech = dimsym.load(case)
@@ -333,7 +333,7 @@ def test_a_standard_dh_table_exported_as_urdf(tmp_path, capsys):
     frame and the inertial is moved by the row's offset. Its RNEA gives W_b phi_b."""
     from test_observation import rnea_torque
 
-    from dimsym.model import build_model
+    from dimsym.numeric.model import build_model
 
     case = CASES / "puma560_dh.yaml"
     result = dimsym.analyze(case)
@@ -411,9 +411,9 @@ def test_mjcf_arm_identified_from_mujoco_and_exported(tmp_path, capsys):
 def test_floating_base_urdf_feasible_and_exported(tmp_path):
     """The spatial arm on a free-flyer: the base wrench and the joint torques from pinocchio's
     RNEA with a free-flyer; the exported URDF on a free-flyer gives W_b phi_b."""
-    from dimsym.export import export_text
-    from dimsym.identify import Trajectory
-    from dimsym.inertials import file_prior
+    from dimsym.identification.export import export_text
+    from dimsym.identification.identify import Trajectory
+    from dimsym.identification.inertials import file_prior
 
     urdf = tmp_path / "robot.urdf"
     urdf.write_text(urdf_text(SPATIAL))
@@ -447,9 +447,9 @@ def test_closed_loop_feasible_and_its_export_refused(tmp_path, capsys):
     base regressor; URDF cannot hold the loop, so the export is refused before the fit."""
     from test_observation import rnea_torque
 
-    from dimsym.identify import Trajectory
-    from dimsym.loops import closed_samples
-    from dimsym.model import build_model
+    from dimsym.identification.identify import Trajectory
+    from dimsym.numeric.loops import closed_samples
+    from dimsym.numeric.model import build_model
 
     result = dimsym.analyze(CASES / "fourbar.yaml")
     mech = result.mechanism
@@ -518,9 +518,9 @@ def test_mjcf_friction_written_to_the_joints(tmp_path):
     force replaced by FC sign(qd)) gives W_b phi_b."""
     import dataclasses
 
-    from dimsym.export import export_text
-    from dimsym.identify import Trajectory
-    from dimsym.mechanism import Options
+    from dimsym.identification.export import export_text
+    from dimsym.identification.identify import Trajectory
+    from dimsym.io.mechanism import Options
 
     mujoco = pytest.importorskip("mujoco")
     source = tmp_path / "arm.xml"
@@ -568,8 +568,8 @@ def test_prior_distance_bounds_the_estimate_and_prior_none_ignores_the_file(tmp_
     """--prior-distance D keeps the scaled distance to the file's inertials within D times their
     norm (a prior far from the data's parameters: the bound is active, and the fit worse than
     without it); --prior none regularises toward 0 instead."""
-    from dimsym.inertials import file_prior
-    from dimsym.mechanism import characteristic_length
+    from dimsym.identification.inertials import file_prior
+    from dimsym.io.mechanism import characteristic_length
 
     urdf, data = urdf_data(tmp_path, SPATIAL, noise=0.01)
     result = dimsym.analyze(urdf)
@@ -610,12 +610,12 @@ def test_an_mjcf_closed_loop_is_written_back(tmp_path):
     compiled, read back on the rows, give the feasible base values."""
     from test_observation import rnea_torque
 
-    from dimsym.export import export_text
-    from dimsym.identify import Trajectory
-    from dimsym.inertials import file_prior
-    from dimsym.loops import closed_samples
-    from dimsym.model import build_model
-    from dimsym.regressor import coefficient_matrix
+    from dimsym.identification.export import export_text
+    from dimsym.identification.identify import Trajectory
+    from dimsym.identification.inertials import file_prior
+    from dimsym.numeric.loops import closed_samples
+    from dimsym.numeric.model import build_model
+    from dimsym.numeric.regressor import coefficient_matrix
 
     pytest.importorskip("mujoco")
     source = tmp_path / "fourbar.xml"

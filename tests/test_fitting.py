@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import sympy as sp
 
-from dimsym.geometry import Geometry
-from dimsym.symbolic import Space, symbolic_weights
+from dimsym.symbolic.geometry import Geometry
+from dimsym.symbolic.weights import Space, symbolic_weights
 from dimsym.types import Status
 
 ROWS, OFF_PATH = 14, 16  # a path of 14 rows of two lengths (406 monomials of degree 2), and lengths beyond it
@@ -106,7 +106,7 @@ def test_a_ratio_of_constants_beyond_the_path_is_not_missed_by_moving_them_toget
 def test_a_path_without_lengths_is_said_to_have_none():
     """A weight of dimension 2 whose path holds no length has no polynomial there; the reason
     must say so, not that its path has too many monomials."""
-    from dimsym.fitting import MAX_LENGTH_BASIS, Unresolved, fit_separated
+    from dimsym.symbolic.fitting import MAX_LENGTH_BASIS, Unresolved, fit_separated
     g = Geometry({"L1": 0.3}, {})
     it = Unresolved((0, 0), 2, [], [], 1.0)
     (expr, why), = fit_separated([it], g, lambda v: np.array([[v["L1"] ** 2]]), np.random.default_rng(0)).values()
@@ -117,8 +117,8 @@ def _trig_items(expressions: list[sp.Expr], lengths: dict, angles: dict, rng):
     """An Unresolved of dimension 1 for each weight given as a formula (beta[0, k] the k-th),
     with three checks, and the pool of lengths and angles re-drawn together that
     fit_trig_sums fits over."""
-    from dimsym.fitting import Unresolved
-    from dimsym.geometry import RedrawnWeights
+    from dimsym.symbolic.fitting import Unresolved
+    from dimsym.symbolic.geometry import RedrawnWeights
     values = [sp.lambdify([sp.Symbol(n) for n in {**lengths, **angles}], e) for e in expressions]
     geometry = Geometry(lengths, angles)
 
@@ -140,7 +140,7 @@ def _trig_item(expected: sp.Expr, lengths: dict, angles: dict, rng):
 def test_a_trig_sum_over_a_denominator_is_found_with_every_denominator_solved_at_once():
     """L1 (sin(a) + 2 cos(b)^2) / cos(a)^2: the denominators share one solve of the family's
     columns (one right-hand side each), and the fit over cos(a)^2 is still the one found."""
-    from dimsym.fitting import fit_trig_sums
+    from dimsym.symbolic.fitting import fit_trig_sums
     L1, a, b = sp.symbols("L1 a b")
     expected = L1 * (sp.sin(a) + 2 * sp.cos(b) ** 2) / sp.cos(a) ** 2
     it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"a": 0.3, "b": 1.1}, np.random.default_rng(1))
@@ -164,7 +164,7 @@ def test_a_trig_sum_of_fewer_angles_than_its_path_is_fitted_over_those_it_moves_
     axes): over all three only degree 2 in each fits it, 125 unknowns at 129 geometries of
     lengths and angles; over the two it moves with (moving_angles, asked once, before that
     family), total degree 4 does, 41 unknowns at 45. The same weight either way."""
-    from dimsym.fitting import fit_trig_sums
+    from dimsym.symbolic.fitting import fit_trig_sums
     L1, r, p = sp.symbols("L1 r p")
     expected = L1 * (1 - sp.sin(r) ** 2 * sp.cos(p) ** 2)
     found = []
@@ -183,7 +183,7 @@ def test_a_trig_sum_of_fewer_angles_than_its_path_is_fitted_over_those_it_moves_
 def test_a_trig_sum_that_moves_with_every_angle_of_its_path_is_fitted_over_all_of_them():
     """L1 (1 - sin(r)^2 cos(p)^2 cos(y)^2) moves with its three angles: nothing to drop, the
     largest family is fitted as without moving_angles (degree 2 in each, 129 geometries)."""
-    from dimsym.fitting import fit_trig_sums
+    from dimsym.symbolic.fitting import fit_trig_sums
     L1, r, p, y = sp.symbols("L1 r p y")
     expected = L1 * (1 - sp.sin(r) ** 2 * sp.cos(p) ** 2 * sp.cos(y) ** 2)
     it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"r": 0.3, "p": 1.1, "y": 0.7}, np.random.default_rng(4))
@@ -198,7 +198,7 @@ def test_a_failure_over_the_angles_a_weight_moves_with_stands_for_the_angles_of_
     is kept for {r, p, y}, in full as the fit over those three would be (not: over three
     angles the families stop at limits of their size), so a later fit over other lengths
     with the same angles is not skipped for it."""
-    from dimsym.fitting import fit_trig_sums
+    from dimsym.symbolic.fitting import fit_trig_sums
     L1, r = sp.symbols("L1 r")
     expected = L1 * sp.exp(sp.sin(r))
     it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"r": 0.3, "p": 1.1, "y": 0.7}, np.random.default_rng(5))
@@ -212,7 +212,7 @@ def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_m
     4 in each angle are the same monomials, so two factorisations in all (one a family, each
     for every denominator at once), where each denominator of each family was a solve of its
     own (18)."""
-    from dimsym.fitting import fit_trig_sums
+    from dimsym.symbolic.fitting import fit_trig_sums
     L1, a = sp.symbols("L1 a")
     it, geometry, joint = _trig_item(L1 * sp.exp(sp.sin(a)), {"L1": 0.4}, {"a": 0.3}, np.random.default_rng(2))
     solves = []
@@ -226,7 +226,7 @@ def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_m
 def _long_path_weight(expected: sp.Expr, lengths: dict, angles: dict, rows: int):
     """symbolic_weights of one weight of dimension 1 given as a formula, its path `rows` rows of
     the constants in turn; also every geometry it was evaluated at and the items fitted."""
-    from dimsym import symbolic
+    from dimsym.symbolic import weights as symbolic
     names = list(lengths) + list(angles)
     value = sp.lambdify([sp.Symbol(n) for n in names], expected)
     seen: list[dict] = []
@@ -288,7 +288,7 @@ def test_a_weight_whose_angle_coefficients_fail_is_not_fitted_again_over_the_sam
     """L1 exp(sin(a) sin(b) sin(c)): over three angles the trig sums stop at limits of their
     sizes, so fewer angles might do; but the window of the last END_ROWS rows holds all three,
     the same search of the same coefficients: not fitted; the first rows' window is."""
-    from dimsym.symbolic import END_ROWS
+    from dimsym.symbolic.weights import END_ROWS
     L1, a, b, c = sp.symbols("L1 a b c")
     lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
     angles = {"a": 0.7, "b": 1.2, "c": 0.4}
@@ -302,7 +302,7 @@ def test_the_weights_of_one_path_and_support_share_the_design_of_their_trig_sums
     """Two weights of one path, L1 (sin(a) + cos(b)) and L1 (1 - sin(a) cos(b)) / cos(b)^2, over
     the same joint pool and length support: the design of the family that fits both (its
     columns and their factorisation) is made once, and each weight is found as it is."""
-    from dimsym.fitting import fit_trig_sums
+    from dimsym.symbolic.fitting import fit_trig_sums
     L1, a, b = sp.symbols("L1 a b")
     expected = [L1 * (sp.sin(a) + sp.cos(b)), L1 * (1 - sp.sin(a) * sp.cos(b)) / sp.cos(b) ** 2]
     items, geometry, joint = _trig_items(expected, {"L1": 0.4}, {"a": 0.3, "b": 1.1}, np.random.default_rng(3))

@@ -12,12 +12,12 @@ import pytest
 import yaml
 
 import dimsym
-from dimsym.base import numeric_rank
+from dimsym.numeric.base import numeric_rank
 from dimsym.errors import InputError
-from dimsym.mechanism import floating, load, parse_mechanism
-from dimsym.model import build_model
+from dimsym.io.mechanism import floating, load, parse_mechanism
+from dimsym.numeric.model import build_model
 from dimsym.pipeline import numeric_stage
-from dimsym.observation import draw_samples, observation_matrix, random_samples
+from dimsym.numeric.observation import draw_samples, observation_matrix, random_samples
 
 from conftest import CASES
 

@@ -8,8 +8,8 @@ from test_regressor import open_chain_check
 
 import dimsym
 from dimsym.errors import InputError
-from dimsym.model import build_model
-from dimsym.observation import observation_matrix, random_samples
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import observation_matrix, random_samples
 
 from conftest import CASES
 

@@ -113,9 +113,3 @@ def test_batch_calls_a_bad_file_a_bad_file(tmp_path, capsys):
     assert "ok     good.yaml" in out and "FAILED latin.yaml" in out and "FAILED evil.yaml" in out
     assert "internal error" not in out and "UTF-8" in out
     assert not (tmp_path / "m").exists()
-
-
-def test_engines_and_methods_of_the_light_cli_are_the_pipeline_ones():
-    from dimsym import cli, observation, search, types
-    assert cli.ENGINES == tuple(search.ENGINES) and cli.METHODS == tuple(types.METHODS)
-    assert cli.OBSERVATIONS == tuple(observation.OBSERVATIONS) and cli.PARTS == tuple(observation.PARTS)

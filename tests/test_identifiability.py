@@ -9,7 +9,7 @@ import sympy as sp
 
 import dimsym
 from dimsym.cli import main
-from dimsym.identifiability import identifiability_report
+from dimsym.numeric.identifiability import identifiability_report
 from dimsym.pipeline import observe
 
 from conftest import CASES

@@ -10,10 +10,10 @@ import pytest
 
 from dimsym.cli import main
 from dimsym.errors import InputError
-from dimsym.identify import Trajectory, derivatives, estimate, identify, read_trajectory
-from dimsym.loops import closed_samples
-from dimsym.model import build_model
-from dimsym.regressor import base_values
+from dimsym.identification.identify import Trajectory, derivatives, estimate, identify, read_trajectory
+from dimsym.numeric.loops import closed_samples
+from dimsym.numeric.model import build_model
+from dimsym.numeric.regressor import base_values
 
 from conftest import CASES, ROOT
 from test_observation import rnea_torque
@@ -174,7 +174,7 @@ def test_bad_csv_files_are_one_line_input_errors(tmp_path, capsys, text, words):
 
 
 def test_binary_and_oversized_files_are_refused(tmp_path, monkeypatch):
-    import dimsym.logs as ident  # the reader's limits
+    import dimsym.identification.logs as ident  # the reader's limits
     junk = tmp_path / "junk.csv"
     junk.write_bytes(b"\xff\xfe\x00\x01" * 100)
     with pytest.raises(InputError, match="UTF-8"):
@@ -198,8 +198,8 @@ def test_a_trajectory_that_excites_too_little_is_refused(tmp_path):
 
 def _floating_csv(path, result, phi, n, rng, drop=None, quaternion_scale=1.0):
     """A noise-free trajectory of a floating mechanism: random states, the RNEA wrench and torques."""
-    from dimsym.identify import BASE_COLUMNS
-    from dimsym.observation import random_samples
+    from dimsym.identification.identify import BASE_COLUMNS
+    from dimsym.numeric.observation import random_samples
     mech = result.mechanism
     model = build_model(mech)
     s = random_samples(model, n, rng)
@@ -228,7 +228,7 @@ def test_a_floating_base_is_identified_from_its_wrench_and_the_joint_torques(tmp
     """The two-armed torso on a floating base, noise-free data from pinocchio's RNEA with a
     free-flyer: the estimate is the base values of the parameters that made the data."""
     import dimsym
-    from dimsym.mechanism import floating
+    from dimsym.io.mechanism import floating
     result = dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms.yaml")))
     rng = np.random.default_rng(8)
     phi = rng.standard_normal(result.n_standard)

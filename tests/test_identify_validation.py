@@ -15,8 +15,8 @@ import simulated_arm as arm
 import dimsym
 from dimsym.cli import main
 from dimsym.errors import InputError
-from dimsym.identify import Drives, IdentifyOptions, identify
-from dimsym.regressor import base_values, minimum_norm_standard
+from dimsym.identification.identify import Drives, IdentifyOptions, identify
+from dimsym.numeric.regressor import base_values, minimum_norm_standard
 
 RATE, DURATION = 100.0, 20.0
 

@@ -19,12 +19,12 @@ import sympy as sp
 import yaml
 
 import dimsym
-from dimsym.base import numeric_base
-from dimsym.dimensions import column_scales
-from dimsym.model import Samples, build_model
-from dimsym.observation import default_sample_count, draw_samples, observation_matrix
+from dimsym.numeric.base import numeric_base
+from dimsym.numeric.dimensions import column_scales
+from dimsym.numeric.model import Samples, build_model
+from dimsym.numeric.observation import default_sample_count, draw_samples, observation_matrix
 from dimsym.pipeline import candidate_orders
-from dimsym.verify import check_result
+from dimsym.checks.verify import check_result
 
 from conftest import CASES
 
@@ -417,8 +417,8 @@ options: {friction: true}
 def test_the_split_of_a_part_follows_its_definition_whatever_the_rounding(write_case):
     """Each parameter of the inertia part's split is independent exactly when its unit column
     is off the span of the independent ones before it (least squares on W_hg itself)."""
-    from dimsym.base import compressed, greedy_split, no_effect_columns, numeric_rank
-    from dimsym.observation import observe
+    from dimsym.numeric.base import compressed, greedy_split, no_effect_columns, numeric_rank
+    from dimsym.numeric.observation import observe
     mech = dimsym.load(write_case(R108))
     W = observe(mech, None, None, 0, "hg", "inertia")
     zero = set(no_effect_columns(W, column_scales(mech)))

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dimsym.search import find_monomials
+from dimsym.symbolic.search import find_monomials
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -56,9 +56,9 @@ def _run(code: str, env: dict, cwd: Path) -> subprocess.CompletedProcess:
 
 def test_importing_the_search_does_not_import_numba(tmp_path):
     """Nor does a search whose halves are small (its numpy form runs); a large one loads the kernels."""
-    code = ("import sys, numpy as np; import dimsym.search, dimsym; assert 'numba' not in sys.modules, 'numba imported'; "
-            "dimsym.search.find_monomials(0.5, 1, [0.5, 0.7], [0.3]); assert 'numba' not in sys.modules, 'small'; "
-            "dimsym.search.find_monomials(0.5, 2, np.linspace(0.1, 1, 30), [0.3]); assert 'numba' in sys.modules; "
+    code = ("import sys, numpy as np; import dimsym.symbolic.search, dimsym; assert 'numba' not in sys.modules, 'numba imported'; "
+            "dimsym.symbolic.search.find_monomials(0.5, 1, [0.5, 0.7], [0.3]); assert 'numba' not in sys.modules, 'small'; "
+            "dimsym.symbolic.search.find_monomials(0.5, 2, np.linspace(0.1, 1, 30), [0.3]); assert 'numba' in sys.modules; "
             "print('ok')")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = _run(code, env, tmp_path)
@@ -72,12 +72,12 @@ def test_kernels_run_uncached_where_no_cache_can_be_written(tmp_path):
     uncached and both engines give the same answers as here."""
     package = tmp_path / "site"
     shutil.copytree(ROOT / "dimsym", package / "dimsym", ignore=shutil.ignore_patterns("__pycache__"))
-    (package / "dimsym" / "__pycache__").write_text("not a directory")
+    (package / "dimsym" / "symbolic" / "__pycache__").write_text("not a directory")
     blocked = tmp_path / "blocked"
     blocked.write_text("not a directory")
     env = {**os.environ, "PYTHONPATH": str(package), "HOME": str(blocked), "NUMBA_CACHE_DIR": str(blocked / "numba"),
            "XDG_CACHE_HOME": str(blocked / "cache"), "PYTHONDONTWRITEBYTECODE": "1"}
-    code = ("import dimsym, dimsym.search as s; from dimsym import kernels; assert dimsym.__file__.startswith(%r); "
+    code = ("import dimsym, dimsym.symbolic.search as s; from dimsym.symbolic import kernels; assert dimsym.__file__.startswith(%r); "
             "r = [s.find_monomials(0.5 * 0.7, 2, [0.5, 0.7], [0.3], engine=e) for e in ('indexed-numba', 'enumerate')]; "
             "print(kernels.CACHED, r[0] == r[1], r[0][0])") % str(package)
     out = _run(code, env, tmp_path)

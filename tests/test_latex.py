@@ -9,8 +9,8 @@ import pytest
 import sympy as sp
 
 from dimsym.cli import main
-from dimsym.latex import broken_expression, factored_result, to_latex_table
-from dimsym.report import _latex_name, expression_latex
+from dimsym.report.latex import broken_expression, factored_result, to_latex_table
+from dimsym.report.render import _latex_name, expression_latex
 
 from conftest import CASES
 from test_regressor import analysed

@@ -1,4 +1,7 @@
-"""Data flows one way: no module of dimsym imports one downstream of it (read from the source)."""
+"""Data flows one way: no part of dimsym imports one downstream of it (read from the source).
+
+A part is a subpackage of dimsym (io, numeric, ...) or a top-level module (types, pipeline, ...).
+"""
 import ast
 import importlib
 from pathlib import Path
@@ -7,21 +10,31 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "dimsym"
 
-# Upstream first (the brief's order: file -> model -> observation -> numeric base -> dimensions
-# -> search -> symbolic -> pipeline -> report/verify -> cli). `report` renders a Result from its
-# attributes alone, so it sits below `types`, whose Result offers the renderings as methods.
-LAYERS = ["errors", "version", "reading", "linalg", "expressions", "convert", "urdf", "mjcf", "limits", "mechanism",
-          "model", "loops",
-          "observation", "base", "identifiability", "dimensions", "kernels", "search", "report", "latex", "types",
-          "plot", "mlc1994", "geometry", "monomials", "fitting", "symbolic", "pipeline", "regressor", "codegen",
-          "signals", "logs", "preprocess", "validation", "identify", "feasible", "inertials", "export", "verify",
-          "physics", "equiv", "files", "feasible_cli", "excite", "batch",
-          "cli",
-          "__init__"]
+# Upstream first: file -> mechanism -> numbers -> symbols -> checks and theory -> the pipeline
+# -> what users do with a result -> the faces. `report` renders a Result from its attributes
+# alone, so it sits below `types`, whose Result offers the renderings as methods.
+LAYERS = ["errors", "version", "choices", "linalg", "report", "types", "io", "numeric", "symbolic", "checks",
+          "theory", "pipeline", "regressor", "codegen", "identification", "batch", "cli", "__init__"]
 
 
 def _modules() -> list[str]:
-    return sorted(p.stem for p in PACKAGE.glob("*.py"))
+    """Every module as a dotted name under dimsym ('io.mjcf', 'pipeline', 'io', '__init__')."""
+    out = []
+    for p in sorted(PACKAGE.rglob("*.py")):
+        parts = p.relative_to(PACKAGE).with_suffix("").parts
+        out.append(".".join(parts[:-1]) if parts[-1] == "__init__" and len(parts) > 1 else ".".join(parts))
+    return out
+
+
+def _path(module: str) -> Path:
+    if module == "__init__":
+        return PACKAGE / "__init__.py"
+    p = PACKAGE.joinpath(*module.split("."))
+    return p / "__init__.py" if p.is_dir() else p.with_suffix(".py")
+
+
+def _part(module: str) -> str:
+    return module.split(".")[0]
 
 
 def _type_checking(node: ast.If) -> bool:
@@ -29,24 +42,35 @@ def _type_checking(node: ast.If) -> bool:
     return isinstance(t, ast.Name) and t.id == "TYPE_CHECKING" or isinstance(t, ast.Attribute) and t.attr == "TYPE_CHECKING"
 
 
+def _resolve(module: str, level: int, name: str | None) -> str:
+    """The dotted name (under dimsym) of `from <level dots><name> import ...` written in `module`."""
+    package = module.split(".")[:-1] if _path(module).name != "__init__.py" else module.split(".")
+    if module == "__init__":
+        package = []
+    base = package[: len(package) - (level - 1)]
+    return ".".join(base + ([name] if name else [])) or "__init__"
+
+
 def imported(module: str) -> set[str]:
     """dimsym modules `module` imports anywhere (also inside functions), except under
     `if TYPE_CHECKING:` (annotations, never run)."""
-    tree = ast.parse((PACKAGE / f"{module}.py").read_text())
+    tree = ast.parse(_path(module).read_text())
     skip = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and _type_checking(node)
             for child in node.body for n in ast.walk(child)}
+    known = set(_modules())
     out = set()
     for node in ast.walk(tree):
         if id(node) in skip:
             continue
-        if isinstance(node, ast.ImportFrom) and node.level == 1 and not node.module:  # from . import x
-            out |= {a.name if (PACKAGE / f"{a.name}.py").exists() else "__init__" for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.level == 1:
-            out.add(node.module.split(".")[0])
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").startswith("dimsym"):
-            out.add(node.module.split(".")[1] if "." in node.module else "__init__")
+        if isinstance(node, ast.ImportFrom) and node.level:
+            target = _resolve(module, node.level, node.module)
+            for a in node.names:  # `from . import x` names a module where x is one
+                sub = f"{target}.{a.name}" if target != "__init__" else a.name
+                out.add(sub if sub in known else target)
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("dimsym"):
+            out.add(node.module.partition(".")[2] or "__init__")
         elif isinstance(node, ast.Import):
-            out |= {a.name.split(".")[1] for a in node.names if a.name.startswith("dimsym.")}
+            out |= {a.name.partition(".")[2] for a in node.names if a.name.startswith("dimsym.")}
     return out - {module}
 
 
@@ -55,18 +79,24 @@ def test_every_module_imports(module):
     importlib.import_module("dimsym" if module == "__init__" else f"dimsym.{module}")
 
 
-def test_every_module_has_its_place_in_the_layers():
-    assert sorted(set(_modules()) - set(LAYERS)) == []
+def test_every_part_has_its_place_in_the_layers():
+    assert sorted({_part(m) for m in _modules()} - set(LAYERS)) == []
 
 
-@pytest.mark.parametrize("module", [m for m in _modules() if m in LAYERS])
-def test_no_module_imports_one_downstream_of_it(module):
-    downstream = {m for m in imported(module) if m in LAYERS and LAYERS.index(m) > LAYERS.index(module)}
+def test_every_subpackage_says_what_it_takes_and_gives():
+    for init in PACKAGE.glob("*/__init__.py"):
+        doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+        assert len(doc.split()) >= 25, f"{init.parent.name}/__init__.py: a paragraph on what it takes and gives"
+
+
+@pytest.mark.parametrize("module", _modules())
+def test_no_module_imports_a_part_downstream_of_it(module):
+    here = LAYERS.index(_part(module))
+    downstream = {m for m in imported(module) if LAYERS.index(_part(m)) > here}
     assert not downstream, f"{module} imports {sorted(downstream)}, downstream of it"
 
 
 def test_no_import_cycle_among_all_modules():
-    """Modules not yet placed in LAYERS (a new stage) are held to this at least."""
     graph = {m: imported(m) & set(_modules()) for m in _modules()}
     state: dict[str, int] = {}
 
@@ -87,14 +117,16 @@ def test_no_import_cycle_among_all_modules():
 def test_the_reader_sees_every_form_of_import():
     """The reader must not miss an import in a function body or a `from . import x`, and
     must skip the TYPE_CHECKING block (report names types there only)."""
-    assert "loops" in imported("observation")  # imported inside draw_samples
-    assert "report" in imported("types")  # from . import report
-    assert "types" not in imported("report")
-    assert {"observation", "geometry"} <= imported("verify") and "pipeline" not in imported("verify")
+    assert "numeric.loops" in imported("numeric.observation")  # imported inside draw_samples
+    assert "report.render" in imported("types")  # from .report import render
+    assert "symbolic.kernels" in imported("symbolic.search")  # from . import kernels
+    assert "types" not in imported("report.render")
+    assert {"numeric.observation", "symbolic.geometry"} <= imported("checks.verify")
+    assert "pipeline" not in imported("checks.verify")
 
 
 def _calls(module: str) -> set[str]:
-    tree = ast.parse((PACKAGE / f"{module}.py").read_text())
+    tree = ast.parse(_path(module).read_text())
     names = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Call):
@@ -106,11 +138,11 @@ def _calls(module: str) -> set[str]:
 
 
 def test_one_expression_reader():
-    """Text becomes a sympy expression in dimsym/expressions.py alone (the safe reader): no other
-    module parses text with sympy or Python."""
+    """Text becomes a sympy expression in dimsym/io/expressions.py alone (the safe reader): no
+    other module parses text with sympy or Python."""
     readers = {"eval", "exec", "sympify", "parse_expr", "S", "sympy.parsing", "literal_eval"}
     for module in _modules():
-        if module != "expressions":
+        if module != "io.expressions":
             assert not (_calls(module) & readers), f"{module} reads text itself: {_calls(module) & readers}"
 
 
@@ -120,6 +152,6 @@ def test_one_rank_tolerance_and_one_column_scaling():
     for module in _modules():
         if module == "linalg":
             continue
-        text = (PACKAGE / f"{module}.py").read_text()
+        text = _path(module).read_text()
         assert "RANK_TOL =" not in text and "def _unit_columns" not in text, module
         assert "np.sum(s >" not in text, f"{module} counts singular values itself"

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from dimsym.base import greedy_split
+from dimsym.numeric.base import greedy_split
 from dimsym.linalg import RANK_TOL, blas_thread_cap, matrix_rank, rank, solve_upper, unit_columns
 
 

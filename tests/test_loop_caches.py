@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import dimsym
-from dimsym import loops
-from dimsym.model import build_model
-from dimsym.observation import observe
+from dimsym.numeric import loops
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import observe
 
 from conftest import CASES
 

@@ -10,13 +10,13 @@ import pytest
 import yaml
 
 from dimsym import load
-from dimsym.base import numeric_rank
+from dimsym.numeric.base import numeric_rank
 from dimsym.errors import MechanismError
-from dimsym.loops import (FREED_CONDITIONING, LoopConstraints, _conditioned_start, closed_samples, freed_nominal,
+from dimsym.numeric.loops import (FREED_CONDITIONING, LoopConstraints, _conditioned_start, closed_samples, freed_nominal,
                           nominal_configuration)
-from dimsym.mechanism import INERTIAL, parse_mechanism, with_q0
-from dimsym.model import Model, build_model
-from dimsym.observation import observation_matrix
+from dimsym.io.mechanism import INERTIAL, parse_mechanism, with_q0
+from dimsym.numeric.model import Model, build_model
+from dimsym.numeric.observation import observation_matrix
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 FOURBAR = CASES / "fourbar.yaml"
@@ -251,7 +251,7 @@ def test_actuated_torques_balance_the_energy(loop_case):
     G = loops.projection(q)
     v = G @ va
     a = G @ aa + loops.gamma(q, v)
-    from dimsym.model import Samples
+    from dimsym.numeric.model import Samples
     W = observation_matrix(model, Samples(q[None], v[None], a[None], G[None]))
     power = (W @ phi) @ va
     h = 5e-4

@@ -9,8 +9,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from dimsym.mechanism import load  # noqa: E402
-from dimsym.physics import check_physics  # noqa: E402
+from dimsym.io.mechanism import load  # noqa: E402
+from dimsym.checks.physics import check_physics  # noqa: E402
 from dimsym.pipeline import analyze  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data" / "mjcf"

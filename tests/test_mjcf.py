@@ -9,13 +9,13 @@ import sympy as sp
 
 from dimsym.errors import InputError
 from dimsym.types import Status
-from dimsym.mechanism import INERTIAL, load
-from dimsym.model import build_model
-from dimsym.observation import sample_matrix
+from dimsym.io.mechanism import INERTIAL, load
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import sample_matrix
 
 mujoco = pytest.importorskip("mujoco", reason="the MJCF reader needs the optional extra dimsym[mjcf]")
 
-from dimsym.mjcf import _rotation, mjcf_document  # noqa: E402  (after the skip)
+from dimsym.io.mjcf import _rotation, mjcf_document  # noqa: E402  (after the skip)
 
 ROOT = Path(__file__).resolve().parent.parent
 MJCF = ROOT / "cases" / "mjcf"
@@ -80,7 +80,7 @@ def test_fourbar_gives_fourbar_yaml_set():
     assert set(ours) == set(ref.expressions)
     for name, expr in ref.expressions.items():
         assert sp.simplify(ours[name] - expr) == 0, name
-    from dimsym.verify import check_result
+    from dimsym.checks.verify import check_result
     data = mj.to_dict() if hasattr(mj, "to_dict") else mj.to_json()
     report = check_result(mj.mechanism, data, "<result>", redraws=1)
     assert report.ok, "\n".join(report.lines())

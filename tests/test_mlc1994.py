@@ -13,7 +13,7 @@ import dimsym
 from dimsym.cli import main
 from dimsym.errors import MechanismError
 from dimsym.pipeline import numeric_stage
-from dimsym.verify import check_result
+from dimsym.checks.verify import check_result
 
 from conftest import CASES
 
@@ -132,7 +132,7 @@ def test_chains_not_in_normal_frames_are_converted(write_case, source):
 
 def test_a_closed_form_that_does_not_fit_is_refused(monkeypatch):
     """A Theorem 5 set that W does not confirm (here its last element dropped) is never printed."""
-    import dimsym.mlc1994 as mlc
+    import dimsym.theory.mlc1994 as mlc
     real = mlc.theorem5_set
     monkeypatch.setattr(mlc, "theorem5_set", lambda mech: (real(mech)[0][:-1], real(mech)[1]))
     with pytest.raises(MechanismError, match="Theorem 5's set does not fit"):

@@ -11,9 +11,9 @@ import pytest
 from robot_data import TALOS_REDUCED, robot_file
 
 import dimsym
-from dimsym.model import build_model
-from dimsym.geometry import search_geometry
-from dimsym.observation import _joint_columns, draw_samples, observation_matrix, random_samples, sample_matrix
+from dimsym.numeric.model import build_model
+from dimsym.symbolic.geometry import search_geometry
+from dimsym.numeric.observation import _joint_columns, draw_samples, observation_matrix, random_samples, sample_matrix
 
 MIXED = """\
 name: mixed tree (standard DH, prismatic, fixed, branch)

@@ -1,4 +1,4 @@
-"""`dimsym check --physics`: results against the robot file's own engine (dimsym/physics.py)."""
+"""`dimsym check --physics`: results against the robot file's own engine (dimsym/checks/physics.py)."""
 import json
 import subprocess
 import sys
@@ -9,11 +9,11 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from dimsym.mechanism import load, parse_mechanism  # noqa: E402
-from dimsym.mjcf import mjcf_document  # noqa: E402
-from dimsym.physics import MujocoEngine, UrdfEngine, check_physics, random_states  # noqa: E402
+from dimsym.io.mechanism import load, parse_mechanism  # noqa: E402
+from dimsym.io.mjcf import mjcf_document  # noqa: E402
+from dimsym.checks.physics import MujocoEngine, UrdfEngine, check_physics, random_states  # noqa: E402
 from dimsym.pipeline import analyze  # noqa: E402
-from dimsym.verify import check_result  # noqa: E402
+from dimsym.checks.verify import check_result  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

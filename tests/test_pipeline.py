@@ -8,10 +8,10 @@ import pytest
 import sympy as sp
 
 import dimsym
-from dimsym.base import beta_svd
+from dimsym.numeric.base import beta_svd
 from dimsym.errors import InputError
 from dimsym.pipeline import numeric_stage
-from dimsym.verify import check_result
+from dimsym.checks.verify import check_result
 
 from conftest import CASES
 
@@ -420,7 +420,7 @@ def test_weights_alike_at_every_geometry_share_one_search():
     """_alike groups weights by their values at the nominal and every re-drawn geometry and
     by dimension; one differing anywhere, or of another dimension, is a group of its own;
     the lead is the weight of the shortest path."""
-    from dimsym.symbolic import _alike
+    from dimsym.symbolic.weights import _alike
     beta = np.array([[2.0, 2.0, 2.0, 2.0]])
     redrawn = [({}, np.array([[3.0, 3.0, 3.0, 5.0]])), ({}, np.array([[7.0, 7.0, 7.0, 7.0]]))]
     dims = np.array([[2, 2, 1, 2]], dtype=object)
@@ -433,7 +433,7 @@ def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkey
     """On a 10-joint chain the masses beyond a body regroup with one weight, so far fewer
     searches than weights run; every weight must still be the one its own search finds
     (equal as functions) and agree with Khalil's rules."""
-    import dimsym.symbolic as symbolic
+    import dimsym.symbolic.weights as symbolic
     from khalil import regrouped_base
     mech = dimsym.load(write_case(long_chain(10)))
     leads = []
@@ -452,7 +452,7 @@ def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkey
 
 def test_a_numeric_weight_alike_another_shows_its_own_number():
     """A weight that stays numeric is written as its own value, not its lead's (alike to 10 digits only)."""
-    from dimsym.symbolic import _alike_term
+    from dimsym.symbolic.weights import _alike_term
     from dimsym.types import Status, Term
     lead = Term("", sp.Float(0.123456789012, 12), 0.123456789012, 1, Status.NUMERIC, ("why",))
     term = _alike_term(lead, 0.123456789013)

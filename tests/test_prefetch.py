@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 import dimsym
-import dimsym.observation as observation
+import dimsym.numeric.observation as observation
 import dimsym.pipeline as pipeline
-from dimsym.base import compressed, numeric_base
-from dimsym.dimensions import column_scales
+from dimsym.numeric.base import compressed, numeric_base
+from dimsym.numeric.dimensions import column_scales
 from dimsym.errors import MechanismError
-from dimsym.geometry import RedrawnWeights, search_geometry
+from dimsym.symbolic.geometry import RedrawnWeights, search_geometry
 from dimsym.linalg import worker_threads
-from dimsym.mechanism import parse_mechanism
-from dimsym.observation import observe
+from dimsym.io.mechanism import parse_mechanism
+from dimsym.numeric.observation import observe
 from dimsym.pipeline import _RedrawnObservations, candidate_orders
 from dimsym.types import AnalysisOptions
 
@@ -202,7 +202,7 @@ def test_the_loops_file_nominal_is_shared_safely_by_worker_threads(monkeypatch):
     several threads that switch often, no call fails (main: 'dictionary changed size during
     iteration', a KeyError where two popped the same entry) and the cache keeps its 16 at most."""
     import sys
-    from dimsym import loops
+    from dimsym.numeric import loops
 
     class _Mech:
         """Stands for a fresh mechanism: file_nominal keys by it and keeps it."""

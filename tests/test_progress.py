@@ -11,9 +11,9 @@ import yaml
 
 import dimsym
 from dimsym.cli import TerminalProgress, main
-from dimsym.loops import LoopConstraints
-from dimsym.mechanism import load, parse_mechanism
-from dimsym.model import build_model
+from dimsym.numeric.loops import LoopConstraints
+from dimsym.io.mechanism import load, parse_mechanism
+from dimsym.numeric.model import build_model
 
 from conftest import CASES
 

@@ -1,9 +1,9 @@
 """Bounded reading: a file cannot make the reader hang or exhaust memory."""
 import pytest
 
-from dimsym import reading
+from dimsym.io import reading
 from dimsym.errors import InputError
-from dimsym.reading import read_document
+from dimsym.io.reading import read_document
 
 
 def _bomb(levels: int = 9) -> str:

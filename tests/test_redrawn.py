@@ -5,12 +5,12 @@ import pytest
 import yaml
 
 import dimsym
-from dimsym.base import beta_qr, compressed, numeric_base
-from dimsym.dimensions import column_scales
+from dimsym.numeric.base import beta_qr, compressed, numeric_base
+from dimsym.numeric.dimensions import column_scales
 from dimsym.errors import MechanismError
-from dimsym.geometry import search_geometry
-from dimsym.mechanism import parse_mechanism
-from dimsym.observation import observe, subtree_columns_and_rows
+from dimsym.symbolic.geometry import search_geometry
+from dimsym.io.mechanism import parse_mechanism
+from dimsym.numeric.observation import observe, subtree_columns_and_rows
 from dimsym.pipeline import _RedrawnObservations, candidate_orders
 from dimsym.types import AnalysisOptions
 
@@ -91,7 +91,7 @@ def test_the_rows_that_see_a_subtree_are_its_joints_and_its_ancestors_masters_fo
 def test_columns_that_few_rows_do_not_excite_fall_back_to_a_full_w():
     """A W whose short rows miss what the counts foresee steps up to the fewest samples of a
     full one, and gives the same weights (here: the subtree count left out, as before it)."""
-    import dimsym.observation as observation
+    import dimsym.numeric.observation as observation
     mech = parse_mechanism(FINGER)
     counted = observation.subtree_columns_and_rows
     observation.subtree_columns_and_rows = lambda mech, columns: []
@@ -122,7 +122,7 @@ def test_a_loop_that_does_not_close_at_a_redrawn_geometry_leaves_rows_for_the_ra
 
 def test_the_progress_count_of_geometries_goes_on_after_a_fall_back():
     """The W dropped for more samples count too: progress told 1, 2, 1, 2 across a fall back."""
-    import dimsym.observation as observation
+    import dimsym.numeric.observation as observation
     mech = parse_mechanism(FINGER)
     options = AnalysisOptions()
     nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,

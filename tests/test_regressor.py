@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import dimsym
-from dimsym.loops import closed_samples
-from dimsym.model import build_model
-from dimsym.observation import random_samples
-from dimsym.regressor import base_regressor, base_values, coefficient_matrix, minimum_norm_standard
+from dimsym.numeric.loops import closed_samples
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import random_samples
+from dimsym.numeric.regressor import base_regressor, base_values, coefficient_matrix, minimum_norm_standard
 
 from conftest import CASES
 from test_observation import MIXED, rnea_torque
@@ -116,7 +116,7 @@ def test_base_regressor_of_a_floating_base_reproduces_rnea_with_its_base_wrench(
     pinocchio's RNEA with a free-flyer, the base wrench (6 rows) and the joint torques, for
     random standard parameters and random states."""
     from test_floating import FLOATING_CHAIN
-    from dimsym.mechanism import floating
+    from dimsym.io.mechanism import floating
     for result in (dimsym.analyze(write_case(FLOATING_CHAIN.replace("GRAVITY", gravity))),
                    dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms.yaml")))):
         mech = result.mechanism
@@ -139,7 +139,7 @@ def test_base_regressor_of_a_floating_base_reproduces_rnea_with_its_base_wrench(
 def test_base_regressor_of_a_floating_tree_with_couplings_reproduces_projected_rnea(write_case):
     """The miniature Talos gripper (mimic couplings, an offset) on a floating base:
     W_b(q, qd, qdd) phi_b == G^T RNEA(q_tree, G qd, G qdd), the free-flyer's six first."""
-    from dimsym.mechanism import floating
+    from dimsym.io.mechanism import floating
     from test_coupled_trees import GRIPPER
     result = dimsym.analyze(floating(dimsym.load(write_case(GRIPPER.replace("ratio: -1}",
                                                                             "ratio: -1, offset: 0.2}")))))

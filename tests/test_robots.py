@@ -12,10 +12,10 @@ import sympy as sp
 from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
 
 from dimsym.cli import main
-from dimsym.mechanism import load
-from dimsym.model import _inertial_map, build_model
+from dimsym.io.mechanism import load
+from dimsym.numeric.model import _inertial_map, build_model
 from dimsym.pipeline import analyze, numeric_stage
-from dimsym.verify import check_result, coefficient_rows
+from dimsym.checks.verify import check_result, coefficient_rows
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "cases" / "urdf"

@@ -1,4 +1,4 @@
-"""Tests of the symbolic-search stage (dimsym.search): hand examples, engine agreement, properties."""
+"""Tests of the symbolic-search stage (dimsym.symbolic.search): hand examples, engine agreement, properties."""
 from __future__ import annotations
 
 import math
@@ -10,7 +10,7 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dimsym.search import DEFAULT_COEFFICIENTS, Monomial, find_monomials
+from dimsym.symbolic.search import DEFAULT_COEFFICIENTS, Monomial, find_monomials
 
 LAM = np.array([0.7, 1.3, 0.45, 0.83])
 ANG = np.array([0.3, 1.1])
@@ -237,7 +237,7 @@ def test_complexity():
 
 def test_a_search_too_large_to_tabulate_is_refused_before_it_allocates():
     """200 lengths at d = 2 would be a half of 270 M entries (about 10 GB): refused at once."""
-    from dimsym.search import MAX_TABLE_ENTRIES, TableTooLarge
+    from dimsym.symbolic.search import MAX_TABLE_ENTRIES, TableTooLarge
     lengths = np.linspace(0.1, 2.0, 200)
     with pytest.raises(TableTooLarge, match="entries"):
         find_monomials(0.5, 2, lengths, ANG)

@@ -1,4 +1,4 @@
-"""Which constants a weight's monomial search covers (dimsym.monomials.resolve_monomial): its
+"""Which constants a weight's monomial search covers (dimsym.symbolic.monomials.resolve_monomial): its
 path first, then, when the tables of all the constants would be large, only the constants
 the weight changes with, and none beyond the path when the path held them all."""
 from __future__ import annotations
@@ -8,9 +8,11 @@ import pytest
 import sympy as sp
 
 import dimsym
-from dimsym import monomials, pipeline, symbolic
-from dimsym.geometry import Geometry
-from dimsym.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
+from dimsym import pipeline
+from dimsym.symbolic import monomials
+from dimsym.symbolic import weights as symbolic
+from dimsym.symbolic.geometry import Geometry
+from dimsym.symbolic.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
 
 from conftest import CASES
 

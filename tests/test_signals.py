@@ -1,11 +1,11 @@
-"""dimsym.signals against analytic signals: resampling of jittered stamps, the zero-phase
+"""dimsym.identification.signals against analytic signals: resampling of jittered stamps, the zero-phase
 Butterworth low-pass (no delay, the stop band attenuated), the parallel decimation (the linear
 equation tau = W phi still holds row by row), the defaults and the option checks."""
 import numpy as np
 import pytest
 
-from dimsym import signals
-from dimsym.signals import Processing
+from dimsym.identification import signals
+from dimsym.identification.signals import Processing
 from dimsym.types import OptionError
 
 

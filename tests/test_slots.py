@@ -18,8 +18,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 import khalil  # noqa: E402
 
 import dimsym  # noqa: E402
-from dimsym.mechanism import slot_mechanism  # noqa: E402
-from dimsym.verify import check_result  # noqa: E402
+from dimsym.io.mechanism import slot_mechanism  # noqa: E402
+from dimsym.checks.verify import check_result  # noqa: E402
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 SLOT_CASES = ["curved_wrist", "offsets", "arm7_angles", "urdf_like", "tree_origins", "decimals"]

@@ -7,9 +7,9 @@ import math
 import pytest
 
 import dimsym
-from dimsym import verify
+from dimsym.checks import verify
 from dimsym.errors import MechanismError
-from dimsym.verify import check_result
+from dimsym.checks.verify import check_result
 from dimsym.cli import main
 
 from conftest import CASES

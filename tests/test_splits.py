@@ -5,9 +5,9 @@ import math
 
 import dimsym
 from dimsym import pipeline
-from dimsym.base import compressed, greedy_split
-from dimsym.observation import observe
-from dimsym.verify import check_result
+from dimsym.numeric.base import compressed, greedy_split
+from dimsym.numeric.observation import observe
+from dimsym.checks.verify import check_result
 
 from conftest import CASES
 

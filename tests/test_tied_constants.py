@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 import dimsym
-from dimsym.base import numeric_rank
-from dimsym.dimensions import column_scales
-from dimsym.mechanism import load
-from dimsym.observation import observe
-from dimsym.verify import check_result
+from dimsym.numeric.base import numeric_rank
+from dimsym.numeric.dimensions import column_scales
+from dimsym.io.mechanism import load
+from dimsym.numeric.observation import observe
+from dimsym.checks.verify import check_result
 
 CASE = """name: RPRR, joint 3 coaxial with joint 1 where B1 = B2; L4 only happens to share their value
 gravity: [0, 0, -9.81]

@@ -7,7 +7,7 @@ import sympy as sp
 import dimsym
 from dimsym.cli import main
 from dimsym.types import AnalysisOptions, OptionError, Status, Term
-from dimsym.verify import check_result
+from dimsym.checks.verify import check_result
 
 from conftest import CASES
 

@@ -8,12 +8,12 @@ import pytest
 
 from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
 
-from dimsym import convert
+from dimsym.io import convert
 from dimsym.errors import InputError
-from dimsym.mechanism import parse_mechanism
-from dimsym.model import build_model
-from dimsym.observation import sample_matrix
-from dimsym.urdf import urdf_document
+from dimsym.io.mechanism import parse_mechanism
+from dimsym.numeric.model import build_model
+from dimsym.numeric.observation import sample_matrix
+from dimsym.io.urdf import urdf_document
 
 ROBOTS = Path(__file__).resolve().parent.parent / "cases" / "urdf"
 
@@ -113,7 +113,7 @@ def test_unaligned_axes_are_pinocchios(tmp_path):
     ("joint: revolute, theta: q, axis: [L1, 0, 0]", "unknown name"),
     ("joint: fixed, theta: 0, axis: [0, 0, 1]", "a fixed joint has no axis")])
 def test_bad_axis_key(write_case, row, expected):
-    from dimsym.mechanism import load
+    from dimsym.io.mechanism import load
     path = write_case("lengths: {L1: 1}\nbodies:\n  - {name: a, parent: base, alpha: 0, a: 0, d: L1, " + row + "}\n"
                       "  - {name: b, parent: a, joint: revolute, alpha: 0, a: 0, d: 0, theta: q}\n")
     with pytest.raises(InputError, match=expected):
@@ -264,7 +264,7 @@ def test_utf16_urdf_refused(tmp_path):
 
 
 def test_huge_urdf_refused_before_parsing(tmp_path, monkeypatch):
-    monkeypatch.setattr("dimsym.urdf.MAX_SIZE", 100)
+    monkeypatch.setattr("dimsym.io.urdf.MAX_SIZE", 100)
     path = tmp_path / "big.urdf"
     path.write_text("<robot>" + " " * 200 + "</robot>")
     with pytest.raises(InputError, match="expected at most 100"):

@@ -1,0 +1,70 @@
+"""Writing outputs: atomically (temp file + os.replace), and never over a file dimsym did not write."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from ..errors import InputError
+
+MARKERS = ('"generator": "dimsym', "<!-- written by dimsym -->", "% written by dimsym")
+
+
+def written_by_dimsym(path: Path) -> bool:
+    """True when the file starts like one of dimsym's reports."""
+    with path.open("rb") as f:  # the head only: the file may be large
+        head = f.read(400).decode("utf-8", errors="replace")
+    return any(m in head for m in MARKERS)
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write text so that a reader (or a killed process) sees the old file or the new, never half."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(temp, path)
+    except BaseException:
+        os.unlink(temp)
+        raise
+
+
+def check_output(path: Path, protected: tuple[Path, ...] = ()) -> None:
+    """Refuse a report path that cannot be written (said before any work): which and why."""
+    if any(path.resolve() == p.resolve() for p in protected):
+        raise InputError(str(path), None, "refusing to write a report over an input file")
+    if path.is_dir():
+        raise InputError(str(path), None, "is a folder; expected a file name for the report")
+    if path.exists():
+        try:
+            ours = written_by_dimsym(path)
+        except OSError as exc:
+            raise InputError(str(path), None, f"cannot read the existing file ({exc.strerror or exc})") from None
+        if not ours:
+            raise InputError(str(path), None, "exists and was not written by dimsym; not overwriting it "
+                                              "(remove it or choose another name)")
+    check_folder(path.parent, str(path))
+
+
+def check_folder(folder: Path, what: str) -> None:
+    """The folder is writable, or the nearest existing one above it is (it will be created)."""
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(what, None, f"cannot be created: {existing} is not a folder")
+    try:  # a real probe: access bits say nothing for root, nor on a read-only file system
+        tempfile.TemporaryFile(dir=existing).close()
+    except OSError as exc:
+        raise InputError(what, None, f"cannot be written: the folder {existing} is not writable "
+                                     f"({exc.strerror or exc})") from None
+
+
+def write_output(path: Path, text: str, protected: tuple[Path, ...] = ()) -> None:
+    """Write a report atomically; an existing file is replaced only if dimsym wrote it."""
+    check_output(path, protected)
+    try:
+        atomic_write(path, text)
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot write the report ({exc.strerror or exc})") from None

@@ -1,0 +1,583 @@
+"""Stage 1 for MuJoCo models: robot.xml -> the mechanism document (`mechanism.load` validates it).
+
+The model is compiled by the `mujoco` package (optional extra `mjcf`), which resolves
+defaults, `fromto`, euler/axis-angle orientations and includes exactly as MuJoCo does,
+and the frames are read from the compiled model: `body_pos`/`body_quat` place a body in
+its parent, `jnt_pos`/`jnt_axis` give each joint in the body frame. MuJoCo turns a
+joint about its anchor, so a body whose joint sits off the body origin becomes a
+massless moving row at the anchor followed by the body's own (welded) row at
+`-jnt_pos`; a body with no joint is lumped into its parent unless `keep_fixed`.
+dimsym's `q = 0` is the model's reference pose (`q = qpos - qpos0`); the first
+`<keyframe>`, if any, gives the nominal configuration `q0`.
+
+Equalities: `connect` -> a spherical closure, `weld` -> a weld closure (both on bodies
+or on sites), `joint` with a linear `polycoef` -> a coupling `q1 = c1 q2 + c0`.
+Actuated joints are the ones an `<actuator>` drives (needed when there are loops).
+"""
+from __future__ import annotations
+
+import copy
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from .convert import MAX_SIZE, Symbols, unique_names, unit_axis
+from ..errors import InputError
+
+HINGE, SLIDE, BALL, FREE = 3, 2, 1, 0  # mjtJoint
+CONNECT, WELD, JOINT, TENDON = 0, 1, 2, 3  # mjtEq
+TRN_JOINT, TRN_JOINTINPARENT, TRN_TENDON = 0, 1, 3  # mjtTrn
+WRAP_JOINT = 1  # mjtWrap
+EFC_EQUALITY = 0  # mjtConstraint
+OBJ_SITE = 6  # mjtObj
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ModuleNotFoundError:
+        raise InputError(None, None, "reading MJCF needs the mujoco package: pip install 'dimsym[mjcf]'") from None
+    return mujoco
+
+
+def compile_model(path: str | Path):
+    """The compiled MuJoCo model of an MJCF file (size-limited; MuJoCo's errors as InputError)."""
+    mujoco, path = _mujoco(), Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot read the file ({exc.strerror})") from None
+    if not path.is_file():
+        raise InputError(str(path), None, "expected a regular file (not a device, pipe or folder)")
+    if size > MAX_SIZE:
+        raise InputError(str(path), None, f"the file is {size} bytes; expected at most {MAX_SIZE}")
+    _check_file_references(path)
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        raise InputError(str(path), None, f"MuJoCo cannot compile it: {str(exc).strip()}".replace("\n", " ")) from None
+
+
+MAX_INCLUDES = 64  # files an MJCF may include, its includes' includes counted
+MAX_INCLUDE_DEPTH = 8
+MAX_PIXELS = 2 ** 24  # a generated texture's width x height, a height field's nrow x ncol
+MAX_MEMORY = 2 ** 28  # bytes of MuJoCo's arena a model may ask for (<size memory=...>)
+ASSET_DIRS = ("meshdir", "texturedir", "assetdir")
+
+
+def _check_file_references(path: Path) -> None:
+    """MuJoCo reads every file an MJCF names (`<include>`, meshes, textures, height fields):
+    an untrusted model may name only regular files of bounded size inside its own folder, so it
+    can neither read elsewhere on the machine nor hang on a device such as /dev/zero. Includes
+    are followed (MuJoCo resolves them from the main file's folder, then the including file's;
+    `meshdir`/`texturedir`/`assetdir` from the main file's) to MAX_INCLUDE_DEPTH, at most
+    MAX_INCLUDES files and MAX_SIZE bytes in all; what MuJoCo would allocate on a file's word
+    (generated textures, height fields, its arena) is bounded too."""
+    root = Path(os.path.abspath(path)).parent  # the folder MuJoCo resolves from: the path's, as given
+    folder = root.resolve()
+    elements = _model_elements(path, root, folder)
+    dirs = [root] + [_inside_folder(folder, root / element.get(attribute), str(current), f"{element.tag}.{attribute}",
+                                    element.get(attribute))
+                     for current, element in elements for attribute in ASSET_DIRS if element.get(attribute) is not None]
+    for current, element in elements:
+        _bounded_allocation(current, element)
+        for attribute, name in element.attrib.items():
+            if attribute.startswith("file") and element.tag != "include":
+                _inside(folder, dirs, name, str(current), f"{element.tag}.{attribute}")
+
+
+def _model_elements(path: Path, root: Path, folder: Path) -> list[tuple[Path, object]]:
+    """(file, element) of every element that names a file or folder or sizes an allocation,
+    in the main file and every file it includes."""
+    kept, pending, seen, total = [], [(path, 0)], 0, 0
+    while pending:
+        current, depth = pending.pop()
+        seen += 1
+        if seen > MAX_INCLUDES + 1 or depth > MAX_INCLUDE_DEPTH:
+            raise InputError(str(current), "include", f"expected at most {MAX_INCLUDES} included files, nested at "
+                                                      f"most {MAX_INCLUDE_DEPTH} deep (an include that includes "
+                                                      "itself?)")
+        elements, size = _xml_elements(current)
+        total += size
+        if total > MAX_SIZE:
+            raise InputError(str(current), "include", f"the model's files hold more than {MAX_SIZE} bytes in all")
+        for element in elements:
+            if element.tag == "model" and element.get("file") is not None:
+                raise InputError(str(current), "model.file", "asset models (<model file=...>, <attach>) are not "
+                                                             "read; write the model's bodies into the file")
+            if element.tag == "include" and element.get("file") is not None:
+                pending.append((_inside(folder, [root, current.parent], element.get("file"), str(current),
+                                        "include.file"), depth + 1))
+            elif any(a.startswith("file") or a in ASSET_DIRS for a in element.attrib) or element.tag in SIZED:
+                kept.append((current, element))
+    return kept
+
+
+SIZED = {"texture": ("width", "height"), "hfield": ("nrow", "ncol"), "size": ()}
+
+
+def _bounded_allocation(current: Path, element) -> None:
+    """Refuse what would make MuJoCo allocate beyond MAX_PIXELS or MAX_MEMORY on a file's word."""
+    if element.tag in ("texture", "hfield"):
+        a, b = (element.get(k, "0") for k in SIZED[element.tag])
+        try:
+            pixels = int(float(a)) * int(float(b))
+        except ValueError:
+            return  # MuJoCo refuses it itself
+        if pixels > MAX_PIXELS:
+            raise InputError(str(current), f"{element.tag}.{'/'.join(SIZED[element.tag])}",
+                             f"expected at most {MAX_PIXELS} entries, got {a} x {b}")
+    if element.tag == "size" and element.get("memory") is not None:
+        text = element.get("memory").strip()
+        scale = {"K": 2 ** 10, "M": 2 ** 20, "G": 2 ** 30, "T": 2 ** 40}.get(text[-1:].upper(), 1)
+        try:
+            memory = float(text[:-1] if scale > 1 else text) * scale
+        except ValueError:
+            return
+        if memory > MAX_MEMORY:
+            raise InputError(str(current), "size.memory", f"expected at most {MAX_MEMORY // 2 ** 20}M, got {text}")
+
+
+def _xml_elements(path: Path) -> tuple[list, int]:
+    """The elements of one (untrusted) XML file of the model and its size: bounded, no DTD,
+    well-formed."""
+    import xml.etree.ElementTree as ET
+    with open(path, "rb") as file:
+        text = file.read(MAX_SIZE + 1)
+    if len(text) > MAX_SIZE:
+        raise InputError(str(path), None, f"the file is over {MAX_SIZE} bytes; expected at most that")
+    if b"\0" in text:
+        raise InputError(str(path), None, "expected a UTF-8 (or ASCII) XML file")
+    if b"<!DOCTYPE" in text.upper() or b"<!ENTITY" in text.upper():
+        raise InputError(str(path), None, "DOCTYPE and ENTITY declarations are refused (untrusted XML)")
+    try:
+        return list(ET.fromstring(text).iter()), len(text)
+    except ET.ParseError as exc:
+        raise InputError(str(path), None, f"not a valid XML file ({exc})") from None
+
+
+def _inside(folder: Path, bases: list[Path], name: str, where: str, key: str) -> Path:
+    """The file `name` as MuJoCo may resolve it against each of `bases` (in that order): every
+    reading, symbolic links followed, must be inside `folder`, and those that exist regular
+    files of at most MAX_SIZE bytes; the first that exists is the one MuJoCo reads."""
+    found = []
+    for base in bases:
+        target = _inside_folder(folder, base / name, where, key, name)
+        if target.exists():
+            found.append(base / name if target.is_file() and target.stat().st_size <= MAX_SIZE else None)
+    if not found or None in found:
+        raise InputError(where, key, f"{name!r}: expected a regular file of at most {MAX_SIZE} bytes inside the "
+                                     "model's folder")
+    return found[0]  # as MuJoCo names it: an include's own includes resolve from its folder so named
+
+
+def _inside_folder(folder: Path, target: Path, where: str, key: str, name: str) -> Path:
+    resolved = target.resolve()
+    if resolved != folder and folder not in resolved.parents:
+        raise InputError(where, key, f"{name!r}: expected a file or folder inside the model's folder")
+    return resolved
+
+
+def _rotation(quat) -> np.ndarray:
+    w, x, y, z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _pose(pos, quat=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = _rotation(quat), pos
+    return T
+
+
+def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,
+                  floating_base: bool = False) -> dict:
+    """The mechanism document (as the YAML loader gives it) of an MJCF file.
+
+    A root body with a free joint is the floating base (`base: floating`), with its own
+    parameters; `floating_base` makes the one root body float where the file has no free
+    joint (and changes nothing where it has one)."""
+    mujoco, path = _mujoco(), str(path)
+    m = compile_model(path)
+    names = _Names(m, mujoco)
+    symbols = Symbols(merge_equal)
+    root = _floating_root(m, names, path, floating_base)
+    needed = _needed_bodies(m, keep_fixed) | ({root} if root is not None else set())
+    rows, joint_row = _body_rows(m, names, symbols, path, needed, root, keep_fixed)
+    closures, couplings = _equalities(m, mujoco, path, names, joint_row, symbols)
+    _coupled_keyframe(m, mujoco, path, rows, couplings, names, joint_row)
+    g = [float(v) for v in m.opt.gravity]
+    doc = {"name": _model_name(m, path),
+           "gravity": g, "lengths": symbols.lengths, "angles": symbols.angles, "bodies": rows}
+    if root is not None:
+        doc["base"] = "floating"
+    if closures:
+        doc["closures"] = closures
+        doc["actuated"] = _actuated(m, mujoco, path, names, joint_row, couplings)
+    if couplings:
+        doc["couplings"] = couplings
+    return doc
+
+
+def _model_name(m, path: str) -> str:
+    """The model's name, or the file's stem where the file gives none (MuJoCo's "MuJoCo Model"
+    then: only that name sends us back to the file to ask)."""
+    name = bytes(m.names).split(b"\0")[0].decode()
+    if name != "MuJoCo Model":
+        return name
+    import xml.etree.ElementTree as ET
+    return name if ET.parse(path).getroot().get("model") else Path(path).stem
+
+
+class _Names:
+    """Row-safe names of a model's bodies and joints; an unnamed one is named after its body:
+    a body after its parent (`link2_child`), a joint after its body and kind (`pelvis_free`,
+    `link3_joint`, `link3_ball`)."""
+
+    KIND = {FREE: "free", BALL: "ball", SLIDE: "joint", HINGE: "joint"}
+
+    def __init__(self, m, mujoco):
+        given = lambda kind, i: mujoco.mj_id2name(m, kind, i)
+        bodies, taken = ["base"], {"base"}
+        for b in range(1, m.nbody):  # parents come first in MuJoCo's order
+            raw = given(mujoco.mjtObj.mjOBJ_BODY, b) or f"{bodies[int(m.body_parentid[b])]}_child"
+            bodies += unique_names([raw], taken)
+            taken.add(bodies[-1])
+        self.body = bodies
+        raw_joints = [given(mujoco.mjtObj.mjOBJ_JOINT, j) or
+                      f"{bodies[int(m.jnt_bodyid[j])]}_{self.KIND[int(m.jnt_type[j])]}" for j in range(m.njnt)]
+        self.joint = unique_names(raw_joints, set(bodies))
+        self.given_joint = [given(mujoco.mjtObj.mjOBJ_JOINT, j) is not None for j in range(m.njnt)]
+
+
+def _floating_root(m, names: _Names, path: str, floating_base: bool) -> int | None:
+    """The root body that floats: the one with a free joint (MuJoCo allows them on root bodies
+    only, as the only joint of their body), or with `floating_base` the only root body of the model; None on a fixed base."""
+    free = [int(m.jnt_bodyid[j]) for j in range(m.njnt) if int(m.jnt_type[j]) == FREE]
+    moving_roots = sorted({_root_of(m, int(m.jnt_bodyid[j])) for j in range(m.njnt)})
+    if len(free) > 1:
+        raise InputError(path, f"body[{names.body[free[1]]}]", "a second free body (after "
+                         f"{names.body[free[0]]}): dimsym analyses one floating base; give each free body its own "
+                         "file")
+    if not free and not floating_base:
+        return None
+    if free:
+        root = free[0]
+    else:
+        roots = sorted({_root_of(m, b) for b in range(1, m.nbody)})
+        if len(roots) != 1:
+            raise InputError(path, "worldbody", "--floating-base needs one root body (the one that floats), found "
+                             f"{len(roots)}: {', '.join(names.body[r] for r in roots[:5])}")
+        root = roots[0]
+        if m.body_jntnum[root]:
+            raise InputError(path, f"body[{names.body[root]}]", "--floating-base makes the root body float; expected "
+                             f"a root body without joints, got {names.joint[int(m.body_jntadr[root])]} (give the "
+                             "root a <freejoint/> instead, or add a jointless root body)")
+    others = [r for r in moving_roots if r != root]
+    if others:
+        raise InputError(path, f"body[{names.body[others[0]]}]", f"a tree fixed to the world beside the floating body "
+                         f"{names.body[root]}: a model with a floating base must be one tree")
+    return root
+
+
+def _root_of(m, b: int) -> int:
+    """The root body (a child of the world) above body b."""
+    while int(m.body_parentid[b]) != 0:
+        b = int(m.body_parentid[b])
+    return b
+
+
+def _joint_axes(m, j: int) -> list[tuple[str, list[float], str]]:
+    """The rows of joint j as (joint kind, unit axis, suffix): a hinge or slide is one row; a
+    ball is three hinges about x, y, z of the body frame at its anchor, with no length between
+    them (the same base parameters as the ball: the rotations, rates and accelerations they
+    reach are the ball's, and their torques map to its torque by an invertible Jacobian)."""
+    kind = int(m.jnt_type[j])
+    if kind == BALL:
+        return [("revolute", [1.0, 0.0, 0.0], "x"), ("revolute", [0.0, 1.0, 0.0], "y"),
+                ("revolute", [0.0, 0.0, 1.0], "z")]
+    return [("revolute" if kind == HINGE else "prismatic", list(m.jnt_axis[j]), "")]
+
+
+def _keyframe_q0(m, j: int) -> list[float]:
+    """The first keyframe's value of joint j in dimsym's coordinates (q = qpos - qpos0; a
+    ball's three angles of x-y-z rotations from its reference orientation)."""
+    a = int(m.jnt_qposadr[j])
+    if int(m.jnt_type[j]) != BALL:
+        return [float(m.key_qpos[0][a] - m.qpos0[a])]
+    R = _rotation(m.qpos0[a:a + 4]).T @ _rotation(m.key_qpos[0][a:a + 4])  # = Rx(x) Ry(y) Rz(z)
+    return [float(np.arctan2(-R[1, 2], R[2, 2])), float(np.arcsin(np.clip(R[0, 2], -1, 1))),
+            float(np.arctan2(-R[0, 1], R[0, 0]))]
+
+
+def _body_rows(m, names: _Names, symbols: Symbols, path: str, needed: set[int], root: int | None,
+               keep_fixed: bool) -> tuple[list[dict], dict[int, str]]:
+    """The rows of the needed bodies, parents first, and the row of each joint's variable
+    (a ball joint's: its last row). MuJoCo turns a joint about its anchor `jnt_pos` (in the
+    body frame), so a body whose joint sits off its origin is a massless moving row at the
+    anchor followed by the body's own (welded) row back at the origin. Each anchor is named
+    once (`L_<row>_anchor_<x|y|z>`; joints of a body at one point share it) and every row
+    placed by it says so: the next joint of the
+    body at `a_k - a_{k-1}`, the body at `-a_last`, so that re-drawn anchors move the joints and
+    leave the body frame where MuJoCo has it (only the first row, at the body pose and its
+    anchor, is named as one composite)."""
+    rows, joint_row, taken = [], {}, set(names.body)
+    frame_row = {0: "base"}  # body -> the row whose frame is the MuJoCo body frame
+    anchors: dict[tuple, list] = {}  # (body, anchor): one point of a body, however many joints turn about it
+
+    def anchor(j: int, row_name: str) -> list:
+        key = (int(m.jnt_bodyid[j]), tuple(float(v) for v in m.jnt_pos[j]))
+        if key not in anchors:
+            anchors[key] = [_length_expression(symbols.length(f"L_{row_name}_anchor_{a}", float(v)))
+                            for a, v in zip("xyz", m.jnt_pos[j])]
+        return anchors[key]
+
+    for b in sorted(needed):
+        body = names.body[b]
+        if b == root:  # the floating body: its frame is the free-flyer's, wherever the file puts it
+            rows.append({"name": body, "parent": "base", "joint": "fixed", "origin": symbols.frame(body, np.eye(4)),
+                         "massless": False})
+            frame_row[b] = body
+            continue
+        parent, placed = frame_row[int(m.body_parentid[b])], _pose(m.body_pos[b], m.body_quat[b])
+        joints = list(range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]))
+        parts = [(j, *axis) for j in joints for axis in _joint_axes(m, j)]
+        previous = None  # (joint, its first row's name): the anchor the last row stands at
+        for k, (j, kind, axis, suffix) in enumerate(parts):
+            last_at_origin = k == len(parts) - 1 and not np.any(m.jnt_pos[j])
+            stem = f"{body}_{names.joint[j]}" if names.given_joint[j] else names.joint[j]
+            row_name = body if last_at_origin else unique_names([f"{stem}_{suffix}" if suffix else stem], taken)[0]
+            taken.add(row_name)
+            if k == 0:
+                origin = symbols.frame(row_name, placed @ _pose(m.jnt_pos[j]))
+            elif previous[0] != j:  # the body's next joint, from the last one's anchor to its own
+                here = anchor(j, row_name)
+                origin = {"xyz": [_text(h - p) for h, p in zip(here, anchor(*previous))], "rpy": [0, 0, 0]}
+            else:  # the next axis of a ball joint, at its anchor
+                origin = {"xyz": [0, 0, 0], "rpy": [0, 0, 0]}
+            if previous is None or previous[0] != j:
+                previous = (j, row_name)
+            row = {"name": row_name, "parent": parent, "joint": kind, "origin": origin}
+            axis = unit_axis(axis, f"joint[{names.joint[j]}].axis")
+            if axis != [0.0, 0.0, 1.0]:
+                row["axis"] = axis
+            if not last_at_origin:
+                row["massless"] = True
+            if m.nkey:
+                row["q0"] = _keyframe_q0(m, j)["xyz".index(suffix) if suffix else 0]
+            rows.append(row)
+            joint_row[j], parent = row_name, row_name
+        if not joints:  # welded to its parent
+            rows.append({"name": body, "parent": parent, "joint": "fixed", "origin": symbols.frame(body, placed),
+                         "massless": not keep_fixed})
+        elif parent != body:  # the body's own frame, back from the last joint's anchor
+            rows.append({"name": body, "parent": parent, "joint": "fixed",
+                         "origin": {"xyz": [_text(-a) for a in anchor(*previous)], "rpy": [0, 0, 0]}})
+        frame_row[b] = body
+    return rows, joint_row
+
+
+def _length_expression(value) -> sp.Expr:
+    """What `Symbols.length` gives (0, a name, or a minus and a name) as an expression."""
+    if isinstance(value, str):
+        return -sp.Symbol(value[1:]) if value.startswith("-") else sp.Symbol(value)
+    return sp.Integer(value)
+
+
+def _text(expr: sp.Expr):
+    """A document value: 0, a name, or an expression of names the mechanism reader parses."""
+    return 0 if expr == 0 else str(expr)
+
+
+def _needed_bodies(m, keep_fixed: bool) -> set[int]:
+    """Bodies with a joint at or below them, or named by an equality (the others, welded
+    leaves without parameters of their own, carry nothing)."""
+    needed = set(range(1, m.nbody)) if keep_fixed else set()
+    for e in range(m.neq):
+        if int(m.eq_type[e]) in (CONNECT, WELD):
+            sites = int(m.eq_objtype[e]) == OBJ_SITE
+            needed |= {int(m.site_bodyid[o]) if sites else int(o) for o in (m.eq_obj1id[e], m.eq_obj2id[e])}
+    needed |= {b for b in range(1, m.nbody) if m.body_jntnum[b]}
+    for b in sorted(needed, reverse=True):  # and every ancestor
+        while b > 0:
+            needed.add(b)
+            b = int(m.body_parentid[b])
+    return needed - {0}
+
+
+def _equalities(m, mujoco, path: str, names: _Names, joint_row: dict[int, str], symbols: Symbols) -> tuple[list, list]:
+    """Closures (connect, weld) and couplings (joint, fixed tendon) from the model's active equalities."""
+    closures, couplings = [], []
+    for e in range(m.neq):
+        if not m.eq_active0[e]:
+            continue
+        label = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e) or f"eq{e}"
+        where, kind, data = f"equality[{label}]", int(m.eq_type[e]), m.eq_data[e]
+        a, b = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
+        if kind in (JOINT, TENDON):
+            if np.any(data[2:5]):
+                raise InputError(path, f"{where}.polycoef", f"expected a linear coupling (polycoef c0 c1 0 0 0), "
+                                                            f"got {' '.join(f'{float(c):g}' for c in data[:5])}")
+            body, master, ratio, offset = (_joint_coupling(path, where, a, b, data) if kind == JOINT else
+                                           _tendon_coupling(m, names, path, where, a, b, data))
+            couplings.append({"body": joint_row[body], "master": joint_row[master], "ratio": ratio, "offset": offset})
+            continue
+        if kind not in (CONNECT, WELD):
+            raise InputError(path, where, "expected a connect, weld, joint or fixed-tendon equality (flex "
+                                          "equalities are not supported)")
+        sites = int(m.eq_objtype[e]) == OBJ_SITE
+        frames = []
+        for side, obj in (("a", a), ("b", b)):
+            if sites:
+                body, T = int(m.site_bodyid[obj]), _pose(m.site_pos[obj], m.site_quat[obj])
+            elif kind == CONNECT:
+                body, T = obj, _pose(data[0:3] if side == "a" else data[3:6])
+            else:  # weld on bodies: body2's anchor (data[0:3]) sits at relpose (data[3:10]) in body1
+                body, T = obj, _pose(data[3:6], data[6:10]) if side == "a" else _pose(data[0:3])
+            origin = symbols.frame(f"{label}_{side}", T)
+            frames.append({"body": names.body[body], **origin})
+        closures.append({"joint": "spherical" if kind == CONNECT else "weld", "a": frames[0], "b": frames[1]})
+    return closures, couplings
+
+
+def _joint_coupling(path: str, where: str, a: int, b: int, data) -> tuple[int, int, float, float]:
+    """A joint equality `q_a = c0 + c1 q_b` (MuJoCo's, relative to qpos0) as (a, b, c1, c0)."""
+    if b < 0:
+        raise InputError(path, where, "a joint equality needs joint2 (a joint held at a constant is not a coupling)")
+    return a, b, float(data[1]), float(data[0])
+
+
+def _tendon_joints(m, names: _Names, path: str, t: int, where: str) -> list[tuple[int, float]]:
+    """The (joint, coefficient) pairs of fixed tendon t (its length is sum c_j q_j)."""
+    adr, num = int(m.tendon_adr[t]), int(m.tendon_num[t])
+    if any(int(m.wrap_type[w]) != WRAP_JOINT for w in range(adr, adr + num)):
+        raise InputError(path, where, f"tendon {_tendon_name(m, t)} is a spatial tendon; only fixed tendons "
+                                      "(<fixed> with <joint> entries) are read")
+    pairs = [(int(m.wrap_objid[w]), float(m.wrap_prm[w])) for w in range(adr, adr + num)]
+    for j, _ in pairs:
+        if int(m.jnt_type[j]) not in (HINGE, SLIDE):
+            raise InputError(path, where, f"tendon {_tendon_name(m, t)} runs over the {names.KIND[int(m.jnt_type[j])]} "
+                                          f"joint {names.joint[j]}; expected hinge or slide joints")
+    pairs = [(j, c) for j, c in pairs if c != 0.0]
+    if not pairs:
+        raise InputError(path, where, f"tendon {_tendon_name(m, t)} has no joint with a non-zero coefficient")
+    return pairs
+
+
+def _tendon_name(m, t: int) -> str:
+    import mujoco
+    return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
+
+
+def _tendon_coupling(m, names: _Names, path: str, where: str, a: int, b: int, data) -> tuple[int, int, float, float]:
+    """A fixed-tendon equality `L_a = c0 + c1 L_b` as a coupling of two joints: tendon a over
+    two joints and no tendon b (`k1 q1 + k2 q2 = c0`), or two tendons of one joint each."""
+    first = _tendon_joints(m, names, path, a, where)
+    second = _tendon_joints(m, names, path, b, where) if b >= 0 else []
+    if b < 0 and len(first) == 2:
+        (j1, k1), (j2, k2) = first
+        return j1, j2, -k2 / k1, float(data[0]) / k1
+    if len(first) == 1 and len(second) == 1:
+        (j1, k1), (j2, k2) = first[0], second[0]
+        return j1, j2, float(data[1]) * k2 / k1, float(data[0]) / k1
+    raise InputError(path, where, "expected a tendon equality that couples two joints: one fixed tendon over two "
+                                  "joints (tendon2 absent) or two fixed tendons of one joint each")
+
+
+def _masters(couplings: list[dict]) -> dict[str, str]:
+    """Each coupled row's independent coordinate (following chains of couplings)."""
+    master = {c["body"]: c["master"] for c in couplings}
+
+    def follow(row: str) -> str:
+        seen = {row}
+        while row in master and master[row] not in seen:
+            row = master[row]
+            seen.add(row)
+        return row
+    return {row: follow(row) for row in master}
+
+
+def _actuated(m, mujoco, path: str, names: _Names, joint_row: dict[int, str], couplings: list[dict]) -> list[str]:
+    """The independent coordinates the model's actuators drive (needed when there are loops): a
+    joint's, its master's where the joint is coupled, and a fixed tendon's where all its joints
+    follow one coordinate (a coupled actuation: its force f acts on that coordinate as
+    f * sum c_j dq_j/dq)."""
+    master = _masters(couplings)
+    coordinate = lambda j: master.get(joint_row[j], joint_row[j])
+    actuated = []
+    for i in range(m.nu):
+        label = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"actuator{i}"
+        where, kind, target = f"actuator[{label}]", int(m.actuator_trntype[i]), int(m.actuator_trnid[i, 0])
+        if kind in (TRN_JOINT, TRN_JOINTINPARENT) and int(m.jnt_type[target]) in (BALL, FREE):
+            raise InputError(path, where, f"an actuator on the {names.KIND[int(m.jnt_type[target])]} joint "
+                                          f"{names.joint[target]} is not read (where there are loops, actuators on "
+                                          "hinge and slide joints and on fixed tendons name the actuated joints)")
+        if kind in (TRN_JOINT, TRN_JOINTINPARENT):
+            actuated.append(coordinate(target))
+        elif kind == TRN_TENDON:
+            driven = sorted({coordinate(j) for j, _ in _tendon_joints(m, names, path, target, where)})
+            if len(driven) != 1:
+                raise InputError(path, where, f"its tendon {_tendon_name(m, target)} moves {len(driven)} independent "
+                                 f"coordinates ({', '.join(driven)}); one actuator driving several is not supported: "
+                                 "couple them with a joint or tendon equality, or give each its own actuator")
+            actuated.append(driven[0])
+        else:
+            raise InputError(path, where, "expected an actuator on a joint or a fixed tendon (slider-crank, site and "
+                                          "body transmissions are not read)")
+    if not actuated:
+        raise InputError(path, "actuator", "a model with loops (equality connect/weld) must name its actuated "
+                                           "joints with <actuator> elements on joints or fixed tendons")
+    actuated = list(dict.fromkeys(actuated))
+    return actuated + _spring_coordinates(m, mujoco, joint_row, actuated)
+
+
+def _spring_coordinates(m, mujoco, joint_row: dict[int, str], actuated: list[str]) -> list[str]:
+    """Spring-loaded joints (stiffness > 0) that the actuators leave free, as further independent
+    coordinates (their generalized force is the spring's): an underactuated gripper such as the
+    Robotiq 2F-85 holds its followers by springs. MuJoCo's own equality Jacobian at qpos0 says
+    which are free: each is added, in file order, where it raises the rank of the Jacobian
+    stacked on the coordinates chosen so far, until they determine the motion."""
+    model = copy.copy(m)  # a dense Jacobian, equalities only
+    model.opt.jacobian = int(mujoco.mjtJacobian.mjJAC_DENSE)
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_LIMIT)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    equality = data.efc_J.reshape(-1, model.nv)[: data.nefc][data.efc_type[: data.nefc] == EFC_EQUALITY]
+    dof = {row: int(m.jnt_dofadr[j]) for j, row in joint_row.items() if int(m.jnt_type[j]) in (HINGE, SLIDE)}
+    rank = lambda rows: np.linalg.matrix_rank(np.vstack([equality, np.eye(model.nv)[[dof[r] for r in rows]]]))
+    chosen, added = list(actuated), []
+    for j in range(m.njnt):
+        row = joint_row.get(j)
+        if m.jnt_stiffness[j] > 0 and row in dof and row not in chosen and rank(chosen) < model.nv:
+            if rank(chosen + [row]) > rank(chosen):
+                chosen.append(row)
+                added.append(row)
+    return added
+
+
+def _coupled_keyframe(m, mujoco, path: str, rows: list[dict], couplings: list[dict], names: _Names,
+                      joint_row: dict[int, str]) -> None:
+    """A keyframe's value of a coupled joint is its master's through the coupling: checked, then
+    left to the master (the mechanism takes q0 on independent coordinates only)."""
+    if not m.nkey:
+        return
+    by_name = {r["name"]: r for r in rows}
+    joint_of = {row: names.joint[j] for j, row in joint_row.items()}
+    key = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_KEY, 0) or "0"
+    value = {r["name"]: r["q0"] for r in rows if "q0" in r}  # all read before any is left to its master
+    for name, q0 in value.items():
+        if not math.isfinite(q0):
+            raise InputError(path, f"keyframe[{key}]", f"joint {joint_of.get(name, name)}: expected a finite value, "
+                                                       f"got {q0}")
+    for c in couplings:
+        expected = c["ratio"] * value[c["master"]] + c["offset"]
+        if abs(value[c["body"]] - expected) > 1e-6 * max(1.0, abs(expected)):
+            raise InputError(path, f"keyframe[{key}]", f"joint {joint_of[c['body']]} is at {value[c['body']]:.9g} from "
+                             f"its reference, but its equality with joint {joint_of[c['master']]} (at "
+                             f"{value[c['master']]:.9g}) puts it at {expected:.9g}; expected a keyframe that "
+                             "satisfies the equality")
+        by_name[c["body"]].pop("q0", None)

@@ -1,0 +1,296 @@
+"""Monomial matching: the simplest monomial of the search (dimsym.symbolic.search) that matches a weight
+at the nominal geometry and at every re-drawn one.
+
+For a weight the search proposes the monomials that match its value at the nominal geometry
+(over the constants of the weight's path first when it is short, then over all of them, or,
+when the tables of all of them would be large, over those the weight changes with; also
+divided by sqrt(3) or sqrt(2) where a bare angle of the file can make them; for few lengths
+with two more length factors); a candidate is kept only if it also matches the weight
+recomputed at the re-drawn geometries.
+All candidates are tested there at once, as arrays; the simplest rejected ones are listed with
+the reason, the others counted.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import sympy as sp
+
+from .geometry import MATCH_TOL, Geometry
+from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, Monomial, TableTooLarge,
+                     find_candidates, table_entries, table_halves)
+
+REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
+REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
+STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
+PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
+PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
+FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
+PARTS = ("path", "past")  # the sets of a weight's search: its path's constants, then past them
+
+
+def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> float:
+    """m at a geometry; nan where it is singular there (a negative power of a zero sine)."""
+    try:
+        return m.value(*geometry.arrays(values))
+    except ZeroDivisionError:
+        return math.nan
+
+
+def to_sympy(m: Monomial, length_symbols, angle_symbols) -> sp.Expr:
+    """m as a sympy expression (Monomial.to_sympy, skipping the zero exponents of many constants)."""
+    factors = [sp.Rational(m.coefficient.numerator, m.coefficient.denominator)]
+    factors += [s ** n for s, n in zip(length_symbols, m.lengths) if n]
+    factors += [sp.sin(a) ** s for a, s in zip(angle_symbols, m.sines) if s]
+    factors += [sp.cos(a) ** c for a, c in zip(angle_symbols, m.cosines) if c]
+    return sp.Mul(*factors)
+
+
+def tidy(expr: sp.Expr) -> sp.Expr:
+    """Radicals from structural angles (sin(pi/12) = (sqrt(6) - sqrt(2))/4) collected into
+    one simplified constant."""
+    if not expr.free_symbols:
+        return sp.radsimp(sp.expand(expr))
+    constant, rest = expr.as_independent(*expr.free_symbols, as_Add=False)
+    return sp.radsimp(sp.expand(constant)) * rest
+
+
+def _monomial_weight(m: Monomial, geometry: Geometry, inverted: bool, factor: sp.Expr) -> sp.Expr:
+    """The weight factor * m (or 1 / (factor * m) for an inverted dimension)."""
+    expr = tidy(factor * to_sympy(m, *geometry.symbols))
+    return 1 / expr if inverted else expr
+
+
+def widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: int) -> Monomial:
+    """A monomial over a subset of the constants, re-indexed over all of them."""
+    le, se, ce = [0] * n_lengths, [0] * n_angles, [0] * n_angles
+    for k, e in zip(li, m.lengths):
+        le[k] = e
+    for k, s, c in zip(ai, m.sines, m.cosines):
+        se[k], ce[k] = s, c
+    return Monomial(m.coefficient, tuple(le), tuple(se), tuple(ce))
+
+
+def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
+                     engine: str, alpha_factors: int, scale: float = 0.0, within: set[str] | None = None,
+                     depends_on: Callable[[], set[str] | None] | None = None, parts: tuple[str, ...] = PARTS
+                     ) -> tuple[sp.Expr | None, list[str]]:
+    """The simplest monomial that matches the weight at the nominal and every re-drawn geometry
+    (None if there is none), and the candidates rejected on the way. `scale` is the size below
+    which a target counts as zero (a weight that vanishes at one of the geometries). `within`:
+    the constants of the weight's path, searched first (few constants: small tables, few
+    coincidences), then past it all of them; `depends_on`, asked only when the tables of all
+    of them would be large (large_beyond_path): the constants the weight changes with (None:
+    not known), searched instead of all of them, and not at all when the path held them and
+    its tables were searched whole (a monomial in a constant the weight does not change with
+    cannot match at the re-drawn geometries). `parts`: the path, past it, or both in turn (a
+    caller with something cheaper to try first asks for the two apart)."""
+    rejected = _Rejected()
+    if dimension is None:
+        return None, rejected.lines()
+    inverted = dimension < 0
+    target = 1 / value if inverted else value
+    path, past = _searched_sets(geometry, within, abs(dimension), alpha_factors,
+                                depends_on if "past" in parts else None)
+    sets = [(path, False)] if "path" in parts and path is not None else []
+    if "past" in parts and not (path is not None and _held(past, path) and
+                                _tabulated(path, abs(dimension), alpha_factors)):
+        sets.append((past, True))
+    for (li, ai), whole in sets:
+        for length_factors in _levels(len(li), abs(dimension)):
+            for factor in structural_factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
+                try:
+                    kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
+                                            MAX_TABLE_ENTRIES if whole else PATH_TABLE_ENTRIES, engine,
+                                            alpha_factors, length_factors, inverted, factor, rejected, scale)
+                except TableTooLarge as too_large:
+                    if whole:  # a path too large is searched with the rest
+                        rejected.listed.append(f"not searched as a monomial: {too_large}")
+                    break
+                if kept is not None:
+                    return kept, rejected.lines()
+            else:
+                continue
+            break  # a level too large to search: so are the next ones
+    return None, rejected.lines()
+
+
+def large_beyond_path(geometry: Geometry, dimension: int | None, alpha_factors: int) -> bool:
+    """Whether a search over all the constants would be costly: both halves large (many
+    entries matched into a large table; a chain without angles matches a few into any),
+    though not too large to search: where depends_on is asked, and something cheaper is
+    worth trying first."""
+    if dimension is None:
+        return False
+    every = geometry.searchable()
+    small, large = sorted(table_halves(len(every[0]), len(every[1]), abs(dimension), alpha_factors))
+    return small > SMALL_TABLES and PATH_TABLE_ENTRIES < large <= MAX_TABLE_ENTRIES
+
+
+def _levels(n_lengths: int, dimension: int) -> list[int]:
+    """The length factors a set is searched with, in turn."""
+    levels = [DEFAULT_LENGTH_FACTORS[dimension]]
+    if n_lengths <= FEW_LENGTHS:  # e.g. lr^2/lm^2 needs four length factors at m^0
+        levels.append(levels[0] + 2)
+    return levels
+
+
+def _held(inner: tuple[list[int], list[int]], outer: tuple[list[int], list[int]]) -> bool:
+    return set(inner[0]) <= set(outer[0]) and set(inner[1]) <= set(outer[1])
+
+
+def _tabulated(searched: tuple[list[int], list[int]], dimension: int, alpha_factors: int) -> bool:
+    """Whether a path's search builds its tables at every level (none past PATH_TABLE_ENTRIES)."""
+    li, ai = searched
+    return all(table_entries(len(li), len(ai), dimension, alpha_factors, n) <= PATH_TABLE_ENTRIES
+               for n in _levels(len(li), dimension))
+
+
+def structural_factors(geometry: Geometry) -> list[sp.Expr]:
+    """The structural factors tried, in the order of STRUCTURAL_FACTORS: 1 and the radicals
+    the mechanism's bare angles can make."""
+    return [f for f in STRUCTURAL_FACTORS if f == 1 or int(f**2) in geometry.radicals]
+
+
+def _searched_sets(geometry: Geometry, within: set[str] | None, dimension: int, alpha_factors: int,
+                   depends_on: Callable[[], set[str] | None] | None = None
+                   ) -> tuple[tuple[list[int], list[int]] | None, tuple[list[int], list[int]]]:
+    """The (length, angle) indices searched in turn: those of the path when it holds few of
+    the lengths (its tables are then small and built anew per path; None otherwise), then
+    all of them, or only those the weight depends on when the tables of all of them would be
+    large (and `depends_on` knows them)."""
+    every = geometry.searchable()
+    past = every
+    if depends_on is not None and large_beyond_path(geometry, dimension, alpha_factors):
+        names = depends_on()
+        if names is not None:
+            past = _within(geometry, every, names)
+    if within is None:
+        return None, past
+    li, ai = _within(geometry, every, within)
+    few = len(li) <= PATH_LENGTHS and (len(li), len(ai)) != (len(every[0]), len(every[1]))
+    return ((li, ai) if few else None), past
+
+
+def _within(geometry: Geometry, every: tuple[list[int], list[int]], names: set[str]) -> tuple[list[int], list[int]]:
+    """The indices of `every` that are constants in `names`, and every structural angle."""
+    length_names, angle_names = list(geometry.lengths), list(geometry.angles)
+    return ([k for k in every[0] if length_names[k] in names],
+            [k for k in every[1] if k >= len(angle_names) or angle_names[k] in names])
+
+
+class _Rejected:
+    """The candidates a weight's search rejected: the simplest REJECTS_LISTED of them as text
+    with the reason, the others counted (a symmetric robot has dozens of nominal coincidences
+    a weight). A candidate met again at a later level of the search is not counted twice."""
+
+    def __init__(self):
+        self.listed: list[str] = []
+        self.listed_keys: set[bytes] = set()
+        self.rows: list[np.ndarray] = []  # the rejected candidates counted, as rows (factor, coefficient, exponents)
+        self.uncounted = False  # more than REJECTS_COUNTED: the count is a lower bound
+
+    def room(self) -> int:
+        """How many more rejects are kept for the count."""
+        return max(0, REJECTS_COUNTED - sum(len(r) for r in self.rows))
+
+    def add(self, rows: np.ndarray, text: Callable[[int], str], total: int) -> None:
+        """This batch's rejects, simplest first (`total` of them, the first len(rows) kept), and
+        the line of each (built only when listed)."""
+        self.uncounted |= total > len(rows)
+        self.rows.append(rows)
+        for i, row in enumerate(rows):
+            if len(self.listed) >= REJECTS_LISTED:
+                break
+            key = row.tobytes()
+            if key not in self.listed_keys:
+                self.listed_keys.add(key)
+                self.listed.append(text(i))
+
+    def lines(self) -> list[str]:
+        rows = np.ascontiguousarray(np.concatenate(self.rows)) if self.rows else np.zeros((0, 1))
+        keys = rows.view(np.dtype((np.void, rows.itemsize * rows.shape[1]))).ravel()  # a row as bytes:
+        more = np.unique(keys).size - len(self.listed_keys) if rows.size else 0  # 6x np.unique(axis=0)
+        at_least = "at least " if self.uncounted else ""
+        return self.listed + ([f"and {at_least}{more} more candidates that matched the nominal numbers only"]
+                              if more else [])
+
+
+def _first_surviving(target, dimension, targets, geometry: Geometry, searched: tuple[list[int], list[int]],
+                     max_entries: int, engine, alpha_factors, length_factors, inverted, factor, rejected: _Rejected,
+                     scale: float) -> sp.Expr | None:
+    """The simplest nominal match that also matches at every re-drawn geometry. Every nominal
+    match is tested there at once, as arrays; objects are built only for the survivors and
+    for the rejects that get listed. `searched`: the indices of the lengths and angles searched,
+    with tables of at most `max_entries`."""
+    lengths, angles = geometry.arrays(geometry.values)
+    li, ai = searched
+    found = find_candidates(target, dimension, lengths[li], angles[ai], engine=engine,
+                            alpha_factors=alpha_factors, length_factors=length_factors if li else None,
+                            max_entries=max_entries)
+    first_bad, values = _first_disagreement(found, targets, geometry, li, ai, inverted, float(factor), scale)
+
+    def full(i: int) -> Monomial:
+        return widen(found.monomial(i), li, ai, len(lengths), len(angles))
+
+    survivors = sorted((full(i) for i in np.flatnonzero(first_bad < 0)), key=lambda m: (m.complexity, m))
+    kept = _monomial_weight(survivors[0], geometry, inverted, factor) if survivors else None
+    order = np.flatnonzero(first_bad >= 0)
+    order = order[np.argsort(found.complexity()[order], kind="stable")]
+    rows = _widened_rows(found, order[:rejected.room()], li, ai, len(lengths), len(angles),
+                         STRUCTURAL_FACTORS.index(factor))
+    rejected.add(rows, lambda i: f"{monomial_text(full(order[i]), geometry, inverted, factor)}: differs at "
+                                 f"re-drawn geometry {first_bad[order[i]] + 1}: "
+                                 f"{values[first_bad[order[i]]][order[i]]:.6g} vs {targets[first_bad[order[i]]][1]:.6g}",
+                 len(order))
+    rejected.listed += [f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn geometry; "
+                        f"the simpler {sp.sstr(kept)} is kept" for m in survivors[1:REJECTS_LISTED + 1]]
+    return kept
+
+
+def _widened_rows(found: Candidates, order: np.ndarray, li, ai, n_lengths: int, n_angles: int, factor_index: int
+                  ) -> np.ndarray:
+    """The candidates in `order` as rows (factor, coefficient, exponents over every constant)."""
+    q = len(ai)
+    out = np.zeros((len(order), 2 + n_lengths + 2 * n_angles))
+    out[:, 0] = factor_index
+    out[:, 1] = found.coefficients[order]
+    out[:, 2 + np.array(li, dtype=int)] = found.lengths[order]
+    out[:, 2 + n_lengths + np.array(ai, dtype=int)] = found.functions[order][:, :q]
+    out[:, 2 + n_lengths + n_angles + np.array(ai, dtype=int)] = found.functions[order][:, q:]
+    return out
+
+
+def _first_disagreement(found: Candidates, targets: list[tuple[dict, float]], geometry: Geometry, li, ai,
+                        inverted: bool, f: float, scale: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """For every candidate, the first re-drawn geometry where its weight differs from the
+    target (-1: none), and the weights of all candidates at each re-drawn geometry."""
+    first_bad = np.full(len(found), -1)
+    values = []
+    for g, t in targets:
+        L, A = geometry.arrays(g)
+        v = f * found.values_at(L[li], A[ai])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.where(v != 0, 1 / v, np.nan) if inverted else v
+        values.append(v)
+    for k in reversed(range(len(targets))):
+        t = targets[k][1]
+        first_bad[~(np.abs(values[k] - t) <= MATCH_TOL * max(abs(t), scale))] = k
+    return first_bad, values
+
+
+def monomial_text(m: Monomial, geometry: Geometry, inverted: bool, factor: sp.Expr) -> str:
+    """m as text in the style of sympy (D3*RL4**2*sin(a)), without building it in sympy."""
+    lsyms, asyms = geometry.symbols
+    parts = [(str(s), n) for s, n in zip(lsyms, m.lengths) if n]
+    parts += [(f"sin({a})", n) for a, n in zip(asyms, m.sines) if n]
+    parts += [(f"cos({a})", n) for a, n in zip(asyms, m.cosines) if n]
+    num = [t if n == 1 else f"{t}**{n}" for t, n in sorted(parts) if n > 0]
+    den = [t if n == -1 else f"{t}**{-n}" for t, n in sorted(parts) if n < 0]
+    c = m.coefficient
+    head = ("-" if c < 0 else "") + ("" if abs(c) == 1 else f"{abs(c)}*") + ("" if factor == 1 else f"{factor}*")
+    body = "*".join(num) or "1"
+    text = head + body + ("/" + ("*".join(den) if len(den) == 1 else f"({'*'.join(den)})") if den else "")
+    return f"1/({text})" if inverted else text

@@ -1,0 +1,570 @@
+"""Symbolic search of one base-parameter weight (Iriarte, Ros, Mata 2009, Sec. 5).
+
+A weight beta of length dimension d in {0, 1, 2} is matched against monomials
+
+    c * prod_k lambda_k^n_k * prod_l sin(a_l)^s_l * cos(a_l)^t_l
+
+with c a signed small rational.  Everything works on plain arrays.
+
+Search space (the paper's, shared by both engines)
+--------------------------------------------------
+* alpha (Eq. 13b) = (1, sin a1, cos a1, ..., 1/sin a1, 1/cos a1, ...): all
+  combinations with repetition of ``alpha_factors`` = Np entries (Eq. 14).
+* lambda: all ordered tuples of ``length_factors`` = n lengths (Eq. 15); the first
+  (n+d)/2 multiply and the last (n-d)/2 divide (Eq. 16).
+* c: each positive coefficient; its sign is taken from the target.
+
+After cancellation the reachable *canonical* monomials are exactly those with
+lambda exponents e, sum(e) = d, |e|_1 <= n, and trigonometric exponents f,
+|f|_1 <= Np (pad with the unit of alpha, or with lambda_k / lambda_k).  With no
+lengths a dimensionless weight is searched over alpha alone (n is taken as 0).
+
+Match criterion
+---------------
+A canonical monomial m matches when ``|m.value(...) - beta| <= rel_tol * |beta|``.
+It is decided on the canonical monomial, never on a particular product order, so
+that both engines return exactly the same set: each engine only proposes
+candidates (with a slack far above rounding error) and the same final relative
+comparison decides.
+
+engine="enumerate" (the paper's method, the reference)
+-------------------------------------------------------
+A numba loop nest whose depth is a runtime parameter (odometers over the index
+tuples, with prefix products so that advancing one loop costs one multiply):
+every (alpha combination, lambda variation, coefficient) is compared with beta
+(rel_tol + 1e-10); every hit is kept, then canonicalised, de-duplicated and
+confirmed in numpy/Python.  Work per weight: C(4q+Np, Np) * N_lambda^n * N_c.
+
+engine="indexed" (default: the recursive product search, met in the middle, numba)
+-------------------------------------------------------------------------------
+The product c * lambda-part * alpha-part is searched as two halves, each generated
+once per geometry by a numba kernel (dimsym.symbolic.kernels) and kept in a cache bounded in
+bytes, since the pipeline searches many weights with the same geometry:
+
+* L: every canonical lambda monomial (numerator multiset of size k+d, disjoint
+  denominator multiset of size k, k <= (n-d)/2), each product advanced from the
+  previous one by its first changed factor (prefix sums of logs), sorted by log|value|;
+* A: every canonical alpha monomial (the Np-combinations without x and 1/x together)
+  times every coefficient, generated the same way, sorted by log|value|.
+
+For a weight, a third kernel takes each entry y of the smaller half and binary-searches
+the window log|beta| - y + [log(1-rel_tol), log(1+rel_tol)] (+-1e-10) in the larger
+one; every hit is then confirmed by the relative comparison above.  Work per weight:
+min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  The same search is also written
+in numpy (searchsorted); "indexed" runs it instead of the kernels while numba is not
+loaded yet and both halves have at most SMALL_TABLES entries (a six-joint arm's are far
+smaller: there importing numba and loading its kernels costs more than every search of the
+robot). "indexed-numba" and "indexed-numpy" force one form, for scripts/bench_search.py and
+for the tests that compare the two.
+
+numba is imported when a kernel first runs, never by importing this module.
+"""
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+import sys
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+DEFAULT_COEFFICIENTS: tuple[Fraction, ...] = tuple(
+    Fraction(s) for s in ("1", "2", "3", "4", "1/2", "1/3", "1/4", "2/3", "3/2", "3/4", "4/3")
+)
+from ..choices import ENGINES
+# the two forms of the indexed engine, each forced, for benches and tests
+BENCH_ENGINES = ENGINES + ("indexed-numba", "indexed-numpy")
+SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba is not loaded yet
+MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB: 95 lengths at d = 2 would be 14 M) is not built
+MAX_MATCH_CELLS = 1_000_000  # nominal matches x constants tested at once (each at every re-drawn geometry)
+DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
+# Candidate slack (relative, and absolute in log space): far above the rounding of
+# products of a few factors (~1e-15), so no true match is lost before confirmation.
+_SLACK = 1e-10
+
+
+class TableTooLarge(ValueError):
+    """The search would build a half larger than its cap, or match more than MAX_MATCH_CELLS."""
+
+
+@dataclass(frozen=True, order=True)
+class Monomial:
+    """c * prod lengths^n * prod sin^s cos^t, with net (cancelled) exponents."""
+
+    coefficient: Fraction
+    lengths: tuple[int, ...]
+    sines: tuple[int, ...]
+    cosines: tuple[int, ...]
+
+    def value(self, lengths: np.ndarray, angles: np.ndarray) -> float:
+        """Numeric value at the given lengths and angles (radians)."""
+        v = float(self.coefficient)
+        for x, n in zip(lengths, self.lengths, strict=True):
+            if n:
+                v *= float(x) ** n
+        for a, s, t in zip(angles, self.sines, self.cosines, strict=True):
+            if s:
+                v *= math.sin(a) ** s
+            if t:
+                v *= math.cos(a) ** t
+        return v
+
+    @property
+    def complexity(self) -> int:
+        """Number of factors: sum of |exponents|, +1 for a coefficient other than +-1."""
+        n = sum(map(abs, self.lengths)) + sum(map(abs, self.sines)) + sum(map(abs, self.cosines))
+        return n + (abs(self.coefficient) != 1)
+
+    def to_sympy(self, length_symbols: Sequence[sympy.Symbol],
+                 angle_symbols: Sequence[sympy.Symbol]) -> sympy.Expr:
+        """The monomial as a sympy expression in the given symbols."""
+        c = self.coefficient
+        expr = sympy.Rational(c.numerator, c.denominator)
+        for sym, n in zip(length_symbols, self.lengths, strict=True):
+            expr *= sym**n
+        for sym, s, t in zip(angle_symbols, self.sines, self.cosines, strict=True):
+            expr *= sympy.sin(sym) ** s * sympy.cos(sym) ** t
+        return expr
+
+
+# ----------------------------------------------------------------- inputs
+
+def _as_vector(x: np.ndarray, name: str) -> np.ndarray:
+    v = np.ascontiguousarray(x, dtype=np.float64)
+    if v.ndim != 1 or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be a 1-D array of finite floats")
+    return v
+
+
+def _check_inputs(lengths: np.ndarray, angles: np.ndarray) -> None:
+    if np.any(lengths == 0):
+        raise ValueError("lengths must be non-zero")
+    if np.any(np.sin(angles) == 0) or np.any(np.cos(angles) == 0):
+        raise ValueError("angles must have non-zero sine and cosine")
+
+
+def _coefficients(coefficients: Sequence[Fraction]) -> tuple[Fraction, ...]:
+    """Positive coefficients as Fractions, duplicates removed (order kept); the default ones
+    as they are (rebuilt, they cost more than the search of a small weight, and the tables
+    cached under them would be matched element by element)."""
+    if coefficients is DEFAULT_COEFFICIENTS:
+        return DEFAULT_COEFFICIENTS
+    out = tuple(dict.fromkeys(Fraction(c) for c in coefficients))
+    if not out or any(c <= 0 for c in out):
+        raise ValueError("coefficients must be a non-empty sequence of positive numbers")
+    return out
+
+
+def _length_factors(dimension: int, length_factors: int | None, n_lengths: int) -> int:
+    n = DEFAULT_LENGTH_FACTORS[dimension] if length_factors is None else int(length_factors)
+    if n < dimension or (n - dimension) % 2:
+        raise ValueError(f"length_factors={n} must be >= {dimension} with the parity of the dimension")
+    return n if n_lengths else 0
+
+
+def _alpha_vector(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """alpha of Eq. (13b) and its exponent matrix E (4q+1, 2q): columns sin_l, cos_l."""
+    q = angles.size
+    s, c = np.sin(angles), np.cos(angles)
+    fun = np.empty(2 * q)
+    fun[0::2], fun[1::2] = s, c
+    alpha = np.concatenate(([1.0], fun, 1.0 / fun))
+    E = np.zeros((4 * q + 1, 2 * q), dtype=np.int64)
+    cols = np.array([l for l in range(q) for _ in (0, 1)], dtype=np.int64)
+    cols[1::2] += q                                   # cos_l -> column q + l
+    E[1 + np.arange(2 * q), cols] = 1
+    E[1 + 2 * q + np.arange(2 * q), cols] = -1
+    return alpha, E
+
+
+def _function_values(angles: np.ndarray) -> np.ndarray:
+    """(sin a_1..sin a_q, cos a_1..cos a_q): the columns of the trigonometric exponents."""
+    return np.concatenate((np.sin(angles), np.cos(angles)))
+
+
+# ------------------------------------------------------- canonical results
+
+@dataclass(frozen=True)
+class Candidates:
+    """Distinct canonical monomials that match a target, as arrays, one row each: what
+    find_monomials turns into Monomials, kept as arrays so that a caller can test all of
+    them at other geometries at once and build objects only for the few it keeps."""
+
+    coefficients: np.ndarray  # signed, float
+    coefficient_index: np.ndarray  # into `coefs`
+    lengths: np.ndarray  # (k, N) exponents
+    functions: np.ndarray  # (k, 2q) exponents of sin a_1..sin a_q, cos a_1..cos a_q
+    coefs: tuple[Fraction, ...]
+
+    def __len__(self) -> int:
+        return self.coefficients.size
+
+    def values_at(self, lengths: np.ndarray, angles: np.ndarray) -> np.ndarray:
+        """Every candidate's value at a geometry (inf or nan where one is singular there)."""
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            v = self.coefficients * np.prod(np.asarray(lengths, float)[None, :] ** self.lengths, axis=1)
+            return v * np.prod(_function_values(np.asarray(angles, float))[None, :] ** self.functions, axis=1)
+
+    def complexity(self) -> np.ndarray:
+        """Monomial.complexity of every candidate."""
+        return (np.abs(self.lengths).sum(axis=1) + np.abs(self.functions).sum(axis=1)
+                + (np.abs(self.coefficients) != 1))
+
+    def monomial(self, i: int) -> Monomial:
+        q = self.functions.shape[1] // 2
+        sign = -1 if self.coefficients[i] < 0 else 1
+        row = self.functions[i].tolist()
+        return Monomial(sign * self.coefs[int(self.coefficient_index[i])], tuple(self.lengths[i].tolist()),
+                        tuple(row[:q]), tuple(row[q:]))
+
+
+def _no_candidates(n_lengths: int, n_angles: int, coefs: tuple[Fraction, ...]) -> Candidates:
+    return Candidates(np.zeros(0), np.zeros(0, np.int64), np.zeros((0, n_lengths), np.int64),
+                      np.zeros((0, 2 * n_angles), np.int64), coefs)
+
+
+def _confirmed(target: float, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp: np.ndarray,
+               lengths: np.ndarray, angles: np.ndarray, coefs: tuple[Fraction, ...], rel_tol: float) -> Candidates:
+    """De-duplicate canonical candidates, attach the sign and confirm each one."""
+    n, q = lengths.size, angles.size
+    rows = np.column_stack((coef_idx, lam_exp, fun_exp)).astype(np.int64).reshape(-1, 1 + n + 2 * q)
+    if rows.shape[0] == 0:
+        return _no_candidates(n, q, coefs)
+    rows = np.unique(rows, axis=0)
+    neg = np.concatenate((lengths < 0, _function_values(angles) < 0))
+    odd = rows[:, 1:][:, neg].sum(axis=1) % 2 == 1
+    sign = np.where(odd != (target < 0), -1.0, 1.0)
+    c = sign * np.array([float(x) for x in coefs])[rows[:, 0]]
+    found = Candidates(c, rows[:, 0], rows[:, 1:1 + n], rows[:, 1 + n:], coefs)
+    ok = np.abs(found.values_at(lengths, angles) - target) <= rel_tol * abs(target)
+    return Candidates(c[ok], rows[ok, 0], rows[ok, 1:1 + n], rows[ok, 1 + n:], coefs)
+
+
+TABLE_CACHE_BYTES = 256 * 2**20  # half tables kept per engine (one table of 60 lengths at d = 2 is ~90 MB)
+
+
+def _bounded_cache(function):
+    """Memoise a table builder, least recently used first out once the tables kept exceed
+    TABLE_CACHE_BYTES: the pipeline searches many weights over a few (sub)sets of the same
+    constants, but tables range from bytes (a weight's path) to ~100 MB (every length)."""
+    tables: OrderedDict = OrderedDict()  # key -> (arrays, bytes)
+    kept = [0]
+
+    @functools.wraps(function)
+    def cached(*key):
+        if key in tables:
+            tables.move_to_end(key)
+            return tables[key][0]
+        value = function(*key)
+        tables[key] = value, sum(a.nbytes for a in value)
+        kept[0] += tables[key][1]
+        while len(tables) > 1 and kept[0] > TABLE_CACHE_BYTES:
+            kept[0] -= tables.popitem(last=False)[1][1]
+        return value
+
+    def cache_clear():
+        tables.clear()
+        kept[0] = 0
+
+    cached.cache_clear = cache_clear
+    return cached
+
+
+# ------------------------------------------------ engine="enumerate" (numba)
+
+def _kernels():
+    """dimsym.symbolic.kernels, imported (numba with it) when a search first needs a kernel."""
+    from . import kernels
+    return kernels
+
+
+def enumerate_candidates(n_lengths: int, n_angles: int, alpha_factors: int, length_factors: int,
+                         n_coefficients: int) -> int:
+    """Number of (alpha combination, lambda variation, coefficient) the paper's search compares."""
+    n_alpha = 4 * n_angles + 1
+    return math.comb(n_alpha + alpha_factors - 1, alpha_factors) * n_lengths**length_factors * n_coefficients
+
+
+def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                      n: int, coefs: tuple[Fraction, ...], rel_tol: float) -> list[Monomial]:
+    alpha, E = _alpha_vector(angles)
+    n_num, n_den = (n + d) // 2, (n - d) // 2
+    cvals = np.array([float(c) for c in coefs])
+    cap = 4096
+    while True:
+        oa, ol = np.empty((cap, n_alpha), np.int64), np.empty((cap, n), np.int64)
+        oc = np.empty(cap, np.int64)
+        count = _kernels().enumerate_kernel(alpha, n_alpha, lengths, n_num, n_den, cvals, abs(target),
+                                            rel_tol + _SLACK, oa, ol, oc)
+        if count <= cap:
+            break
+        _check_hits(count, n_alpha + n + 1)  # before the buffer for them is allocated
+        cap = count
+    oa, ol, oc = oa[:count], ol[:count], oc[:count]
+    fun_exp = E[oa].sum(axis=1) if n_alpha else np.zeros((count, 2 * angles.size), np.int64)
+    lam_exp = np.zeros((count, lengths.size), np.int64)
+    rows = np.arange(count)
+    for j in range(n):
+        np.add.at(lam_exp, (rows, ol[:, j]), 1 if j < n_num else -1)
+    return _confirmed(target, oc, lam_exp, fun_exp, lengths, angles, coefs, rel_tol)
+
+
+# ------------------------------------------------------ engine="indexed" (numba)
+
+def table_entries(n_lengths: int, n_angles: int, dimension: int, alpha_factors: int, length_factors: int | None = None,
+                  n_coefficients: int = len(DEFAULT_COEFFICIENTS)) -> int:
+    """Entries of the larger half the indexed engine would build for a search (what
+    max_entries bounds): a caller can tell a search's cost before asking for it."""
+    return max(table_halves(n_lengths, n_angles, dimension, alpha_factors, length_factors, n_coefficients))
+
+
+def table_halves(n_lengths: int, n_angles: int, dimension: int, alpha_factors: int, length_factors: int | None = None,
+                 n_coefficients: int = len(DEFAULT_COEFFICIENTS)) -> tuple[int, int]:
+    """Entries of the length half and of the angle half of a search (at most): the larger is
+    built once and kept, each entry of the smaller is matched into it."""
+    n = _length_factors(dimension, length_factors, n_lengths)
+    return (_length_capacity(n_lengths, dimension, (n - dimension) // 2),
+            _alpha_capacity(n_angles, alpha_factors) * n_coefficients)
+
+
+def _length_capacity(N: int, d: int, m: int) -> int:
+    """How many (numerator, denominator) multiset pairs length_half visits at most."""
+    return sum(math.comb(N + k + d - 1, k + d) * math.comb(N + k - 1, k) if N else int(k + d == 0)
+               for k in range(m + 1))
+
+
+@_bounded_cache
+def _length_half(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lambda half, sorted by log|value|: (logs, numerators, denominators), from the kernel."""
+    lengths = np.frombuffer(lengths_bytes, dtype=np.float64)
+    m = (n - d) // 2
+    logs, num, den = _kernels().length_half(np.log(np.abs(lengths)), d, m, _length_capacity(lengths.size, d, m))
+    order = np.argsort(logs)  # the order of equal logs is no matter: every pair in a window is matched
+    return logs[order], num[order], den[order]
+
+
+def _alpha_capacity(n_angles: int, n_alpha: int) -> int:
+    """Entries of an alpha half of n_angles angles within n_alpha factors at most, one coefficient."""
+    return math.comb(4 * n_angles + n_alpha, n_alpha)
+
+
+def _log_coefficients(coefs: tuple[Fraction, ...]) -> np.ndarray:
+    return np.log(np.array([float(c) for c in coefs]))
+
+
+@_bounded_cache
+def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The alpha half x coefficients, sorted by log|value|: (logs, exponent rows, row of each
+    entry, coefficient of each entry), from the kernel."""
+    angles = np.frombuffer(angles_bytes, dtype=np.float64)
+    logs, exps, index = _kernels().alpha_half(np.log(np.abs(_function_values(angles))), n_alpha, _log_coefficients(coefs),
+                                              _alpha_capacity(angles.size, n_alpha))
+    order = np.argsort(logs)  # not stable: 3x faster on 2.5 M entries (5 angles at 6 factors, 0.3 s), same matches
+    return logs[order], exps, index[0][order], index[1][order]
+
+
+def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                    n: int, coefs: tuple[Fraction, ...], rel_tol: float
+                    ) -> tuple[list[Monomial], dict[str, int]]:
+    """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits).
+    The coefficients join the smaller half: the alpha half where the lambda half is the larger,
+    the lambda half where it has few entries, as in a weight's angle coefficients (no length:
+    one entry), whose alpha half would otherwise hold every alpha monomial once a coefficient
+    (romeo: 175 such tables of up to 600 k entries, 3 s of sorting and copying)."""
+    k = _kernels()
+    window, width = _log_window(target, rel_tol), lengths.size + 2 * angles.size
+    l_logs, num, den = _length_half(lengths.tobytes(), d, n)
+    if l_logs.size * len(coefs) <= _alpha_capacity(angles.size, n_alpha):
+        a_logs, a_exp, a_row, _ = _alpha_half(angles.tobytes(), n_alpha, (Fraction(1),))
+        with_c = (l_logs[:, None] + _log_coefficients(coefs)[None, :]).ravel()  # entry i * len(coefs) + c
+        order = np.argsort(with_c, kind="stable")  # sorted, should _matched take it as the larger half
+        lci, ai = _matched(with_c[order], a_logs, window, width, k.match_halves)
+        li, coef_idx = np.divmod(order[lci], len(coefs))
+    else:
+        a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
+        li, ai = _matched(l_logs, a_logs, window, width, k.match_halves)
+        coef_idx = a_coef[ai]
+    lam_exp = k.length_exponents(num, den, li, lengths.size)
+    found = _confirmed(target, coef_idx, lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
+    stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
+             "probes": min(l_logs.size, a_logs.size), "hits": li.size}
+    return found, stats
+
+
+def _matched(l_logs: np.ndarray, a_logs: np.ndarray, window: tuple[float, float], width: int, match
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """(length row, alpha row) of every pair whose log sum falls in `window`, each entry of the
+    smaller half probing the larger with `match(big, small, lo, hi) -> (i_small, i_big)` (the
+    kernel or its numpy form); refused before any pair is stored when they are too many."""
+    lo, hi = window
+    lengths_probe = l_logs.size <= a_logs.size
+    small, big = (l_logs, a_logs) if lengths_probe else (a_logs, l_logs)
+    _check_hits(_match_count(big, small, lo, hi), width)
+    i_small, i_big = match(big, small, lo, hi)
+    return (i_small, i_big) if lengths_probe else (i_big, i_small)
+
+
+def _match_count(big: np.ndarray, small: np.ndarray, lo: float, hi: float) -> int:
+    """How many pairs lo <= small[i] + big[j] <= hi there are (big sorted), without listing them."""
+    starts = np.searchsorted(big, lo - small, side="left")
+    ends = np.searchsorted(big, hi - small, side="right")
+    return int(np.maximum(ends - starts, 0).sum())
+
+
+def _check_hits(hits: int, width: int) -> None:
+    """TableTooLarge when the nominal matches would take more than MAX_MATCH_CELLS cells as
+    exponent rows (a robot of many equal values and structural factors: anymal_c's links
+    turned by 5 pi/6 gave 10 M matches of one weight, 3.6 GB)."""
+    if hits * max(width, 1) > MAX_MATCH_CELLS:
+        raise TableTooLarge(f"{hits:,} monomials match the weight at the nominal geometry (too many to test: "
+                            "its constants take too few distinct values)")
+
+
+def _log_window(target: float, rel_tol: float) -> tuple[float, float]:
+    """The window of log|m| around log|target| that a candidate must fall in (with slack)."""
+    t = math.log(abs(target))
+    lo = (math.log1p(-rel_tol) if rel_tol < 1 else -math.inf) + t - _SLACK
+    return lo, math.log1p(rel_tol) + t + _SLACK
+
+
+# ------------------------------------------------ engine="indexed-numpy" (the same search in numpy)
+
+def _multisets(n_items: int, size: int) -> np.ndarray:
+    """All sorted index tuples of `size` items from range(n_items), shape (N, size)."""
+    rows = list(itertools.combinations_with_replacement(range(n_items), size))
+    return np.array(rows, dtype=np.int64).reshape(len(rows), size)
+
+
+@_bounded_cache
+def _length_table(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Canonical lambda monomials of dimension d within n factors: (sorted logs, num, den).
+
+    num/den hold length indices padded with N_lambda (a length of log 1)."""
+    lengths = np.frombuffer(lengths_bytes, dtype=np.float64)
+    N, p, m = lengths.size, (n + d) // 2, (n - d) // 2
+    nums, dens = [], []
+    for k in range(m + 1):
+        A, B = _multisets(N, k + d), _multisets(N, k)
+        ok = np.ones((A.shape[0], B.shape[0]), dtype=bool)
+        for i, j in itertools.product(range(k + d), range(k)):
+            ok &= A[:, i, None] != B[None, :, j]
+        ia, ib = np.nonzero(ok)
+        nums.append(np.pad(A[ia], ((0, 0), (0, p - k - d)), constant_values=N))
+        dens.append(np.pad(B[ib], ((0, 0), (0, m - k)), constant_values=N))
+    num, den = np.concatenate(nums), np.concatenate(dens)
+    logs_ext = np.append(np.log(np.abs(lengths)), 0.0)
+    logs = logs_ext[num].sum(axis=1) - logs_ext[den].sum(axis=1)
+    order = np.argsort(logs)
+    return logs[order], num[order], den[order]
+
+
+@_bounded_cache
+def _alpha_table(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Canonical alpha monomials within n_alpha factors x coefficients: (sorted logs, exps, coef idx)."""
+    angles = np.frombuffer(angles_bytes, dtype=np.float64)
+    _, E = _alpha_vector(angles)
+    combos = _multisets(E.shape[0], n_alpha)
+    exps = E[combos].sum(axis=1)
+    # keep each canonical vector once: the combination without a factor and its inverse
+    exps = exps[np.abs(exps).sum(axis=1) == (combos > 0).sum(axis=1)]
+    log_fun = exps.astype(np.float64) @ np.log(np.abs(_function_values(angles)))
+    logs = (log_fun[:, None] + _log_coefficients(coefs)[None, :]).ravel()
+    fi, ci = np.divmod(np.arange(logs.size), len(coefs))
+    order = np.argsort(logs)
+    return logs[order], exps[fi[order]], ci[order]
+
+
+def _window_hits(big: np.ndarray, small: np.ndarray, lo: float, hi: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i_small, i_big) with lo <= small[i] + big[j] <= hi; big sorted."""
+    starts = np.searchsorted(big, lo - small, side="left")
+    ends = np.searchsorted(big, hi - small, side="right")
+    counts = np.maximum(ends - starts, 0)
+    i_small = np.repeat(np.arange(small.size), counts)
+    offsets = np.arange(i_small.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    return i_small, np.repeat(starts, counts) + offsets
+
+
+def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                          n: int, coefs: tuple[Fraction, ...], rel_tol: float
+                          ) -> tuple[list[Monomial], dict[str, int]]:
+    """Meet in the middle in numpy (searchsorted); also returns the work done."""
+    l_logs, num, den = _length_table(lengths.tobytes(), d, n)
+    a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), n_alpha, coefs)
+    li, ai = _matched(l_logs, a_logs, _log_window(target, rel_tol), lengths.size + 2 * angles.size, _window_hits)
+    N = lengths.size
+    lam_exp = np.zeros((li.size, N + 1), np.int64)
+    rows = np.arange(li.size)
+    for j in range(num.shape[1]):
+        np.add.at(lam_exp, (rows, num[li, j]), 1)
+    for j in range(den.shape[1]):
+        np.add.at(lam_exp, (rows, den[li, j]), -1)
+    found = _confirmed(target, a_coef[ai], lam_exp[:, :N], a_exp[ai], lengths, angles, coefs, rel_tol)
+    stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
+             "probes": min(l_logs.size, a_logs.size), "hits": li.size}
+    return found, stats
+
+
+def _search_indexed_any(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
+                        n: int, coefs: tuple[Fraction, ...], rel_tol: float):
+    """The indexed engine: the numba kernels, or their numpy form while numba is not loaded and
+    both halves are small (a six-joint arm: importing numba and loading its kernels would cost
+    more than every search of the robot). Both forms give the same matches (tests/test_kernels.py)."""
+    small = table_entries(lengths.size, angles.size, d, n_alpha, n, len(coefs)) <= SMALL_TABLES
+    if small and "dimsym.symbolic.kernels" not in sys.modules:
+        return _search_indexed_numpy(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
+    return _search_indexed(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
+
+
+# ------------------------------------------------------------------ API
+
+def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
+                    engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
+                    coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS, rel_tol: float = 1e-9,
+                    max_entries: int = MAX_TABLE_ENTRIES) -> Candidates:
+    """Every distinct canonical monomial within the search limits that equals `target` to
+    rel_tol, as arrays (unordered); TableTooLarge when a half would have more than
+    max_entries entries."""
+    if engine not in BENCH_ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
+    if isinstance(dimension, bool) or dimension not in DEFAULT_LENGTH_FACTORS:
+        raise ValueError(f"dimension must be 0, 1 or 2, not {dimension!r}")
+    dimension = int(dimension)
+    if alpha_factors < 0 or rel_tol < 0:
+        raise ValueError("alpha_factors and rel_tol must be non-negative")
+    lengths, angles = _as_vector(lengths, "lengths"), _as_vector(angles, "angles")
+    _check_inputs(lengths, angles)
+    coefs = _coefficients(coefficients)
+    n = _length_factors(dimension, length_factors, lengths.size)
+    target = float(target)
+    if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
+        return _no_candidates(lengths.size, angles.size, coefs)
+    if engine != "enumerate":
+        entries = table_entries(lengths.size, angles.size, dimension, alpha_factors, n, len(coefs))
+        if entries > max_entries:
+            raise TableTooLarge(f"a search over {lengths.size} lengths and {angles.size} angles would build a table "
+                                f"of {entries:,} entries (at most {max_entries:,})")
+    search = {"enumerate": _search_enumerate, "indexed": _search_indexed_any, "indexed-numba": _search_indexed,
+              "indexed-numpy": _search_indexed_numpy}[engine]
+    found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
+    return found[0] if isinstance(found, tuple) else found
+
+
+def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
+                   engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
+                   coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS,
+                   rel_tol: float = 1e-9, max_matches: int = 1000) -> list[Monomial]:
+    """find_candidates as Monomials, sorted simplest first (complexity, then dataclass order);
+    at most `max_matches` (the simplest ones) are returned."""
+    if max_matches < 0:
+        raise ValueError("max_matches must be non-negative")
+    found = find_candidates(target, dimension, lengths, angles, engine=engine, alpha_factors=alpha_factors,
+                            length_factors=length_factors, coefficients=coefficients, rel_tol=rel_tol)
+    return sorted((found.monomial(i) for i in range(len(found))), key=lambda m: (m.complexity, m))[:max_matches]

@@ -26,7 +26,7 @@ from .io.mechanism import Mechanism, load, slot_mechanism, tie_constants, tied_t
 from .numeric.model import build_model
 from .choices import resolve_observation
 from .numeric.observation import PART_QUANTITY, observe, tight_subtree_of_split
-from .symbolic.geometry import Geometry, radicals, search_geometry
+from .numeric.geometry import Geometry, radicals, search_geometry
 from .symbolic.weights import UNDRAWABLE, ZERO_WEIGHT, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, Result, Status, Term
 

@@ -8,7 +8,7 @@ import dimsym
 from dimsym.numeric.dimensions import parameter_dimensions, weight_dimension
 from dimsym.pipeline import numeric_stage
 from dimsym.symbolic.search import find_monomials
-from dimsym.symbolic.geometry import Geometry
+from dimsym.numeric.geometry import Geometry
 
 from conftest import CASES
 

@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import sympy as sp
 
-from dimsym.symbolic.geometry import Geometry
+from dimsym.numeric.geometry import Geometry
 from dimsym.symbolic.weights import Space, symbolic_weights
 from dimsym.types import Status
 
@@ -118,7 +118,7 @@ def _trig_items(expressions: list[sp.Expr], lengths: dict, angles: dict, rng):
     with three checks, and the pool of lengths and angles re-drawn together that
     fit_trig_sums fits over."""
     from dimsym.symbolic.fitting import Unresolved
-    from dimsym.symbolic.geometry import RedrawnWeights
+    from dimsym.numeric.geometry import RedrawnWeights
     values = [sp.lambdify([sp.Symbol(n) for n in {**lengths, **angles}], e) for e in expressions]
     geometry = Geometry(lengths, angles)
 

@@ -121,7 +121,7 @@ def test_the_reader_sees_every_form_of_import():
     assert "report.render" in imported("types")  # from .report import render
     assert "symbolic.kernels" in imported("symbolic.search")  # from . import kernels
     assert "types" not in imported("report.render")
-    assert {"numeric.observation", "symbolic.geometry"} <= imported("checks.verify")
+    assert {"numeric.observation", "numeric.geometry"} <= imported("checks.verify")
     assert "pipeline" not in imported("checks.verify")
 
 

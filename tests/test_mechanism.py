@@ -109,7 +109,7 @@ def test_bare_angles_are_collected_and_the_search_keeps_the_uncovered_ones(write
     """The loader collects every bare angle; the symbolic stage reduces pi/12 and 5*pi/12 (in
     rpy and inside cos of an xyz) to one representative and leaves out pi/2, pi/4 and 2*pi/3,
     covered by rational, sqrt(2) and sqrt(3) factors."""
-    from dimsym.symbolic.geometry import structural_angles
+    from dimsym.numeric.geometry import structural_angles
     text = TWO_R.replace("alpha: 0, a: L1", "alpha: 2*pi/3, a: L1*cos(5*pi/12)") + \
         '  - {name: "3", parent: "2", joint: revolute, origin: {xyz: [L1, 0, 0], rpy: [pi/2, pi/4, -pi/12]}}\n'
     mech = dimsym.load(write_case(text))

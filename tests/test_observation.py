@@ -12,7 +12,7 @@ from robot_data import TALOS_REDUCED, robot_file
 
 import dimsym
 from dimsym.numeric.model import build_model
-from dimsym.symbolic.geometry import search_geometry
+from dimsym.numeric.geometry import search_geometry
 from dimsym.numeric.observation import _joint_columns, draw_samples, observation_matrix, random_samples, sample_matrix
 
 MIXED = """\

@@ -15,7 +15,7 @@ import dimsym.pipeline as pipeline
 from dimsym.numeric.base import compressed, numeric_base
 from dimsym.numeric.dimensions import column_scales
 from dimsym.errors import MechanismError
-from dimsym.symbolic.geometry import RedrawnWeights, search_geometry
+from dimsym.numeric.geometry import RedrawnWeights, search_geometry
 from dimsym.linalg import worker_threads
 from dimsym.io.mechanism import parse_mechanism
 from dimsym.numeric.observation import observe

@@ -8,7 +8,7 @@ import dimsym
 from dimsym.numeric.base import beta_qr, compressed, numeric_base
 from dimsym.numeric.dimensions import column_scales
 from dimsym.errors import MechanismError
-from dimsym.symbolic.geometry import search_geometry
+from dimsym.numeric.geometry import search_geometry
 from dimsym.io.mechanism import parse_mechanism
 from dimsym.numeric.observation import observe, subtree_columns_and_rows
 from dimsym.pipeline import _RedrawnObservations, candidate_orders

@@ -11,7 +11,7 @@ import dimsym
 from dimsym import pipeline
 from dimsym.symbolic import monomials
 from dimsym.symbolic import weights as symbolic
-from dimsym.symbolic.geometry import Geometry
+from dimsym.numeric.geometry import Geometry
 from dimsym.symbolic.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
 
 from conftest import CASES

@@ -9,7 +9,7 @@ from dimsym.numeric.base import beta_qr, compressed, numeric_base, numeric_rank
 from dimsym.numeric.dimensions import column_scales
 from dimsym.io.mechanism import parse_mechanism
 from dimsym.numeric.model import build_model
-from dimsym.symbolic.geometry import search_geometry
+from dimsym.numeric.geometry import search_geometry
 from dimsym.numeric.observation import default_sample_count, minimum_sample_count, observe
 from dimsym.pipeline import _RedrawnObservations, candidate_orders
 from dimsym.types import AnalysisOptions

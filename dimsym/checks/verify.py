@@ -315,7 +315,7 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
         raise InputError(path, f"base_parameters[{bad[0]}].expression", "expected coefficients that are finite "
                                                                        "real numbers at the nominal geometry")
     claimed = data.get("n_base")
-    from ..symbolic.geometry import Geometry, RedrawnWeights
+    from ..numeric.geometry import Geometry, RedrawnWeights
     geometry = Geometry(dict(mech.lengths), dict(mech.angles))
     keep = [k for k, s in enumerate(symbolic) if s]
     report = CheckReport(claimed if isinstance(claimed, int) else None, len(names),

@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees, prefetch
+from ..numeric.geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees, prefetch
 from .monomials import safe_value, structural_factors
 from .search import Monomial, TableTooLarge, find_monomials
 

@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .geometry import MATCH_TOL, Geometry
+from ..numeric.geometry import MATCH_TOL, Geometry
 from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, Monomial, TableTooLarge,
                      find_candidates, table_entries, table_halves)
 

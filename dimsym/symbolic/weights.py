@@ -21,7 +21,7 @@ import sympy as sp
 
 from .fitting import (MAX_LENGTH_BASIS, MAX_RELEVANT_BASIS, AngleFailure, FitPools, Unresolved, fit_over_divisors,
                       fit_rational, fit_separated, length_bases, moved_by, relevant_constants)
-from .geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
+from ..numeric.geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
 from .monomials import PARTS, large_beyond_path, resolve_monomial
 from ..types import AnalysisOptions, Status, Term
 

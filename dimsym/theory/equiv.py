@@ -36,7 +36,7 @@ import sympy as sp
 from ..numeric.dimensions import column_scales, parameter_dimensions
 from ..errors import InputError
 from ..io.mechanism import Mechanism, characteristic_length, read_document
-from ..symbolic.geometry import search_geometry
+from ..numeric.geometry import search_geometry
 from ..symbolic.weights import UNDRAWABLE, RedrawnWeights, Space, symbolic_weights
 from ..types import AnalysisOptions
 from ..checks.verify import CheckReport, _coefficient_function, check_result, coefficient_rows

@@ -282,8 +282,9 @@ def cmd_check(args) -> int:
         raise InputError(args.result, None, "expected a result file (a mapping with base_parameters)")
     mech = load_case(args.case, args)
     from .checks.verify import check_result
-    report = check_result(mech, data, args.result, redraws=args.redraws, seed=args.seed, samples=args.samples,
-                          observation=_observation(args), part=args.part)
+    from .types import ObservationSpec
+    spec = ObservationSpec(args.samples, args.seed, _observation(args), args.part)
+    report = check_result(mech, data, args.result, redraws=args.redraws, spec=spec)
     print("\n".join(report.lines()))
     if not args.physics:
         return 0 if report.ok else 1

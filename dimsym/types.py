@@ -147,9 +147,35 @@ class AnalysisOptions:
         """The observation the analysis builds: `observation`, or its default for the part."""
         return resolve_observation(self.observation, self.part)
 
+    @property
+    def observation_spec(self) -> ObservationSpec:
+        """The observation of W these options ask for, at every geometry."""
+        return ObservationSpec(self.samples, self.seed, self.observation_used, self.part)
+
     @classmethod
     def names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
+
+
+@dataclass(frozen=True)
+class ObservationSpec:
+    """What W observes and from which random states: the same at every geometry of an analysis.
+
+    samples: states stacked (None: the default count, or the fewest where `observe` is asked
+    for them); seed: of the states' draw; observation: 'dynamic' or 'hg'; part: 'full',
+    'inertia' or 'gravity' (a part needs 'hg').
+    """
+
+    samples: int | None = None
+    seed: int = 0
+    observation: str = "dynamic"
+    part: str = "full"
+
+    def __post_init__(self):
+        if self.observation not in OBSERVATIONS or self.part not in PARTS or (
+                self.part != "full" and self.observation != "hg"):
+            raise ValueError(f"observation {self.observation!r} with part {self.part!r}: expected one of "
+                             f"{OBSERVATIONS}, a part of {PARTS}, and a part other than 'full' only with 'hg'")
 
 
 @dataclass(frozen=True)

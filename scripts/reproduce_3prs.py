@@ -43,6 +43,7 @@ import sympy as sp
 
 import dimsym
 from dimsym.numeric.observation import observe
+from dimsym.types import ObservationSpec
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "prs3.yaml"
 lm, lr, al = sp.symbols("lm lr alpha")
@@ -91,7 +92,7 @@ def refit(mech, result, geometry: dict) -> dict[tuple[str, str], float]:
     names = mech.parameter_names
     leads = [p.lead for p in result.base_parameters]
     deps = sorted({t.parameter for p in result.base_parameters for t in p.terms[1:]}, key=names.index)
-    W = observe(mech, geometry, None, 5)
+    W = observe(mech, geometry, ObservationSpec(seed=5))
     beta, *_ = np.linalg.lstsq(W[:, [names.index(n) for n in leads]], W[:, [names.index(n) for n in deps]],
                                rcond=None)
     return {(lead, dep): beta[i, j] for i, lead in enumerate(leads) for j, dep in enumerate(deps)}

@@ -10,7 +10,8 @@ import sympy as sp
 import dimsym
 from dimsym.cli import main
 from dimsym.numeric.identifiability import identifiability_report
-from dimsym.pipeline import observe
+from dimsym.numeric.observation import observe
+from dimsym.types import ObservationSpec
 
 from conftest import CASES
 
@@ -30,7 +31,7 @@ def coefficient_matrix(result) -> np.ndarray:
                                                ("scara", "dynamic")])
 def test_numbers_match_an_independent_computation(case, observation):
     result = dimsym.analyze(CASES / f"{case}.yaml", observation=observation, identifiability=True, redraws=2)
-    W = observe(result.mechanism, None, None, 0, observation)
+    W = observe(result.mechanism, None, ObservationSpec(seed=0, observation=observation))
     M = coefficient_matrix(result)
     Wb = W @ np.linalg.pinv(M)
     np.testing.assert_allclose(Wb @ M, W, atol=1e-9 * np.abs(W).max())  # W lies in the base set's row space
@@ -53,7 +54,7 @@ def test_standard_deviations_are_those_of_least_squares_under_unit_noise():
     """Monte Carlo: estimate phi_b from W_b phi_b + unit noise many times; the spread of the
     estimates is the reported std (within sampling error)."""
     result = dimsym.analyze(CASES / "planar2r.yaml", identifiability=True, redraws=2)
-    W = observe(result.mechanism, None, None, 0)
+    W = observe(result.mechanism, None, ObservationSpec(seed=0))
     Wb = W @ np.linalg.pinv(coefficient_matrix(result))
     rng = np.random.default_rng(1)
     truth = rng.standard_normal(result.n_base)
@@ -64,7 +65,7 @@ def test_standard_deviations_are_those_of_least_squares_under_unit_noise():
 
 def test_relative_std_at_nominal_values():
     result = dimsym.analyze(CASES / "planar2r.yaml", identifiability=True, redraws=2)
-    W = observe(result.mechanism, None, None, 0)
+    W = observe(result.mechanism, None, ObservationSpec(seed=0))
     phi = np.random.default_rng(2).uniform(0.5, 2.0, result.n_standard)
     idf = identifiability_report(W, result.numeric, observation="dynamic", nominal=phi)
     values = coefficient_matrix(result) @ phi

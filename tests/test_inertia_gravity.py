@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from dimsym.types import ObservationSpec
 import sympy as sp
 import yaml
 
@@ -250,7 +252,7 @@ def test_planar_arm_in_a_vertical_plane_by_hand():
     assert result.n_base == 4 and result.settings["part"] == "gravity"
     assert {sp.expand(p.expression) for p in result.base_parameters} == {MX1 + L1 * M2, MY1, MX2, MY2}
     assert all(t.status == "verified" for p in result.base_parameters for t in p.terms)
-    report = check_result(result.mechanism, result.to_dict(), part="gravity")
+    report = check_result(result.mechanism, result.to_dict(), spec=ObservationSpec(observation="hg", part="gravity"))
     assert report.ok
     assert not check_result(result.mechanism, result.to_dict()).ok  # not a set of the full dynamics
 
@@ -261,7 +263,7 @@ def test_planar_arm_in_a_horizontal_plane_has_an_empty_gravity_set(tmp_path):
     assert result.n_base == 0 and data["base_parameters"] == [] and data["n_base"] == 0
     assert len(data["no_effect"]) == result.n_standard
     assert any("empty" in w for w in data["warnings"])
-    assert check_result(result.mechanism, data, part="gravity").ok
+    assert check_result(result.mechanism, data, spec=ObservationSpec(observation="hg", part="gravity")).ok
     full = check_result(result.mechanism, data)
     assert not full.ok  # the motion does depend on the parameters
     assert any("--part gravity" in line for line in full.lines())  # the file's settings say which part it is
@@ -278,7 +280,7 @@ def test_inertia_part_of_the_planar_arm_by_hand():
     result = dimsym.analyze(CASES / "planar2r.yaml", part="inertia")
     L1, ZZ1, ZZ2, MX2, MY2, M2 = sp.symbols("L1 ZZ1 ZZ2 MX2 MY2 M2")
     assert {sp.expand(p.expression) for p in result.base_parameters} == {ZZ1 + L1 ** 2 * M2, ZZ2, MX2, MY2}
-    assert check_result(result.mechanism, result.to_dict(), part="inertia").ok
+    assert check_result(result.mechanism, result.to_dict(), spec=ObservationSpec(observation="hg", part="inertia")).ok
 
 
 def test_friction_belongs_to_neither_part_and_armature_to_inertia():
@@ -420,7 +422,7 @@ def test_the_split_of_a_part_follows_its_definition_whatever_the_rounding(write_
     from dimsym.numeric.base import compressed, greedy_split, no_effect_columns, numeric_rank
     from dimsym.numeric.observation import observe
     mech = dimsym.load(write_case(R108))
-    W = observe(mech, None, None, 0, "hg", "inertia")
+    W = observe(mech, None, ObservationSpec(seed=0, observation="hg", part="inertia"))
     zero = set(no_effect_columns(W, column_scales(mech)))
     order = [k for k in candidate_orders(mech)[0] if k not in zero]
     U = np.zeros(W.shape)

@@ -7,6 +7,7 @@ import dimsym
 from dimsym.numeric import loops
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import observe
+from dimsym.types import ObservationSpec
 
 from conftest import CASES
 
@@ -25,8 +26,8 @@ def test_w_at_a_redrawn_geometry_is_the_same_with_and_without_caches(caches):
     for cached in (False, True):
         loops.LOOP_CACHES = cached
         loops.clear_caches()
-        observe(mech, None, None, 0)  # the nominal first, as analyze does
-        out[cached] = observe(mech, geometry, None, 0)
+        observe(mech, None, ObservationSpec(seed=0))  # the nominal first, as analyze does
+        out[cached] = observe(mech, geometry, ObservationSpec(seed=0))
     assert np.array_equal(out[False], out[True])
 
 

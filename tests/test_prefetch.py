@@ -1,4 +1,4 @@
-"""Re-drawn W computed ahead on worker threads (pipeline._RedrawnObservations.prefetch): a hint
+"""Re-drawn W computed ahead on worker threads (numeric.redrawn.RedrawnObservations.prefetch): a hint
 only, so every weight, expression, failure and fall back is what one geometry at a time gives."""
 import multiprocessing
 import os
@@ -11,6 +11,7 @@ import pytest
 
 import dimsym
 import dimsym.numeric.observation as observation
+import dimsym.numeric.redrawn as redrawn
 import dimsym.pipeline as pipeline
 from dimsym.numeric.base import compressed, numeric_base
 from dimsym.numeric.dimensions import column_scales
@@ -19,8 +20,9 @@ from dimsym.numeric.geometry import RedrawnWeights, search_geometry
 from dimsym.linalg import worker_threads
 from dimsym.io.mechanism import parse_mechanism
 from dimsym.numeric.observation import observe
-from dimsym.pipeline import _RedrawnObservations, candidate_orders
-from dimsym.types import AnalysisOptions
+from dimsym.numeric.redrawn import RedrawnObservations
+from dimsym.pipeline import candidate_orders
+from dimsym.types import AnalysisOptions, ObservationSpec
 
 from conftest import CASES, ROOT
 from test_redrawn import FINGER
@@ -29,20 +31,20 @@ from test_redrawn import FINGER
 @pytest.fixture
 def counted_prefetch(monkeypatch):
     """Threads for every W however small, and a count of the prefetched outcomes used."""
-    monkeypatch.setattr(pipeline, "THREADED_WORK", 0)
+    monkeypatch.setattr(redrawn, "THREADED_WORK", 0)
     used = []
-    ahead = _RedrawnObservations._ahead
+    ahead = RedrawnObservations._ahead
 
     def counting(self, key):
         outcome = ahead(self, key)
         used.append(outcome is not None)
         return outcome
-    monkeypatch.setattr(_RedrawnObservations, "_ahead", counting)
+    monkeypatch.setattr(RedrawnObservations, "_ahead", counting)
     return used
 
 
 def _nominal_split(mech, options=AnalysisOptions()):
-    W = observe(mech, None, None, options.seed)
+    W = observe(mech, None, ObservationSpec(seed=options.seed))
     return numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
 
 
@@ -80,13 +82,13 @@ def test_a_failure_computed_ahead_is_raised_where_its_geometry_is_asked(counted_
     geometry = search_geometry(mech)
     first, good = (geometry.redraw(np.random.default_rng(k)) for k in (3, 4))
     bad = dict(mech.geometry, L2=0.01, L4=0.01)  # distal links too short to meet
-    observed = _RedrawnObservations(mech, nb, options)
+    observed = RedrawnObservations(mech, nb, options.observation_spec)
     observed.prefetch([first, bad, good], nb)  # the first W, computed now, tells whether threads gain
     with pytest.raises(MechanismError):
         observed.beta(bad, nb)
     B = observed.beta(good, nb)
     assert counted_prefetch[-1] and observed.few_rows
-    np.testing.assert_array_equal(B, _RedrawnObservations(mech, nb, options).beta(good, nb))
+    np.testing.assert_array_equal(B, RedrawnObservations(mech, nb, options.observation_spec).beta(good, nb))
 
 
 def test_what_was_computed_ahead_with_fewer_rows_is_dropped_when_w_steps_up(counted_prefetch, monkeypatch):
@@ -98,14 +100,14 @@ def test_what_was_computed_ahead_with_fewer_rows_is_dropped_when_w_steps_up(coun
     mech = parse_mechanism(FINGER)
     nb, options = _nominal_split(mech), AnalysisOptions()
     g0, g1, g2 = (search_geometry(mech).redraw(np.random.default_rng(k), wide=True) for k in range(3))
-    observed = _RedrawnObservations(mech, nb, options)
+    observed = RedrawnObservations(mech, nb, options.observation_spec)
     with pytest.raises(MechanismError):  # the W of g0 alone, to have one W: the short W fails
         observed._weights(observed(g0), nb, "rank")
     observed.prefetch([g1, g2], nb)
     assert len(observed.ahead) == 4
     observed.beta(g1, nb)
     assert not observed.few_rows and not observed.ahead
-    one_by_one = _RedrawnObservations(mech, nb, options)
+    one_by_one = RedrawnObservations(mech, nb, options.observation_spec)
     for g in (g1, g2):
         np.testing.assert_array_equal(observed.beta(g, nb), one_by_one.beta(g, nb))
 
@@ -180,13 +182,13 @@ def test_below_the_threaded_work_prefetch_computes_no_w_more(monkeypatch):
     """Where threads do not gain, DIMSYM_WORKERS=2 computes the very W that 1 does: the five-bar,
     whose first re-drawn geometry cannot close (the W prefetch computes to decide, failed there,
     is raised where it is asked, not computed a second time)."""
-    observed = _RedrawnObservations._observed
+    observed = RedrawnObservations._observed
     computed = []
 
     def counting(self, geometry, rows, data):
         computed.append((tuple(sorted(geometry.items())), rows))
         return observed(self, geometry, rows, data)
-    monkeypatch.setattr(_RedrawnObservations, "_observed", counting)
+    monkeypatch.setattr(RedrawnObservations, "_observed", counting)
     mech = dimsym.load(CASES / "fivebar.yaml")
     counts = {}
     for workers in ("1", "2"):
@@ -255,8 +257,8 @@ if sys.argv[2] == "imported":
     import dimsym.pipeline
 def work():
     threading.main_thread().join()  # the main thread has ended: the interpreter is shutting down
-    import dimsym.pipeline
-    dimsym.pipeline.THREADED_WORK = 0
+    import dimsym.numeric.redrawn
+    dimsym.numeric.redrawn.THREADED_WORK = 0
     print(dimsym.analyze(sys.argv[1]).n_base)
 threading.Thread(target=work).start()
 """
@@ -277,18 +279,18 @@ def test_an_analysis_in_a_thread_that_outlives_the_main_one_is_done_one_geometry
 
 def test_the_redrawn_rank_computed_beside_the_numeric_base_says_what_it_says_after_it(monkeypatch, tmp_path):
     """special_geometry's W at a re-drawn geometry, on a worker thread beside the numeric base
-    (_soon, forced on small W): the planar 2R with L1 = 0 warns as before, and the 2R whose
+    (run_soon, forced on small W): the planar 2R with L1 = 0 warns as before, and the 2R whose
     twist al = 0 is refused with the same message; a thread ran each time."""
     from test_special_geometry import TWISTED
     from dimsym.errors import InputError
-    monkeypatch.setattr(pipeline, "THREADED_WORK", 0)
+    monkeypatch.setattr(redrawn, "THREADED_WORK", 0)
     threads = []
-    redrawn_rank = pipeline._redrawn_rank
+    redrawn_rank = pipeline.redrawn_rank
 
     def recorded(*args):
         threads.append(threading.current_thread().name.startswith("dimsym-redrawn"))
         return redrawn_rank(*args)
-    monkeypatch.setattr(pipeline, "_redrawn_rank", recorded)
+    monkeypatch.setattr(pipeline, "redrawn_rank", recorded)
     zero = tmp_path / "l0.yaml"
     zero.write_text((CASES / "planar2r.yaml").read_text().replace("L1: 0.5", "L1: 0"))
     twisted = tmp_path / "twisted.yaml"

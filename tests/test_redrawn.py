@@ -11,8 +11,10 @@ from dimsym.errors import MechanismError
 from dimsym.numeric.geometry import search_geometry
 from dimsym.io.mechanism import parse_mechanism
 from dimsym.numeric.observation import observe, subtree_columns_and_rows
-from dimsym.pipeline import _RedrawnObservations, candidate_orders
+from dimsym.numeric.redrawn import RedrawnObservations
+from dimsym.pipeline import candidate_orders
 from dimsym.types import AnalysisOptions
+from dimsym.types import ObservationSpec
 
 from conftest import CASES
 
@@ -44,15 +46,15 @@ couplings:
 
 
 def _redrawn_against_a_full_w(mech):
-    """beta of the nominal split at a re-drawn geometry, from _RedrawnObservations and from a W
+    """beta of the nominal split at a re-drawn geometry, from RedrawnObservations and from a W
     of the default samples (4x the columns in rows) there, and whether few rows still served."""
     options = AnalysisOptions()
-    W = observe(mech, None, None, options.seed)
+    W = observe(mech, None, ObservationSpec(seed=options.seed))
     nb = numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     g = search_geometry(mech).redraw(np.random.default_rng(3), wide=True)
-    observed = _RedrawnObservations(mech, nb, options)
+    observed = RedrawnObservations(mech, nb, options.observation_spec)
     fast = observed.beta(g, nb)
-    full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
+    full = beta_qr(observe(mech, g, ObservationSpec(seed=options.seed + 11)), nb.independent, nb.dependent)
     return fast, full, observed.few_rows, len(observed(g))
 
 
@@ -109,13 +111,13 @@ def test_a_loop_that_does_not_close_at_a_redrawn_geometry_leaves_rows_for_the_ra
     still has rows for the rank only (the shipped five-bar and 3-RRR lost them that way)."""
     mech = dimsym.load(CASES / "fivebar.yaml")
     options = AnalysisOptions()
-    nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,
+    nb = numeric_base(compressed(observe(mech, None, ObservationSpec(seed=options.seed))), mech.parameter_names,
                       candidate_orders(mech)[0], column_scales(mech))
-    observed = _RedrawnObservations(mech, nb, options)
+    observed = RedrawnObservations(mech, nb, options.observation_spec)
     with pytest.raises(MechanismError):
         observed.beta(dict(mech.geometry, L2=0.01, L4=0.01), nb)  # distal links too short to meet
     g = search_geometry(mech).redraw(np.random.default_rng(3))
-    full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
+    full = beta_qr(observe(mech, g, ObservationSpec(seed=options.seed + 11)), nb.independent, nb.dependent)
     np.testing.assert_allclose(observed.beta(g, nb), full, atol=1e-9 * np.abs(full).max())
     assert observed.few_rows and len(observed(g)) < len(mech.parameter_names)
 
@@ -125,9 +127,9 @@ def test_the_progress_count_of_geometries_goes_on_after_a_fall_back():
     import dimsym.numeric.observation as observation
     mech = parse_mechanism(FINGER)
     options = AnalysisOptions()
-    nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,
+    nb = numeric_base(compressed(observe(mech, None, ObservationSpec(seed=options.seed))), mech.parameter_names,
                       candidate_orders(mech)[0], column_scales(mech))
-    observed, told = _RedrawnObservations(mech, nb, options), []
+    observed, told = RedrawnObservations(mech, nb, options.observation_spec), []
     observed.tell = told.append
     counted = observation.subtree_columns_and_rows
     observation.subtree_columns_and_rows = lambda mech, columns: []  # the short W then misses the finger
@@ -141,13 +143,13 @@ def test_the_progress_count_of_geometries_goes_on_after_a_fall_back():
 
 def test_a_short_w_set_by_a_tight_subtree_must_agree_with_a_full_one_or_gives_way(monkeypatch):
     """Where a tight subtree set the short W's rows (FINGER), its beta at the first geometry is
-    compared with a full W's: within _RedrawnObservations.AGREEMENT it stands (as here), beyond
+    compared with a full W's: within RedrawnObservations.AGREEMENT it stands (as here), beyond
     it W steps up to the fewest samples of a full W for good (forced with AGREEMENT = 0), and
     the weights are a full W's either way. A tree without a tight subtree is not compared."""
     mech = parse_mechanism(FINGER)
     fast, full, few_rows, _ = _redrawn_against_a_full_w(mech)
     assert few_rows
-    monkeypatch.setattr(_RedrawnObservations, "AGREEMENT", 0.0)
+    monkeypatch.setattr(RedrawnObservations, "AGREEMENT", 0.0)
     fast, full, few_rows, _ = _redrawn_against_a_full_w(mech)
     assert not few_rows
     np.testing.assert_allclose(fast, full, rtol=1e-9, atol=1e-12 * np.abs(full).max())

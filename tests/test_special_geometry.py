@@ -6,6 +6,8 @@ import math
 
 import pytest
 
+from dimsym.types import ObservationSpec
+
 import dimsym
 from dimsym.checks import verify
 from dimsym.errors import MechanismError
@@ -92,21 +94,20 @@ def test_a_geometry_near_a_special_one_is_drawn_again_not_a_verdict(near_special
     the set was called wrong. That geometry is drawn again, and the set, verified by run and
     in W's row space at every geometry that can judge, is correct."""
     mech, data = near_special
-    report = check_result(mech, data, part="inertia")
+    report = check_result(mech, data, spec=ObservationSpec(observation="hg", part="inertia"))
     assert report.ok, report.lines()
     assert report.redraws_done == 3
     assert any("drawn again" in n and "row space" in n for n in report.notes), report.notes
 
 
 def _judge(near_special, t2):
-    """_check_at on the tree's set at the nominal geometry with t2 moved (None: the nominal one)."""
+    """The tree's set checked at the nominal geometry with t2 moved (None: the nominal one)."""
     mech, data = near_special
     names, coefs, _ = verify.coefficient_rows(mech, data, "<result>")
-    coefficients = verify._coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
-    every = list(range(len(names)))
-    nominal = verify._check_at("nominal", mech, coefficients, names, every, mech.geometry, None, 0, "hg", "inertia")
-    geometry = {**mech.geometry, "t2": t2}
-    return verify._check_at("moved", mech, coefficients, names, every, geometry, None, 0, "hg", "inertia", nominal)
+    coefficients = verify.coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
+    claimed = verify.ClaimedSet(mech, names, coefficients, ObservationSpec(observation="hg", part="inertia"))
+    nominal = claimed.check_at(mech.geometry, label="nominal")
+    return claimed.check_at({**mech.geometry, "t2": t2}, label="moved", nominal=nominal)
 
 
 @pytest.mark.parametrize("delta, why", [(1.6e-3, "row space"), (1e-4, "rank 23")])
@@ -137,10 +138,10 @@ def test_a_wrong_set_is_still_wrong_where_a_geometry_is_drawn_again(near_special
     data = copy.deepcopy(data)
     row = next(r for r in data["base_parameters"] if r["name"] == "ZZR1")
     del row["terms"]
-    assert check_result(mech, data, part="inertia").ok  # the control: the row as run wrote it
+    assert check_result(mech, data, spec=ObservationSpec(observation="hg", part="inertia")).ok  # the control: the row as run wrote it
     assert old in row["expression"]
     row["expression"] = row["expression"].replace(old, new)
-    report = check_result(mech, data, part="inertia")
+    report = check_result(mech, data, spec=ObservationSpec(observation="hg", part="inertia"))
     assert report.wrong and not report.ok
     assert any("drawn again" in n for n in report.notes)
     outside = [c.outside for c in report.checks]
@@ -156,7 +157,7 @@ def test_a_set_no_re_drawn_geometry_can_judge_is_not_confirmed(near_special, mon
     monkeypatch.setattr(verify, "JUDGE_MARGIN", 0.0)
     monkeypatch.setattr(verify, "NOMINAL_MARGIN", 0.0)
     mech, data = near_special
-    report = check_result(mech, data, part="inertia")
+    report = check_result(mech, data, spec=ObservationSpec(observation="hg", part="inertia"))
     assert report.redraws_done == 0 and not report.ok and not report.wrong
     assert report.verdict.startswith("not confirmed")
     assert any("cannot judge the set" in line for line in report.lines())

@@ -8,6 +8,7 @@ from dimsym import pipeline
 from dimsym.numeric.base import compressed, greedy_split
 from dimsym.numeric.observation import observe
 from dimsym.checks.verify import check_result
+from dimsym.types import ObservationSpec
 
 from conftest import CASES
 
@@ -18,7 +19,7 @@ def test_each_dependent_set_is_analysed_once(monkeypatch):
     symbolic stage runs once for each distinct one. The set chosen is still a correct base set."""
     mech = dimsym.load(CASES / "puma560.yaml")
     nb, _ = pipeline.numeric_stage(mech)
-    W = compressed(observe(mech, None, None, 0))
+    W = compressed(observe(mech, None, ObservationSpec(seed=0)))
     distinct = {frozenset(greedy_split(W, [k for k in order if k not in nb.no_effect])[1])
                 for order in pipeline.candidate_orders(mech)}
     assert len(distinct) < len(pipeline.candidate_orders(mech))

@@ -11,8 +11,10 @@ from dimsym.io.mechanism import parse_mechanism
 from dimsym.numeric.model import build_model
 from dimsym.numeric.geometry import search_geometry
 from dimsym.numeric.observation import default_sample_count, minimum_sample_count, observe
-from dimsym.pipeline import _RedrawnObservations, candidate_orders
+from dimsym.numeric.redrawn import RedrawnObservations
+from dimsym.pipeline import candidate_orders
 from dimsym.types import AnalysisOptions
+from dimsym.types import ObservationSpec
 
 
 def _finger_and_leg(fingers: int = 10, leg: int = 20) -> dict:
@@ -57,7 +59,7 @@ def _default_and_many_rank(mech, observation):
     """The rank of W at the default samples and at 4x as many (nothing else depends on them)."""
     scales = column_scales(mech)
     n = default_sample_count(build_model(mech), observation)
-    return tuple(numeric_rank(compressed(observe(mech, None, s, 0, observation)), scales)[0] for s in (None, 4 * n))
+    return tuple(numeric_rank(compressed(observe(mech, None, ObservationSpec(samples=s, seed=0, observation=observation))), scales)[0] for s in (None, 4 * n))
 
 
 def test_the_sample_counts_give_each_subtree_rows_for_its_columns():
@@ -91,13 +93,13 @@ def test_the_rows_of_a_subtree_count_its_ancestors_columns_and_the_short_w_serve
     in rows; counted with them, it holds, and gives the weights of a W of 4x the columns in rows."""
     mech = parse_mechanism(_hand_under_a_short_torso())
     options = AnalysisOptions()
-    nb = numeric_base(compressed(observe(mech, None, None, options.seed)), mech.parameter_names,
+    nb = numeric_base(compressed(observe(mech, None, ObservationSpec(seed=options.seed))), mech.parameter_names,
                       candidate_orders(mech)[0], column_scales(mech))
-    observed = _RedrawnObservations(mech, nb, options)
+    observed = RedrawnObservations(mech, nb, options.observation_spec)
     for seed in (3, 4):
         g = search_geometry(mech).redraw(np.random.default_rng(seed), wide=True)
         fast = observed.beta(g, nb)
-        full = beta_qr(observe(mech, g, None, options.seed + 11), nb.independent, nb.dependent)
+        full = beta_qr(observe(mech, g, ObservationSpec(seed=options.seed + 11)), nb.independent, nb.dependent)
         big = np.abs(full) > 1e-9 * np.abs(full).max()
         assert observed.few_rows
         np.testing.assert_allclose(fast[big], full[big], rtol=1e-8)

@@ -9,6 +9,7 @@ from dimsym.numeric.dimensions import column_scales
 from dimsym.io.mechanism import load
 from dimsym.numeric.observation import observe
 from dimsym.checks.verify import check_result
+from dimsym.types import ObservationSpec
 
 CASE = """name: RPRR, joint 3 coaxial with joint 1 where B1 = B2; L4 only happens to share their value
 gravity: [0, 0, -9.81]
@@ -22,7 +23,7 @@ bodies:
 
 
 def _rank(mech, geometry) -> int:
-    return numeric_rank(observe(mech, geometry, None, 0, "dynamic", "full"), column_scales(mech))[0]
+    return numeric_rank(observe(mech, geometry, ObservationSpec(seed=0, observation="dynamic", part="full")), column_scales(mech))[0]
 
 
 @pytest.mark.parametrize("row3", ["-B2", "B1 - B2 - B1"])  # a bare name, and a slot that the tie makes -B1

@@ -13,6 +13,7 @@ geometry is drawn again instead of calling the set wrong.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +25,7 @@ from ..io.mechanism import Mechanism, tie_constants, tied_text
 from ..numeric.base import compressed, no_effect_columns
 from ..linalg import RANK_TOL, matrix_rank, rank, unit_columns, with_capped_blas_threads
 from ..numeric.dimensions import column_scales
+from ..types import ObservationSpec
 
 RESULT_MAGNITUDE = 1e12  # bound on every number of a result file's expressions
 JUDGE_MARGIN = 0.1  # a re-drawn geometry judges where W's row space is known to this fraction of the residual test
@@ -209,9 +211,11 @@ def _linear_coefficients(expr: sp.Expr, params: dict[str, sp.Symbol]) -> list[sp
     return coef
 
 
-def _coefficient_function(coefs, names: list[str], n_columns: int = 0):
-    """geometry -> the coefficient matrix (lambdified once, not a substitution per entry);
-    nan where a coefficient is not a finite real number there (sqrt of a negative)."""
+def coefficient_function(coefs: list[list[sp.Expr]], names: list[str],
+                         n_columns: int = 0) -> Callable[[dict[str, float]], np.ndarray]:
+    """geometry (the named constants `names` -> values) -> the coefficient matrix of `coefs`
+    (rows x standard parameters; n_columns where there is no row), lambdified once, not a
+    substitution per entry; nan where a coefficient is not a finite real number there."""
     if not coefs:
         return lambda g: np.zeros((0, n_columns))
     f = sp.lambdify([sp.Symbol(n) for n in names], sp.Matrix(coefs), modules="numpy")
@@ -255,13 +259,28 @@ def _can_judge(r: int, uncertainty: float, tolerance: float, nominal: GeometryCh
                              f"test at {tolerance:.1e}: it is near a special one")
 
 
-def _check_at(label, mech, coefficients, names, keep, geometry, samples, seed, observation="dynamic",
-              part="full", nominal: GeometryCheck | None = None) -> GeometryCheck:
-    """The ranks and the expressions outside W's row space at a geometry. With the `nominal`
-    geometry's check (at a re-drawn one), a geometry that cannot judge the set raises
-    MechanismError (_can_judge)."""
+@dataclass(frozen=True)
+class ClaimedSet:
+    """A result's set as checked: its base parameters' names and their coefficient rows."""
+
+    mech: Mechanism
+    names: list[str]
+    coefficients: Callable[[dict[str, float]], np.ndarray]  # geometry -> (n_base, n_standard), nan where not real
+    spec: ObservationSpec
+
+    def check_at(self, geometry: dict[str, float], keep: list[int] | None = None, label: str = "",
+                 nominal: GeometryCheck | None = None) -> GeometryCheck:
+        """The ranks and the expressions (rows `keep`, default all) outside W's row space at a
+        geometry. With the `nominal` geometry's check (at a re-drawn one), a geometry that
+        cannot judge the set raises MechanismError (_can_judge)."""
+        return _check_at(self, list(range(len(self.names))) if keep is None else keep, geometry, label, nominal)
+
+
+def _check_at(claimed: ClaimedSet, keep: list[int], geometry: dict[str, float], label: str,
+              nominal: GeometryCheck | None) -> GeometryCheck:
     from ..numeric.observation import observe  # here, not at the top: a bad result file is refused before pinocchio loads
-    W = compressed(observe(mech, geometry, samples, seed, observation, part))  # the same row space, fewer rows
+    mech, names, coefficients = claimed.mech, claimed.names, claimed.coefficients
+    W = compressed(observe(mech, geometry, claimed.spec))  # the same row space, fewer rows
     Wn, D = unit_columns(W, zero=no_effect_columns(W, column_scales(mech)))
     M = coefficients(geometry)[keep] / D  # rows of M in the scaled coordinates
     if not np.isfinite(M).all():  # a coefficient not real here: this geometry cannot judge the set
@@ -299,17 +318,19 @@ def tied_as_the_result(mech: Mechanism, data: dict, path: str) -> Mechanism:
 
 
 @with_capped_blas_threads
-def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws: int = 3, seed: int = 0,
-                 samples: int | None = None, observation: str | None = None, part: str = "full") -> CheckReport:
+def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws: int = 3,
+                 spec: ObservationSpec | None = None) -> CheckReport:
     """Check a result file's expressions against W at the nominal and re-drawn geometries.
-    part: 'inertia' or 'gravity' checks a set of that part against the rows of H or tau_g
-    alone (the 'hg' observation); observation: 'dynamic' (default) or 'hg' for a full set."""
+
+    spec: the observation of W (default: ObservationSpec(), inverse dynamics); its part
+    'inertia' or 'gravity' checks a set of that part against the rows of H or tau_g alone
+    (the 'hg' observation); its seed also seeds the re-drawn geometries."""
+    spec = spec or ObservationSpec()
+    seed, part = spec.seed, spec.part
     original, mech = mech, tied_as_the_result(mech, data, path)
     names, coefs, symbolic = coefficient_rows(mech, data, path)  # a bad file is refused before pinocchio loads
     disagreeing = terms_disagreeing(mech, data, path, coefs)
-    from ..choices import resolve_observation
-    observation = resolve_observation(observation, part)
-    coefficients = _coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
+    coefficients = coefficient_function(coefs, list(mech.geometry), len(mech.parameter_names))
     bad = np.flatnonzero(~np.isfinite(coefficients(mech.geometry)).all(axis=1))
     if bad.size:
         raise InputError(path, f"base_parameters[{bad[0]}].expression", "expected coefficients that are finite "
@@ -328,11 +349,10 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
     if isinstance(claimed_part, str) and claimed_part != part:
         report.notes.append(f"the file's settings say part {claimed_part[:20]!r}; checked here as part {part!r} "
                             f"(dimsym check --part {claimed_part[:20]} checks it as such)")
-    nominal = _check_at("nominal geometry", mech, coefficients, names, list(range(len(names))), mech.geometry,
-                        samples, seed, observation, part)
+    claimed = ClaimedSet(mech, names, coefficients, spec)
+    nominal = claimed.check_at(mech.geometry, label="nominal geometry")
     report.checks.append(nominal)
-    pool = RedrawnWeights(geometry, lambda g: _check_at("", mech, coefficients, names, keep, g, samples, seed,
-                                                        observation, part, nominal),
+    pool = RedrawnWeights(geometry, lambda g: claimed.check_at(g, keep, nominal=nominal),
                           np.random.default_rng(seed + 7), wide=not mech.closures)
     for k, (_, check) in enumerate(pool.take(report.redraws_wanted)):
         check.label = f"re-drawn geometry {k + 1}"

@@ -30,6 +30,7 @@ import pinocchio as pin
 from ..choices import OBSERVATIONS, PARTS
 from ..errors import InputError
 from ..io.mechanism import Mechanism
+from ..types import ObservationSpec
 from .model import Model, Samples, build_model
 
 
@@ -359,14 +360,16 @@ def maximum_sample_count(model: Model, observation: str = "dynamic") -> int:
     return MAX_W_BYTES // (8 * max(1, len(model.mechanism.parameter_names)) * max(1, rows))
 
 
-def observe(mech: Mechanism, geometry: dict[str, float] | None, n_samples: int | None, seed: int,
-            observation: str = "dynamic", part: str = "full", fewest: bool = False,
-            independent: list[int] | None = None, data=None) -> np.ndarray:
-    """The stacked observation matrix of `mech` at a geometry (None: the nominal one), from
-    seeded random states; too few samples for the columns is an input error. With no
-    n_samples: the default samples, or with `fewest` the fewest (enough where the split is
-    known and only beta is solved for: the re-drawn geometries of the symbolic stage), or
-    fewer with the split's `independent` columns given (known_split_sample_count). `data`: see observation_matrix."""
+def observe(mech: Mechanism, geometry: dict[str, float] | None, spec: ObservationSpec | None = None, *,
+            fewest: bool = False, independent: list[int] | None = None, data=None) -> np.ndarray:
+    """The stacked observation matrix W (rows x parameters) of `mech` at a geometry (None: the
+    nominal one), from the spec's seeded random states; too few samples for the columns is an
+    input error. With no spec.samples: the default count, or with `fewest` the fewest (enough
+    where the split is known and only beta is solved for: the re-drawn geometries of the
+    symbolic stage), or fewer with the split's `independent` columns given
+    (known_split_sample_count). `data`: see observation_matrix. No spec: ObservationSpec()."""
+    spec = spec or ObservationSpec()
+    n_samples, seed, observation, part = spec.samples, spec.seed, spec.observation, spec.part
     model = build_model(mech, geometry)
     fewest_n, default = minimum_sample_count(model, observation, part), default_sample_count(model, observation, part)
     if n_samples is not None and n_samples < fewest_n:

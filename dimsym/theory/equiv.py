@@ -38,8 +38,8 @@ from ..errors import InputError
 from ..io.mechanism import Mechanism, characteristic_length, read_document
 from ..numeric.geometry import search_geometry
 from ..symbolic.weights import UNDRAWABLE, RedrawnWeights, Space, symbolic_weights
-from ..types import AnalysisOptions
-from ..checks.verify import CheckReport, _coefficient_function, check_result, coefficient_rows
+from ..types import AnalysisOptions, ObservationSpec
+from ..checks.verify import CheckReport, coefficient_function, check_result, coefficient_rows
 
 ROW_TOL = 1e-7  # residual of a unit row outside the other set's row space
 ZERO_ENTRY = 1e-9  # |M_ij| / L^dim below this (relative to the largest of its row) is a structural zero
@@ -154,7 +154,7 @@ class _Set:
 
     def __init__(self, mech: Mechanism, data: dict, path: str):
         self.names, coefs, self.symbolic = coefficient_rows(mech, data, path)
-        self.coefficients = _coefficient_function(coefs, list(mech.geometry))
+        self.coefficients = coefficient_function(coefs, list(mech.geometry))
         self.data, self.path = data, path
 
 
@@ -179,8 +179,9 @@ def equivalence(result_a, result_b, mechanism: Mechanism, *, redraws: int = 3, s
     """Corollary 6 for two sets of base parameters of `mechanism`: b = M a?"""
     (data_a, path_a), (data_b, path_b) = _as_data(result_a), _as_data(result_b)
     a, b = _Set(mechanism, data_a, path_a), _Set(mechanism, data_b, path_b)
-    check_a = check_result(mechanism, data_a, path_a, redraws=redraws, seed=seed, samples=samples)
-    check_b = check_result(mechanism, data_b, path_b, redraws=redraws, seed=seed, samples=samples)
+    spec = ObservationSpec(samples, seed)
+    check_a = check_result(mechanism, data_a, path_a, redraws=redraws, spec=spec)
+    check_b = check_result(mechanism, data_b, path_b, redraws=redraws, spec=spec)
     scale = column_scales(mechanism)
     A, B = a.coefficients(mechanism.geometry) * scale, b.coefficients(mechanism.geometry) * scale
     out = Equivalence(a.names, b.names, check_a, check_b, _outside(B, A, b.names), _outside(A, B, a.names))

@@ -1,0 +1,237 @@
+"""W at re-drawn geometries, computed once for every candidate split, on threads where it gains.
+
+The symbolic stage asks for the weights beta of a split at many re-drawn geometries; each
+needs a W. `RedrawnObservations` keeps them (shared by the splits), observes each with as
+few rows as the known split allows (and more where those do not show it), and prefetches
+them on worker threads where W is large enough (`is_large`) for threads to gain;
+`run_soon` starts one such computation early.
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import itertools
+import os
+import threading
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+from ..errors import MechanismError
+from ..io.mechanism import Mechanism
+from ..linalg import RANK_TOL, WELL_CONDITIONED, column_norms, worker_threads
+from ..types import ObservationSpec
+from .base import NumericBase, beta_split_holds, compressed, no_effect_columns
+from .dimensions import column_scales
+from .model import build_model
+from .observation import observe, tight_subtree_of_split
+
+
+THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second W is computed on a thread; below,
+# the threads contend for the GIL more than they gain (docs/speed.md)
+
+
+def is_large(W: np.ndarray) -> bool:
+    """Whether W is large enough for a second one on a thread to gain (THREADED_WORK)."""
+    return W.shape[0] * W.shape[1] ** 2 >= THREADED_WORK
+
+
+def run_soon(W: np.ndarray, function: Callable, *args) -> Callable[[], object]:
+    """function(*args) started now on a worker thread where W (of the size the function will
+    observe) is large enough for threads to gain, else run when asked: what it returns, or
+    raises, when asked (a large robot's re-drawn W of special_geometry beside its numeric base)."""
+    workers = worker_threads()
+    if workers >= 2 and is_large(W):
+        try:
+            return _executor(workers).submit(function, *args).result
+        except RuntimeError:  # no thread can start (the interpreter shuts down): when asked, as on one
+            pass
+    return lambda: function(*args)
+
+
+class RedrawnObservations:
+    """W at re-drawn geometries, computed once and shared by every candidate split, and the
+    weights of a split there (`beta`). The split is known, so W needs rows for its rank only
+    (known_split_sample_count: a W of half the rows or fewer, the cost of a fit's geometry), and
+    is used only where its independent columns are WELL_CONDITIONED, and, where a tight subtree
+    set its rows, where its weights agree with a full W's at the first geometry. Where that W does not show
+    the split, W is observed with more samples, for good: the fewest of a full W (joints that
+    mimic others leave a hand's fingers one row a sample), then the nominal W's own count (the
+    hg rows of a configuration are far from independent: a tree's W_hg can miss its rank at the
+    fewest configurations that rows alone would give)."""
+
+    ROWS = ("rank", "fewest", "default")  # the samples of W, fewest first (see observe)
+    AGREEMENT = 1e-8  # relative, each weight: the short W's beta against the fewest samples' (_accurate)
+
+    def __init__(self, mech: Mechanism, nb: NumericBase, spec: ObservationSpec):
+        self.mech, self.nb, self.spec = mech, nb, spec
+        self.cache: dict[tuple, np.ndarray] = {}
+        self.betas: dict[tuple, np.ndarray] = {}
+        self.rows = "rank" if spec.samples is None else "default"  # given samples: those at every level
+        model = build_model(mech)
+        self.data = model.pin_model.createData()  # one workspace for every geometry's W
+        tight = tight_subtree_of_split(model, nb.independent, spec.observation, spec.part)
+        self.unproven = self.few_rows and tight is not None  # the short W's accuracy: see _accurate
+        self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
+        self.tell = lambda n: None  # progress: told the count of geometries observed
+        self.observed = 0  # W computed, those dropped for more samples included (the count told)
+        self.ahead: dict[tuple, object] = {}  # prefetched: (geometry, rows[, split]) -> W, beta or what it raised
+        self.local = threading.local()  # a worker thread's pinocchio workspace
+
+    @property
+    def few_rows(self) -> bool:
+        return self.rows == "rank"
+
+    def __call__(self, geometry: dict[str, float]) -> np.ndarray:
+        key = _key(geometry)
+        if key not in self.cache:
+            W = self._ahead((key, self.rows))
+            self.cache[key] = self._observed(geometry, self.rows, self.data) if W is None else W
+            self.observed += 1
+            self.tell(self.observed)
+        return self.cache[key]
+
+    def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:
+        """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes
+        (beta_split_holds: one QR for the weights and that check)."""
+        key = (_key(geometry), tuple(split.independent))
+        if key not in self.betas:
+            W = self(geometry)  # a geometry without W (loops that do not close) fails with any rows
+            try:
+                B = self._ahead((*key, self.rows))
+                B = self._weights(W, split, self.rows) if B is None else B
+                if self.unproven:
+                    self.unproven = False
+                    self._accurate(geometry, split, W, B)
+                self.betas[key] = B
+            except MechanismError:
+                if self.rows == "default":
+                    raise
+                self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
+                self.ahead.clear()
+                return self.beta(geometry, split)
+        return self.betas[key]
+
+    def weights_of(self, split: NumericBase) -> "SplitWeights":
+        """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
+        return SplitWeights(self, split)
+
+    def prefetch(self, geometries: Iterable[dict[str, float]], split: NumericBase) -> None:
+        """W and the weights of `split` at the geometries not known yet, with the rows of now,
+        computed on worker_threads() threads (one builds W, whose pinocchio calls hold the GIL,
+        while another's QR runs without it) and kept for
+        __call__ and beta, which use them exactly as what they would have computed. The
+        geometries are read only as far as they are used: none on one thread."""
+        workers, rows, split_key = worker_threads(), self.rows, tuple(split.independent)
+        if workers < 2:
+            return
+        geometries = iter(geometries)
+        if not self.cache:  # one W of now's rows tells whether threads gain: the first one asked
+            first = next(geometries, None)
+            if first is None:
+                return
+            try:
+                self(first)
+            except Exception as exc:  # noqa: BLE001 (raised where it is asked, not computed again)
+                self.ahead[_key(first), rows] = exc
+                return
+            geometries = itertools.chain([first], geometries)
+        if not is_large(next(iter(self.cache.values()))):
+            return
+        todo = {_key(g): g for g in geometries if (_key(g), split_key) not in self.betas}
+        todo = {k: g for k, g in todo.items() if (k, split_key, rows) not in self.ahead}
+        try:
+            outcomes = _executor(workers).map(lambda kg: self._outcome(kg[1], self.cache.get(kg[0]), split, rows),
+                                              todo.items())
+        except RuntimeError:  # no thread takes work (the interpreter shuts down: a thread outliving the main one)
+            return
+        for k, (W, B) in zip(todo, outcomes):
+            if k not in self.cache:
+                self.ahead[k, rows] = W
+            self.ahead[k, split_key, rows] = B
+
+    def _ahead(self, key: tuple):
+        """What prefetch computed for `key` (None: nothing): returned once, or raised if it raised."""
+        outcome = self.ahead.pop(key, None)
+        if isinstance(outcome, Exception):
+            raise outcome
+        return outcome
+
+    def _outcome(self, geometry: dict[str, float], W: np.ndarray | None, split: NumericBase, rows: str) -> tuple:
+        """(W, beta) at a geometry on a worker thread, each replaced by the exception it raised."""
+        if W is None:
+            if not hasattr(self.local, "data"):
+                self.local.data = build_model(self.mech).pin_model.createData()
+            try:
+                W = self._observed(geometry, rows, self.local.data)
+            except Exception as exc:  # noqa: BLE001 (raised again where it is used, as it would have been)
+                return exc, exc
+        try:
+            return W, self._weights(W, split, rows)
+        except Exception as exc:  # noqa: BLE001
+            return W, exc
+
+    def _observed(self, geometry: dict[str, float], rows: str, data) -> np.ndarray:
+        """W at a geometry with the samples of `rows` (see ROWS); MechanismError where the
+        parameters with no effect are others than at the nominal geometry."""
+        few = self.nb.independent if rows == "rank" else None
+        Wg = compressed(observe(self.mech, geometry, self.spec, independent=few, fewest=rows != "default", data=data))
+        if no_effect_columns(Wg, self.scales) != self.nb.no_effect:
+            raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
+                                 "geometry is special (a named length or angle at 0?); give generic values")
+        return Wg
+
+    @staticmethod
+    def _weights(W: np.ndarray, split: NumericBase, rows: str) -> np.ndarray:
+        return beta_split_holds(W, split.independent, split.dependent, WELL_CONDITIONED if rows == "rank" else RANK_TOL)
+
+    def _accurate(self, geometry: dict[str, float], split: NumericBase, W: np.ndarray, B: np.ndarray) -> None:
+        """MechanismError unless beta from the short W agrees with beta from the fewest samples of a
+        full W, to AGREEMENT in each weight, at the first geometry: asked where a tight subtree set
+        the short W's rows, whose margin is a count (a W two samples short of its subtree's
+        count can pass the conditioning test with beta 1e-7 off: the fits' own tolerance). One W more for the
+        analysis; the weights that join none of the columns' scale (scaled below 1e-6) are not compared."""
+        full = compressed(observe(self.mech, geometry, self.spec, fewest=True, data=self.data))
+        try:
+            reference = beta_split_holds(full, split.independent, split.dependent, RANK_TOL)
+        except MechanismError:
+            return  # the full W cannot tell either: the short one stands
+        norms = column_norms(W)
+        scaled = np.abs(reference) * norms[split.independent][:, None] / norms[split.dependent]
+        weights = scaled > 1e-6
+        error = np.abs(B - reference)[weights] / np.abs(reference)[weights]
+        if error.size and error.max() > self.AGREEMENT:
+            raise MechanismError(f"the short W's weights are {error.max():.1e} off those of a full W")
+
+
+def _key(geometry: dict[str, float]) -> tuple:
+    return tuple(sorted(geometry.items()))
+
+
+@dataclasses.dataclass(frozen=True)
+class SplitWeights:
+    """The weights of one split at re-drawn geometries (a `beta_at` of the symbolic stage), with
+    prefetch (geometry.prefetch)."""
+
+    observed: RedrawnObservations
+    split: NumericBase
+
+    def __call__(self, geometry: dict[str, float]) -> np.ndarray:
+        return self.observed.beta(geometry, self.split)
+
+    def prefetch(self, geometries: Iterable[dict[str, float]]) -> None:
+        self.observed.prefetch(geometries, self.split)
+
+
+@functools.lru_cache(maxsize=None)
+def _executor(workers: int):
+    """The worker threads of prefetch (one pool of each size, kept for the process; a forked
+    child makes its own: it inherits the pools but not their threads, and would wait forever).
+    Imported here: importing concurrent.futures' threads registers an exit hook, which fails
+    once the interpreter shuts down (RuntimeError)."""
+    from concurrent.futures import ThreadPoolExecutor
+    return ThreadPoolExecutor(workers, thread_name_prefix="dimsym-redrawn")
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_executor.cache_clear)

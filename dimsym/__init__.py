@@ -6,7 +6,7 @@ The public names are imported on first use (PEP 562), so that `import dimsym.cli
 from .errors import InputError, MechanismError
 from .version import __version__
 
-_LAZY = {"Mechanism": "io.mechanism", "load": "io.mechanism", "analyze": "pipeline", "base_regressor": "regressor",
+_LAZY = {"Mechanism": "io.mechanism", "load": "io.parse", "analyze": "pipeline", "base_regressor": "regressor",
          "Equivalence": "theory.equiv", "equivalence": "theory.equiv", "AnalysisOptions": "types",
          "BaseParameter": "types", "Result": "types", "Status": "types", "Term": "types"}
 __all__ = ["AnalysisOptions", "BaseParameter", "Equivalence", "InputError", "Mechanism", "MechanismError", "Result",

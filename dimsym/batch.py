@@ -75,7 +75,7 @@ def _remove_stale_temporaries(out: Path, stem: str) -> None:
 
 def run_case(case: str, out: str, stem: str, options: "AnalysisOptions") -> Outcome:
     """Analyse one case and write its outputs; never raises (a failure is an Outcome)."""
-    from .io.mechanism import load
+    from .io.parse import load
     from .pipeline import analyze
     from .report.render import summary_line
     path, start = Path(case), time.perf_counter()

@@ -163,14 +163,14 @@ def _observation(args) -> str:
 
 def load_case(path: str | Path, args=None):
     """The mechanism of a file. A mechanism file is read (and refused if it does not parse)
-    before sympy is imported; other kinds (URDF, MJCF) go through mechanism.load, with the
+    before sympy is imported; other kinds (URDF, MJCF) go through io.parse.load, with the
     command's import options."""
     if Path(path).suffix.lower() in CASE_SUFFIXES:
         from .io.reading import read_document
         data, lines = read_document(path)
-        from .io.mechanism import parse_mechanism
+        from .io.parse import parse_mechanism
         return parse_mechanism(data, str(path), lines)
-    from .io.mechanism import load
+    from .io.parse import load
     return load(path, **(_robot_options(args) if hasattr(args, "merge_equal") else {}))
 
 
@@ -240,7 +240,7 @@ def cmd_batch(args) -> int:
 
 def cmd_import(args) -> int:
     from .io.convert import document_text
-    from .io.mechanism import ROBOT_SUFFIXES, parse_mechanism, robot_document
+    from .io.parse import ROBOT_SUFFIXES, parse_mechanism, robot_document
     source, target = Path(args.robot), Path(args.output)
     if source.suffix.lower() not in ROBOT_SUFFIXES:
         raise InputError(str(source), None, "expected a URDF (.urdf) or MJCF (.xml) file")

@@ -11,7 +11,8 @@ import sympy as sp
 
 from .choices import resolve_observation
 from .errors import MechanismError
-from .io.mechanism import Mechanism, load, slot_mechanism, tie_constants, tied_text, with_q0
+from .io.mechanism import Mechanism, slot_mechanism, tie_constants, tied_text, with_q0
+from .io.parse import load
 from .linalg import column_norms, rank, unit_columns, with_capped_blas_threads
 from .numeric.base import SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, numeric_base, priority_order
 from .numeric.dimensions import column_scales, parameter_dimensions, weight_dimension

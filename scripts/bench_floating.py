@@ -14,7 +14,8 @@ import yaml
 
 import dimsym
 from dimsym.numeric.loops import freed_nominal
-from dimsym.io.mechanism import floating, parse_mechanism
+from dimsym.io.mechanism import floating
+from dimsym.io.parse import parse_mechanism
 
 import benchlib
 

@@ -21,7 +21,7 @@ from benchlib import ROOT
 
 sys.path.insert(0, str(ROOT))  # this checkout's dimsym
 
-from dimsym.io.mechanism import parse_mechanism  # noqa: E402
+from dimsym.io.parse import parse_mechanism  # noqa: E402
 from dimsym.numeric.model import build_model  # noqa: E402
 from dimsym.numeric.observation import observation_matrix, random_samples  # noqa: E402
 

@@ -210,7 +210,7 @@ def limits(seconds: float | None, memory_gb: float | None):
 
 
 def assert_clear_refusal(path: Path) -> None:
-    from dimsym.io.mechanism import load
+    from dimsym.io.parse import load
     with pytest.raises(InputError) as error:
         load(path)
     message = str(error.value)
@@ -222,7 +222,7 @@ def assert_clear_refusal(path: Path) -> None:
 @pytest.mark.parametrize("path", ROBOTS, ids=[robot_id(p) for p in ROBOTS])
 def test_every_robot_is_read_as_pinocchio_reads_it(path):
     """The fast half: the kinematics and the numeric count of every robot (seconds for all)."""
-    from dimsym.io.mechanism import load
+    from dimsym.io.parse import load
     from dimsym.pipeline import numeric_stage
     root = ET.parse(path).getroot()
     if unreadable(root) is not None:
@@ -239,7 +239,7 @@ def test_every_robot_is_read_as_pinocchio_reads_it(path):
 def test_every_robot_on_a_floating_base_is_pinocchios_free_flyer(path):
     """--floating-base: the numeric count is the rank of pinocchio's free-flyer regressor (the
     lone quadrotor bodies too: a free body, 10 parameters)."""
-    from dimsym.io.mechanism import load
+    from dimsym.io.parse import load
     from dimsym.pipeline import numeric_stage
     root = ET.parse(path).getroot()
     if unreadable(root) not in (None, "no moving joint"):
@@ -254,7 +254,7 @@ def test_every_robot_of_the_collection(path, request):
     """The whole analysis: a result for every readable robot, its count pinocchio's rank
     (--robot-seconds S, --robot-memory GB: a robot over them fails instead of holding up the others
     or exhausting the machine)."""
-    from dimsym.io.mechanism import load
+    from dimsym.io.parse import load
     from dimsym.pipeline import analyze
     from dimsym.checks.verify import check_result
     root = ET.parse(path).getroot()

@@ -19,7 +19,7 @@ import yaml
 import dimsym
 from dimsym.cli import main
 from dimsym.errors import InputError
-from dimsym.io.mechanism import load, parse_mechanism
+from dimsym.io.parse import load, parse_mechanism
 from dimsym.types import Status
 from dimsym.checks.verify import check_result
 

@@ -11,7 +11,7 @@ import yaml
 
 import dimsym
 from dimsym.errors import InputError
-from dimsym.io.mechanism import parse_mechanism
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import observation_matrix, random_samples
 from test_loops import _physical_parameters

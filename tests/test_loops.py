@@ -14,7 +14,8 @@ from dimsym.numeric.base import numeric_rank
 from dimsym.errors import MechanismError
 from dimsym.numeric.loops import (FREED_CONDITIONING, LoopConstraints, _conditioned_start, closed_samples, freed_nominal,
                           nominal_configuration)
-from dimsym.io.mechanism import INERTIAL, parse_mechanism, with_q0
+from dimsym.io.mechanism import INERTIAL, with_q0
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.model import Model, build_model
 from dimsym.numeric.observation import observation_matrix
 

@@ -9,7 +9,8 @@ import sympy as sp
 
 from dimsym.errors import InputError
 from dimsym.types import Status
-from dimsym.io.mechanism import INERTIAL, load
+from dimsym.io.mechanism import INERTIAL
+from dimsym.io.parse import load
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import sample_matrix
 

@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from dimsym.io.mechanism import load, parse_mechanism  # noqa: E402
+from dimsym.io.parse import load, parse_mechanism  # noqa: E402
 from dimsym.io.mjcf import mjcf_document  # noqa: E402
 from dimsym.checks.physics import MujocoEngine, UrdfEngine, check_physics, random_states  # noqa: E402
 from dimsym.pipeline import analyze  # noqa: E402

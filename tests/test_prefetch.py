@@ -18,7 +18,7 @@ from dimsym.numeric.dimensions import column_scales
 from dimsym.errors import MechanismError
 from dimsym.numeric.geometry import RedrawnWeights, search_geometry
 from dimsym.linalg import worker_threads
-from dimsym.io.mechanism import parse_mechanism
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.observation import observe
 from dimsym.numeric.redrawn import RedrawnObservations
 from dimsym.pipeline import candidate_orders

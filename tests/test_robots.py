@@ -12,7 +12,7 @@ import sympy as sp
 from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
 
 from dimsym.cli import main
-from dimsym.io.mechanism import load
+from dimsym.io.parse import load
 from dimsym.numeric.model import _inertial_map, build_model
 from dimsym.pipeline import analyze, numeric_stage
 from dimsym.checks.verify import check_result, coefficient_rows

@@ -7,7 +7,7 @@ import pytest
 
 from dimsym.numeric.base import beta_qr, compressed, numeric_base, numeric_rank
 from dimsym.numeric.dimensions import column_scales
-from dimsym.io.mechanism import parse_mechanism
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.model import build_model
 from dimsym.numeric.geometry import search_geometry
 from dimsym.numeric.observation import default_sample_count, minimum_sample_count, observe

@@ -6,7 +6,7 @@ import pytest
 import dimsym
 from dimsym.numeric.base import numeric_rank
 from dimsym.numeric.dimensions import column_scales
-from dimsym.io.mechanism import load
+from dimsym.io.parse import load
 from dimsym.numeric.observation import observe
 from dimsym.checks.verify import check_result
 from dimsym.types import ObservationSpec

@@ -10,7 +10,7 @@ from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
 
 from dimsym.io import convert
 from dimsym.errors import InputError
-from dimsym.io.mechanism import parse_mechanism
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import sample_matrix
 from dimsym.io.urdf import urdf_document
@@ -113,7 +113,7 @@ def test_unaligned_axes_are_pinocchios(tmp_path):
     ("joint: revolute, theta: q, axis: [L1, 0, 0]", "unknown name"),
     ("joint: fixed, theta: 0, axis: [0, 0, 1]", "a fixed joint has no axis")])
 def test_bad_axis_key(write_case, row, expected):
-    from dimsym.io.mechanism import load
+    from dimsym.io.parse import load
     path = write_case("lengths: {L1: 1}\nbodies:\n  - {name: a, parent: base, alpha: 0, a: 0, d: L1, " + row + "}\n"
                       "  - {name: b, parent: a, joint: revolute, alpha: 0, a: 0, d: 0, theta: q}\n")
     with pytest.raises(InputError, match=expected):

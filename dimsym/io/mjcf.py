@@ -1,4 +1,4 @@
-"""Stage 1 for MuJoCo models: robot.xml -> the mechanism document (`mechanism.load` validates it).
+"""Stage 1 for MuJoCo models: robot.xml -> the mechanism document (`dimsym.io.parse.load` validates it).
 
 The model is compiled by the `mujoco` package (optional extra `mjcf`), which resolves
 defaults, `fromto`, euler/axis-angle orientations and includes exactly as MuJoCo does,

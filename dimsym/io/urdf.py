@@ -1,4 +1,4 @@
-"""Stage 1 for URDF files: robot.urdf -> the mechanism document (`mechanism.load` validates it).
+"""Stage 1 for URDF files: robot.urdf -> the mechanism document (`dimsym.io.parse.load` validates it).
 
 The XML is read with the standard library, hardened against untrusted input: a file
 above `convert.MAX_SIZE` or one that declares a DOCTYPE or an ENTITY (the way to

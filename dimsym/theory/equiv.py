@@ -35,7 +35,8 @@ import sympy as sp
 
 from ..numeric.dimensions import column_scales, parameter_dimensions
 from ..errors import InputError
-from ..io.mechanism import Mechanism, characteristic_length, read_document
+from ..io.mechanism import Mechanism, characteristic_length
+from ..io.parse import read_document
 from ..numeric.geometry import search_geometry
 from ..symbolic.weights import UNDRAWABLE, RedrawnWeights, Space, symbolic_weights
 from ..types import AnalysisOptions, ObservationSpec

@@ -279,7 +279,7 @@ def regressor_python(result: "Result") -> str:
     coordinates = [reg.model.v_index(b) for b in reg.coordinates]
     couplings = [(reg.model.q_index(body), reg.model.q_index(master), ratio, offset)
                  for body, master, ratio, offset in reg.model.resolved_couplings] if not reg.closed else []
-    coupling = reg._coupling.tolist() if couplings else None
+    coupling = reg.coupling.tolist() if couplings else None
     lines = [f'"""Base regressor of {result.mechanism.name}, written by dimsym {__version__}: tau = W_b @ phi_b.',
              "", f"phi_b order (BASE): {' '.join(reg.names)}",
              "Geometry baked in: " + " ".join(f"{n}={v!r}" for n, v in result.mechanism.geometry.items()),
@@ -298,9 +298,9 @@ def regressor_python(result: "Result") -> str:
              f"JOINTS = {joints!r}  # parent, revolute|prismatic, axis, rotation, translation, name",
              f"COUPLINGS = {couplings!r}  # q index, its master's, ratio, offset (masters first)",
              f"_G = {'None' if coupling is None else f'np.array({coupling!r})'}",
-             f"_ROWS = {coordinates!r}", f"_Q_ROWS = {reg._q_rows.tolist()!r}", f"_SLOT = {reg._slot.tolist()!r}",
-             f"_MAP = np.array({reg._map.tolist()!r})",
-             f"_JOINT_COLUMNS = {[(int(c), int(k), kind) for c, k, kind in reg._joint]!r}", _REGRESSOR_BODY]
+             f"_ROWS = {coordinates!r}", f"_Q_ROWS = {reg.q_rows.tolist()!r}", f"_SLOT = {reg.inertial_columns.tolist()!r}",
+             f"_MAP = np.array({reg.inertial_map.tolist()!r})",
+             f"_JOINT_COLUMNS = {[(int(c), int(k), kind) for c, k, kind in reg.joint_columns]!r}", _REGRESSOR_BODY]
     return "\n".join(lines)
 
 

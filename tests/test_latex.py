@@ -10,7 +10,7 @@ import sympy as sp
 
 from dimsym.cli import main
 from dimsym.report.latex import broken_expression, factored_result, to_latex_table
-from dimsym.report.render import _latex_name, expression_latex
+from dimsym.report.render import latex_name, expression_latex
 
 from conftest import CASES
 from test_regressor import analysed
@@ -44,7 +44,7 @@ def test_table_groups_the_base_parameters_by_body(case):
     order = [b.name for b in result.mechanism.bodies]
     assert labels == sorted(set(labels), key=order.index)
     # every row's parameter belongs to the body of its group, and every base parameter is there once
-    by_cell = {f"${_latex_name(p.name)}$": p for p in result.base_parameters}
+    by_cell = {f"${latex_name(p.name)}$": p for p in result.base_parameters}
     names, body, seen = result.mechanism.parameter_names, None, []
     for label, name_cell, _ in table:
         body = label or body

@@ -16,7 +16,7 @@ from dimsym.numeric.observation import sample_matrix
 
 mujoco = pytest.importorskip("mujoco", reason="the MJCF reader needs the optional extra dimsym[mjcf]")
 
-from dimsym.io.mjcf import _rotation, mjcf_document  # noqa: E402  (after the skip)
+from dimsym.io.mjcf import quaternion_rotation, mjcf_document  # noqa: E402  (after the skip)
 
 ROOT = Path(__file__).resolve().parent.parent
 MJCF = ROOT / "cases" / "mjcf"
@@ -25,16 +25,16 @@ MJCF = ROOT / "cases" / "mjcf"
 def body_parameters(m, b: int) -> np.ndarray:
     """[XX XY XZ YY YZ ZZ MX MY MZ M] of MuJoCo body b about its frame origin, in its frame."""
     mass, c = m.body_mass[b], m.body_ipos[b]
-    R = _rotation(m.body_iquat[b])
+    R = quaternion_rotation(m.body_iquat[b])
     J = R @ np.diag(m.body_inertia[b]) @ R.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
     return np.array([J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2], *(mass * c), mass])
 
 
 def lumped(m, b: int, child: int) -> np.ndarray:
     """Body b's parameters with a welded child's added (the child placed by body_pos/quat)."""
-    p, R = m.body_pos[child], _rotation(m.body_quat[child])
+    p, R = m.body_pos[child], quaternion_rotation(m.body_quat[child])
     mass, c = m.body_mass[child], p + R @ m.body_ipos[child]
-    Rc = R @ _rotation(m.body_iquat[child])
+    Rc = R @ quaternion_rotation(m.body_iquat[child])
     J = Rc @ np.diag(m.body_inertia[child]) @ Rc.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
     extra = np.array([J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2], *(mass * c), mass])
     return body_parameters(m, b) + extra

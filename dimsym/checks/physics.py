@@ -455,13 +455,13 @@ class MujocoEngine:
     def __init__(self, path: str, mech: Mechanism):
         import mujoco
 
-        from ..io.mjcf import _Names, compile_model
+        from ..io.mjcf import ModelNames, compile_model
         self.mujoco, self.path, self.mech = mujoco, path, mech
         self.m = m = _floating(compile_model(path), path, mech)
         self.mi, self.mc = self._inverse_model(), self._constraint_model()
         self.di, self.dc = mujoco.MjData(self.mi), mujoco.MjData(self.mc)
         # the rows' names of the bodies (the format's naming; a wrong pairing shows in the torques)
-        self.names = dict(enumerate(_Names(m, mujoco).body))
+        self.names = dict(enumerate(ModelNames(m, mujoco).body))
         del self.names[0]
         self.parent = [int(p) for p in m.body_parentid]
         self.joint_of = self._coordinates()

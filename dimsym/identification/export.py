@@ -225,7 +225,7 @@ def _mjcf_friction(elements: list[ET.Element], joint_rows: dict[int, str], joint
 # ---------------------------------------------------------------- mechanism file
 def table_urdf(mech: Mechanism, phi: np.ndarray) -> str:
     """A URDF of a mechanism file's kinematics with the identified inertials (module doc)."""
-    from ..numeric.model import _row_transforms
+    from ..numeric.model import row_transforms
 
     if mech.closures or mech.couplings:
         raise InputError(mech.path, "--export", "loops and couplings are not written to URDF (check_mechanism)")
@@ -233,7 +233,7 @@ def table_urdf(mech: Mechanism, phi: np.ndarray) -> str:
     root = ET.Element("robot", name=mech.name)
     ET.SubElement(root, "link", name="base")
     offsets = {"base": np.eye(4)}
-    for b, (placement, offset) in zip(mech.bodies, _row_transforms(mech, mech.geometry), strict=True):
+    for b, (placement, offset) in zip(mech.bodies, row_transforms(mech, mech.geometry), strict=True):
         link = ET.SubElement(root, "link", name=b.name)
         if b.name in bodies:
             link.append(_inertial_urdf(bodies[b.name], offset))

@@ -43,9 +43,9 @@ def standard10(mass: float, com: np.ndarray, inertia_com: np.ndarray, T: np.ndar
 # ---------------------------------------------------------------- URDF
 def urdf_links(path: str | Path, keep_fixed: bool = False, floating_base: bool = False) -> dict[str, Carried]:
     """Each link of a URDF and the row carrying it (urdf.urdf_document's walk)."""
-    from ..io.urdf import _Reader, _tree_order, read_xml
+    from ..io.urdf import UrdfReader, tree_order, read_xml
 
-    root, rd = read_xml(path), _Reader(str(path))
+    root, rd = read_xml(path), UrdfReader(str(path))
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
     body = dict(zip(links, unique_names(links, taken={"base"}), strict=True))
     rows_in = []
@@ -55,7 +55,7 @@ def urdf_links(path: str | Path, keep_fixed: bool = False, floating_base: bool =
     children = {r[4] for r in rows_in}
     top = next(link for link in links if link not in children)
     out = {top: Carried(top, body[top] if floating_base else "base", np.eye(4), floating_base)}
-    for element, _, kind, parent, child in _tree_order(rows_in, top, rd):
+    for element, _, kind, parent, child in tree_order(rows_in, top, rd):
         if kind == "fixed" and not keep_fixed:
             origin = element.find("origin")
             xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, "origin", (0.0, 0.0, 0.0))
@@ -69,7 +69,7 @@ def urdf_links(path: str | Path, keep_fixed: bool = False, floating_base: bool =
 
 def urdf_inertial(element, rd) -> tuple[float, np.ndarray, np.ndarray] | None:
     """(mass, centre of mass, inertia at it, in link axes) of a <link>, None without <inertial>."""
-    from ..io.urdf import _Reader  # noqa: F401 (rd is one)
+    from ..io.urdf import UrdfReader  # noqa: F401 (rd is one)
 
     inertial = element.find("inertial")
     if inertial is None:
@@ -93,9 +93,9 @@ def urdf_inertial(element, rd) -> tuple[float, np.ndarray, np.ndarray] | None:
 
 def urdf_prior(path: str | Path, mech, keep_fixed: bool = False, floating_base: bool = False) -> np.ndarray:
     """The standard vector of a URDF's own inertials on the mechanism's rows (NaN where none)."""
-    from ..io.urdf import _Reader, read_xml
+    from ..io.urdf import UrdfReader, read_xml
 
-    root, rd = read_xml(path), _Reader(str(path))
+    root, rd = read_xml(path), UrdfReader(str(path))
     carried = urdf_links(path, keep_fixed, floating_base)
     parts = {}
     for element in root.findall("link"):
@@ -126,18 +126,18 @@ def mjcf_bodies(model, keep_fixed: bool = False, floating_base: bool = False, pa
     one without is lumped into its parent's row)."""
     import mujoco
 
-    from ..io.mjcf import _floating_root, _Names, _needed_bodies, _pose
+    from ..io.mjcf import floating_root, ModelNames, needed_bodies, pose_matrix
 
-    names = _Names(model, mujoco)
-    root = _floating_root(model, names, path, floating_base)
-    needed = _needed_bodies(model, keep_fixed)
+    names = ModelNames(model, mujoco)
+    root = floating_root(model, names, path, floating_base)
+    needed = needed_bodies(model, keep_fixed)
     out = [Carried("", "base", np.eye(4))]
     for b in range(1, model.nbody):
         if model.body_jntnum[b] or b == root or (keep_fixed and b in needed):
             out.append(Carried(names.body[b], names.body[b], np.eye(4), True))
         else:
             above = out[int(model.body_parentid[b])]
-            out.append(Carried(names.body[b], above.row, above.frame @ _pose(model.body_pos[b], model.body_quat[b])))
+            out.append(Carried(names.body[b], above.row, above.frame @ pose_matrix(model.body_pos[b], model.body_quat[b])))
     return out
 
 
@@ -146,25 +146,25 @@ def mjcf_joint_rows(path: str | Path, model, keep_fixed: bool = False, floating_
     import mujoco
 
     from ..io.convert import Symbols
-    from ..io.mjcf import HINGE, SLIDE, _body_rows, _floating_root, _Names, _needed_bodies
+    from ..io.mjcf import HINGE, SLIDE, body_rows, floating_root, ModelNames, needed_bodies
 
-    names = _Names(model, mujoco)
-    root = _floating_root(model, names, str(path), floating_base)
-    needed = _needed_bodies(model, keep_fixed) | ({root} if root is not None else set())
-    _, joint_row = _body_rows(model, names, Symbols(False), str(path), needed, root, keep_fixed)
+    names = ModelNames(model, mujoco)
+    root = floating_root(model, names, str(path), floating_base)
+    needed = needed_bodies(model, keep_fixed) | ({root} if root is not None else set())
+    _, joint_row = body_rows(model, names, Symbols(False), str(path), needed, root, keep_fixed)
     return {j: row for j, row in joint_row.items() if int(model.jnt_type[j]) in (HINGE, SLIDE)}
 
 
 def mjcf_prior(path: str | Path, mech, keep_fixed: bool = False, floating_base: bool = False) -> np.ndarray:
     """The standard vector of an MJCF's body inertials (as MuJoCo compiles them) on the rows."""
-    from ..io.mjcf import _rotation, compile_model
+    from ..io.mjcf import quaternion_rotation, compile_model
 
     model = compile_model(path)
     parts = {}
     for b, carried in enumerate(mjcf_bodies(model, keep_fixed, floating_base, str(path))):
         if b == 0 or model.body_mass[b] == 0:
             continue
-        R = _rotation(model.body_iquat[b])
+        R = quaternion_rotation(model.body_iquat[b])
         I_c = R @ np.diag(model.body_inertia[b]) @ R.T
         parts.setdefault(carried.row, []).append(
             standard10(float(model.body_mass[b]), model.body_ipos[b], I_c, carried.frame)

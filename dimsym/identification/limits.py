@@ -178,12 +178,12 @@ def _mjcf_limits(path: str | Path) -> dict[str, dict]:
     """Each limited hinge or slide joint's range minus qpos0, under its row's name (mjcf.py's
     rows, built as `mjcf_document` builds them; a ball joint's range is a cone: not read)."""
     from ..io.convert import Symbols
-    from ..io.mjcf import HINGE, SLIDE, _body_rows, _floating_root, _mujoco, _Names, _needed_bodies, compile_model
+    from ..io.mjcf import HINGE, SLIDE, body_rows, floating_root, import_mujoco, ModelNames, needed_bodies, compile_model
     m, name = compile_model(path), str(path)
-    names = _Names(m, _mujoco())
-    root = _floating_root(m, names, name, False)
-    needed = _needed_bodies(m, False) | ({root} if root is not None else set())
-    _, joint_row = _body_rows(m, names, Symbols(False), name, needed, root, False)
+    names = ModelNames(m, import_mujoco())
+    root = floating_root(m, names, name, False)
+    needed = needed_bodies(m, False) | ({root} if root is not None else set())
+    _, joint_row = body_rows(m, names, Symbols(False), name, needed, root, False)
     out = {}
     for j, row in joint_row.items():
         low, high = (float(x) - float(m.qpos0[m.jnt_qposadr[j]]) for x in m.jnt_range[j])

@@ -194,7 +194,7 @@ def read_log(path: str | Path, coordinates: tuple[str, ...], floating: bool = Fa
     return Log(str(path), header, column, tuple(coordinates), floating)
 
 
-def _unit_quaternions(name: str, quaternions: np.ndarray) -> np.ndarray:
+def unit_quaternions(name: str, quaternions: np.ndarray) -> np.ndarray:
     """The base orientations normalised; InputError for one off unit length by more than QUATERNION_TOL."""
     norms = np.linalg.norm(quaternions, axis=1)
     bad = np.flatnonzero(np.abs(norms - 1) > QUATERNION_TOL)

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import signals
 from ..errors import InputError
-from .logs import BASE_COLUMNS, CURRENT, Log, Trajectory, _unit_quaternions
+from .logs import BASE_COLUMNS, CURRENT, Log, Trajectory, unit_quaternions
 from .signals import Applied, Processing
 
 MIN_PART = 3  # samples in each part of a hold-out split
@@ -119,7 +119,7 @@ def _trajectory(log: Log, t, columns: dict[str, np.ndarray], missing: list[str],
     if log.floating:
         for s, components in BASE_COLUMNS.items():
             arrays[s] = np.hstack([np.column_stack([columns[f"{s}_base_{c}"] for c in components]), arrays[s]])
-        arrays["q"][:, 3:7] = _unit_quaternions(log.source, arrays["q"][:, 3:7])
+        arrays["q"][:, 3:7] = unit_quaternions(log.source, arrays["q"][:, 3:7])
     keep = slice(applied.trimmed, n - applied.trimmed)
     arrays = {s: a[keep] for s, a in arrays.items()}
     return Trajectory(log.coordinates, arrays["q"], arrays["qd"], arrays["qdd"], arrays["tau"],

@@ -35,7 +35,7 @@ EFC_EQUALITY = 0  # mjtConstraint
 OBJ_SITE = 6  # mjtObj
 
 
-def _mujoco():
+def import_mujoco():
     try:
         import mujoco
     except ModuleNotFoundError:
@@ -45,7 +45,7 @@ def _mujoco():
 
 def compile_model(path: str | Path):
     """The compiled MuJoCo model of an MJCF file (size-limited; MuJoCo's errors as InputError)."""
-    mujoco, path = _mujoco(), Path(path)
+    mujoco, path = import_mujoco(), Path(path)
     try:
         size = path.stat().st_size
     except OSError as exc:
@@ -181,16 +181,16 @@ def _inside_folder(folder: Path, target: Path, where: str, key: str, name: str) 
     return resolved
 
 
-def _rotation(quat) -> np.ndarray:
+def quaternion_rotation(quat) -> np.ndarray:
     w, x, y, z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
-def _pose(pos, quat=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+def pose_matrix(pos, quat=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
     T = np.eye(4)
-    T[:3, :3], T[:3, 3] = _rotation(quat), pos
+    T[:3, :3], T[:3, 3] = quaternion_rotation(quat), pos
     return T
 
 
@@ -201,13 +201,13 @@ def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     A root body with a free joint is the floating base (`base: floating`), with its own
     parameters; `floating_base` makes the one root body float where the file has no free
     joint (and changes nothing where it has one)."""
-    mujoco, path = _mujoco(), str(path)
+    mujoco, path = import_mujoco(), str(path)
     m = compile_model(path)
-    names = _Names(m, mujoco)
+    names = ModelNames(m, mujoco)
     symbols = Symbols(merge_equal)
-    root = _floating_root(m, names, path, floating_base)
-    needed = _needed_bodies(m, keep_fixed) | ({root} if root is not None else set())
-    rows, joint_row = _body_rows(m, names, symbols, path, needed, root, keep_fixed)
+    root = floating_root(m, names, path, floating_base)
+    needed = needed_bodies(m, keep_fixed) | ({root} if root is not None else set())
+    rows, joint_row = body_rows(m, names, symbols, path, needed, root, keep_fixed)
     closures, couplings = _equalities(m, mujoco, path, names, joint_row, symbols)
     _coupled_keyframe(m, mujoco, path, rows, couplings, names, joint_row)
     g = [float(v) for v in m.opt.gravity]
@@ -233,7 +233,7 @@ def _model_name(m, path: str) -> str:
     return name if ET.parse(path).getroot().get("model") else Path(path).stem
 
 
-class _Names:
+class ModelNames:
     """Row-safe names of a model's bodies and joints; an unnamed one is named after its body:
     a body after its parent (`link2_child`), a joint after its body and kind (`pelvis_free`,
     `link3_joint`, `link3_ball`)."""
@@ -254,7 +254,7 @@ class _Names:
         self.given_joint = [given(mujoco.mjtObj.mjOBJ_JOINT, j) is not None for j in range(m.njnt)]
 
 
-def _floating_root(m, names: _Names, path: str, floating_base: bool) -> int | None:
+def floating_root(m, names: ModelNames, path: str, floating_base: bool) -> int | None:
     """The root body that floats: the one with a free joint (MuJoCo allows them on root bodies
     only, as the only joint of their body), or with `floating_base` the only root body of the model; None on a fixed base."""
     free = [int(m.jnt_bodyid[j]) for j in range(m.njnt) if int(m.jnt_type[j]) == FREE]
@@ -309,12 +309,12 @@ def _keyframe_q0(m, j: int) -> list[float]:
     a = int(m.jnt_qposadr[j])
     if int(m.jnt_type[j]) != BALL:
         return [float(m.key_qpos[0][a] - m.qpos0[a])]
-    R = _rotation(m.qpos0[a:a + 4]).T @ _rotation(m.key_qpos[0][a:a + 4])  # = Rx(x) Ry(y) Rz(z)
+    R = quaternion_rotation(m.qpos0[a:a + 4]).T @ quaternion_rotation(m.key_qpos[0][a:a + 4])  # = Rx(x) Ry(y) Rz(z)
     return [float(np.arctan2(-R[1, 2], R[2, 2])), float(np.arcsin(np.clip(R[0, 2], -1, 1))),
             float(np.arctan2(-R[0, 1], R[0, 0]))]
 
 
-def _body_rows(m, names: _Names, symbols: Symbols, path: str, needed: set[int], root: int | None,
+def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int], root: int | None,
                keep_fixed: bool) -> tuple[list[dict], dict[int, str]]:
     """The rows of the needed bodies, parents first, and the row of each joint's variable
     (a ball joint's: its last row). MuJoCo turns a joint about its anchor `jnt_pos` (in the
@@ -343,7 +343,7 @@ def _body_rows(m, names: _Names, symbols: Symbols, path: str, needed: set[int], 
                          "massless": False})
             frame_row[b] = body
             continue
-        parent, placed = frame_row[int(m.body_parentid[b])], _pose(m.body_pos[b], m.body_quat[b])
+        parent, placed = frame_row[int(m.body_parentid[b])], pose_matrix(m.body_pos[b], m.body_quat[b])
         joints = list(range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]))
         parts = [(j, *axis) for j in joints for axis in _joint_axes(m, j)]
         previous = None  # (joint, its first row's name): the anchor the last row stands at
@@ -353,7 +353,7 @@ def _body_rows(m, names: _Names, symbols: Symbols, path: str, needed: set[int], 
             row_name = body if last_at_origin else unique_names([f"{stem}_{suffix}" if suffix else stem], taken)[0]
             taken.add(row_name)
             if k == 0:
-                origin = symbols.frame(row_name, placed @ _pose(m.jnt_pos[j]))
+                origin = symbols.frame(row_name, placed @ pose_matrix(m.jnt_pos[j]))
             elif previous[0] != j:  # the body's next joint, from the last one's anchor to its own
                 here = anchor(j, row_name)
                 origin = {"xyz": [_text(h - p) for h, p in zip(here, anchor(*previous))], "rpy": [0, 0, 0]}
@@ -393,7 +393,7 @@ def _text(expr: sp.Expr):
     return 0 if expr == 0 else str(expr)
 
 
-def _needed_bodies(m, keep_fixed: bool) -> set[int]:
+def needed_bodies(m, keep_fixed: bool) -> set[int]:
     """Bodies with a joint at or below them, or named by an equality (the others, welded
     leaves without parameters of their own, carry nothing)."""
     needed = set(range(1, m.nbody)) if keep_fixed else set()
@@ -409,7 +409,7 @@ def _needed_bodies(m, keep_fixed: bool) -> set[int]:
     return needed - {0}
 
 
-def _equalities(m, mujoco, path: str, names: _Names, joint_row: dict[int, str], symbols: Symbols) -> tuple[list, list]:
+def _equalities(m, mujoco, path: str, names: ModelNames, joint_row: dict[int, str], symbols: Symbols) -> tuple[list, list]:
     """Closures (connect, weld) and couplings (joint, fixed tendon) from the model's active equalities."""
     closures, couplings = [], []
     for e in range(m.neq):
@@ -433,11 +433,11 @@ def _equalities(m, mujoco, path: str, names: _Names, joint_row: dict[int, str], 
         frames = []
         for side, obj in (("a", a), ("b", b)):
             if sites:
-                body, T = int(m.site_bodyid[obj]), _pose(m.site_pos[obj], m.site_quat[obj])
+                body, T = int(m.site_bodyid[obj]), pose_matrix(m.site_pos[obj], m.site_quat[obj])
             elif kind == CONNECT:
-                body, T = obj, _pose(data[0:3] if side == "a" else data[3:6])
+                body, T = obj, pose_matrix(data[0:3] if side == "a" else data[3:6])
             else:  # weld on bodies: body2's anchor (data[0:3]) sits at relpose (data[3:10]) in body1
-                body, T = obj, _pose(data[3:6], data[6:10]) if side == "a" else _pose(data[0:3])
+                body, T = obj, pose_matrix(data[3:6], data[6:10]) if side == "a" else pose_matrix(data[0:3])
             origin = symbols.frame(f"{label}_{side}", T)
             frames.append({"body": names.body[body], **origin})
         closures.append({"joint": "spherical" if kind == CONNECT else "weld", "a": frames[0], "b": frames[1]})
@@ -451,7 +451,7 @@ def _joint_coupling(path: str, where: str, a: int, b: int, data) -> tuple[int, i
     return a, b, float(data[1]), float(data[0])
 
 
-def _tendon_joints(m, names: _Names, path: str, t: int, where: str) -> list[tuple[int, float]]:
+def _tendon_joints(m, names: ModelNames, path: str, t: int, where: str) -> list[tuple[int, float]]:
     """The (joint, coefficient) pairs of fixed tendon t (its length is sum c_j q_j)."""
     adr, num = int(m.tendon_adr[t]), int(m.tendon_num[t])
     if any(int(m.wrap_type[w]) != WRAP_JOINT for w in range(adr, adr + num)):
@@ -473,7 +473,7 @@ def _tendon_name(m, t: int) -> str:
     return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_TENDON, t) or f"tendon{t}"
 
 
-def _tendon_coupling(m, names: _Names, path: str, where: str, a: int, b: int, data) -> tuple[int, int, float, float]:
+def _tendon_coupling(m, names: ModelNames, path: str, where: str, a: int, b: int, data) -> tuple[int, int, float, float]:
     """A fixed-tendon equality `L_a = c0 + c1 L_b` as a coupling of two joints: tendon a over
     two joints and no tendon b (`k1 q1 + k2 q2 = c0`), or two tendons of one joint each."""
     first = _tendon_joints(m, names, path, a, where)
@@ -501,7 +501,7 @@ def _masters(couplings: list[dict]) -> dict[str, str]:
     return {row: follow(row) for row in master}
 
 
-def _actuated(m, mujoco, path: str, names: _Names, joint_row: dict[int, str], couplings: list[dict]) -> list[str]:
+def _actuated(m, mujoco, path: str, names: ModelNames, joint_row: dict[int, str], couplings: list[dict]) -> list[str]:
     """The independent coordinates the model's actuators drive (needed when there are loops): a
     joint's, its master's where the joint is coupled, and a fixed tendon's where all its joints
     follow one coordinate (a coupled actuation: its force f acts on that coordinate as
@@ -559,7 +559,7 @@ def _spring_coordinates(m, mujoco, joint_row: dict[int, str], actuated: list[str
     return added
 
 
-def _coupled_keyframe(m, mujoco, path: str, rows: list[dict], couplings: list[dict], names: _Names,
+def _coupled_keyframe(m, mujoco, path: str, rows: list[dict], couplings: list[dict], names: ModelNames,
                       joint_row: dict[int, str]) -> None:
     """A keyframe's value of a coupled joint is its master's through the coupling: checked, then
     left to the master (the mechanism takes q0 on independent coordinates only)."""

@@ -46,7 +46,7 @@ def read_xml(path: str | Path) -> ET.Element:
         raise InputError(str(path), None, f"not a valid XML file ({exc})", exc.position[0]) from None
 
 
-class _Reader:
+class UrdfReader:
     """Attribute access on URDF elements, every failure an InputError naming the element."""
 
     def __init__(self, path: str):
@@ -85,7 +85,7 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     """The mechanism document (as the YAML loader gives it) of a URDF file; `floating_base`
     puts the root link on a free-flyer joint (`base: floating`) instead of the fixed base."""
     path = str(path)
-    root, rd = read_xml(path), _Reader(path)
+    root, rd = read_xml(path), UrdfReader(path)
     if root.tag != "robot":
         raise rd.error(root.tag, "expected a URDF file (a <robot> element at the top)")
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
@@ -124,7 +124,7 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     symbols = Symbols(merge_equal)
     joint_rows = dict(zip([r[1] for r in rows_in], unique_names([r[1] for r in rows_in])))
     mimics, lumped = [], {}  # lumped: link below fixed joints -> (the row carrying it, its frame in that row's)
-    for element, name, kind, parent, child in _tree_order(rows_in, roots[0], rd):
+    for element, name, kind, parent, child in tree_order(rows_in, roots[0], rd):
         where, origin = f"joint[{name}]", element.find("origin")
         xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, f"{where}.origin.xyz", (0.0, 0.0, 0.0))
         rpy = rd.numbers(None if origin is None else origin.get("rpy"), 3, f"{where}.origin.rpy", (0.0, 0.0, 0.0))
@@ -162,7 +162,7 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     return doc
 
 
-def _tree_order(rows_in: list[tuple], root: str, rd: _Reader) -> list[tuple]:
+def tree_order(rows_in: list[tuple], root: str, rd: UrdfReader) -> list[tuple]:
     """The joints, each after the joint of its parent link (file order otherwise)."""
     by_parent: dict[str, list[tuple]] = {}
     for r in rows_in:
@@ -178,7 +178,7 @@ def _tree_order(rows_in: list[tuple], root: str, rd: _Reader) -> list[tuple]:
     return order
 
 
-def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd: _Reader) -> list[dict]:
+def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd: UrdfReader) -> list[dict]:
     """`q_B = multiplier * q_A + offset` for each mimic joint B of a moving joint A."""
     out = []
     for name, child_body, mimic in mimics:

@@ -510,7 +510,7 @@ def _raise_conditioning(loops: LoopConstraints, q: np.ndarray, cols: np.ndarray)
     return None
 
 
-def _continue(loops: LoopConstraints, q: np.ndarray, target: np.ndarray, floor: float) -> np.ndarray | None:
+def continue_to(loops: LoopConstraints, q: np.ndarray, target: np.ndarray, floor: float) -> np.ndarray | None:
     """Walk the actuated joints from q to `target` in small steps (predictor G, corrector
     Newton); None when a step fails to converge or the path nears a singularity (where a
     branch change could happen)."""
@@ -543,7 +543,7 @@ def closed_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
     Q, V, A, P = [], [], [], []
     spread, failures = SPREAD, 0
     while len(Q) < n:
-        q = _continue(loops, q0, _draw_target(loops, q0, spread, rng), floor)
+        q = continue_to(loops, q0, _draw_target(loops, q0, spread, rng), floor)
         if q is None:
             failures += 1
             if failures % 20 == 0:

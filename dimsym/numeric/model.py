@@ -230,7 +230,7 @@ def _lambdified_rows(matrices: tuple[sp.ImmutableMatrix, ...], names: tuple[str,
     return sp.lambdify([sp.Symbol(n) for n in names], list(matrices), modules="numpy")
 
 
-def _row_transforms(mech: Mechanism, geometry: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
+def row_transforms(mech: Mechanism, geometry: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
     """(placement, offset) of every body at a geometry, from one generated function (a model is
     built at every re-drawn geometry: evaluating 2 matrices a body one by one cost more than
     the rest of the model)."""
@@ -249,7 +249,7 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
     joint_id = {"base": model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "floating_base")
                 if mech.floating else 0}
     body_in_joint = {"base": np.eye(4)}
-    transforms = _row_transforms(mech, geometry)
+    transforms = row_transforms(mech, geometry)
     for b, (placement, offset) in zip(mech.bodies, transforms):
         to_joint = body_in_joint[b.parent] @ placement
         if b.joint == "fixed":

@@ -62,7 +62,14 @@ def minimum_norm_standard(result: "Result", phi_b: np.ndarray, geometry: dict[st
 
 
 class BaseRegressor:
-    """tau = W_b(q, qd, qdd) @ phi_b at one geometry (see the module doc for the coordinates)."""
+    """tau = W_b(q, qd, qdd) @ phi_b at one geometry (see the module doc for the coordinates).
+
+    What the generated Python regressor (dimsym.codegen) copies: `q_rows`, the rows of
+    pinocchio's q of the coordinates; `inertial_map` (pinocchio's inertial parameters x the
+    base parameters' inertial leads) and `inertial_columns`, the base columns they fill;
+    `joint_columns`, (base column, velocity index, kind) of each friction or armature lead;
+    `coupling`, G of an open tree's couplings (v_tree = G v_coordinates), None without.
+    """
 
     def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
         self.result = result
@@ -77,24 +84,25 @@ class BaseRegressor:
         self.closed = bool(mech.closures)
         self._data = self.model.pin_model.createData()
         self._rows = np.array([self.model.v_index(b) for b in self.coordinates], dtype=int)  # = q_index (fixed base)
-        self._q_rows = np.array([self.model.q_index(b) for b in self.coordinates], dtype=int)
+        self.q_rows = np.array([self.model.q_index(b) for b in self.coordinates], dtype=int)
         self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
         self._q_last = None
+        self.coupling = None
         if mech.couplings and not self.closed:  # v_tree = G v_coordinates, G constant; rows G^T W_tree
             free = list(self.model.free_velocities)
             base = list(range(6)) if mech.floating else []  # a free-flyer's six are free coordinates too
-            self._coupling = self.model.coupling_matrix()[:, base + [free.index(k) for k in self._rows]]
+            self.coupling = self.model.coupling_matrix()[:, base + [free.index(k) for k in self._rows]]
 
     def _select_columns(self, leads: list[int]) -> None:
         """Pinocchio's regressor times these columns of the parameter map, plus the joint columns."""
         P = self.model.parameter_map
         n_inertial = P.shape[1]
         inertial = [k for k in leads if k < n_inertial]
-        self._map = P[:, inertial]
-        self._slot = np.array([leads.index(k) for k in inertial], dtype=int)
+        self.inertial_map = P[:, inertial]
+        self.inertial_columns = np.array([leads.index(k) for k in inertial], dtype=int)
         kinds, bodies = self.mechanism.joint_parameter_kinds, self.mechanism.joint_parameter_bodies
         # (base column, joint index in v, signal kind) for each lead that is IA, FV or FC
-        self._joint = [(leads.index(k), self.model.v_index(bodies[(k - n_inertial) // len(kinds)]),
+        self.joint_columns = [(leads.index(k), self.model.v_index(bodies[(k - n_inertial) // len(kinds)]),
                         kinds[(k - n_inertial) % len(kinds)]) for k in leads if k >= n_inertial]
         self.n_base = len(leads)
 
@@ -103,9 +111,9 @@ class BaseRegressor:
         pm = self.model.pin_model
         Y = pin.computeJointTorqueRegressor(pm, self._data, q, v, a).reshape(pm.nv, -1)
         out = np.zeros((pm.nv, self.n_base))
-        out[:, self._slot] = Y @ self._map
+        out[:, self.inertial_columns] = Y @ self.inertial_map
         signal = {"IA": a, "FV": v, "FC": np.sign(v), "FO": np.ones_like(v)}
-        for col, k, kind in self._joint:
+        for col, k, kind in self.joint_columns:
             out[k, col] = signal[kind][k]
         return out
 
@@ -117,9 +125,9 @@ class BaseRegressor:
         for k in range(len(q)):  # pinocchio returns its own buffer: copied at once
             Y[k] = pin.computeJointTorqueRegressor(pm, self._data, q[k], v[k], a[k])
         out = np.zeros((len(q), pm.nv, self.n_base))
-        out[:, :, self._slot] = Y @ self._map
+        out[:, :, self.inertial_columns] = Y @ self.inertial_map
         signal = {"IA": a, "FV": v, "FC": np.sign(v)}
-        for col, k, kind in self._joint:
+        for col, k, kind in self.joint_columns:
             out[:, k, col] = signal[kind][:, k]
         return out
 
@@ -139,7 +147,7 @@ class BaseRegressor:
         if not self.closed:  # an open tree with couplings: q_B = k q_A + c
             qt = np.zeros(self.model.pin_model.nq)
             qt[self._rows] = q
-            G = self._coupling
+            G = self.coupling
             return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
         qt, G, vt, at = self.close(q, qd, qdd)
         return G.T @ self.tree(qt, vt, at)
@@ -153,9 +161,9 @@ class BaseRegressor:
                              f"{qd.size}, {qdd.size}")
         pm = self.model.pin_model
         qt = np.zeros(pm.nq)
-        qt[:7], qt[self._q_rows] = q[:7], q[7:]
+        qt[:7], qt[self.q_rows] = q[:7], q[7:]
         if self.mechanism.couplings:  # the coupled joints follow their masters; rows G^T W_tree
-            G = self._coupling
+            G = self.coupling
             return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
         vt, at = np.zeros(pm.nv), np.zeros(pm.nv)
         for full, given in ((vt, qd), (at, qdd)):
@@ -164,12 +172,12 @@ class BaseRegressor:
 
     def close(self, q_a: np.ndarray, qd_a: np.ndarray, qdd_a: np.ndarray):
         """The closed tree state at actuated (q, qd, qdd): (q_tree, G, qd_tree, qdd_tree)."""
-        from .loops import _continue
+        from .loops import continue_to
         loops = self._loops
         target = np.asarray(q_a, dtype=float)
-        qt = None if self._q_last is None else _continue(loops, self._q_last, target, self._floor)
+        qt = None if self._q_last is None else continue_to(loops, self._q_last, target, self._floor)
         if qt is None:  # the first call, or a jump from the previous sample: from the nominal configuration
-            qt = _continue(loops, self._q_nominal, target, self._floor)
+            qt = continue_to(loops, self._q_nominal, target, self._floor)
         if qt is None:
             raise MechanismError(f"{self.mechanism.name}: the loops cannot be followed to the actuated position "
                                  f"{np.round(q_a, 6).tolist()} (a singularity on the way, or a jump from the "

@@ -39,14 +39,14 @@ def _visible_length(latex: str) -> int:
 
 def _pieces(p: "BaseParameter") -> list[str]:
     """The lead and then one `+ w (params)` piece per weight group, in LaTeX."""
-    from .render import _grouped, _latex_name
-    pieces = [_latex_name(p.terms[0].parameter)]
-    for sign, magnitude, params in _grouped(p):
+    from .render import grouped_terms, latex_name
+    pieces = [latex_name(p.terms[0].parameter)]
+    for sign, magnitude, params in grouped_terms(p):
         if magnitude == 1:
-            pieces += [f"{sign} {_latex_name(q)}" for q in params]
+            pieces += [f"{sign} {latex_name(q)}" for q in params]
             continue
-        inner = _latex_name(params[0]) if len(params) == 1 else \
-            r"\left(" + " + ".join(_latex_name(q) for q in params) + r"\right)"
+        inner = latex_name(params[0]) if len(params) == 1 else \
+            r"\left(" + " + ".join(latex_name(q) for q in params) + r"\right)"
         mag = repr(magnitude) if isinstance(magnitude, float) else sp.latex(magnitude)
         if isinstance(magnitude, sp.Add):
             mag = rf"\left({mag}\right)"
@@ -89,7 +89,7 @@ def _escape(text: str) -> str:
 
 def to_latex_table(result: "Result", factor: bool = False) -> str:
     """A booktabs `table` of the base parameters, grouped by body (module doc)."""
-    from .render import _latex_name
+    from .render import latex_name
     mech = result.mechanism
     label = re.sub(r"[^a-z0-9]+", "-", mech.name.lower()).strip("-")
     lines = ["% written by dimsym", r"% needs \usepackage{booktabs, amsmath}", r"\begin{table}[htbp]",
@@ -104,7 +104,7 @@ def to_latex_table(result: "Result", factor: bool = False) -> str:
         for i, p in enumerate(params):
             shown = factored(p) if factor else p
             marks = "".join(sorted({_MARK[str(t.status)] for t in p.terms if _MARK[str(t.status)]}))
-            lines.append(f"    {_escape(body) if i == 0 else ''} & ${_latex_name(p.name)}${marks} & "
+            lines.append(f"    {_escape(body) if i == 0 else ''} & ${latex_name(p.name)}${marks} & "
                          rf"{broken_expression(shown)} \\")
     lines += [r"    \bottomrule", r"  \end{tabular}"]
     lines += [f"  {note}" for note in _notes(result)]
@@ -129,5 +129,5 @@ def _notes(result: "Result") -> list[str]:
 
 
 def _latex_param(name: str) -> str:
-    from .render import _latex_name
-    return _latex_name(name)
+    from .render import latex_name
+    return latex_name(name)

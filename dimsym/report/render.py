@@ -28,7 +28,7 @@ def _weight_text(t: Term) -> str:
     return repr(t.value) if t.status == "numeric" else sp.sstr(t.weight)
 
 
-def _grouped(p: BaseParameter) -> list[tuple[str, sp.Expr | float, list[str]]]:
+def grouped_terms(p: BaseParameter) -> list[tuple[str, sp.Expr | float, list[str]]]:
     """(sign, |weight|, parameters) after the lead, parameters with the same weight grouped."""
     groups: dict[str, tuple[sp.Expr | float, list[str]]] = {}
     for t in p.terms[1:]:
@@ -43,7 +43,7 @@ def _grouped(p: BaseParameter) -> list[tuple[str, sp.Expr | float, list[str]]]:
 
 def _render(p: BaseParameter, name, number, product, group) -> str:
     text = name(p.terms[0].parameter)
-    for sign, magnitude, params in _grouped(p):
+    for sign, magnitude, params in grouped_terms(p):
         if magnitude == 1:
             text += "".join(f" {sign} {name(q)}" for q in params)
             continue
@@ -61,7 +61,7 @@ def expression_text(p: BaseParameter) -> str:
 
 
 def expression_latex(p: BaseParameter) -> str:
-    return _render(p, _latex_name, lambda m: repr(m) if isinstance(m, float) else sp.latex(m), " ",
+    return _render(p, latex_name, lambda m: repr(m) if isinstance(m, float) else sp.latex(m), " ",
                    lambda s: rf"\left({s}\right)")
 
 
@@ -182,7 +182,7 @@ def to_markdown(result: Result) -> str:
     return "\n".join(lines + _footnotes(result) + identifiability_text(result, markdown=True)) + "\n"
 
 
-def _latex_name(name: str) -> str:
+def latex_name(name: str) -> str:
     head = name.rstrip("0123456789_") or name
     tail = name[len(head):]
     return rf"\mathrm{{{head}}}_{{{tail}}}" if tail else rf"\mathrm{{{head}}}"
@@ -190,5 +190,5 @@ def _latex_name(name: str) -> str:
 
 def to_latex_math(result: Result) -> str:
     """The base parameters as one display-math block, for notebooks (`Result._repr_latex_`)."""
-    rows = [rf"{_latex_name(p.name)} &= {expression_latex(p)}" for p in result.base_parameters]
+    rows = [rf"{latex_name(p.name)} &= {expression_latex(p)}" for p in result.base_parameters]
     return "$$\\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}$$"

@@ -28,10 +28,13 @@ CASES = ("delta", "gough_stewart")
 
 
 def run(case: Path, cached: bool) -> tuple[dict, int, dict]:
-    loops.LOOP_CACHES = cached
+    """One analysis of `case`; without `cached`, the loops' caches are cleared before every
+    use of the file's nominal configuration, so that each geometry computes it afresh."""
     loops.clear_caches()
     built = [0]
-    init = loops.LoopConstraints.__init__
+    init, file_nominal = loops.LoopConstraints.__init__, loops.file_nominal
+    if not cached:
+        loops.file_nominal = lambda *args: (loops.clear_caches(), file_nominal(*args))[1]
 
     def counting(self, model):
         built[0] += 1
@@ -43,7 +46,7 @@ def run(case: Path, cached: bool) -> tuple[dict, int, dict]:
         result = dimsym.analyze(case)
         timings = dict(result.timings, wall=time.perf_counter() - start)
     finally:
-        loops.LoopConstraints.__init__ = init
+        loops.LoopConstraints.__init__, loops.file_nominal = init, file_nominal
     return timings, built[0], result.to_dict()["base_parameters"]
 
 

@@ -15,18 +15,19 @@ from conftest import CASES
 @pytest.fixture
 def caches():
     yield
-    loops.LOOP_CACHES = True
     loops.clear_caches()
 
 
 def test_w_at_a_redrawn_geometry_is_the_same_with_and_without_caches(caches):
+    """The re-drawn W after the nominal one (which fills the caches, as analyze does) equals
+    the re-drawn W computed with the caches cleared."""
     mech = dimsym.load(CASES / "fourbar.yaml")
     geometry = {k: v * 1.1 for k, v in mech.geometry.items()}
     out = {}
     for cached in (False, True):
-        loops.LOOP_CACHES = cached
         loops.clear_caches()
-        observe(mech, None, ObservationSpec(seed=0))  # the nominal first, as analyze does
+        if cached:
+            observe(mech, None, ObservationSpec(seed=0))
         out[cached] = observe(mech, geometry, ObservationSpec(seed=0))
     assert np.array_equal(out[False], out[True])
 

@@ -8,7 +8,6 @@ import pytest
 import sympy as sp
 
 import dimsym
-from dimsym.numeric.base import beta_svd
 from dimsym.errors import InputError
 from dimsym.pipeline import numeric_stage
 from dimsym.checks.verify import check_result
@@ -113,9 +112,20 @@ def test_every_open_case_is_fully_verified_and_a_correct_set(case):
     assert report.ok, report.lines()
 
 
+def _beta_svd(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:
+    """beta from the null space of W as in the paper: beta = -V21 V22^-1 (Eqs. 4-6)."""
+    cols = independent + dependent
+    norms = np.linalg.norm(W[:, cols], axis=0)
+    _, _, Vt = np.linalg.svd(W[:, cols] / norms)
+    V2 = Vt[len(independent):].T  # null space: the last n - r right singular vectors
+    V21, V22 = V2[:len(independent)], V2[len(independent):]
+    return -V21 @ np.linalg.inv(V22) / norms[:len(independent)][:, None] * norms[len(independent):][None, :]
+
+
 def test_svd_and_qr_weights_agree():
+    """The QR weights of the pipeline equal the paper's, from W's null space by SVD."""
     nb, W = numeric_stage(dimsym.load(CASES / "puma560_friction.yaml"))
-    np.testing.assert_allclose(beta_svd(W, nb.independent, nb.dependent), nb.beta, atol=1e-9)
+    np.testing.assert_allclose(_beta_svd(W, nb.independent, nb.dependent), nb.beta, atol=1e-9)
 
 
 def test_a_forced_dependent_set_is_honoured(write_case):

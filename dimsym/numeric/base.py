@@ -35,11 +35,6 @@ class NumericBase:
     beta: np.ndarray  # (len(independent), len(dependent))
     singular_values: np.ndarray  # of W restricted to the columns with an effect, unit-norm
 
-    @property
-    def rank_gap(self) -> float:
-        """sigma_rank / sigma_rank+1: how clearly the rank is separated (inf when full)."""
-        s = self.singular_values
-        return float("inf") if self.rank >= len(s) or s[self.rank] == 0 else float(s[self.rank - 1] / s[self.rank])
 
 
 def priority_order(parameters: list[tuple[str, str]], bodies: list[str], last: tuple[str, ...] = (),
@@ -149,19 +144,6 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     if not dependent:
         return np.zeros((r, 0))
     return solve_upper(R[:r, :r], R[:r, r:]) / norms[:r][:, None] * norms[r:][None, :]
-
-
-def beta_svd(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:
-    """beta from the null space of W as in the paper: beta = -V21 V22^-1 (Eqs. 4-6)."""
-    if not dependent:
-        return np.zeros((len(independent), 0))
-    cols = independent + dependent
-    U, norms = unit_columns(W[:, cols])
-    _, _, Vt = np.linalg.svd(U)
-    V2 = Vt[len(independent):].T  # null space: the last n - r right singular vectors
-    V21, V22 = V2[:len(independent)], V2[len(independent):]
-    b = -V21 @ np.linalg.inv(V22)
-    return b / norms[:len(independent)][:, None] * norms[len(independent):][None, :]
 
 
 def numeric_base(W: np.ndarray, names: list[str], order: list[int], scales: np.ndarray | None = None) -> NumericBase:

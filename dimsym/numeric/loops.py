@@ -42,7 +42,6 @@ STEP = 0.05  # continuation step: radians, or this fraction of the characteristi
 GEOMETRY_STEPS = 8  # a re-drawn geometry is reached from the file's in this many closing steps
 FREED_CONDITIONING = 0.05  # a nominal configuration dimsym chooses keeps this margin from singularities
 SPREAD = 0.6  # actuated coordinates are drawn in q0 +- SPREAD (rad, or fraction of L)
-LOOP_CACHES = True  # keep what re-drawn geometries share (off only to measure: scripts/bench_loops.py)
 
 
 @dataclass
@@ -354,7 +353,7 @@ def file_nominal(mech: Mechanism, loops: LoopConstraints | None = None) -> tuple
     """closed_nominal at the file's geometry (`loops`, if given, must be at it), computed once
     per mechanism: every re-drawn geometry starts from it."""
     hit = _FILE_NOMINAL.get(id(mech))
-    if hit is None or hit[0] is not mech or not LOOP_CACHES:
+    if hit is None or hit[0] is not mech:
         q, freed = closed_nominal(loops or LoopConstraints(build_model(mech)))
         with _FILE_NOMINAL_LOCK:
             if len(_FILE_NOMINAL) >= 16:
@@ -371,11 +370,11 @@ def _cached_frame_matrix(frame: Frame) -> sp.ImmutableMatrix:
 def _frame_matrix(frame: Frame) -> sp.ImmutableMatrix:
     """A closure frame's transform as a symbolic matrix of the named constants, built once per
     frame (sympy takes longer to build it than pinocchio to use it at a geometry)."""
-    return _cached_frame_matrix(frame) if LOOP_CACHES else sp.ImmutableMatrix(frame.transform())
+    return _cached_frame_matrix(frame)
 
 
 def clear_caches() -> None:
-    """Forget what the loops keep between geometries (for measurements)."""
+    """Forget what the loops keep between geometries: the next geometry computes it afresh."""
     _FILE_NOMINAL.clear()
     _cached_frame_matrix.cache_clear()
 

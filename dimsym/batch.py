@@ -183,10 +183,22 @@ def _collect(args, get) -> Outcome:
                        {"path": str(args[0]), "status": "failed", "error": message})
 
 
-def run_batch(folder: Path, out: Path, options: "AnalysisOptions", jobs: int | None = None,
-              scheduler: str | None = None, resume: bool = False, echo=print, jsonl: bool = False) -> int:
-    """Every case of `folder` (module doc); returns the exit status. With `jsonl`, stdout gets
-    one JSON line per case as it finishes (its Outcome.record) and the human lines go to stderr."""
+@dataclass(frozen=True)
+class BatchRun:
+    """How a batch runs: `jobs` processes (None: one a core) or on the Dask `scheduler`;
+    `resume` skips the cases finished earlier; `jsonl` prints one JSON line per case."""
+
+    jobs: int | None = None
+    scheduler: str | None = None
+    resume: bool = False
+    jsonl: bool = False
+
+
+def run_batch(folder: Path, out: Path, options: "AnalysisOptions", how: BatchRun = BatchRun(), echo=print) -> int:
+    """Every case of `folder` (module doc); returns the exit status. With `how.jsonl`, stdout
+    gets one JSON line per case as it finishes (its Outcome.record) and the human lines
+    (`echo`) go to stderr."""
+    jobs, scheduler, resume, jsonl = how.jobs, how.scheduler, how.resume, how.jsonl
     if jsonl and echo is print:
         echo = functools.partial(print, file=sys.stderr)
     cases = cases_in(folder)

@@ -227,15 +227,15 @@ def _nominal_values(path: str, names: list[str]) -> dict[str, float]:
 
 
 def cmd_batch(args) -> int:
-    from .batch import run_batch
+    from .batch import BatchRun, run_batch
     if args.jobs is not None and args.jobs < 1:
         raise InputError(None, "--jobs", f"expected a number of processes >= 1, got {args.jobs}")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(str(out), "--out", "is a file; expected a folder for the reports")
     check_folder(out, str(out))  # before any case is analysed
-    return run_batch(Path(args.folder), Path(args.out), _options(args), args.jobs, args.scheduler, args.resume,
-                     jsonl=args.jsonl)
+    how = BatchRun(args.jobs, args.scheduler, args.resume, args.jsonl)
+    return run_batch(Path(args.folder), Path(args.out), _options(args), how)
 
 
 def cmd_import(args) -> int:

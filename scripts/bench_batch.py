@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from dimsym.batch import run_batch
+from dimsym.batch import BatchRun, run_batch
 from dimsym.types import AnalysisOptions
 
 import benchlib
@@ -26,7 +26,7 @@ def timed_batch(folder: Path, jobs: int | None, scheduler: str | None = None):
     lines = []
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
-        code = run_batch(folder, Path(out), AnalysisOptions(), jobs, scheduler,
+        code = run_batch(folder, Path(out), AnalysisOptions(), BatchRun(jobs, scheduler),
                          echo=lambda line, **_: lines.append(re.sub(r"seconds=\S+|\(\d+\.\d+ s\)", "", line)))
         seconds = time.perf_counter() - start
         files = {}

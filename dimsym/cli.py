@@ -533,8 +533,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def entry() -> None:
     """The console script: main(), its output flushed, then out of the process at once;
-    tearing down sympy's objects one by one would add 0.2-0.3 s to every run (a fifth of
-    the PUMA 560 end to end). Every file main writes is closed before it returns."""
+    tearing down sympy's objects one by one costs a noticeable share of a short run
+    (docs/speed.md). Every file main writes is closed before it returns."""
     code = main()
     for stream in (sys.stdout, sys.stderr):  # None when the shell closed it (`>&-`)
         try:

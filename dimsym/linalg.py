@@ -67,9 +67,8 @@ def worker_threads() -> int:
     builds a W, whose pinocchio calls hold the GIL, while the other's QR runs without it; more
     gain little, since building W is serial) where a CPU is free beside this process, else 1;
     DIMSYM_WORKERS=N for N whatever the load. Free: the 1-minute load average at most the CPU
-    count less a half (this process's own work counts about 1). With a CPU busy elsewhere, two
-    threads on 2 cores took 1.05-1.15x the time of one (tiago_dual, load 2.5-3); 1 in the
-    processes of a parallel batch, which use the CPUs already."""
+    count less a half (this process's own work counts about 1): with a CPU busy elsewhere, two
+    threads lose to one. 1 in the processes of a parallel batch, which use the CPUs already."""
     text = os.environ.get(WORKERS_VARIABLE)
     if text is not None:
         try:

@@ -133,10 +133,9 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
 
 
 def tilted_axes_note(mech: Mechanism, params: list[BaseParameter]) -> list[str]:
-    """Why numeric weights between bodies with a joint axis off the coordinate axes stay so
-    (romeo_laas_small: 13 such axes, every one of its 666 numeric weights across one): the
-    axis is numbers of the file, not named constants, and the search writes weights in the
-    named constants with small rational coefficients."""
+    """Why numeric weights between bodies with a joint axis off the coordinate axes stay so:
+    the axis is numbers of the file, not named constants, and the search writes weights in
+    the named constants with small rational coefficients."""
     tilted = [b.name for b in mech.bodies if b.joint != "fixed" and sum(c != 0 for c in b.axis) > 1]
     if not tilted:
         return []
@@ -251,8 +250,7 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
 def _numeric_through_couplings(mech: Mechanism, nb: NumericBase, weights: dict[tuple[int, int], Term]) -> bool:
     """Whether every weight left numeric (and none nominal-only) has a coupled joint on its
     path: such weights are quotients of the coupling's geometry, which another split does
-    not remove (pr2's 24 and tiago_pro's 52 stayed numeric under every split, and tiago_pro
-    spent 14 of its 20 s on the three other splits)."""
+    not remove, so the other splits are not tried."""
     if not mech.couplings or any(t.status is Status.NOMINAL_ONLY for t in weights.values()):
         return False
     numeric = [ab for ab, t in weights.items() if t.status is Status.NUMERIC]
@@ -283,7 +281,7 @@ def _complexity(weights: dict[tuple[int, int], Term]) -> tuple[int, int, int, in
 
 
 SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE = 12, 0.05  # other splits are tried only when the classical one leaves few
-SPLIT_RETRY_WEIGHTS = 1500  # ... and has at most this many weights (a 96-joint tree: 2696, each other split 40 s)
+SPLIT_RETRY_WEIGHTS = 1500  # ... and has at most this many weights (beyond, each other split costs what the first did)
 SPLIT_NAMES = ("classical", "distal-first", "mass-first", "mass-first distal-first")
 
 

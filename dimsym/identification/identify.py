@@ -167,7 +167,7 @@ def _with_gains(blocks: np.ndarray, y: np.ndarray, data: Trajectory, drives: Dri
     return blocks, y, given, unknown
 
 
-@with_capped_blas_threads  # thin matrices: one BLAS thread (a loaded machine made 2000 samples 5x slower)
+@with_capped_blas_threads  # thin matrices: one BLAS thread (more only contend on a loaded machine)
 def estimate(result: Result, data: Trajectory, weighted: bool = False, source: str | None = None,
              drives: Drives | None = None) -> Identification:
     """OLS and WLS estimates of the base parameters (and of the unknown drive gains) from a

@@ -50,7 +50,7 @@ def compressed(W: np.ndarray) -> np.ndarray:
     """R of W = QR when W has more than COMPRESS_ROWS times as many rows as columns: the same
     column norms, angles, ranks and beta (R^T R = W^T W) at a fraction of the cost of the split
     on a tall W. A W of fewer rows is kept: its QR would cost about what any later QR on it
-    does (romeo's re-drawn W of 1122 rows for 550 columns: 19 ms to save 10 in beta's QR)."""
+    saves."""
     return np.linalg.qr(W, mode="r") if W.shape[0] > COMPRESS_ROWS * W.shape[1] else W
 
 
@@ -77,8 +77,8 @@ def numeric_rank(W: np.ndarray, scales: np.ndarray | None = None) -> tuple[int, 
 def greedy_split(W: np.ndarray, order: list[int], rank: int | None = None) -> tuple[list[int], list[int]]:
     """Independent / dependent columns, visiting `order`: a column is dependent when its
     residual after projection on the independent columns before it is below SPLIT_TOL (unit
-    columns). First |R_kk| of one QR of the columns in that order (a Gram-Schmidt loop column
-    by column took 0.45 s of a 96-joint tree): that projects on every column before, and the
+    columns). First |R_kk| of one QR of the columns in that order (not a Gram-Schmidt loop
+    column by column, which is slow on large trees): that projects on every column before, and the
     rounding of a dependent one is a direction too, which can take what a later independent
     column needs (a tree's W_hg lost MYb6, residual 0.14, so). Its independent columns are
     independent; unless they are `rank` many, each dependent one is checked against the

@@ -34,7 +34,7 @@ class Model:
     def in_contract_columns(self, Y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Y @ parameter_map (rows of pinocchio parameters to the contract's columns), through
         the map's few non-zeros per column (one for a body on its own joint, ten for a welded
-        one): a humanoid's map is 440 x 440 with 440 non-zeros, the product of every sample.
+        one), where a dense product would multiply mostly zeros at every sample.
         `out`: where to write it (a block of W's rows)."""
         rows, values = self._sparse_map
         if not rows.size:
@@ -169,7 +169,7 @@ _PIN_INERTIA = ((0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2))  # Ixx Ixy Iyy I
 
 def _inertial_map(T: np.ndarray) -> np.ndarray:
     """_body_map of T, computed once per distinct transform (most bodies sit at their joint's
-    frame, or at one of a few frames: a humanoid's map is built at every re-drawn geometry)."""
+    frame, or at one of a few frames; the map is built at every re-drawn geometry)."""
     return _body_map(np.ascontiguousarray(T, dtype=float).tobytes())
 
 
@@ -212,7 +212,7 @@ def joint_model(kind: str, axis: tuple[float, float, float]):
     """Pinocchio's joint for a revolute or prismatic joint about (along) a unit axis: the
     aligned models for +x, +y, +z, the unaligned ones for any other direction (as
     pinocchio's own URDF reader chooses). One object per kind and axis, shared: addJoint
-    copies it (a model is built at every re-drawn geometry, 55 joints for romeo)."""
+    copies it (a model is built at every re-drawn geometry)."""
     return _joint_model(kind, tuple(float(c) for c in axis))
 
 

@@ -100,15 +100,15 @@ def tightest_subtree(mech: Mechanism, observation: str = "dynamic", part: str = 
 
 
 _TIGHTEST: dict[int, dict[tuple[str, str], float]] = {}  # tightest_subtree of each live mechanism, dropped with it
-# (asked twice at every observation: 0.8 ms on romeo, 1.5 ms on tiago_dual each time)
+# (asked twice at every observation)
 PART_KINDS = {"gravity": ("M", "MX", "MY", "MZ")}  # the columns a part sees, where not all
 
 
 def _rigid_columns(mech: Mechanism, kinds: tuple[str, ...] | None = None) -> list[int]:
     """The columns of W (of `kinds` only, if given) but the inertial ones of bodies welded to
     another: bodies on fixed joints move as one rigid body with the one they hang from, ten
-    columns between them (tiago_dual --keep-fixed: its welded bodies' own columns made 37 a
-    row, and 74 samples of 52), and none of bodies welded to a fixed base (they do not move)."""
+    columns between them (counting the welded bodies' own would ask for many more samples),
+    and none of bodies welded to a fixed base (they do not move)."""
     rigid = {}  # body -> the body it moves with (None: it does not move)
     for b in mech.bodies:  # parents before children
         if b.joint != "fixed" or (b.parent == "base" and mech.floating):
@@ -133,9 +133,8 @@ def known_split_sample_count(model: Model, independent: list[int], observation: 
     dynamics of an open tree, a subtree with TIGHT_SUBTREE times the whole tree's independent
     columns per row of a sample (subtree_columns_and_rows: a hand of mimic fingers under an
     arm) is counted for too, at 1.3x its columns: its nested subtrees are nearly as tight and
-    share its rows. romeo's arm has 129 in 9 rows (its ancestors' counted), 14.3 samples to
-    the tree's 10.6; at 1.1x its beta was 1e-7 off and 20 of its weights went unmatched
-    (talos' and tiago_pro's tightest subtrees, 1.1x the tree's, need nothing more than its count)."""
+    share its rows; at 1.1x such a subtree's beta can be 1e-7 off, the fits' own tolerance
+    (docs/speed.md). A subtree as tight as the tree needs nothing more than the tree's count."""
     need = 1.1 * len(independent) / rows_per_sample(model, observation, part)
     tight = tight_subtree_of_split(model, independent, observation, part)
     if tight is not None:
@@ -231,10 +230,9 @@ TREE_ROWS_BLOCK = 4096  # rows of pinocchio's regressor mapped at a time: a larg
 def _tree_rows(model: Model, samples: Samples, data=None) -> np.ndarray:
     """The observation matrices of the samples, stacked: pinocchio's regressors written into
     one array and mapped to the contract's columns a block of TREE_ROWS_BLOCK rows at a time
-    (a 96-joint tree stacked sample by sample spent as long copying as pinocchio took; mapped
-    whole, a W of many samples took 3.4x its own memory), IA/FV/FC set in place; each block
-    projected on the independent coordinates by its samples' G (W_k = G_k^T W_tree,k: romeo's
-    mimic hands, one sample at a time, took 4 of the 5.7 ms of a re-drawn W)."""
+    (stacking sample by sample copies as long as pinocchio computes; mapping the whole at once
+    takes a multiple of W's own memory), IA/FV/FC set in place; each block projected on the
+    independent coordinates by its samples' G at once (W_k = G_k^T W_tree,k), not sample by sample."""
     data = model.pin_model.createData() if data is None else data
     nv, n_inertial = model.pin_model.nv, model.parameter_map.shape[1]
     kinds, bodies = model.mechanism.joint_parameter_kinds, model.mechanism.joint_parameter_bodies
@@ -303,7 +301,7 @@ def observation_matrix(model: Model, samples: Samples, observation: str = "dynam
                        data=None) -> np.ndarray:
     """W stacked over the samples (projected on the actuated coordinates for loops). `data`:
     pinocchio's workspace, from any model of the same tree (re-drawn geometries move placements
-    only; creating it took a fifth of a 96-joint tree's W)."""
+    only; creating one is a noticeable part of a large tree's W)."""
     if observation not in OBSERVATIONS or part not in PARTS or (part != "full" and observation != "hg"):
         raise ValueError(f"observation {observation!r} with part {part!r}: expected one of {OBSERVATIONS}, "
                          f"a part of {PARTS}, and a part other than 'full' only with 'hg'")

@@ -112,7 +112,7 @@ def equal_value_groups(mech: Mechanism) -> list[list[str]]:
     return [g for g in groups if len(g) > 1]
 
 
-def _tied(g: dict[str, float], mech: Mechanism, groups: list[list[str]]) -> dict[str, float]:
+def _groups_kept_equal(g: dict[str, float], mech: Mechanism, groups: list[list[str]]) -> dict[str, float]:
     """A re-drawn geometry with each group equal again (a length keeps its own sign)."""
     g = dict(g)
     for first, *rest in groups:
@@ -135,7 +135,7 @@ def _equal_values_that_keep_the_rank(mech: Mechanism, nb: NumericBase, geometry:
     rng, scales = np.random.default_rng(spec.seed + 6), column_scales(mech)
 
     def rank_with(tied_groups):
-        g = _tied(geometry.redraw(rng, wide=not mech.closures), mech, tied_groups)
+        g = _groups_kept_equal(geometry.redraw(rng, wide=not mech.closures), mech, tied_groups)
         try:
             W = compressed(observe(mech, g, spec))
         except UNDRAWABLE:

@@ -35,7 +35,7 @@ def time_case(case) -> tuple[float, int, str]:
         for p in Path(tmp).rglob("*"):
             if p.is_dir():
                 p.chmod(0o755)
-    return seconds, code, err.getvalue().strip()
+    return seconds, code, err.getvalue().strip().replace(tmp, "<tmp>")  # no path of this run in the table
 
 
 def main_bench() -> None:

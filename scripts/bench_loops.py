@@ -61,6 +61,13 @@ print(json.dumps(dict(result.timings, wall=time.perf_counter() - start)))
 """
 
 
+def git_commit(checkout: str) -> str:
+    """The short commit of a checkout (not its path: the table must not name this machine's folders)."""
+    import subprocess
+    out = subprocess.run(["git", "-C", checkout, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    return out.stdout.strip() or "unknown"
+
+
 def before(checkout: str, case: Path) -> dict:
     """The other checkout's timings of `case`, in a fresh process (BLAS as this environment sets it)."""
     data = benchlib.run_child(BEFORE, [checkout, case, case.stem], env=benchlib.child_env(None))
@@ -87,7 +94,7 @@ def main() -> None:
         if checkout:
             t = before(checkout, case)
             table.emit(f"{name:<15} {'before':<7} {t['load']:>6.2f} {t['numeric']:>8.2f} {t['symbolic']:>9.2f} "
-                       f"{t['total']:>7.2f}   ({checkout})")
+                       f"{t['total']:>7.2f}   (checkout {git_commit(checkout)})")
             table.emit(f"{name:<15} before/now total {t['total'] / rows[True][0]['total']:.2f}x")
         assert rows[False][2] == rows[True][2], f"{name}: the caches changed the result"
         table.emit(f"{name:<15} off/on  total {rows[False][0]['total'] / rows[True][0]['total']:.2f}x, "

@@ -276,7 +276,7 @@ def regressor_python(result: "Result") -> str:
         placement, b = pm.jointPlacements[j], body_of[j]
         joints.append((int(pm.parents[j]), b.joint, [float(x) for x in b.axis], placement.rotation.tolist(),
                        placement.translation.tolist(), pm.names[j]))
-    coordinates = [reg.model.v_index(b) for b in reg.coordinates]
+    coordinates = reg.model.v_indices(reg.coordinates).tolist()
     couplings = [(reg.model.q_index(body), reg.model.q_index(master), ratio, offset)
                  for body, master, ratio, offset in reg.model.resolved_couplings] if not reg.closed else []
     coupling = reg.coupling.tolist() if couplings else None
@@ -289,13 +289,16 @@ def regressor_python(result: "Result") -> str:
              "projection dq_tree/dq_actuated; the result is G^T W_tree.",
              "Floating base: q = (base position, unit quaternion x y z w, joints), qd and qdd = (base",
              "twist in the base frame, joints); the rows are the base wrench, then the joint torques",
-             "(with couplings: the free joints, rows G^T W_tree).", '"""',
+             "(with couplings: the free joints, rows G^T W_tree).",
+             "A spherical joint (open trees) takes four numbers in q, its unit quaternion x y z w, and",
+             "three in qd, qdd and the rows: angular velocity, acceleration and moment in its child frame.",
+             '"""',
              "import numpy as np", "import pinocchio as pin", "",
              f"BASE = {tuple(reg.names)!r}", f"COORDINATES = {tuple(reg.coordinates)!r}",
              f"TREE = {tuple(pm.names[j] for j in range(1, pm.njoints))!r}",
              f"CLOSED = {reg.closed!r}", f"FLOATING = {mech.floating!r}",
              f"GRAVITY = {list(map(float, pm.gravity.linear))!r}",
-             f"JOINTS = {joints!r}  # parent, revolute|prismatic, axis, rotation, translation, name",
+             f"JOINTS = {joints!r}  # parent, revolute|prismatic|spherical, axis, rotation, translation, name",
              f"COUPLINGS = {couplings!r}  # q index, its master's, ratio, offset (masters first)",
              f"_G = {'None' if coupling is None else f'np.array({coupling!r})'}",
              f"_ROWS = {coordinates!r}", f"_Q_ROWS = {reg.q_rows.tolist()!r}", f"_SLOT = {reg.inertial_columns.tolist()!r}",
@@ -311,6 +314,8 @@ _ALIGNED = {"revolute": (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ),
 
 
 def _joint(kind, axis):
+    if kind == "spherical":
+        return pin.JointModelSpherical()
     for k, unit in enumerate(np.eye(3)):
         if np.array_equal(np.array(axis), unit):
             return _ALIGNED[kind][k]()
@@ -350,9 +355,9 @@ def base_regressor(q, qd, qdd, G=None):
         if G is None:
             raise ValueError("a closed mechanism needs G = dq_tree/dq_actuated")
         return np.asarray(G).T @ tree_regressor(q, qd, qdd)
+    q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+    full = [pin.neutral(MODEL), np.zeros(MODEL.nv), np.zeros(MODEL.nv)]
     if FLOATING:
-        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
-        full = [np.zeros(MODEL.nq), np.zeros(MODEL.nv), np.zeros(MODEL.nv)]
         full[0][:7], full[0][_Q_ROWS] = q[:7], q[7:]
         if _G is not None:
             for k, master, ratio, offset in COUPLINGS:
@@ -361,14 +366,12 @@ def base_regressor(q, qd, qdd, G=None):
         for x, given in zip(full[1:], (qd, qdd)):
             x[:6], x[_ROWS] = given[:6], given[6:]
         return tree_regressor(*full)[list(range(6)) + _ROWS]
-    full = [np.zeros(MODEL.nv) for _ in range(3)]
-    for x, given in zip(full, (q, qd, qdd)):
-        x[_ROWS] = given
+    full[0][_Q_ROWS], full[1][_ROWS], full[2][_ROWS] = q, qd, qdd
     if _G is None:
         return tree_regressor(*full)[_ROWS]
     for k, master, ratio, offset in COUPLINGS:
         full[0][k] = ratio * full[0][master] + offset
-    return _G.T @ tree_regressor(full[0], _G @ np.asarray(qd, dtype=float), _G @ np.asarray(qdd, dtype=float))
+    return _G.T @ tree_regressor(full[0], _G @ qd, _G @ qdd)
 '''
 
 GENERATORS = {"python": _python, "c": _c, "matlab": _matlab, "julia": _julia}

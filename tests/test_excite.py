@@ -13,7 +13,9 @@ import pytest
 from test_observation import rnea_torque
 
 import dimsym
+from dimsym.errors import MechanismError
 from dimsym.identification.excite import ExciteOptions, FourierBasis
+from dimsym.identification.excite import excite as excite_mechanism
 from dimsym.identification.limits import DEFAULTS, joint_limits
 from dimsym.numeric.model import build_model
 from dimsym.numeric.regressor import base_regressor, base_values
@@ -271,15 +273,17 @@ def test_mjcf_limits_are_the_ranges_about_the_reference_pose(tmp_path):
     path = tmp_path / "limited.xml"
     path.write_text(MJCF)
     mech = dimsym.load(path)
-    # j2 sits off b's origin: a row of its own; the ball j4 is three hinge rows (their last d)
-    assert mech.actuated == ("a", "b_j2", "c", "d_j4_x", "d_j4_y", "d", "e")
+    # j2 sits off b's origin: a row of its own; the ball j4 is d's spherical row
+    assert mech.actuated == ("a", "b_j2", "c", "d", "e") and mech.spherical == ("d",)
     limits = joint_limits(path, mech, {"velocity": 1.5})
     assert (limits["a"].lower, limits["a"].upper) == pytest.approx((-1.5, 1.5))  # q = qpos - ref
     assert (limits["b_j2"].lower, limits["b_j2"].upper) == pytest.approx((-0.4, 0.4))
     assert (limits["c"].lower, limits["c"].upper) == (-0.5, 0.5)  # unlimited: the prismatic default
     assert (limits["e"].lower, limits["e"].upper) == pytest.approx((-0.3, 0.2))  # after the ball's rows
-    assert (limits["d"].lower, limits["d"].upper) == (-np.pi, np.pi)  # a ball's range is a cone: not read
+    assert "d" not in limits  # a ball's range is a cone: no one range
     assert limits["c"].sources == ("default", "option", "default") and limits["a"].velocity == 1.5
+    with pytest.raises(MechanismError, match="d turns on a spherical joint"):
+        excite_mechanism(path, mech)
 
 
 @pytest.mark.parametrize("section, key", [

@@ -316,11 +316,17 @@ def _measures(regressor: BaseRegressor, q, qd, qdd) -> tuple[float, float]:
 
 
 def _check_mechanism_name(mech) -> None:
-    """A floating base is refused: its motion is not the design's to choose."""
+    """A floating base is refused: its motion is not the design's to choose; so is a spherical
+    joint: the design's Fourier series are of one joint angle each."""
     if mech.floating:
         raise MechanismError(f"{mech.name}: excitation design moves the actuated joints of a fixed base; a floating "
                              "base's motion follows from the dynamics and its contacts, which dimsym does not model "
                              "(design the joints' trajectory on the fixed-base mechanism: base: fixed)")
+    if mech.spherical:
+        raise MechanismError(f"{mech.name}: excitation design moves one-variable joints (a Fourier series per joint "
+                             f"angle); {', '.join(mech.spherical)} turns on a spherical joint, whose orientation "
+                             "it cannot design yet (write it as three revolute rows about x, y, z at one point to "
+                             "design the three angles)")
 
 
 def _check_mechanism(result: Result) -> None:

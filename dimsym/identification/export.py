@@ -278,7 +278,7 @@ def check_suffix(source: Path, target: Path) -> None:
 
 
 def check_mechanism(source: Path, target: Path, mech: Mechanism) -> None:
-    """Refuse a mechanism file whose structure URDF cannot hold (loops, couplings)."""
+    """Refuse a mechanism file whose structure URDF cannot hold (loops, couplings, spherical joints)."""
     if source.suffix.lower() in SUFFIXES:
         return
     if mech.closures:
@@ -290,6 +290,9 @@ def check_mechanism(source: Path, target: Path, mech: Mechanism) -> None:
         )
     if mech.couplings:
         raise InputError(str(target), "--export", "couplings of a mechanism file are not written to URDF")
+    if mech.spherical:
+        raise InputError(str(target), "--export", f"URDF has no spherical joint ({mech.spherical[0]} turns on one); "
+                                                  "write the mechanism in MJCF (a ball joint) and identify from that file")
 
 
 def export_text(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:

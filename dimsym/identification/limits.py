@@ -12,6 +12,7 @@ limits of each actuated joint comes from the first of:
 3. DEFAULTS, by joint kind.
 Neither URDF nor MJCF has acceleration limits, so those come from 2 or 3. A position limit
 given as a number P (option or default) is the range q0 - P .. q0 + P around the row's q0.
+A spherical joint has no one range (MuJoCo's ball `range` is a cone): it gets none.
 """
 from __future__ import annotations
 
@@ -61,7 +62,8 @@ def joint_limits(path: str | Path, mech: Mechanism, given: dict[str, float | Non
     out = {}
     for name in mech.actuated:
         body = mech.body(name)
-        out[name] = _resolved(found.get(name, {}), body.joint, body.q0, given)
+        if body.joint != "spherical":  # no one range (MuJoCo's is a cone): dimsym excite refuses it
+            out[name] = _resolved(found.get(name, {}), body.joint, body.q0, given)
     return out
 
 

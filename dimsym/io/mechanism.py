@@ -18,7 +18,8 @@ import sympy as sp
 from . import expressions
 
 INERTIAL = ("XX", "XY", "XZ", "YY", "YZ", "ZZ", "MX", "MY", "MZ", "M")
-JOINT_KINDS = ("revolute", "prismatic", "fixed")
+JOINT_KINDS = ("revolute", "prismatic", "fixed", "spherical")
+IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)  # x y z w, pinocchio's order: a spherical joint's default q0
 BASE_KINDS = ("fixed", "floating")
 CLOSURE_KINDS = ("spherical", "revolute", "prismatic", "universal", "weld")
 FRICTION_KINDS = ("viscous", "coulomb", "offset")
@@ -62,11 +63,21 @@ class Body:
     placement: sp.ImmutableMatrix  # parent body frame -> joint frame at q = 0 (named symbols only)
     offset: sp.ImmutableMatrix  # joint frame -> body frame (identity but for standard DH)
     massless: bool = False
-    q0: float = 0.0
+    q0: float | tuple[float, float, float, float] = 0.0  # a spherical joint's: a unit quaternion x y z w
     pinned: bool = False  # the file gives q0 (a joint without may be freed to close the loops)
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)  # unit vector of the joint in the joint frame
     slot_placement: sp.ImmutableMatrix | None = None  # placement and offset with each slot's own symbol
     slot_offset: sp.ImmutableMatrix | None = None
+
+    @property
+    def dof(self) -> int:
+        """The joint's velocities: 0 fixed, 3 spherical, else 1."""
+        return {"fixed": 0, "spherical": 3}.get(self.joint, 1)
+
+    @property
+    def nq(self) -> int:
+        """The joint's configuration numbers: a spherical joint's unit quaternion is 4."""
+        return 4 if self.joint == "spherical" else self.dof
 
 
 @dataclass(frozen=True)
@@ -164,7 +175,8 @@ class Mechanism:
         for b in reversed(self.bodies):  # children before parents
             inside[b.name] |= row(b.name)
             inside[b.parent] |= inside[b.name]
-        return {b.name: len(path[b.name] | inside[b.name]) + 6 * self.floating for b in self.bodies}
+        return {b.name: sum(self.body(n).dof for n in path[b.name] | inside[b.name]) + 6 * self.floating
+                for b in self.bodies}
 
     @functools.cached_property
     def _bodies(self) -> dict[str, Body]:
@@ -212,10 +224,15 @@ class Mechanism:
 
     @property
     def joint_parameter_bodies(self) -> tuple[str, ...]:
-        """Bodies whose joint gets IA/FV/FC parameters when they are enabled."""
-        if self.options.joint_parameters == "all":
-            return self.moving_joints
-        return self.actuated
+        """Bodies whose joint gets IA/FV/FC parameters when they are enabled (a spherical joint
+        has none: its friction is no one number of the joint)."""
+        bodies = self.moving_joints if self.options.joint_parameters == "all" else self.actuated
+        return tuple(b for b in bodies if self.body(b).joint != "spherical")
+
+    @property
+    def spherical(self) -> tuple[str, ...]:
+        """Bodies on spherical joints."""
+        return tuple(b.name for b in self.bodies if b.joint == "spherical")
 
     @property
     def parameters(self) -> list[tuple[str, str]]:

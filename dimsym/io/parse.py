@@ -16,7 +16,7 @@ import sympy as sp
 
 from ..errors import InputError
 from . import expressions
-from .mechanism import (BASE_KINDS, CLOSURE_KINDS, FRICTION_KINDS, FRICTION_TRUE, JOINT_KINDS, NAME_RE, Q, RESERVED, SYMBOL_RE, Body, Closure, Coupling, Frame, Mechanism,
+from .mechanism import (BASE_KINDS, CLOSURE_KINDS, FRICTION_KINDS, FRICTION_TRUE, IDENTITY_QUATERNION, JOINT_KINDS, NAME_RE, Q, RESERVED, SYMBOL_RE, Body, Closure, Coupling, Frame, Mechanism,
                         Options, Slot, rot_x, rot_z, rpy_rotation, translation)
 from .reading import key_text, read_document
 
@@ -204,11 +204,14 @@ def _body(row, i, ctx, convention, syms, slots: list[Slot]) -> Body:
     def freed(slot_key: str, value: sp.Expr, kind: str) -> sp.Expr:
         return _slot_value(value, kind, f"_{slot_key}_{name}", slots)
 
-    if "origin" in row:
-        dh_keys = sorted(set(row) & {"alpha", "a", "theta", "d", "gamma", "b"})
+    dh_keys = sorted(set(row) & {"alpha", "a", "theta", "d", "gamma", "b"})
+    if joint == "spherical" and dh_keys:
+        raise ctx.error(key + (dh_keys[0],), "a spherical joint row is placed by origin (a DH row has one joint "
+                                             "variable q)")
+    if "origin" in row or joint == "spherical":
         if dh_keys:
             raise ctx.error(key + (dh_keys[0],), "a row gives either DH keys or origin, not both")
-        frame = _mapping(row["origin"], ctx, key + ("origin",), {"xyz", "rpy"})
+        frame = _mapping(row.get("origin", {}), ctx, key + ("origin",), {"xyz", "rpy"})
         xyz = _triple(frame.get("xyz", [0, 0, 0]), ctx, key + ("origin", "xyz"), syms)
         rpy = _triple(frame.get("rpy", [0, 0, 0]), ctx, key + ("origin", "rpy"), syms)
         placement, offset = translation(*xyz) * rpy_rotation(*rpy), sp.eye(4)
@@ -220,7 +223,8 @@ def _body(row, i, ctx, convention, syms, slots: list[Slot]) -> Body:
     massless = row.get("massless", False)
     if not isinstance(massless, bool):
         raise ctx.error(key + ("massless",), f"expected true or false, got {_short(massless)}")
-    q0 = _constant(row.get("q0", 0), ctx, key + ("q0",))
+    q0 = _quaternion(row.get("q0"), ctx, key + ("q0",)) if joint == "spherical" else \
+        _constant(row.get("q0", 0), ctx, key + ("q0",))
     if joint == "fixed" and "q0" in row:
         raise ctx.error(key + ("q0",), "a fixed joint has no variable to set")
     axis = _axis(row, joint, ctx, key)
@@ -232,8 +236,8 @@ def _axis(row, joint, ctx, key) -> tuple[float, float, float]:
     """The row's joint axis: a unit vector of constants in the joint frame (default z)."""
     if "axis" not in row:
         return (0.0, 0.0, 1.0)
-    if joint == "fixed":
-        raise ctx.error(key + ("axis",), "a fixed joint has no axis")
+    if joint in ("fixed", "spherical"):
+        raise ctx.error(key + ("axis",), f"a {joint} joint has no axis")
     value = row["axis"]
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ctx.error(key + ("axis",), f"expected a list of three numbers (a unit vector), got {_short(value)}")
@@ -245,6 +249,21 @@ def _axis(row, joint, ctx, key) -> tuple[float, float, float]:
 
 
 AXIS_TOL = 1e-6  # how far from 1 the length of a written axis may be (rounding of printed unit vectors)
+QUATERNION_TOL = 1e-6  # likewise for a spherical joint's q0
+
+
+def _quaternion(value, ctx, key) -> tuple[float, float, float, float]:
+    """A spherical joint's q0: a unit quaternion [x, y, z, w] (pinocchio's order; default the
+    identity), normalised."""
+    if value is None:
+        return IDENTITY_QUATERNION
+    if not isinstance(value, (list, tuple)) or len(value) != 4:
+        raise ctx.error(key, f"expected a unit quaternion [x, y, z, w] (four numbers), got {_short(value)}")
+    quaternion = tuple(_constant(v, ctx, key + (i,)) for i, v in enumerate(value))
+    norm = math.sqrt(sum(v * v for v in quaternion))
+    if abs(norm - 1) > QUATERNION_TOL:
+        raise ctx.error(key, f"expected a unit quaternion [x, y, z, w], got {_short(value)} (length {norm:.6g})")
+    return tuple(v / norm for v in quaternion)
 
 
 def _slot_value(value: sp.Expr, kind: str, name: str, slots: list[Slot]) -> sp.Expr:
@@ -360,7 +379,13 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
             raise ctx.error(key, f"a closure joins two different bodies, got '{a.body}' twice")
         closures.append(Closure(c["joint"], a, b))
     moving = [b.name for b in bodies if b.joint != "fixed"]
-    couplings = _couplings(data.get("couplings"), ctx, syms, moving)
+    spherical = [b.name for b in bodies if b.joint == "spherical"]
+    if spherical and closures:
+        row = next(i for i, r in enumerate(rows) if str(r["name"]) == spherical[0])
+        raise ctx.error(("bodies", row, "joint"), "a spherical joint in a mechanism with "
+                        "closures: loops are closed over one-variable joints; write it as three revolute rows "
+                        "about x, y, z at one point")
+    couplings = _couplings(data.get("couplings"), ctx, syms, moving, spherical)
     coupled = {c.body for c in couplings}
     for i, row in enumerate(rows):
         if row.get("q0") is not None and str(row["name"]) in coupled:
@@ -411,7 +436,7 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     return mech
 
 
-def _couplings(raw, ctx, syms, moving: list[str]) -> tuple[Coupling, ...]:
+def _couplings(raw, ctx, syms, moving: list[str], spherical: list[str]) -> tuple[Coupling, ...]:
     """`couplings: [{body: B, master: A, ratio: k, offset: c}]`, q_B = k q_A + c: both moving
     joints, each body coupled once, no body its own master through a chain."""
     if raw is None:
@@ -424,6 +449,9 @@ def _couplings(raw, ctx, syms, moving: list[str]) -> tuple[Coupling, ...]:
         c = _mapping(c, ctx, key, {"body", "master", "ratio", "offset"}, {"body", "master"})
         body, master = (_name(c[k], ctx, key + (k,)) for k in ("body", "master"))
         for k, name in (("body", body), ("master", master)):
+            if name in spherical:
+                raise ctx.error(key + (k,), f"'{name}' is on a spherical joint; a coupling joins two one-variable "
+                                            "joints (revolute or prismatic)")
             if name not in moving:
                 raise ctx.error(key + (k,), f"'{name}' is not a body with a moving joint; expected one of "
                                             f"{', '.join(moving)}")

@@ -78,6 +78,18 @@ class Model:
         """Index of a moving body's joint velocity in v (q_index less 1 on a floating base)."""
         return self.pin_model.joints[self.joint_id[body]].idx_v
 
+    def q_indices(self, bodies) -> np.ndarray:
+        """The indices in q of the joints of these moving bodies, in order (a spherical joint's
+        unit quaternion x y z w is four)."""
+        joints = [self.pin_model.joints[self.joint_id[b]] for b in bodies]
+        return np.array([j.idx_q + k for j in joints for k in range(j.nq)], dtype=int)
+
+    def v_indices(self, bodies) -> np.ndarray:
+        """The indices in v of the joints of these moving bodies, in order (a spherical joint's
+        angular velocity is three)."""
+        joints = [self.pin_model.joints[self.joint_id[b]] for b in bodies]
+        return np.array([j.idx_v + k for j in joints for k in range(j.nv)], dtype=int)
+
     @property
     def free_velocities(self) -> np.ndarray:
         """Indices in v of the independent coordinates of the tree: the free-flyer's six and
@@ -132,7 +144,7 @@ class Model:
         q = pin.neutral(self.pin_model)
         for b in self.mechanism.bodies:
             if b.joint != "fixed":
-                q[self.q_index(b.name)] = (q_by_body or {}).get(b.name, b.q0)
+                q[self.q_indices([b.name])] = (q_by_body or {}).get(b.name, b.q0)
         return self.couple(q)
 
 
@@ -211,13 +223,16 @@ _ALIGNED = {"revolute": (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ),
 def joint_model(kind: str, axis: tuple[float, float, float]):
     """Pinocchio's joint for a revolute or prismatic joint about (along) a unit axis: the
     aligned models for +x, +y, +z, the unaligned ones for any other direction (as
-    pinocchio's own URDF reader chooses). One object per kind and axis, shared: addJoint
+    pinocchio's own URDF reader chooses); `JointModelSpherical` for a spherical one (three
+    rotations about one point, no axis). One object per kind and axis, shared: addJoint
     copies it (a model is built at every re-drawn geometry)."""
     return _joint_model(kind, tuple(float(c) for c in axis))
 
 
 @lru_cache(maxsize=1024)
 def _joint_model(kind: str, axis: tuple[float, float, float]):
+    if kind == "spherical":
+        return pin.JointModelSpherical()
     k = next((k for k, unit in enumerate(np.eye(3)) if np.array_equal(np.asarray(axis), unit)), None)
     if k is not None:
         return _ALIGNED[kind][k]()

@@ -177,15 +177,17 @@ def subtree_columns_and_rows(mech: Mechanism, columns: list[int]) -> list[tuple[
 
 
 def random_samples(model: Model, n: int, rng: np.random.Generator) -> Samples:
-    """Random states of an open tree: revolute q0 + U(-pi, pi), prismatic q0 + U(-L, L), v, a ~ N(0, 1)
-    for the free coordinates. A floating base is placed in U(-L, L)^3 with a uniformly random
-    orientation (a normalised Gaussian quaternion). Coupled joints follow their masters, and
-    W is then projected on the free coordinates by the constant G."""
+    """Random states of an open tree: revolute q0 + U(-pi, pi), prismatic q0 + U(-L, L), a
+    spherical joint a uniformly random orientation, v, a ~ N(0, 1) for the free coordinates. A
+    floating base is placed in U(-L, L)^3 with a uniformly random orientation. Coupled joints
+    follow their masters, and W is then projected on the free coordinates by the constant G."""
     mech = model.mechanism
     q = np.tile(model.configuration(), (n, 1))
     scale = model.characteristic_length
     for b in mech.bodies:
-        if b.joint != "fixed" and b.name not in mech.coupled:
+        if b.joint == "spherical":
+            q[:, model.q_indices([b.name])] = random_quaternions(n, rng)
+        elif b.joint != "fixed" and b.name not in mech.coupled:
             half = math.pi if b.joint == "revolute" else scale
             q[:, model.q_index(b.name)] += rng.uniform(-half, half, n)
     if mech.floating:
@@ -340,11 +342,17 @@ def _floating_closed_samples(model: Model, n: int, rng: np.random.Generator) -> 
     return Samples(q, np.hstack([rng.standard_normal((n, 6)), S.v]), np.hstack([rng.standard_normal((n, 6)), S.a]), G)
 
 
-def _base_poses(n: int, scale: float, rng: np.random.Generator) -> np.ndarray:
-    """Free-flyer configurations: the origin in U(-L, L)^3, a uniformly random orientation
-    (a normalised Gaussian quaternion)."""
+def random_quaternions(n: int, rng: np.random.Generator) -> np.ndarray:
+    """n uniformly random orientations as unit quaternions (normalised Gaussian 4-vectors: the
+    distribution is invariant under rotations); x y z w or w x y z alike."""
     quaternion = rng.standard_normal((n, 4))
-    return np.hstack([rng.uniform(-scale, scale, (n, 3)), quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)])
+    return quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)
+
+
+def _base_poses(n: int, scale: float, rng: np.random.Generator) -> np.ndarray:
+    """Free-flyer configurations: the origin in U(-L, L)^3, a uniformly random orientation."""
+    quaternion = random_quaternions(n, rng)
+    return np.hstack([rng.uniform(-scale, scale, (n, 3)), quaternion])
 
 
 MAX_W_BYTES = 2 * 2**30  # the observation matrix a sample count may ask for

@@ -12,13 +12,18 @@ loop it closes the loop itself: each call follows the loop from the configuratio
 previous call (at first the nominal one, so the file's assembly mode) to the given actuated
 position in small steps, then qd_tree = G qd_a and qdd_tree = G qdd_a + gamma, and returns
 G^T W_tree[:, leads]. An open tree with couplings (q_B = k q_A + c) takes its free coordinates
-and returns G^T W_tree[:, leads] with the constant G. A floating base (an open tree, with
+and returns G^T W_tree[:, leads] with the constant G. A spherical joint (open trees only) is
+pinocchio's JointModelSpherical: four numbers in q, its unit quaternion x y z w (the child
+frame's orientation in the joint frame), and three in qd, qdd and the rows (the angular
+velocity, acceleration and moment, in the child frame); q then has more entries than qd (each
+body's `nq` and `dof`). A floating base (an open tree, with
 couplings or not) puts the free-flyer first: q = (base position, base orientation as pinocchio's unit
 quaternion x y z w, then the actuated joints), qd and qdd = (base linear and angular velocity
 and acceleration in the base frame, as pinocchio's free-flyer, then the joints); the rows are
 the base wrench (force, moment, in the base frame), then the joint torques (with couplings,
 the free joints' coordinates and G^T W_tree rows, as on a fixed base). A floating base with
-loops is refused (MechanismError). Call it along a trajectory (samples in time order) so that consecutive
+loops is refused (MechanismError). Quaternions are given of unit length (to QUATERNION_TOL).
+Call it along a trajectory (samples in time order) so that consecutive
 positions are near; `tree(q, v, a)` takes full tree states instead (they must close the loops).
 """
 from __future__ import annotations
@@ -32,6 +37,8 @@ import sympy as sp
 
 from ..errors import MechanismError
 from .model import build_model
+
+QUATERNION_TOL = 1e-6  # how far from 1 the length of a quaternion of q may be
 
 if TYPE_CHECKING:
     from ..types import Result
@@ -83,8 +90,11 @@ class BaseRegressor:
         self.coordinates = tuple(mech.actuated)
         self.closed = bool(mech.closures)
         self._data = self.model.pin_model.createData()
-        self._rows = np.array([self.model.v_index(b) for b in self.coordinates], dtype=int)  # = q_index (fixed base)
-        self.q_rows = np.array([self.model.q_index(b) for b in self.coordinates], dtype=int)
+        self._rows = self.model.v_indices(self.coordinates)
+        self.q_rows = self.model.q_indices(self.coordinates)
+        pm = self.model.pin_model
+        self._quaternions = [pm.joints[j].idx_q + (3 if pm.joints[j].nq == 7 else 0) for j in range(1, pm.njoints)
+                             if pm.joints[j].nq in (4, 7)]  # where each unit quaternion of q starts
         self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
         self._q_last = None
         self.coupling = None
@@ -139,29 +149,41 @@ class BaseRegressor:
             return np.stack([self(q[k], qd[k], qdd[k]) for k in range(len(q))])
         if self.mechanism.floating:
             return self._floating(q, qd, qdd)
-        if not self.closed and not self.mechanism.couplings:
-            full = [np.zeros(self.model.pin_model.nv) for _ in range(3)]
-            for x, given in zip(full, (q, qd, qdd)):
-                x[self._rows] = given
-            return self.tree(*full)[self._rows]
-        if not self.closed:  # an open tree with couplings: q_B = k q_A + c
-            qt = np.zeros(self.model.pin_model.nq)
-            qt[self._rows] = q
-            G = self.coupling
-            return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
-        qt, G, vt, at = self.close(q, qd, qdd)
-        return G.T @ self.tree(qt, vt, at)
+        if self.closed:
+            qt, G, vt, at = self.close(q, qd, qdd)
+            return G.T @ self.tree(qt, vt, at)
+        if (q.shape, qd.shape, qdd.shape) != ((len(self.q_rows),), (len(self._rows),), (len(self._rows),)):
+            raise ValueError(f"expected q of {len(self.q_rows)} and qd, qdd of {len(self._rows)} (the coordinates "
+                             f"{', '.join(self.coordinates)}; a spherical joint's q is a unit quaternion x y z w); "
+                             f"got {q.size}, {qd.size}, {qdd.size}")
+        qt = pin.neutral(self.model.pin_model)
+        qt[self.q_rows] = q
+        self._check_unit(qt)
+        if not self.mechanism.couplings:
+            vt, at = np.zeros(self.model.pin_model.nv), np.zeros(self.model.pin_model.nv)
+            vt[self._rows], at[self._rows] = qd, qdd
+            return self.tree(qt, vt, at)[self._rows]
+        G = self.coupling  # an open tree with couplings: q_B = k q_A + c
+        return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
+
+    def _check_unit(self, qt: np.ndarray) -> None:
+        """ValueError for a quaternion of q off unit length by more than QUATERNION_TOL."""
+        for k in self._quaternions:
+            norm = float(np.linalg.norm(qt[k:k + 4]))
+            if abs(norm - 1) > QUATERNION_TOL:
+                raise ValueError(f"expected unit quaternions (x y z w) in q; got one of length {norm:.6g}")
 
     def _floating(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """W_b of a floating open tree: the free-flyer's 7 + 6 + 6 coordinates first (module doc)."""
-        n = len(self.coordinates)
-        if (q.shape, qd.shape, qdd.shape) != ((7 + n,), (6 + n,), (6 + n,)):
-            raise ValueError(f"a floating base takes q of {7 + n} (base position, unit quaternion x y z w, "
-                             f"{n} joints) and qd, qdd of {6 + n} (base twist, joints); got {q.size}, "
-                             f"{qd.size}, {qdd.size}")
+        nq, nv = len(self.q_rows), len(self._rows)
+        if (q.shape, qd.shape, qdd.shape) != ((7 + nq,), (6 + nv,), (6 + nv,)):
+            raise ValueError(f"a floating base takes q of {7 + nq} (base position, unit quaternion x y z w, "
+                             f"the joints' {nq}) and qd, qdd of {6 + nv} (base twist, the joints' {nv}); got "
+                             f"{q.size}, {qd.size}, {qdd.size}")
         pm = self.model.pin_model
-        qt = np.zeros(pm.nq)
+        qt = pin.neutral(pm)
         qt[:7], qt[self.q_rows] = q[:7], q[7:]
+        self._check_unit(qt)
         if self.mechanism.couplings:  # the coupled joints follow their masters; rows G^T W_tree
             G = self.coupling
             return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)

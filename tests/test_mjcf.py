@@ -236,25 +236,36 @@ BALLS = """<mujoco model="balls">
 </mujoco>"""
 
 
-def test_ball_joints_are_three_hinges_at_their_anchor(tmp_path):
-    from mujoco_rank import mujoco_rank
-    from dimsym.pipeline import analyze
+def test_ball_joints_are_spherical_rows_at_their_anchor(tmp_path):
+    """A ball is one spherical row at its anchor (a massless row and the body back at its origin
+    when the anchor is off it); the keyframe's quaternions (w x y z) are its q0 as x y z w."""
     path = tmp_path / "balls.xml"
     path.write_text(BALLS)
+    rows = {r["name"]: r for r in mjcf_document(path)["bodies"]}
+    shoulder, c = rows["a_shoulder"], rows["c"]
+    assert (shoulder["joint"], shoulder["massless"], rows["a"]["joint"], rows["a"]["parent"]) == \
+        ("spherical", True, "fixed", "a_shoulder")
+    assert shoulder["origin"]["xyz"][2] and rows["a"]["origin"]["xyz"][2]  # the anchor, then back to the body
+    assert c["joint"] == "spherical" and "massless" not in c and "axis" not in c and "c_ball" not in rows
+    np.testing.assert_allclose(shoulder["q0"], [np.sin(np.pi / 8), 0, 0, np.cos(np.pi / 8)], atol=1e-6)
+    np.testing.assert_allclose(c["q0"], [0, 0, np.sin(np.pi / 8), np.cos(np.pi / 8)], atol=1e-6)
+
+
+def test_ball_joints_in_a_model_with_loops_are_three_hinges(tmp_path):
+    """Loops are closed over one-variable joints: there a ball is three hinge rows x, y, z at its
+    anchor, no length between them, its keyframe as x-y-z angles."""
+    loop = BALLS.replace("</worldbody>", '<body name="d" pos="0.5 0 1"><joint axis="0 1 0"/><geom size="0.05" '
+                         'mass="1"/></body></worldbody><equality><connect body1="c" body2="d" anchor="0 0 0"/>'
+                         '</equality><actuator><motor joint="elbow"/></actuator>')
+    path = tmp_path / "loop.xml"
+    path.write_text(loop.replace('<joint type="hinge" axis="0 1 0"/>', '<joint name="elbow" axis="0 1 0"/>'))
     doc = mjcf_document(path)
     rows = {r["name"]: r for r in doc["bodies"]}
     assert [rows[n].get("axis", [0.0, 0.0, 1.0]) for n in ("a_shoulder_x", "a_shoulder_y", "a_shoulder_z")] == \
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    assert rows["a_shoulder_x"]["origin"]["xyz"][2] and rows["a"]["joint"] == "fixed"  # the anchor, then the body
-    assert rows["c_ball_x"]["massless"] and rows["c"]["joint"] == "revolute"  # a ball at the origin: c is its last row
-    # the keyframe's quaternions as x-y-z angles: 45 degrees about x, then about z
-    np.testing.assert_allclose([rows[n]["q0"] for n in ("a_shoulder_x", "a_shoulder_y", "a_shoulder_z")],
-                               [np.pi / 4, 0, 0], atol=1e-6)
+    assert rows["a_shoulder_y"]["origin"]["xyz"] == [0, 0, 0] and rows["c"]["joint"] == "revolute"
     np.testing.assert_allclose([rows[n]["q0"] for n in ("c_ball_x", "c_ball_y", "c")], [0, 0, np.pi / 4], atol=1e-6)
-    result = analyze(load(path), redraws=1)
-    rank, n = mujoco_rank(path)
-    assert (result.n_standard, result.n_base) == (n, rank)
-    assert not result.unresolved and all(t.status is Status.VERIFIED for b in result.base_parameters for t in b.terms)
+    assert not any(r["joint"] == "spherical" for r in doc["bodies"]) and doc["closures"]
 
 
 GRIPPER = """<mujoco model="gripper">

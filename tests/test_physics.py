@@ -262,25 +262,26 @@ BALLS = """<mujoco model="ball">
 
 
 def test_ball_joints_against_mujoco(tmp_path):
-    """A ball joint (off its body's origin, and at it) is three hinge rows x, y, z; MuJoCo's is a
-    quaternion with the body-frame angular velocity: the rows' angles, rates and torques map to
-    it by omega = E(angles) qd, tau_rows = E^T tau_ball."""
+    """A ball joint (off its body's origin, and at it) is a spherical row; MuJoCo's qpos is its
+    quaternion w x y z (pinocchio's x y z w), its qvel and qacc the body-frame angular velocity
+    and acceleration as pinocchio's, at random unit quaternions: a wrong order or frame would
+    show in the torques."""
     path = write(tmp_path, "ball.xml", BALLS)
     mech = load(path)
+    assert [mech.body(b).joint for b in mech.actuated] == ["spherical", "revolute", "spherical"]
     result = analyze(mech, redraws=1)
     report = check_physics(path, mech, result.to_dict(), "<result>")
     assert report.ok and report.error < 1e-9 and report.rank == result.n_base == 25, "\n".join(report.lines())
 
 
-def test_physics_catches_a_ball_read_in_the_wrong_order(tmp_path):
-    """Rows z, y, x instead of x, y, z (another rotation of the same three angles): the torques
-    are not MuJoCo's."""
+def test_physics_catches_a_ball_placed_at_its_body_origin(tmp_path):
+    """The shoulder turning about the body origin instead of its anchor (0.02 above it): the
+    torques are not MuJoCo's."""
     path = write(tmp_path, "ball.xml", BALLS)
     doc = mjcf_document(path)
-    rows = [r for r in doc["bodies"] if r["joint"] == "revolute"][:3]  # the shoulder's three, in order
-    assert [r.get("axis", [0.0, 0.0, 1.0]) for r in rows] == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    rows[0].pop("axis")
-    rows[2]["axis"] = [1.0, 0.0, 0.0]
+    rows = {r["name"]: r for r in doc["bodies"]}
+    assert rows["upper_shoulder"]["joint"] == "spherical" and rows["upper"]["parent"] == "upper_shoulder"
+    rows["upper"]["origin"]["xyz"] = [0, 0, 0]
     wrong = parse_mechanism(doc, str(path))
     report = check_physics(path, wrong, analyze(wrong, redraws=1).to_dict(), "<result>")
     assert not report.ok and report.error > 1e-3, "\n".join(report.lines())

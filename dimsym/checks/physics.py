@@ -32,9 +32,11 @@ angular velocity in the BODY frame), qacc its time derivative, and qfrc the dual
 in the world frame, moment about the body origin in the body frame). The conversions are
 checked by a test that runs both engines on one free body.
 
-A ball joint is three hinge rows x, y, z in dimsym (R = Rx Ry Rz from MuJoCo's qpos0); MuJoCo's
-quaternion, body-frame angular velocity omega = E(angles) qd and its torque map to them
-(`ball_jacobian`). `--floating-base` on an MJCF file without a free joint gives its root body one
+A ball joint is a spherical row in dimsym, pinocchio's JointModelSpherical: its q is MuJoCo's
+qpos reordered (w x y z there, x y z w in pinocchio; MuJoCo's qpos0 of a ball is the identity),
+and its qvel, qacc and torque are MuJoCo's as they are (the child body's angular velocity,
+acceleration and moment, in the body frame, in both); a test runs both engines on ball joints.
+A ball read as three hinge rows (in a model with loops) is not checked. `--floating-base` on an MJCF file without a free joint gives its root body one
 in MuJoCo's model too.
 
 Joints that are not coordinates (coupled joints, the passive joints of loops) are closed with
@@ -61,8 +63,9 @@ import pinocchio as pin
 import sympy as sp
 
 from ..errors import InputError, MechanismError
-from ..linalg import rank, unit_columns
 from ..io.mechanism import INERTIAL, Mechanism
+from ..io.mjcf import mujoco_quaternion
+from ..linalg import rank, unit_columns
 
 TOLERANCE = 1e-6  # largest |tau_dimsym - tau_engine| over the states / largest |tau_engine|, per coordinate
 STATES = 24  # random states at least
@@ -224,12 +227,16 @@ def random_states(mech: Mechanism, n: int, rng: np.random.Generator, walk: bool)
     """Seeded random states (see the module doc): independent ones, or for closed loops a
     random walk of the actuated joints from the nominal configuration (each state is closed
     from the previous one)."""
-    n_act = len(mech.actuated)
-    joints = np.array([mech.body(b).q0 for b in mech.actuated], dtype=float)
+    from ..numeric.observation import random_quaternions
+    bodies = [mech.body(b) for b in mech.actuated]
+    n_act, nv = len(bodies), sum(b.dof for b in bodies)
+    joints = np.array([0.0 if b.joint == "spherical" else b.q0 for b in bodies], dtype=float)
     out = []
     for _ in range(n):
         joints = joints + rng.uniform(-WALK_STEP, WALK_STEP, n_act) if walk else rng.uniform(-1, 1, n_act)
-        q, qd, qdd = joints.copy(), rng.uniform(-1, 1, n_act), rng.uniform(-1, 1, n_act)
+        q = np.concatenate([random_quaternions(1, rng)[0] if b.joint == "spherical" else [value]
+                            for b, value in zip(bodies, joints, strict=True)]) if n_act else joints.copy()
+        qd, qdd = rng.uniform(-1, 1, nv), rng.uniform(-1, 1, nv)
         if mech.floating:
             quat = rng.normal(size=4)
             q = np.r_[rng.uniform(-1, 1, 3), quat / np.linalg.norm(quat), q]
@@ -387,7 +394,8 @@ def _labels(mech: Mechanism, joint_of: dict[str, str]) -> list[str]:
     """A name for each row of the torques: the base wrench's six, then each coordinate (with
     the engine's joint name)."""
     base = [f"base {k} {a}" for k in ("force", "moment") for a in "xyz"] if mech.floating else []
-    return base + [f"{r} (joint {joint_of[r]})" for r in mech.actuated]
+    return base + [f"{r}{suffix} (joint {joint_of[r]})" for r in mech.actuated
+                   for suffix in ([" x", " y", " z"] if mech.body(r).joint == "spherical" else [""])]
 
 
 def _root_transform(mech: Mechanism, root_row: str) -> np.ndarray:
@@ -405,45 +413,12 @@ def _root_transform(mech: Mechanism, root_row: str) -> np.ndarray:
 HINGE, SLIDE, BALL, FREE = 3, 2, 1, 0  # mjtJoint
 
 
-def _rotations(angles: np.ndarray) -> list[np.ndarray]:
-    """Rx(a0), Ry(a1), Rz(a2)."""
-    out = []
-    for k, a in enumerate(angles):
-        axis = np.zeros(3)
-        axis[k] = 1.0
-        out.append(pin.exp3(a * axis))
-    return out
-
-
-def ball_jacobian(angles: np.ndarray) -> np.ndarray:
-    """E with omega = E qd: the body-frame angular velocity of rotations Rx(a0) Ry(a1) Rz(a2),
-    each about the axis of the frame the previous ones left (the importer's three hinge rows)."""
-    Rx, Ry, Rz = _rotations(angles)
-    return np.column_stack([(Ry @ Rz).T[:, 0], Rz.T[:, 1], np.array([0.0, 0.0, 1.0])])
-
-
-def ball_quaternion(quat0: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """MuJoCo's quaternion (w x y z) of a ball joint at angles from its reference quat0."""
-    Rx, Ry, Rz = _rotations(angles)
-    q = pin.Quaternion(_quat_matrix(quat0) @ Rx @ Ry @ Rz)
-    return np.array([q.w, q.x, q.y, q.z])
-
-
-def ball_rates(angles, rates, accelerations, eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's qvel (body-frame omega = E qd) and qacc (E qdd + Edot qd, Edot by central
-    differences along qd) of a ball joint."""
-    E = ball_jacobian(angles)
-    Edot = (ball_jacobian(angles + eps * rates) - ball_jacobian(angles - eps * rates)) / (2 * eps)
-    return E @ rates, E @ accelerations + Edot @ rates
-
-
 @dataclass
 class MujocoState:
     qpos: np.ndarray
     qvel: np.ndarray
     qacc: np.ndarray
     J: np.ndarray | None  # the equality constraints' Jacobian there (None: no constraint)
-    B: np.ndarray | None = None  # d(selected dofs' qvel)/d(coordinates' qd): E(angles) of ball joints
 
 
 class MujocoEngine:
@@ -525,28 +500,31 @@ class MujocoEngine:
                 stop.add(self.names[a])
                 a = self.parent[a]
             found = joint_rows(mech, self.names[b], stop)
-            parts = [(j, k) for j in joints for k in (range(3) if kinds[j] == BALL else [0])]
-            if len(found) != len(parts):
-                raise no_mapping(path, f"body {self.names[b]!r} has {len(joints)} joints in the file ({len(parts)} "
-                                       f"rows, a ball three) and {len(found)} moving rows in the mechanism")
-            row_joint.update(zip(found, parts, strict=True))
+            if len(found) != len(joints):
+                raise no_mapping(path, f"body {self.names[b]!r} has {len(joints)} joints in the file and "
+                                       f"{len(found)} moving rows in the mechanism (a ball read as three hinge "
+                                       "rows, in a model with loops, is not checked)")
+            for r, j in zip(found, joints, strict=True):
+                if (kinds[j] == BALL) != (mech.body(r).joint == "spherical"):
+                    raise no_mapping(path, f"joint {self._joint_name(j)!r} of the file is a "
+                                           f"{'ball' if kinds[j] == BALL else 'one-variable'} joint, its row "
+                                           f"{r!r} a {mech.body(r).joint} one")
+                row_joint[r] = j
         missing = [r for r in mech.actuated if r not in row_joint]
         if missing:
             raise no_mapping(path, f"the coordinate {missing[0]!r} is no joint of the file")
-        self.part = {r: row_joint[r] for r in mech.actuated}  # row -> (joint, axis of a ball: 0 1 2)
-        self.balls = sorted({j for j, _ in self.part.values() if kinds[j] == BALL})
-        if any(set(k for jj, k in self.part.values() if jj == j) != {0, 1, 2} for j in self.balls):
-            raise no_mapping(path, "a ball joint whose three rows are not all coordinates")
+        self.part = {r: row_joint[r] for r in mech.actuated}  # row -> its MuJoCo joint
         base = list(range(int(m.jnt_dofadr[self.free_joint]), int(m.jnt_dofadr[self.free_joint]) + 6)) \
             if self.free_joint is not None else []
-        self.S = np.array(base + [int(m.jnt_dofadr[j]) + k for j, k in self.part.values()], dtype=int)
+        self.S = np.array(base + [int(m.jnt_dofadr[j]) + k for j in self.part.values()
+                                  for k in range(3 if kinds[j] == BALL else 1)], dtype=int)
         self.passive = np.array([d for d in range(m.nv) if d not in set(self.S)], dtype=int)
         if any(kinds[int(m.dof_jntid[d])] == BALL for d in self.passive):
             raise no_mapping(path, "a passive ball joint (in a loop or coupled) is not checked against MuJoCo")
         self.passive_qpos = np.array([int(m.jnt_qposadr[int(m.dof_jntid[d])]) for d in self.passive], dtype=int)
         if self.passive.size and not m.neq:
             raise no_mapping(path, "joints that are no coordinate and no equality constraint drives")
-        return {r: row_joint[r][0] for r in mech.actuated}
+        return dict(self.part)
 
     # states
 
@@ -562,7 +540,7 @@ class MujocoEngine:
             J = None
             if self.passive.size:
                 qpos, qvel, qacc, J = self._close(qpos, qvel, qacc)
-            out.append(MujocoState(qpos.copy(), qvel, qacc, J, self._ball_map(s)))
+            out.append(MujocoState(qpos.copy(), qvel, qacc, J))
         return out
 
     def _set(self, s: State, previous: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -573,39 +551,24 @@ class MujocoEngine:
         if self.free_joint is not None:
             X, v, a = root_motion(s, self.T)
             adr, dof = int(m.jnt_qposadr[self.free_joint]), int(m.jnt_dofadr[self.free_joint])
-            quat = pin.Quaternion(X.rotation)
-            qpos[adr:adr + 7] = np.r_[X.translation, quat.w, quat.x, quat.y, quat.z]
+            qpos[adr:adr + 7] = np.r_[X.translation, mujoco_quaternion(pin.SE3ToXYZQUAT(X)[3:])]
             R = X.rotation
             qvel[dof:dof + 6] = np.r_[R @ v.linear, v.angular]
             qacc[dof:dof + 6] = np.r_[R @ (a.linear + np.cross(v.angular, v.linear)), a.angular]
             k = 7
-        n = len(self.mech.actuated)
-        q, qd, qdd = s.q[k:], s.qd[len(s.qd) - n:], s.qdd[len(s.qdd) - n:]
-        for i, r in enumerate(self.mech.actuated):
-            j, axis = self.part[r]
-            if j in self.balls:
-                continue
+        i, iv = k, 6 if self.free_joint is not None else 0  # where each joint's q, qd are in the state
+        for r in self.mech.actuated:
+            j = self.part[r]
             adr, dof = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
-            qpos[adr] = m.qpos0[adr] + q[i]
-            qvel[dof], qacc[dof] = qd[i], qdd[i]
-        for j in self.balls:
-            i = [self.mech.actuated.index(r) for r, (jj, _) in self.part.items() if jj == j]
-            adr, dof = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
-            qpos[adr:adr + 4] = ball_quaternion(m.qpos0[adr:adr + 4], q[i])
-            qvel[dof:dof + 3], qacc[dof:dof + 3] = ball_rates(q[i], qd[i], qdd[i])
+            if int(m.jnt_type[j]) == BALL:  # MuJoCo's w x y z; its qvel, qacc are pinocchio's
+                qpos[adr:adr + 4] = mujoco_quaternion(s.q[i:i + 4])
+                qvel[dof:dof + 3], qacc[dof:dof + 3] = s.qd[iv:iv + 3], s.qdd[iv:iv + 3]
+                i, iv = i + 4, iv + 3
+            else:
+                qpos[adr] = m.qpos0[adr] + s.q[i]
+                qvel[dof], qacc[dof] = s.qd[iv], s.qdd[iv]
+                i, iv = i + 1, iv + 1
         return qpos, qvel, qacc
-
-    def _ball_map(self, s: State) -> np.ndarray | None:
-        """B: the selected dofs' velocities from the coordinates' (identity, and E(angles) in
-        the block of each ball joint), or None without ball joints."""
-        if not self.balls:
-            return None
-        n, k = len(self.mech.actuated), len(self.S) - len(self.mech.actuated)
-        B, q = np.eye(len(self.S)), s.q[len(s.q) - n:]
-        for j in self.balls:
-            i = [self.mech.actuated.index(r) for r, (jj, _) in self.part.items() if jj == j]
-            B[np.ix_([k + a for a in i], [k + a for a in i])] = ball_jacobian(q[i])
-        return B
 
     def _equalities(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """MuJoCo's equality residuals and their Jacobian (rows) at qpos."""
@@ -662,8 +625,6 @@ class MujocoEngine:
             tau = np.linalg.lstsq(np.hstack([A, e.J.T]), tau, rcond=None)[0][:len(self.S)]
         else:
             tau = tau[self.S]
-        if e.B is not None:  # a ball's three rows: E^T of its torque (power: tau . omega = tau . E qd)
-            tau = e.B.T @ tau
         if self.free_joint is not None:
             R = _quat_matrix(e.qpos[int(self.m.jnt_qposadr[self.free_joint]) + 3:][:4])
             tau[:6] = base_wrench(np.r_[R.T @ tau[:3], tau[3:6]], self.T)

@@ -188,6 +188,19 @@ def quaternion_rotation(quat) -> np.ndarray:
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
+def pinocchio_quaternion(wxyz) -> np.ndarray:
+    """A MuJoCo quaternion (w x y z: a ball joint's or free joint's qpos) in pinocchio's order
+    (x y z w), normalised."""
+    w, x, y, z = np.asarray(wxyz, dtype=float) / np.linalg.norm(wxyz)
+    return np.array([x, y, z, w])
+
+
+def mujoco_quaternion(xyzw) -> np.ndarray:
+    """A pinocchio quaternion (x y z w) in MuJoCo's order (w x y z)."""
+    x, y, z, w = np.asarray(xyzw, dtype=float)
+    return np.array([w, x, y, z])
+
+
 def pose_matrix(pos, quat=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = quaternion_rotation(quat), pos
@@ -291,24 +304,36 @@ def _root_of(m, b: int) -> int:
     return b
 
 
-def _joint_axes(m, j: int) -> list[tuple[str, list[float], str]]:
-    """The rows of joint j as (joint kind, unit axis, suffix): a hinge or slide is one row; a
-    ball is three hinges about x, y, z of the body frame at its anchor, with no length between
-    them (the same base parameters as the ball: the rotations, rates and accelerations they
-    reach are the ball's, and their torques map to its torque by an invertible Jacobian)."""
+def _has_loops(m) -> bool:
+    """Whether the model has an active connect or weld equality (a closed loop)."""
+    return any(m.eq_active0[e] and int(m.eq_type[e]) in (CONNECT, WELD) for e in range(m.neq))
+
+
+def _joint_axes(m, j: int) -> list[tuple[str, list[float] | None, str]]:
+    """The rows of joint j as (joint kind, unit axis, suffix): a hinge or slide is one row, a
+    ball one spherical row at its anchor. In a model with loops (closed over one-variable
+    joints) a ball is three hinges about x, y, z of the body frame at its anchor instead, with
+    no length between them: the same base parameters (the rotations, rates and accelerations
+    they reach are the ball's, and their torques map to its torque by an invertible Jacobian)."""
     kind = int(m.jnt_type[j])
+    if kind == BALL and not _has_loops(m):
+        return [("spherical", None, "")]
     if kind == BALL:
         return [("revolute", [1.0, 0.0, 0.0], "x"), ("revolute", [0.0, 1.0, 0.0], "y"),
                 ("revolute", [0.0, 0.0, 1.0], "z")]
     return [("revolute" if kind == HINGE else "prismatic", list(m.jnt_axis[j]), "")]
 
 
-def _keyframe_q0(m, j: int) -> list[float]:
-    """The first keyframe's value of joint j in dimsym's coordinates (q = qpos - qpos0; a
-    ball's three angles of x-y-z rotations from its reference orientation)."""
+def _keyframe_q0(m, j: int) -> list:
+    """The first keyframe's value of joint j in dimsym's coordinates (q = qpos - qpos0): a
+    ball's unit quaternion as one value [x, y, z, w] (MuJoCo's w x y z reordered; its qpos0 is
+    the identity), or, read as three hinges (a model with loops), the three angles of x-y-z
+    rotations from its reference orientation."""
     a = int(m.jnt_qposadr[j])
     if int(m.jnt_type[j]) != BALL:
         return [float(m.key_qpos[0][a] - m.qpos0[a])]
+    if not _has_loops(m):
+        return [pinocchio_quaternion(m.key_qpos[0][a:a + 4]).tolist()]
     R = quaternion_rotation(m.qpos0[a:a + 4]).T @ quaternion_rotation(m.key_qpos[0][a:a + 4])  # = Rx(x) Ry(y) Rz(z)
     return [float(np.arctan2(-R[1, 2], R[2, 2])), float(np.arcsin(np.clip(R[0, 2], -1, 1))),
             float(np.arctan2(-R[0, 1], R[0, 0]))]
@@ -362,8 +387,8 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
             if previous is None or previous[0] != j:
                 previous = (j, row_name)
             row = {"name": row_name, "parent": parent, "joint": kind, "origin": origin}
-            axis = unit_axis(axis, f"joint[{names.joint[j]}].axis")
-            if axis != [0.0, 0.0, 1.0]:
+            axis = None if axis is None else unit_axis(axis, f"joint[{names.joint[j]}].axis")
+            if axis is not None and axis != [0.0, 0.0, 1.0]:
                 row["axis"] = axis
             if not last_at_origin:
                 row["massless"] = True
@@ -570,7 +595,7 @@ def _coupled_keyframe(m, mujoco, path: str, rows: list[dict], couplings: list[di
     key = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_KEY, 0) or "0"
     value = {r["name"]: r["q0"] for r in rows if "q0" in r}  # all read before any is left to its master
     for name, q0 in value.items():
-        if not math.isfinite(q0):
+        if not all(math.isfinite(v) for v in np.ravel(q0)):
             raise InputError(path, f"keyframe[{key}]", f"joint {joint_of.get(name, name)}: expected a finite value, "
                                                        f"got {q0}")
     for c in couplings:

@@ -128,16 +128,16 @@ def _rows(result, log, options):
 
 def _logs(result, data: Path, options):
     """identify's fit log and validation log (None without one): the same split, the same files."""
-    from .logs import read_log
+    from .logs import read_mechanism_log
     from .preprocess import holdout
 
     mech = result.mechanism
-    log = read_log(data, tuple(mech.actuated), mech.floating)
+    log = read_mechanism_log(data, mech)
     fit_log, val_log = (
         holdout(log, options.holdout) if options is not None and options.holdout is not None else (log, None)
     )
     if options is not None and options.validate is not None:
-        val_log = read_log(options.validate, tuple(mech.actuated), mech.floating)
+        val_log = read_mechanism_log(options.validate, mech)
     return fit_log, val_log
 
 

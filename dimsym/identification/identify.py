@@ -28,7 +28,7 @@ import numpy as np
 from .. import linalg
 from ..errors import InputError
 from ..linalg import with_capped_blas_threads
-from .logs import BASE_COLUMNS, Trajectory, read_log  # noqa: F401 (BASE_COLUMNS, Trajectory: re-exported)
+from .logs import BASE_COLUMNS, Trajectory, read_log, read_mechanism_log  # noqa: F401 (BASE_COLUMNS, Trajectory)
 from .preprocess import stacked_rows
 
 if TYPE_CHECKING:
@@ -38,11 +38,12 @@ if TYPE_CHECKING:
 
 
 def read_trajectory(path: str | Path, coordinates: tuple[str, ...], floating: bool = False,
-                    processing: Processing | None = None) -> Trajectory:
-    """A measured trajectory of the actuated `coordinates`, and of a floating base (module doc),
-    processed as `processing` says (dimsym.identification.signals; default: `Processing()`)."""
+                    processing: Processing | None = None, spherical: tuple[str, ...] = ()) -> Trajectory:
+    """A measured trajectory of the actuated `coordinates` (those on spherical joints named in
+    `spherical`), and of a floating base (module doc), processed as `processing` says
+    (dimsym.identification.signals; default: `Processing()`)."""
     from .preprocess import prepare
-    return prepare(read_log(path, coordinates, floating), processing)
+    return prepare(read_log(path, coordinates, floating, spherical), processing)
 
 
 def derivatives(q: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -236,10 +237,10 @@ def identify(result: Result, csv_path: str | Path, weighted: bool = False,
     options = IdentifyOptions(weighted=weighted) if options is None else options
     weighted = weighted or options.weighted
     mech = result.mechanism
-    log = read_log(csv_path, tuple(mech.actuated), mech.floating)
+    log = read_mechanism_log(csv_path, mech)
     fit_log, val_log = holdout(log, options.holdout) if options.holdout is not None else (log, None)
     if options.validate is not None:
-        val_log = read_log(options.validate, tuple(mech.actuated), mech.floating)
+        val_log = read_mechanism_log(options.validate, mech)
     data = prepare(fit_log, options.processing)
     ident = estimate(result, data, weighted, str(csv_path), options.drives)
     if val_log is not None:

@@ -17,6 +17,13 @@ configuration; normalised when within QUATERNION_TOL of unit length), `qd_base_v
 _wx, _wy, _wz` and `qdd_base_...` (its twist and acceleration in the base frame), and
 `tau_base_fx, _fy, _fz, _mx, _my, _mz`, the wrench the world exerts on the base in the base
 frame (zero for a robot in free flight). Its six equations come first.
+
+A spherical joint's body <b> has, instead of the four columns of one variable, its unit
+quaternion `q_<b>_qx, _qy, _qz, _qw` (x y z w, pinocchio's order: the child frame's orientation
+in the joint frame; normalised as the base's), its angular velocity and acceleration in the
+child frame `qd_<b>_wx, _wy, _wz` and `qdd_<b>_wx, _wy, _wz`, all required (none is derived),
+and the moment on the child `tau_<b>_mx, _my, _mz` (or the currents `i_<b>_mx, ...`): three
+equations, named `<b>_mx`, `<b>_my`, `<b>_mz`.
 """
 from __future__ import annotations
 
@@ -42,6 +49,7 @@ CURRENT = "i"  # the prefix of a motor current column, instead of tau
 TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 BASE_COLUMNS = {"q": ("x", "y", "z", "qx", "qy", "qz", "qw"), "qd": TWIST, "qdd": TWIST,
                 "tau": ("fx", "fy", "fz", "mx", "my", "mz")}  # a floating base's, after "<signal>_base_"
+SPHERICAL_COLUMNS = {s: c[3:] for s, c in BASE_COLUMNS.items()}  # a spherical joint's, after "<signal>_<b>_"
 QUATERNION_TOL = 1e-3  # a base orientation further from unit length is refused
 
 
@@ -58,23 +66,52 @@ class Trajectory:
     floating: bool = False  # the first 7 columns of q and 6 of qd, qdd, tau are the base's
     current: tuple[int, ...] = ()  # the columns of tau that hold motor currents (i_<b>), not torques
     applied: Applied | None = None  # what dimsym.identification.signals did to the log (None: used as read)
+    spherical: tuple[str, ...] = ()  # the coordinates on spherical joints (4 columns of q, 3 of qd, qdd, tau)
 
     def __len__(self) -> int:
         return len(self.q)
 
     @property
     def equations(self) -> tuple[str, ...]:
-        """The name of each column of tau: the base wrench's, then the coordinates."""
-        return tuple(f"base_{c}" for c in BASE_COLUMNS["tau"] if self.floating) + self.coordinates
+        """The name of each column of tau: the base wrench's, then the coordinates'."""
+        return equations(self.coordinates, self.floating, self.spherical)
+
+
+def equations(coordinates: tuple[str, ...], floating: bool = False, spherical: tuple[str, ...] = ()
+              ) -> tuple[str, ...]:
+    """The name of each equation (column of tau): the base wrench's six `base_fx` ...
+    `base_mz`, then one a coordinate, three `<b>_mx, _my, _mz` a spherical one."""
+    base = tuple(f"base_{c}" for c in BASE_COLUMNS["tau"] if floating)
+    return base + tuple(f"{b}_{c}" if b in spherical else b for b in coordinates
+                        for c in (SPHERICAL_COLUMNS["tau"] if b in spherical else ("",)))
 
 
 def _base_columns() -> list[str]:
     return [f"{s}_base_{c}" for s, components in BASE_COLUMNS.items() for c in components]
 
 
-def _expected_columns(coordinates: tuple[str, ...], floating: bool = False) -> list[str]:
-    return ["t"] + [f"{s}_{b}" for b in coordinates for s in SIGNALS + (CURRENT,)] + \
-        (_base_columns() if floating else [])
+def spherical_columns(body: str, signal: str) -> list[str]:
+    """The columns of one signal (q, qd, qdd, tau) of a spherical joint's body."""
+    return [f"{signal}_{body}_{c}" for c in SPHERICAL_COLUMNS[signal]]
+
+
+def _owned_columns(coordinates: tuple[str, ...], floating: bool, spherical: tuple[str, ...]) -> dict[str, str]:
+    """Every column a log may have, and whose it is (a body's, the base's, the time's); a body
+    whose columns would be another's is refused."""
+    owned = {"t": "the time"}
+    if floating:
+        owned.update({c: "the floating base" for c in _base_columns()})
+    for b in coordinates:
+        if b in spherical:
+            columns = [c for s in SIGNALS for c in spherical_columns(b, s)] + \
+                [f"{CURRENT}_{b}_{c}" for c in SPHERICAL_COLUMNS["tau"]]
+        else:
+            columns = [f"{s}_{b}" for s in SIGNALS + (CURRENT,)]
+        for c in columns:
+            if c in owned:
+                raise InputError(None, f"body {b}", f"its column {c} would be {owned[c]}'s; rename the body")
+            owned[c] = f"body {b}"
+    return owned
 
 
 def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
@@ -106,13 +143,14 @@ def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
     return [h.strip() for h in header], rows
 
 
-def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...], floating: bool = False) -> None:
+def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...], floating: bool = False,
+                    spherical: tuple[str, ...] = ()) -> None:
     if len(header) > MAX_COLUMNS:
         raise InputError(name, None, f"{len(header)} columns; expected at most {MAX_COLUMNS}", line=1)
-    allowed = _expected_columns(coordinates, floating)
-    clash = [b for b in coordinates if floating and any(f"{s}_{b}" in _base_columns() for s in SIGNALS)]
-    if clash:
-        raise InputError(name, f"body {clash[0]}", "its columns would be the floating base's; rename the body")
+    try:
+        allowed = _owned_columns(coordinates, floating, spherical)
+    except InputError as exc:
+        raise InputError(name, exc.key, exc.expected) from None
     for column in header:
         if column not in allowed:
             raise InputError(name, f"column {column[:MAX_CELL]!r}",
@@ -120,7 +158,9 @@ def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...], 
                              line=1)
         if header.count(column) > 1:
             raise InputError(name, f"column {column}", "given twice", line=1)
-    for b in coordinates:
+    for b in spherical:
+        _checked_spherical(name, header, b)
+    for b in (c for c in coordinates if c not in spherical):
         if f"q_{b}" not in header or (f"tau_{b}" not in header and f"{CURRENT}_{b}" not in header):
             column = f"q_{b}" if f"q_{b}" not in header else f"tau_{b}"
             raise InputError(name, f"column {column}", f"missing; every actuated body needs q_{b} and "
@@ -133,6 +173,21 @@ def _checked_header(name: str, header: list[str], coordinates: tuple[str, ...], 
         if column not in header:
             raise InputError(name, f"column {column}", "missing; a floating base needs its pose (unit quaternion), "
                                                        "twist, acceleration and wrench: q_/qd_/qdd_/tau_base_*", line=1)
+
+
+def _checked_spherical(name: str, header: list[str], b: str) -> None:
+    """A spherical joint's columns: its quaternion, angular velocity and acceleration, and a
+    torque (or current) of each of its three equations."""
+    for column in [c for s in ("q", "qd", "qdd") for c in spherical_columns(b, s)]:
+        if column not in header:
+            raise InputError(name, f"column {column}", f"missing; the spherical joint of {b} needs its unit "
+                             f"quaternion, angular velocity and acceleration: q_/qd_/qdd_{b}_* (none is derived)",
+                             line=1)
+    for c in SPHERICAL_COLUMNS["tau"]:
+        tau, current = f"tau_{b}_{c}", f"{CURRENT}_{b}_{c}"
+        if (tau in header) == (current in header):
+            raise InputError(name, f"column {tau}", f"{'given with' if tau in header else 'missing, nor'} {current}; "
+                                                    "expected one of them", line=1)
 
 
 def _numbers(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
@@ -164,6 +219,7 @@ class Log:
     coordinates: tuple[str, ...]
     floating: bool = False
     first_line: int = 2  # the file line of the first row (a hold-out part starts further down)
+    spherical: tuple[str, ...] = ()  # the coordinates on spherical joints
 
     def __len__(self) -> int:
         return len(next(iter(self.columns.values())))
@@ -175,14 +231,21 @@ class Log:
     def rows(self, start: int, stop: int) -> Log:
         """The samples start..stop-1, as a log of their own."""
         return Log(self.source, self.header, {c: v[start:stop] for c, v in self.columns.items()}, self.coordinates,
-                   self.floating, self.first_line + start)
+                   self.floating, self.first_line + start, self.spherical)
 
 
-def read_log(path: str | Path, coordinates: tuple[str, ...], floating: bool = False) -> Log:
-    """The checked columns of a data file (module doc): header, numbers, times."""
+def read_mechanism_log(path: str | Path, mech) -> Log:
+    """read_log for a mechanism's actuated coordinates, floating base and spherical joints."""
+    return read_log(path, tuple(mech.actuated), mech.floating, tuple(b for b in mech.spherical if b in mech.actuated))
+
+
+def read_log(path: str | Path, coordinates: tuple[str, ...], floating: bool = False,
+             spherical: tuple[str, ...] = ()) -> Log:
+    """The checked columns of a data file (module doc): header, numbers, times; `spherical`
+    names the coordinates on spherical joints."""
     path = Path(path)
     header, rows = _read_rows(path)
-    _checked_header(str(path), header, coordinates, floating)
+    _checked_header(str(path), header, coordinates, floating, spherical)
     values = _numbers(str(path), header, rows)
     if len(values) < 3:
         raise InputError(str(path), None, f"{len(values)} samples; expected at least 3")
@@ -191,14 +254,16 @@ def read_log(path: str | Path, coordinates: tuple[str, ...], floating: bool = Fa
     if t is not None and np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0))
         raise InputError(str(path), "column t", "expected strictly increasing times", line=k + 3)
-    return Log(str(path), header, column, tuple(coordinates), floating)
+    return Log(str(path), header, column, tuple(coordinates), floating, 2, tuple(spherical))
 
 
-def unit_quaternions(name: str, quaternions: np.ndarray) -> np.ndarray:
-    """The base orientations normalised; InputError for one off unit length by more than QUATERNION_TOL."""
+def unit_quaternions(name: str, quaternions: np.ndarray, owner: str = "base", first_line: int = 2) -> np.ndarray:
+    """The orientations (rows) of the base or of a spherical joint's body `owner` normalised;
+    InputError for one off unit length by more than QUATERNION_TOL."""
     norms = np.linalg.norm(quaternions, axis=1)
     bad = np.flatnonzero(np.abs(norms - 1) > QUATERNION_TOL)
     if bad.size:
-        raise InputError(name, "columns q_base_qx..q_base_qw", f"expected a unit quaternion, got one of length "
-                                                               f"{norms[bad[0]]:.6g}", line=int(bad[0]) + 2)
+        raise InputError(name, f"columns q_{owner}_qx..q_{owner}_qw", f"expected a unit quaternion, got one of "
+                                                                     f"length {norms[bad[0]]:.6g}",
+                         line=int(bad[0]) + first_line)
     return quaternions / norms[:, None]

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import signals
 from ..errors import InputError
-from .logs import BASE_COLUMNS, CURRENT, Log, Trajectory, unit_quaternions
+from .logs import BASE_COLUMNS, CURRENT, SPHERICAL_COLUMNS, Log, Trajectory, spherical_columns, unit_quaternions
 from .signals import Applied, Processing
 
 MIN_PART = 3  # samples in each part of a hold-out split
@@ -43,7 +43,9 @@ def _signal_names(log: Log) -> list[str]:
 
 
 def _missing(log: Log) -> list[str]:
-    return [f"{s}_{b}" for b in log.coordinates for s in ("qd", "qdd") if f"{s}_{b}" not in log.columns]
+    """The qd_/qdd_ columns to derive from q_ (a spherical joint's are all given)."""
+    return [f"{s}_{b}" for b in log.coordinates if b not in log.spherical for s in ("qd", "qdd")
+            if f"{s}_{b}" not in log.columns]
 
 
 def _uniform(log: Log, signal_names: list[str]) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
@@ -102,29 +104,37 @@ def _trajectory(log: Log, t, columns: dict[str, np.ndarray], missing: list[str],
     """The Trajectory of processed columns, deriving the missing qd/qdd by central differences."""
     signal_arrays = {s: [] for s in ("q", "qd", "qdd", "tau")}
     current = []
-    offset = 6 if log.floating else 0
-    for j, b in enumerate(log.coordinates):
-        q = columns[f"q_{b}"]
-        qd = columns[f"qd_{b}"] if f"qd_{b}" in columns else signals.derivative(q, t)
-        qdd = columns[f"qdd_{b}"] if f"qdd_{b}" in columns else signals.derivative(qd, t)
-        if f"tau_{b}" in columns:
-            tau = columns[f"tau_{b}"]
+    equation = 6 if log.floating else 0  # the next column of tau
+    for b in log.coordinates:
+        if b in log.spherical:
+            q = unit_quaternions(log.source, np.column_stack([columns[c] for c in spherical_columns(b, "q")]), b,
+                                 log.first_line)
+            qd, qdd = (np.column_stack([columns[c] for c in spherical_columns(b, s)]) for s in ("qd", "qdd"))
+            moments = [f"{b}_{c}" for c in SPHERICAL_COLUMNS["tau"]]
         else:
-            tau = columns[f"{CURRENT}_{b}"]
-            current.append(offset + j)
-        for s, x in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)):
+            q = columns[f"q_{b}"][:, None]
+            qd = columns[f"qd_{b}"][:, None] if f"qd_{b}" in columns else signals.derivative(q[:, 0], t)[:, None]
+            qdd = columns[f"qdd_{b}"][:, None] if f"qdd_{b}" in columns else signals.derivative(qd[:, 0], t)[:, None]
+            moments = [b]
+        taus = []
+        for e in moments:
+            taus.append(columns[f"tau_{e}"] if f"tau_{e}" in columns else columns[f"{CURRENT}_{e}"])
+            if f"tau_{e}" not in columns:
+                current.append(equation)
+            equation += 1
+        for s, x in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", np.column_stack(taus))):
             signal_arrays[s].append(x)
     n = len(t) if t is not None else len(log)
-    arrays = {s: np.column_stack(v) if v else np.zeros((n, 0)) for s, v in signal_arrays.items()}
+    arrays = {s: np.hstack(v) if v else np.zeros((n, 0)) for s, v in signal_arrays.items()}
     if log.floating:
         for s, components in BASE_COLUMNS.items():
             arrays[s] = np.hstack([np.column_stack([columns[f"{s}_base_{c}"] for c in components]), arrays[s]])
-        arrays["q"][:, 3:7] = unit_quaternions(log.source, arrays["q"][:, 3:7])
+        arrays["q"][:, 3:7] = unit_quaternions(log.source, arrays["q"][:, 3:7], "base", log.first_line)
     keep = slice(applied.trimmed, n - applied.trimmed)
     arrays = {s: a[keep] for s, a in arrays.items()}
     return Trajectory(log.coordinates, arrays["q"], arrays["qd"], arrays["qdd"], arrays["tau"],
                       None if t is None else t[keep], tuple(missing), log.floating, tuple(current),
-                      applied if applied != Applied() else None)
+                      applied if applied != Applied() else None, log.spherical)
 
 
 def stacked_rows(Wb, data: Trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:

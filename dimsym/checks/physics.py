@@ -63,8 +63,8 @@ import pinocchio as pin
 import sympy as sp
 
 from ..errors import InputError, MechanismError
+from ..io.convert import mujoco_quaternion
 from ..io.mechanism import INERTIAL, Mechanism
-from ..io.mjcf import mujoco_quaternion
 from ..linalg import rank, unit_columns
 
 TOLERANCE = 1e-6  # largest |tau_dimsym - tau_engine| over the states / largest |tau_engine|, per coordinate
@@ -75,6 +75,7 @@ NOISE = 1e-9  # a regressor column below this fraction of the largest of its kin
 SNAPPED = 2e-3  # frames farther from the file's than this are not explained by snapped angles
 FRAME_FACTOR = 20.0  # relative torque error allowed per unit of frame difference (below SNAPPED)
 FLOOR = 1e-6  # a coordinate's torque scale is at least this fraction of the largest
+BODY_SIZE = 0.1  # metres: the random physical parameter sets of the engine regressor's columns
 
 
 @dataclass
@@ -273,14 +274,18 @@ def relative_error(tau_d: np.ndarray, tau_e: np.ndarray, labels: list[str]) -> t
 def regressor_rank(Y: np.ndarray) -> int:
     """The rank of an engine regressor with ten columns per body ([XX..ZZ, MX..MZ, M] of each),
     as dimsym decides ranks (unit columns, linalg.RANK_TOL), after zeroing the columns whose norm
-    is below NOISE of the largest of their kind (inertia, first moment, mass: one unit each):
-    a column of no effect computed from differences of torques is rounding, which unit columns
-    would make as large as any other."""
+    is below NOISE of the largest of their kind (inertia, first moment, mass: one unit each),
+    or whose torque at a parameter of the size the columns were drawn at (BODY_SIZE) is below
+    NOISE of the largest such torque (where a whole kind has no effect, as the masses of bodies
+    turning about their own origins: its largest column is rounding too): a column of no effect
+    computed from differences of torques is rounding, which unit columns would make as large as
+    any other."""
     norms = np.linalg.norm(Y, axis=0).reshape(-1, 10)
     kinds = [slice(0, 6), slice(6, 9), slice(9, 10)]
-    keep = np.zeros_like(norms, dtype=bool)
+    torques = norms * np.repeat([BODY_SIZE ** 2, BODY_SIZE, 1.0], [6, 3, 1])
+    keep = torques > NOISE * torques.max(initial=0.0)
     for k in kinds:
-        keep[:, k] = norms[:, k] > NOISE * norms[:, k].max(initial=0.0)
+        keep[:, k] &= norms[:, k] > NOISE * norms[:, k].max(initial=0.0)
     Yn, _ = unit_columns(Y[:, keep.ravel()])
     return rank(np.linalg.svd(Yn, compute_uv=False)) if Yn.size else 0
 
@@ -678,7 +683,7 @@ class MujocoEngine:
         for b in self.moving:
             saved = (float(mi.body_mass[b]), mi.body_ipos[b].copy(), mi.body_iquat[b].copy(), mi.body_inertia[b].copy())
             phi0 = self.body_parameters(b, mi)
-            sets = [random_physical(rng, 0.1) for _ in range(10)]
+            sets = [random_physical(rng, BODY_SIZE) for _ in range(10)]
             D = []
             for phi in sets:
                 self._set_body(b, phi)

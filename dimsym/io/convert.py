@@ -197,3 +197,16 @@ def document_text(doc: dict, source: str) -> str:
         if key in doc:
             lines.append(f"{key}: {flow(doc[key])}")
     return "\n".join(lines) + "\n"
+
+
+def pinocchio_quaternion(wxyz) -> np.ndarray:
+    """A MuJoCo quaternion (w x y z: a ball joint's or free joint's qpos) in pinocchio's order
+    (x y z w), normalised."""
+    w, x, y, z = np.asarray(wxyz, dtype=float) / np.linalg.norm(wxyz)
+    return np.array([x, y, z, w])
+
+
+def mujoco_quaternion(xyzw) -> np.ndarray:
+    """A pinocchio quaternion (x y z w) in MuJoCo's order (w x y z)."""
+    x, y, z, w = np.asarray(xyzw, dtype=float)
+    return np.array([w, x, y, z])

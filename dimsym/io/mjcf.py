@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .convert import MAX_SIZE, Symbols, unique_names, unit_axis
+from .convert import MAX_SIZE, Symbols, pinocchio_quaternion, unique_names, unit_axis
 from ..errors import InputError
 
 HINGE, SLIDE, BALL, FREE = 3, 2, 1, 0  # mjtJoint
@@ -186,19 +186,6 @@ def quaternion_rotation(quat) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def pinocchio_quaternion(wxyz) -> np.ndarray:
-    """A MuJoCo quaternion (w x y z: a ball joint's or free joint's qpos) in pinocchio's order
-    (x y z w), normalised."""
-    w, x, y, z = np.asarray(wxyz, dtype=float) / np.linalg.norm(wxyz)
-    return np.array([x, y, z, w])
-
-
-def mujoco_quaternion(xyzw) -> np.ndarray:
-    """A pinocchio quaternion (x y z w) in MuJoCo's order (w x y z)."""
-    x, y, z, w = np.asarray(xyzw, dtype=float)
-    return np.array([w, x, y, z])
 
 
 def pose_matrix(pos, quat=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:

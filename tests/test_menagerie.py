@@ -1,4 +1,5 @@
-"""Public MuJoCo Menagerie models (meshes stripped, inertials kept: tests/data/mjcf/README.md)
+"""Public MuJoCo Menagerie models and one of MuJoCo's own (meshes stripped, inertials kept:
+tests/data/mjcf/README.md)
 against MuJoCo itself: n_base is the rank of MuJoCo's own regressor, every weight is verified,
 and `check --physics` finds the torques W_b phi_b equal to mj_inverse's."""
 import subprocess
@@ -20,6 +21,7 @@ MODELS = {
     "leap_hand": "leap_hand/right_hand.xml",  # a 16-joint hand
     "go2": "unitree_go2/go2.xml",  # a quadruped on a free joint
     "berkeley_humanoid": "berkeley_humanoid/berkeley_humanoid.xml",  # a humanoid on a free joint
+    "cube": "mujoco_cube/cube_3x3x3.xml",  # MuJoCo's Rubik's cube: 20 cubelets on ball joints, 6 on hinges
 }
 # known not to hold yet, each for its stated reason (strict: a fix makes the test fail until this goes)
 NOT_YET = {

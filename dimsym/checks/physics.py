@@ -441,7 +441,8 @@ class MujocoEngine:
         self.mi, self.mc = self._inverse_model(), self._constraint_model()
         self.di, self.dc = mujoco.MjData(self.mi), mujoco.MjData(self.mc)
         # the rows' names of the bodies (the format's naming; a wrong pairing shows in the torques)
-        self.names = dict(enumerate(ModelNames(m, mujoco).body))
+        model_names = ModelNames(m, mujoco)
+        self.names, self.joint_names = dict(enumerate(model_names.body)), model_names.joint
         del self.names[0]
         self.parent = [int(p) for p in m.body_parentid]
         self.joint_of = self._coordinates()
@@ -451,7 +452,8 @@ class MujocoEngine:
         self.closed = bool(self.passive.size) and bool(mech.closures)
 
     def _joint_name(self, j: int) -> str:
-        return self.mujoco.mj_id2name(self.m, self.mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}"
+        """The file's name of joint j, or the importer's for an unnamed one (`hand_ball`)."""
+        return self.joint_names[j]
 
     def _inverse_model(self):
         """A copy for mj_inverse: no damping, armature, friction loss, springs, gravity

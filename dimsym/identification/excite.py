@@ -324,9 +324,9 @@ def _check_mechanism_name(mech) -> None:
                              "(design the joints' trajectory on the fixed-base mechanism: base: fixed)")
     if mech.spherical:
         raise MechanismError(f"{mech.name}: excitation design moves one-variable joints (a Fourier series per joint "
-                             f"angle); {', '.join(mech.spherical)} turns on a spherical joint, whose orientation "
-                             "it cannot design yet (write it as three revolute rows about x, y, z at one point to "
-                             "design the three angles)")
+                             f"angle); {', '.join(mech.spherical)} {'turns' if len(mech.spherical) == 1 else 'turn'} "
+                             "on a spherical joint, whose orientation it cannot design yet (write it as three "
+                             "revolute rows about x, y, z at one point to design the three angles)")
 
 
 def _check_mechanism(result: Result) -> None:

@@ -36,8 +36,8 @@ A ball joint is a spherical row in dimsym, pinocchio's JointModelSpherical: its 
 qpos reordered (w x y z there, x y z w in pinocchio; MuJoCo's qpos0 of a ball is the identity),
 and its qvel, qacc and torque are MuJoCo's as they are (the child body's angular velocity,
 acceleration and moment, in the body frame, in both); a test runs both engines on ball joints.
-A ball read as three hinge rows (in a model with loops) is not checked. `--floating-base` on an MJCF file without a free joint gives its root body one
-in MuJoCo's model too.
+A ball read as three hinge rows (in a model with loops) is not checked. `--floating-base` on
+an MJCF file without a free joint gives its root body one in MuJoCo's model too.
 
 Joints that are not coordinates (coupled joints, the passive joints of loops) are closed with
 the engine's own equality constraints (Newton steps on MuJoCo's `efc_pos`/`efc_J`), and the

@@ -291,8 +291,9 @@ def check_mechanism(source: Path, target: Path, mech: Mechanism) -> None:
     if mech.couplings:
         raise InputError(str(target), "--export", "couplings of a mechanism file are not written to URDF")
     if mech.spherical:
-        raise InputError(str(target), "--export", f"URDF has no spherical joint ({mech.spherical[0]} turns on one); "
-                                                  "write the mechanism in MJCF (a ball joint) and identify from that file")
+        raise InputError(str(target), "--export", f"URDF has no spherical joint ({mech.spherical[0]} turns on "
+                                                  "one); write the mechanism in MJCF (a ball joint) and identify "
+                                                  "from that file")
 
 
 def export_text(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:

@@ -16,8 +16,9 @@ import sympy as sp
 
 from ..errors import InputError
 from . import expressions
-from .mechanism import (BASE_KINDS, CLOSURE_KINDS, FRICTION_KINDS, FRICTION_TRUE, IDENTITY_QUATERNION, JOINT_KINDS, NAME_RE, Q, RESERVED, SYMBOL_RE, Body, Closure, Coupling, Frame, Mechanism,
-                        Options, Slot, rot_x, rot_z, rpy_rotation, translation)
+from .mechanism import (BASE_KINDS, CLOSURE_KINDS, FRICTION_KINDS, FRICTION_TRUE, IDENTITY_QUATERNION, JOINT_KINDS,
+                        NAME_RE, Q, RESERVED, SYMBOL_RE, Body, Closure, Coupling, Frame, Mechanism, Options, Slot,
+                        rot_x, rot_z, rpy_rotation, translation)
 from .reading import key_text, read_document
 
 
@@ -379,12 +380,7 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
             raise ctx.error(key, f"a closure joins two different bodies, got '{a.body}' twice")
         closures.append(Closure(c["joint"], a, b))
     moving = [b.name for b in bodies if b.joint != "fixed"]
-    spherical = [b.name for b in bodies if b.joint == "spherical"]
-    if spherical and closures:
-        row = next(i for i, r in enumerate(rows) if str(r["name"]) == spherical[0])
-        raise ctx.error(("bodies", row, "joint"), "a spherical joint in a mechanism with "
-                        "closures: loops are closed over one-variable joints; write it as three revolute rows "
-                        "about x, y, z at one point")
+    spherical = _spherical_without_loops(bodies, rows, closures, ctx)
     couplings = _couplings(data.get("couplings"), ctx, syms, moving, spherical)
     coupled = {c.body for c in couplings}
     for i, row in enumerate(rows):
@@ -434,6 +430,18 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
         if d not in known:
             raise ctx.error(("options", "dependent", i), f"'{d}' is not a standard parameter of this mechanism")
     return mech
+
+
+def _spherical_without_loops(bodies, rows: list, closures: list, ctx) -> list[str]:
+    """The bodies on spherical joints, refused where there are closures (loops are closed over
+    one-variable joints)."""
+    spherical = [b.name for b in bodies if b.joint == "spherical"]
+    if spherical and closures:
+        row = next(i for i, r in enumerate(rows) if str(r["name"]) == spherical[0])
+        raise ctx.error(("bodies", row, "joint"), "a spherical joint in a mechanism with closures: loops are closed "
+                                                  "over one-variable joints; write it as three revolute rows about "
+                                                  "x, y, z at one point")
+    return spherical
 
 
 def _couplings(raw, ctx, syms, moving: list[str], spherical: list[str]) -> tuple[Coupling, ...]:

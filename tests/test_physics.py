@@ -272,6 +272,10 @@ def test_ball_joints_against_mujoco(tmp_path):
     result = analyze(mech, redraws=1)
     report = check_physics(path, mech, result.to_dict(), "<result>")
     assert report.ok and report.error < 1e-9 and report.rank == result.n_base == 25, "\n".join(report.lines())
+    unnamed = write(tmp_path, "unnamed.xml", BALLS.replace(' name="wrist"', ""))
+    labels = MujocoEngine(str(unnamed), load(unnamed)).labels  # the file's joint names, the importer's if none
+    assert labels[:2] == ["upper_shoulder x (joint shoulder)", "upper_shoulder y (joint shoulder)"]
+    assert labels[-1] == "hand z (joint hand_ball)"
 
 
 def test_physics_catches_a_ball_placed_at_its_body_origin(tmp_path):

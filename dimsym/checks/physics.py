@@ -442,7 +442,8 @@ class MujocoEngine:
         self.di, self.dc = mujoco.MjData(self.mi), mujoco.MjData(self.mc)
         # the rows' names of the bodies (the format's naming; a wrong pairing shows in the torques)
         model_names = ModelNames(m, mujoco)
-        self.names, self.joint_names = dict(enumerate(model_names.body)), model_names.joint
+        self.names, self.joint_names = dict(enumerate(model_names.body)), [
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or model_names.joint[j] for j in range(m.njnt)]
         del self.names[0]
         self.parent = [int(p) for p in m.body_parentid]
         self.joint_of = self._coordinates()

@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from ..io import expressions
 from ..errors import InputError, MechanismError
+from ..io import expressions
 from ..io.mechanism import Mechanism, tie_constants, tied_text
-from ..numeric.base import compressed, no_effect_columns
 from ..linalg import RANK_TOL, matrix_rank, rank, unit_columns, with_capped_blas_threads
+from ..numeric.base import compressed, no_effect_columns
 from ..numeric.dimensions import column_scales
 from ..types import ObservationSpec
 
@@ -278,7 +278,9 @@ class ClaimedSet:
 
 def _check_at(claimed: ClaimedSet, keep: list[int], geometry: dict[str, float], label: str,
               nominal: GeometryCheck | None) -> GeometryCheck:
-    from ..numeric.observation import observe  # here, not at the top: a bad result file is refused before pinocchio loads
+    from ..numeric.observation import (
+        observe,  # here, not at the top: a bad result file is refused before pinocchio loads
+    )
     mech, names, coefficients = claimed.mech, claimed.names, claimed.coefficients
     W = compressed(observe(mech, geometry, claimed.spec))  # the same row space, fewer rows
     Wn, D = unit_columns(W, zero=no_effect_columns(W, column_scales(mech)))

@@ -51,7 +51,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     """
     options = make_options(options, **overrides)
     tell = progress or (lambda *event: None)
-    clock, timings = time.perf_counter(), {}
+    clock = time.perf_counter()
+    timings: dict[str, float] = {}
 
     def lap(stage):
         nonlocal clock
@@ -87,8 +88,9 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     slot_observed = None if slotted is None else (slotted, RedrawnObservations(slotted, nb, spec))
     best, tried = None, []
     for k, order in enumerate(orders):
-        observed.tell = lambda n, k=k: tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, "
-                                                                         f"re-drawn geometry {n}")
+        def told(n: int, k: int = k) -> None:
+            tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, re-drawn geometry {n}")
+        observed.tell = told
         tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split")
         split = nb if k == 0 else split_by(R, nb, order)
         if split is None or set(split.dependent) in tried:
@@ -106,6 +108,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
             # the mechanism is so large that each other split would cost what the first did; or
             # what is left are weights through couplings
     lap("symbolic")
+    assert best is not None  # the classical split is always tried
     _, nb, weights, warnings, chosen = best
     warnings = special + warnings
     names = mech.parameter_names
@@ -128,8 +131,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         values = None if options.nominal is None else _nominal_vector(names, options.nominal)
         report = identifiability_report(W, nb, [p.name for p in params], options.observation_used, values)
     tell("done", 1, 1)
-    return Result(mech, len(names), nb.rank, params, [names[k] for k in nb.no_effect], nb, timings, warnings,
-                  settings, options, report, nominal)
+    return Result(mech, len(names), nb.rank, tuple(params), tuple(names[k] for k in nb.no_effect), nb, timings,
+                  tuple(warnings), settings, options, report, nominal)
 
 
 def tilted_axes_note(mech: Mechanism, params: list[BaseParameter]) -> list[str]:
@@ -183,7 +186,7 @@ def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, options: Analy
     from .theory.mlc1994 import theorem5_set
     rows, notes = theorem5_set(mech)
     lap("symbolic")
-    params = [BaseParameter(name, lead, terms) for name, lead, terms in rows]
+    params = [BaseParameter(name, lead, tuple(terms)) for name, lead, terms in rows]
     wrong = [f"it gives {len(params)} elements but W has rank {nb.rank}"] if len(params) != nb.rank else []
     outside = _outside_row_space(mech, W, params)
     if outside:
@@ -195,8 +198,8 @@ def _closed_form(mech: Mechanism, nb: NumericBase, W: np.ndarray, options: Analy
     timings["total"] = sum(timings.values())
     settings = {"rows": len(W), "seed": options.seed, "method": "mlc1994", "theorem5": "; ".join(notes)}
     names = mech.parameter_names
-    return Result(mech, len(names), len(params), params, [names[k] for k in nb.no_effect], nb, timings, warnings,
-                  settings, options)
+    return Result(mech, len(names), len(params), tuple(params), tuple(names[k] for k in nb.no_effect), nb, timings,
+                  tuple(warnings), settings, options)
 
 
 def _outside_row_space(mech: Mechanism, W: np.ndarray, params: list[BaseParameter]) -> list[str]:
@@ -318,5 +321,5 @@ def _base_parameters(mech: Mechanism, nb: NumericBase, weights: dict) -> list[Ba
                 t = weights[a, b]
                 terms.append(Term(names[j], t.weight, float(t.value), t.dimension, t.status, t.rejected))
         kind, body = mech.parameters[i]
-        params.append(BaseParameter(kind + ("R" if len(terms) > 1 else "") + body, names[i], terms))
+        params.append(BaseParameter(kind + ("R" if len(terms) > 1 else "") + body, names[i], tuple(terms)))
     return params

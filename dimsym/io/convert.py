@@ -33,7 +33,7 @@ def sanitised(name: str) -> str:
     return out if re.match(r"[A-Za-z_]", out) else "_" + out
 
 
-def unique_names(names: list[str], taken: set[str] = frozenset()) -> list[str]:
+def unique_names(names: list[str], taken: set[str] | frozenset[str] = frozenset()) -> list[str]:
     """Sanitised names, made distinct (a suffix _2, _3, ...) and different from `taken`."""
     seen, out = set(taken), []
     for raw in names:

@@ -20,12 +20,16 @@ import copy
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
 
 from .convert import MAX_SIZE, Symbols, pinocchio_quaternion, unique_names, unit_axis
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    import xml.etree.ElementTree as ET
 
 HINGE, SLIDE, BALL, FREE = 3, 2, 1, 0  # mjtJoint
 CONNECT, WELD, JOINT, TENDON = 0, 1, 2, 3  # mjtEq
@@ -79,9 +83,9 @@ def _check_file_references(path: Path) -> None:
     root = Path(os.path.abspath(path)).parent  # the folder MuJoCo resolves from: the path's, as given
     folder = root.resolve()
     elements = _model_elements(path, root, folder)
-    dirs = [root] + [_inside_folder(folder, root / element.get(attribute), str(current), f"{element.tag}.{attribute}",
-                                    element.get(attribute))
-                     for current, element in elements for attribute in ASSET_DIRS if element.get(attribute) is not None]
+    dirs = [root] + [_inside_folder(folder, root / value, str(current), f"{element.tag}.{attribute}", value)
+                     for current, element in elements for attribute in ASSET_DIRS
+                     if (value := element.get(attribute)) is not None]
     for current, element in elements:
         _bounded_allocation(current, element)
         for attribute, name in element.attrib.items():
@@ -89,7 +93,7 @@ def _check_file_references(path: Path) -> None:
                 _inside(folder, dirs, name, str(current), f"{element.tag}.{attribute}")
 
 
-def _model_elements(path: Path, root: Path, folder: Path) -> list[tuple[Path, object]]:
+def _model_elements(path: Path, root: Path, folder: Path) -> list[tuple[Path, ET.Element]]:
     """(file, element) of every element that names a file or folder or sizes an allocation,
     in the main file and every file it includes."""
     kept, pending, seen, total = [], [(path, 0)], 0, 0
@@ -171,7 +175,7 @@ def _inside(folder: Path, bases: list[Path], name: str, where: str, key: str) ->
     if not found or None in found:
         raise InputError(where, key, f"{name!r}: expected a regular file of at most {MAX_SIZE} bytes inside the "
                                      "model's folder")
-    return found[0]  # as MuJoCo names it: an include's own includes resolve from its folder so named
+    return found[0]  # type: ignore[return-value]  # None refused above; as MuJoCo names it: an include's own includes resolve from its folder so named
 
 
 def _inside_folder(folder: Path, target: Path, where: str, key: str, name: str) -> Path:
@@ -358,7 +362,7 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
         parent, placed = frame_row[int(m.body_parentid[b])], pose_matrix(m.body_pos[b], m.body_quat[b])
         joints = list(range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]))
         parts = [(j, *axis) for j in joints for axis in _joint_axes(m, j)]
-        previous = None  # (joint, its first row's name): the anchor the last row stands at
+        previous: tuple[int, str] | None = None  # (joint, its first row's name): the anchor the last row stands at
         for k, (j, kind, axis, suffix) in enumerate(parts):
             last_at_origin = k == len(parts) - 1 and not np.any(m.jnt_pos[j])
             stem = f"{body}_{names.joint[j]}" if names.given_joint[j] else names.joint[j]
@@ -366,14 +370,14 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
             taken.add(row_name)
             if k == 0:
                 origin = symbols.frame(row_name, placed @ pose_matrix(m.jnt_pos[j]))
-            elif previous[0] != j:  # the body's next joint, from the last one's anchor to its own
+            elif previous is not None and previous[0] != j:  # the body's next joint, from the last one's anchor
                 here = anchor(j, row_name)
                 origin = {"xyz": [_text(h - p) for h, p in zip(here, anchor(*previous))], "rpy": [0, 0, 0]}
             else:  # the next axis of a ball joint, at its anchor
                 origin = {"xyz": [0, 0, 0], "rpy": [0, 0, 0]}
             if previous is None or previous[0] != j:
                 previous = (j, row_name)
-            row = {"name": row_name, "parent": parent, "joint": kind, "origin": origin}
+            row: dict[str, object] = {"name": row_name, "parent": parent, "joint": kind, "origin": origin}
             axis = None if axis is None else unit_axis(axis, f"joint[{names.joint[j]}].axis")
             if axis is not None and axis != [0.0, 0.0, 1.0]:
                 row["axis"] = axis
@@ -386,7 +390,7 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
         if not joints:  # welded to its parent
             rows.append({"name": body, "parent": parent, "joint": "fixed", "origin": symbols.frame(body, placed),
                          "massless": not keep_fixed})
-        elif parent != body:  # the body's own frame, back from the last joint's anchor
+        elif parent != body and previous is not None:  # the body's own frame, back from the last joint's anchor
             rows.append({"name": body, "parent": parent, "joint": "fixed",
                          "origin": {"xyz": [_text(-a) for a in anchor(*previous)], "rpy": [0, 0, 0]}})
         frame_row[b] = body

@@ -90,7 +90,7 @@ def _constant(value: Any, ctx: _Ctx, key: tuple) -> float:
     return float(expr)
 
 
-def _mapping(value, ctx, key, allowed: set, required: set = frozenset()) -> dict:
+def _mapping(value, ctx, key, allowed: set, required: frozenset | set = frozenset()) -> dict:
     if value is None and not key:
         raise ctx.error(key, "the file is empty; expected a mapping with name and bodies (docs/FORMAT.md)")
     if not isinstance(value, dict):
@@ -246,7 +246,8 @@ def _axis(row, joint, ctx, key) -> tuple[float, float, float]:
     norm = math.sqrt(sum(v * v for v in axis))
     if abs(norm - 1) > AXIS_TOL:
         raise ctx.error(key + ("axis",), f"expected a unit vector, got {_short(value)} (length {norm:.6g})")
-    return tuple(v / norm for v in axis)
+    x, y, z = (v / norm for v in axis)
+    return x, y, z
 
 
 AXIS_TOL = 1e-6  # how far from 1 the length of a written axis may be (rounding of printed unit vectors)
@@ -264,7 +265,8 @@ def _quaternion(value, ctx, key) -> tuple[float, float, float, float]:
     norm = math.sqrt(sum(v * v for v in quaternion))
     if abs(norm - 1) > QUATERNION_TOL:
         raise ctx.error(key, f"expected a unit quaternion [x, y, z, w], got {_short(value)} (length {norm:.6g})")
-    return tuple(v / norm for v in quaternion)
+    x, y, z, w = (v / norm for v in quaternion)
+    return x, y, z, w
 
 
 def _slot_value(value: sp.Expr, kind: str, name: str, slots: list[Slot]) -> sp.Expr:
@@ -490,7 +492,7 @@ def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
     """Bare angles of a validated document: constant DH angles and rpy entries, and the
     constant arguments of sin/cos/tan in any expression of the rows and closures (which of
     them the search uses is the symbolic stage's decision: geometry.structural_angles)."""
-    found = set()
+    found: set[float] = set()
     names = {**syms, "q": Q}
 
     def visit(value, is_angle):

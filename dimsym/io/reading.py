@@ -48,6 +48,15 @@ def read_text(path: str | Path) -> str:
                                           f"{exc.start} is not UTF-8 (save the file as UTF-8)", line) from None
 
 
+def _toml():
+    """The TOML reader: the standard library's (Python 3.11 and up), else tomli."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore[no-redef]
+    return tomllib
+
+
 def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
     """Parse a YAML/JSON/TOML file; returns the data and the line of each key (YAML)."""
     path = Path(path)
@@ -58,14 +67,10 @@ def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
     name = suffix[1:].upper().replace("YML", "YAML")
     try:
         if suffix == ".json":
-            data, lines = json.loads(text, object_pairs_hook=_no_duplicates(str(path)),
-                                     parse_constant=_no_constant), {}
+            data = json.loads(text, object_pairs_hook=_no_duplicates(str(path)), parse_constant=_no_constant)
+            lines: dict[tuple, int] = {}
         elif suffix == ".toml":
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python < 3.11
-                import tomli as tomllib
-            data, lines = tomllib.loads(text), {}
+            data, lines = _toml().loads(text), {}
         else:
             data, lines = _yaml_with_lines(text, str(path))
     except RecursionError:
@@ -167,7 +172,7 @@ def _expanded_size(root: yaml.Node, path: str) -> int:
     per node without recursion; an alias inside the value it names is refused."""
     size: dict[int, int] = {}
     on_path: set[int] = set()
-    stack = [(root, False, ())]
+    stack: list[tuple[Any, bool, tuple]] = [(root, False, ())]
     while stack:
         node, children_done, key = stack.pop()
         if isinstance(node, yaml.MappingNode):
@@ -198,7 +203,7 @@ def _key_lines(root: yaml.Node, path: str) -> dict[tuple, int]:
         raise InputError(path, None, f"expected at most {MAX_VALUES} values in the file "
                                      "(YAML aliases expand to copies)")
     lines: dict[tuple, int] = {}
-    stack = [(root, ())]
+    stack: list[tuple[Any, tuple]] = [(root, ())]
     while stack:
         node, key = stack.pop()
         lines.setdefault(key, node.start_mark.line + 1)

@@ -92,7 +92,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     if not links:
         raise rd.error("robot", "expected at least one <link> (the file describes no robot)")
     joints = root.findall("joint")
-    child_of, rows_in = {}, []
+    child_of: dict[str, str] = {}
+    rows_in: list[tuple] = []
     for element in joints:
         name = rd.attr(element, "name", "joint")
         where = f"joint[{name}]"
@@ -123,7 +124,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         body[roots[0]] = "base"
     symbols = Symbols(merge_equal)
     joint_rows = dict(zip([r[1] for r in rows_in], unique_names([r[1] for r in rows_in])))
-    mimics, lumped = [], {}  # lumped: link below fixed joints -> (the row carrying it, its frame in that row's)
+    mimics: list = []
+    lumped: dict[str, tuple] = {}  # lumped: link below fixed joints -> (the row carrying it, its frame in that row's)
     for element, name, kind, parent, child in tree_order(rows_in, roots[0], rd):
         where, origin = f"joint[{name}]", element.find("origin")
         xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, f"{where}.origin.xyz", (0.0, 0.0, 0.0))
@@ -140,10 +142,10 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
             row["massless"] = False
         else:
             axis_element = element.find("axis")
-            axis = rd.numbers(None if axis_element is None else axis_element.get("xyz"), 3, f"{where}.axis.xyz",
-                              (1.0, 0.0, 0.0))  # the URDF default
+            written = rd.numbers(None if axis_element is None else axis_element.get("xyz"), 3, f"{where}.axis.xyz",
+                                 (1.0, 0.0, 0.0))  # the URDF default
             try:
-                axis = unit_axis(axis, f"{where}.axis.xyz")
+                axis = unit_axis(written, f"{where}.axis.xyz")
             except ValueError as exc:
                 raise rd.error(f"{where}.axis.xyz", str(exc).split(": ", 1)[1]) from None
             if axis != [0.0, 0.0, 1.0]:

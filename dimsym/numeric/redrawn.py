@@ -14,6 +14,7 @@ import itertools
 import os
 import threading
 from collections.abc import Callable, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ def is_large(W: np.ndarray) -> bool:
     return W.shape[0] * W.shape[1] ** 2 >= THREADED_WORK
 
 
-def run_soon(W: np.ndarray, function: Callable, *args) -> Callable[[], object]:
+def run_soon(W: np.ndarray, function: Callable, *args) -> Callable[[], Any]:
     """function(*args) started now on a worker thread where W (of the size the function will
     observe) is large enough for threads to gain, else run when asked: what it returns, or
     raises, when asked (a large robot's re-drawn W of special_geometry beside its numeric base)."""
@@ -73,7 +74,7 @@ class RedrawnObservations:
         tight = tight_subtree_of_split(model, nb.independent, spec.observation, spec.part)
         self.unproven = self.few_rows and tight is not None  # the short W's accuracy: see _accurate
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
-        self.tell = lambda n: None  # progress: told the count of geometries observed
+        self.tell: Callable[[int], None] = lambda n: None  # progress: told the count of geometries observed
         self.observed = 0  # W computed, those dropped for more samples included (the count told)
         self.ahead: dict[tuple, object] = {}  # prefetched: (geometry, rows[, split]) -> W, beta or what it raised
         self.local = threading.local()  # a worker thread's pinocchio workspace

@@ -96,8 +96,8 @@ class BaseRegressor:
         self._quaternions = [pm.joints[j].idx_q + (3 if pm.joints[j].nq == 7 else 0) for j in range(1, pm.njoints)
                              if pm.joints[j].nq in (4, 7)]  # where each unit quaternion of q starts
         self._select_columns([mech.parameter_names.index(p.lead) for p in result.base_parameters])
-        self._q_last = None
-        self.coupling = None
+        self._q_last: np.ndarray | None = None
+        self.coupling: np.ndarray | None = None
         if mech.couplings and not self.closed:  # v_tree = G v_coordinates, G constant; rows G^T W_tree
             free = list(self.model.free_velocities)
             base = list(range(6)) if mech.floating else []  # a free-flyer's six are free coordinates too
@@ -164,6 +164,7 @@ class BaseRegressor:
             vt[self._rows], at[self._rows] = qd, qdd
             return self.tree(qt, vt, at)[self._rows]
         G = self.coupling  # an open tree with couplings: q_B = k q_A + c
+        assert G is not None
         return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
 
     def _check_unit(self, qt: np.ndarray) -> None:
@@ -186,6 +187,7 @@ class BaseRegressor:
         self._check_unit(qt)
         if self.mechanism.couplings:  # the coupled joints follow their masters; rows G^T W_tree
             G = self.coupling
+            assert G is not None
             return G.T @ self.tree(self.model.couple(qt), G @ qd, G @ qdd)
         vt, at = np.zeros(pm.nv), np.zeros(pm.nv)
         for full, given in ((vt, qd), (at, qdd)):

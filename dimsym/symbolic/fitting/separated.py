@@ -28,9 +28,9 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from ..numeric.geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees, prefetch
-from .monomials import safe_value, structural_factors
-from .search import Monomial, TableTooLarge, find_monomials
+from ...numeric.geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees, prefetch
+from ..monomials import safe_value, structural_factors
+from ..search import Monomial, TableTooLarge, find_monomials
 
 ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
 MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)

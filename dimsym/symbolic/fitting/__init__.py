@@ -1,0 +1,15 @@
+"""The structured fits of the weights that are no monomial.
+
+Takes a weight the monomial search left (its value, length dimension and path, the weights
+at re-drawn geometries it must match, and a `beta_at` callable that gives the weights at any
+geometry) and gives an expression verified at those geometries, or the reason there is none:
+a polynomial in the lengths whose coefficients are monomials or sums of sin/cos of the angles
+(open chains), the same over a divisor shared by a parameter's weights (coupled trees), or a
+sum of monomials over a monomial denominator (closed loops). Also the probe that tells which
+constants a weight changes with.
+"""
+from .separated import (MAX_LENGTH_BASIS, MAX_RELEVANT_BASIS, AngleFailure, FitPools, Unresolved, fit_over_divisors,
+                        fit_rational, fit_separated, fit_trig_sums, length_bases, moved_by, relevant_constants)
+
+__all__ = ["MAX_LENGTH_BASIS", "MAX_RELEVANT_BASIS", "AngleFailure", "FitPools", "Unresolved", "fit_over_divisors",
+           "fit_rational", "fit_separated", "fit_trig_sums", "length_bases", "moved_by", "relevant_constants"]

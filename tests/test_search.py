@@ -10,7 +10,8 @@ import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dimsym.symbolic.search import DEFAULT_COEFFICIENTS, Monomial, find_monomials
+from dimsym.symbolic.algebra import Monomial
+from dimsym.symbolic.search import DEFAULT_COEFFICIENTS, find_monomials
 
 LAM = np.array([0.7, 1.3, 0.45, 0.83])
 ANG = np.array([0.3, 1.1])

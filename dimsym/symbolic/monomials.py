@@ -19,7 +19,8 @@ import numpy as np
 import sympy as sp
 
 from ..numeric.geometry import MATCH_TOL, Geometry
-from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, Monomial, TableTooLarge,
+from .algebra import Monomial, simplest_first, spread
+from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, TableTooLarge,
                      find_candidates, table_entries, table_halves)
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
@@ -39,15 +40,6 @@ def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> flo
         return math.nan
 
 
-def to_sympy(m: Monomial, length_symbols, angle_symbols) -> sp.Expr:
-    """m as a sympy expression (Monomial.to_sympy, skipping the zero exponents of many constants)."""
-    factors = [sp.Rational(m.coefficient.numerator, m.coefficient.denominator)]
-    factors += [s ** n for s, n in zip(length_symbols, m.lengths) if n]
-    factors += [sp.sin(a) ** s for a, s in zip(angle_symbols, m.sines) if s]
-    factors += [sp.cos(a) ** c for a, c in zip(angle_symbols, m.cosines) if c]
-    return sp.Mul(*factors)
-
-
 def tidy(expr: sp.Expr) -> sp.Expr:
     """Radicals from structural angles (sin(pi/12) = (sqrt(6) - sqrt(2))/4) collected into
     one simplified constant."""
@@ -59,18 +51,8 @@ def tidy(expr: sp.Expr) -> sp.Expr:
 
 def _monomial_weight(m: Monomial, geometry: Geometry, inverted: bool, factor: sp.Expr) -> sp.Expr:
     """The weight factor * m (or 1 / (factor * m) for an inverted dimension)."""
-    expr = tidy(factor * to_sympy(m, *geometry.symbols))
+    expr = tidy(factor * m.to_sympy(*geometry.symbols))
     return 1 / expr if inverted else expr
-
-
-def widen(m: Monomial, li: list[int], ai: list[int], n_lengths: int, n_angles: int) -> Monomial:
-    """A monomial over a subset of the constants, re-indexed over all of them."""
-    le, se, ce = [0] * n_lengths, [0] * n_angles, [0] * n_angles
-    for k, e in zip(li, m.lengths):
-        le[k] = e
-    for k, s, c in zip(ai, m.sines, m.cosines):
-        se[k], ce[k] = s, c
-    return Monomial(m.coefficient, tuple(le), tuple(se), tuple(ce))
 
 
 def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
@@ -233,9 +215,9 @@ def _first_surviving(target, dimension, targets, geometry: Geometry, searched: t
     first_bad, values = _first_disagreement(found, targets, geometry, li, ai, inverted, float(factor), scale)
 
     def full(i: int) -> Monomial:
-        return widen(found.monomial(i), li, ai, len(lengths), len(angles))
+        return found.monomial(i).widened(li, ai, len(lengths), len(angles))
 
-    survivors = sorted((full(i) for i in np.flatnonzero(first_bad < 0)), key=lambda m: (m.complexity, m))
+    survivors = simplest_first(full(i) for i in np.flatnonzero(first_bad < 0))
     kept = _monomial_weight(survivors[0], geometry, inverted, factor) if survivors else None
     order = np.flatnonzero(first_bad >= 0)
     order = order[np.argsort(found.complexity()[order], kind="stable")]
@@ -254,13 +236,10 @@ def _widened_rows(found: Candidates, order: np.ndarray, li, ai, n_lengths: int, 
                   ) -> np.ndarray:
     """The candidates in `order` as rows (factor, coefficient, exponents over every constant)."""
     q = len(ai)
-    out = np.zeros((len(order), 2 + n_lengths + 2 * n_angles))
-    out[:, 0] = factor_index
-    out[:, 1] = found.coefficients[order]
-    out[:, 2 + np.array(li, dtype=int)] = found.lengths[order]
-    out[:, 2 + n_lengths + np.array(ai, dtype=int)] = found.functions[order][:, :q]
-    out[:, 2 + n_lengths + n_angles + np.array(ai, dtype=int)] = found.functions[order][:, q:]
-    return out
+    functions = found.functions[order]
+    return np.hstack((np.full((len(order), 1), float(factor_index)), found.coefficients[order][:, None],
+                      spread(found.lengths[order], li, n_lengths), spread(functions[:, :q], ai, n_angles),
+                      spread(functions[:, q:], ai, n_angles)))
 
 
 def _first_disagreement(found: Candidates, targets: list[tuple[dict, float]], geometry: Geometry, li, ai,

@@ -71,8 +71,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-import sympy
 
+from .algebra import Monomial, exponent_rows, power_products, simplest_first
 DEFAULT_COEFFICIENTS: tuple[Fraction, ...] = tuple(
     Fraction(s) for s in ("1", "2", "3", "4", "1/2", "1/3", "1/4", "2/3", "3/2", "3/4", "4/3")
 )
@@ -90,46 +90,6 @@ _SLACK = 1e-10
 
 class TableTooLarge(ValueError):
     """The search would build a half larger than its cap, or match more than MAX_MATCH_CELLS."""
-
-
-@dataclass(frozen=True, order=True)
-class Monomial:
-    """c * prod lengths^n * prod sin^s cos^t, with net (cancelled) exponents."""
-
-    coefficient: Fraction
-    lengths: tuple[int, ...]
-    sines: tuple[int, ...]
-    cosines: tuple[int, ...]
-
-    def value(self, lengths: np.ndarray, angles: np.ndarray) -> float:
-        """Numeric value at the given lengths and angles (radians)."""
-        v = float(self.coefficient)
-        for x, n in zip(lengths, self.lengths, strict=True):
-            if n:
-                v *= float(x) ** n
-        for a, s, t in zip(angles, self.sines, self.cosines, strict=True):
-            if s:
-                v *= math.sin(a) ** s
-            if t:
-                v *= math.cos(a) ** t
-        return v
-
-    @property
-    def complexity(self) -> int:
-        """Number of factors: sum of |exponents|, +1 for a coefficient other than +-1."""
-        n = sum(map(abs, self.lengths)) + sum(map(abs, self.sines)) + sum(map(abs, self.cosines))
-        return n + (abs(self.coefficient) != 1)
-
-    def to_sympy(self, length_symbols: Sequence[sympy.Symbol],
-                 angle_symbols: Sequence[sympy.Symbol]) -> sympy.Expr:
-        """The monomial as a sympy expression in the given symbols."""
-        c = self.coefficient
-        expr = sympy.Rational(c.numerator, c.denominator)
-        for sym, n in zip(length_symbols, self.lengths, strict=True):
-            expr *= sym**n
-        for sym, s, t in zip(angle_symbols, self.sines, self.cosines, strict=True):
-            expr *= sympy.sin(sym) ** s * sympy.cos(sym) ** t
-        return expr
 
 
 # ----------------------------------------------------------------- inputs
@@ -207,8 +167,8 @@ class Candidates:
     def values_at(self, lengths: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """Every candidate's value at a geometry (inf or nan where one is singular there)."""
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            v = self.coefficients * np.prod(np.asarray(lengths, float)[None, :] ** self.lengths, axis=1)
-            return v * np.prod(_function_values(np.asarray(angles, float))[None, :] ** self.functions, axis=1)
+            v = self.coefficients * power_products(np.asarray(lengths, float), self.lengths)
+            return v * power_products(_function_values(np.asarray(angles, float)), self.functions)
 
     def complexity(self) -> np.ndarray:
         """Monomial.complexity of every candidate."""
@@ -307,10 +267,7 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
         cap = count
     oa, ol, oc = oa[:count], ol[:count], oc[:count]
     fun_exp = E[oa].sum(axis=1) if n_alpha else np.zeros((count, 2 * angles.size), np.int64)
-    lam_exp = np.zeros((count, lengths.size), np.int64)
-    rows = np.arange(count)
-    for j in range(n):
-        np.add.at(lam_exp, (rows, ol[:, j]), 1 if j < n_num else -1)
+    lam_exp = exponent_rows(ol[:, :n_num], ol[:, n_num:], lengths.size)
     return _confirmed(target, oc, lam_exp, fun_exp, lengths, angles, coefs, rel_tol)
 
 
@@ -499,14 +456,8 @@ def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np
     l_logs, num, den = _length_table(lengths.tobytes(), d, n)
     a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), n_alpha, coefs)
     li, ai = _matched(l_logs, a_logs, _log_window(target, rel_tol), lengths.size + 2 * angles.size, _window_hits)
-    N = lengths.size
-    lam_exp = np.zeros((li.size, N + 1), np.int64)
-    rows = np.arange(li.size)
-    for j in range(num.shape[1]):
-        np.add.at(lam_exp, (rows, num[li, j]), 1)
-    for j in range(den.shape[1]):
-        np.add.at(lam_exp, (rows, den[li, j]), -1)
-    found = _confirmed(target, a_coef[ai], lam_exp[:, :N], a_exp[ai], lengths, angles, coefs, rel_tol)
+    lam_exp = exponent_rows(num[li], den[li], lengths.size)
+    found = _confirmed(target, a_coef[ai], lam_exp, a_exp[ai], lengths, angles, coefs, rel_tol)
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
@@ -567,4 +518,4 @@ def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: n
         raise ValueError("max_matches must be non-negative")
     found = find_candidates(target, dimension, lengths, angles, engine=engine, alpha_factors=alpha_factors,
                             length_factors=length_factors, coefficients=coefficients, rel_tol=rel_tol)
-    return sorted((found.monomial(i) for i in range(len(found))), key=lambda m: (m.complexity, m))[:max_matches]
+    return simplest_first(found.monomial(i) for i in range(len(found)))[:max_matches]

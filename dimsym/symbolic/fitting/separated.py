@@ -30,7 +30,9 @@ import sympy as sp
 
 from ...numeric.geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees, prefetch
 from ..monomials import safe_value, structural_factors
-from ..search import Monomial, TableTooLarge, find_monomials
+from ..algebra import (Monomial, exponent_vector, length_basis, length_monomial, monomial_count, power_products,
+                       rational, simplest_first, spread, spread_exponents, trig_monomials)
+from ..search import TableTooLarge, find_monomials
 
 ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
 MAX_LENGTH_BASIS = 45  # length monomials of one solve (9 lengths at d = 2)
@@ -86,10 +88,10 @@ class Divisor:
         return sorted({k for e in self.exponents for k, n in enumerate(e) if n})
 
     def value(self, lengths: np.ndarray) -> float:
-        return float(_length_values(list(self.exponents), lengths) @ np.array([float(c) for c in self.coefficients]))
+        return float(power_products(lengths, self.exponents) @ np.array([float(c) for c in self.coefficients]))
 
     def to_sympy(self, symbols) -> sp.Expr:
-        return sp.Add(*[sp.Rational(c.numerator, c.denominator) * _length_monomial(symbols, e)
+        return sp.Add(*[rational(c) * length_monomial(symbols, e)
                         for e, c in zip(self.exponents, self.coefficients)])
 
 
@@ -114,41 +116,6 @@ class AngleFailure:
         return self.final or asked == self.angles or (self.in_full and asked <= self.angles)
 
 
-def length_basis(dimension: int, lengths: list[int], n_lengths: int, limit: int | None = None
-                 ) -> list[tuple[int, ...]] | None:
-    """Exponent tuples of the monomials of degree `dimension` in `lengths`; None when there
-    are more than `limit` (counted before any is built: 95 lengths have 147 k of degree 3)."""
-    if limit is not None and _monomial_count(len(lengths), dimension) > limit:
-        return None
-    return list(_length_basis(dimension, tuple(lengths), n_lengths))
-
-
-def _monomial_count(n_variables: int, degree: int) -> int:
-    """Monomials of exactly `degree` in n variables (1 of degree 0, even in none)."""
-    return math.comb(n_variables + degree - 1, degree) if n_variables else int(degree == 0)
-
-
-@functools.lru_cache(maxsize=256)
-def _length_basis(dimension: int, lengths: tuple[int, ...], n_lengths: int) -> tuple[tuple[int, ...], ...]:
-    out = []
-    for combo in itertools.combinations_with_replacement(lengths, dimension):
-        e = [0] * n_lengths
-        for k in combo:
-            e[k] += 1
-        out.append(tuple(e))
-    return tuple(out)
-
-
-def _length_values(basis: list[tuple[int, ...]], lengths: np.ndarray) -> np.ndarray:
-    """Each length monomial of `basis` at the lengths of one geometry (a row) or of several
-    (a matrix, one geometry a row)."""
-    L = np.atleast_2d(lengths)
-    E = np.array(basis, dtype=int).reshape(len(basis), L.shape[1])
-    used = np.flatnonzero(E.any(axis=0))  # the lengths of the basis: few of many
-    out = np.prod(L[:, None, used] ** E[None, :, used], axis=2)
-    return out[0] if np.ndim(lengths) == 1 else out
-
-
 def length_bases(it: Unresolved, n_lengths: int, most: int = MAX_LENGTH_BASIS
                  ) -> list[tuple[list[tuple[int, ...]], tuple[int, ...]]]:
     """(numerator monomials, denominator exponents) tried for a weight, in turn, each basis at
@@ -162,17 +129,14 @@ def length_bases(it: Unresolved, n_lengths: int, most: int = MAX_LENGTH_BASIS
     tiers = [(full, none)]
     if it.degree == 2:
         def product(k, l):
-            e = [0] * n_lengths
-            e[k] += 1
-            e[l] += 1
-            return tuple(e)
+            return exponent_vector((k, l), n_lengths)
         within = list(dict.fromkeys(product(k, l) for r in it.rows for i, k in enumerate(r) for l in r[i:]))
         near = list(dict.fromkeys(within + [product(k, l) for r, s in zip(it.rows, it.rows[1:]) for k in r for l in s]))
         tiers = [(within, none), (near, none), (full, none)]
     ends = dict.fromkeys((it.rows[0] + it.rows[-1]) if it.rows else [])
     over = length_basis(it.degree + 1, it.lengths, n_lengths, most) or []
     for k in ends if it.divisor is None and over else ():
-        tiers.append((over, tuple(int(i == k) for i in range(n_lengths))))
+        tiers.append((over, exponent_vector((k,), n_lengths)))
     out = []
     for basis, den in tiers:
         if basis and len(basis) <= most and (not out or den != none or len(basis) > len(out[-1][0])):
@@ -283,7 +247,7 @@ def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Di
         return None
     L = np.array([geometry.arrays(g)[0] for g, _ in points])
     y = np.array([B[it.ab] for _, B in points])
-    A = np.hstack([_length_values(numerator, L), -y[:, None] * _length_values(denominator, L)])
+    A = np.hstack([power_products(L, numerator), -y[:, None] * power_products(L, denominator)])
     norms = np.linalg.norm(A, axis=0)
     if not norms.all():
         return None
@@ -360,7 +324,7 @@ def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, na
 def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) -> list[int] | None:
     """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None."""
     L = np.array([geometry.arrays(g)[0] for g, _ in points])
-    X = _length_values(basis, L)
+    X = power_products(L, basis)
     y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(L, points)])
     X = X / np.linalg.norm(X, axis=0)
     chosen: list[int] = []
@@ -397,14 +361,8 @@ def _solve_at_sets(basis, den, group: list[Unresolved], pools: list[RedrawnWeigh
         if len(points) < len(support) + 3:
             return None
         on_support = _solve([basis[k] for k in support], den, group, points, lengths)
-        out.append([None if c is None else _spread(c, support, len(basis)) for c in on_support])
+        out.append([None if c is None else spread(c, support, len(basis)) for c in on_support])
     return out
-
-
-def _spread(c: np.ndarray, support: list[int], n: int) -> np.ndarray:
-    full = np.zeros(n)
-    full[support] = c
-    return full
 
 
 def _points_and_lengths(pool: RedrawnWeights, k: int) -> tuple[list, np.ndarray]:
@@ -417,9 +375,9 @@ def _solve(basis, den, group: list[Unresolved], points, lengths: np.ndarray) -> 
     """Coefficients of the length monomials of each weight of the group times the denominator,
     at one angle set (None for a weight the fit does not reproduce exactly); `lengths`: those of
     the points, one a row (RedrawnWeights.arrays: the fits ask for the same points thousands of times)."""
-    X = _length_values(basis, lengths)
+    X = power_products(lengths, basis)
     Y = np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points)]) * \
-        np.array([np.prod(x ** np.array(den)) for x in lengths])[:, None]
+        power_products(lengths, [den])
     norms = np.linalg.norm(X, axis=0)
     C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)
     C = C / norms[:, None]
@@ -481,20 +439,16 @@ def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometr
     factor, angle_part = found
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
-        m.value(np.zeros(0), angles[idx]) * _power(lengths, e) for m, e in angle_part) / divisor(lengths))
+        m.value(np.zeros(0), angles[idx]) * float(power_products(lengths, [e])[0]) for m, e in angle_part) / divisor(lengths))
     if why:
         return None, why, asked
     lsyms, asyms = geometry.symbols
-    expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * _length_monomial(lsyms, e)
+    expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * length_monomial(lsyms, e)
                              for m, e in angle_part])
     if it.divisor is None:  # factored only over a radical (sp.factor on every fit: 3 s of the Talos' 400)
         return (expr if factor == 1 else _shorter_factored(expr)), "verified", None
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
                key=sp.count_ops), "verified", None
-
-
-def _power(lengths: np.ndarray, e: np.ndarray) -> float:
-    return float(np.prod(lengths ** e))
 
 
 def _verify(it: Unresolved, geometry: Geometry, value_at) -> str | None:
@@ -515,14 +469,8 @@ def _product_columns(cols, angle_idx: list[int], L: np.ndarray, A: np.ndarray) -
     its lengths and angles, one geometry a row), as arrays over all columns at once
     (fit_trig_sums asks for up to 130 columns at 134 points)."""
     A = A[:, angle_idx]
-    E = np.array([e for e, _, _ in cols], dtype=int).reshape(len(cols), L.shape[1])
-    F = np.array([np.concatenate((s, c)) for _, s, c in cols], dtype=int).reshape(len(cols), 2 * A.shape[1])
-    T = np.hstack((np.sin(A), np.cos(A)))
-    out = np.ones((len(L), len(cols)))
-    for X, P in ((L, E), (T, F)):
-        used = np.flatnonzero(P.any(axis=0))  # the factors of the columns: few of many
-        out *= np.prod(X[:, None, used] ** P[None, :, used], axis=2)
-    return out
+    trig = [np.concatenate((s, c)) for _, s, c in cols]
+    return power_products(L, [e for e, _, _ in cols]) * power_products(np.hstack((np.sin(A), np.cos(A))), trig)
 
 
 def _stacked_arrays(geometry: Geometry, points: list[dict]) -> tuple[np.ndarray, np.ndarray]:
@@ -558,7 +506,7 @@ def _trig_denominators(n_angles: int) -> list[tuple[tuple[int, ...], tuple[int, 
     none = ((0,) * n_angles, (0,) * n_angles)
     if n_angles > 3:
         return [none]
-    return [none] + [(tuple(int(k == a) * i for k in range(n_angles)), tuple(int(k == a) * j for k in range(n_angles)))
+    return [none] + [(spread_exponents((i,), (a,), n_angles), spread_exponents((j,), (a,), n_angles))
                      for a in range(n_angles) for i, j in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))]
 
 
@@ -586,7 +534,7 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     dens = _trig_denominators(n_a)
     tried = []
     for degree, each, most in _trig_families(n_a):
-        trig = _trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
+        trig = trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
         if trig is None or trig in tried:
             continue
         tried.append(trig)
@@ -679,13 +627,9 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
         return None, why, False
     lsyms, asyms = geometry.symbols
     names = [asyms[k] for k in it.angles]
-
-    def trig_of(s, c):
-        return sp.Mul(*[sp.sin(t) ** i * sp.cos(t) ** j for t, i, j in zip(names, s, c)])
-
-    numerator = sp.Add(*[sp.Rational(r.numerator, r.denominator) * _length_monomial(lsyms, e) * trig_of(s, c)
+    numerator = sp.Add(*[Monomial(r, tuple(map(int, e)), tuple(s), tuple(c)).to_sympy(lsyms, names)
                          for r, e, s, c in kept])
-    expr = numerator / trig_of(*den) if any(map(any, den)) else numerator
+    expr = numerator / Monomial(Fraction(1), (), *den).to_sympy((), names) if any(map(any, den)) else numerator
     return _shorter_factored(expr), "verified", False
 
 
@@ -694,10 +638,6 @@ def _shorter_factored(expr: sp.Expr) -> sp.Expr:
     """The expression or its sp.factor, whichever is shorter: the same weight is fitted again
     by each split a robot tries (tiago_pro: 405 fits of 204 expressions, 14 ms a factor)."""
     return min((expr, sp.factor(expr)), key=sp.count_ops)
-
-
-def _length_monomial(symbols, exponents) -> sp.Expr:
-    return sp.Mul(*[s ** int(n) for s, n in zip(symbols, exponents) if n])
 
 
 def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, named_angles, engine
@@ -738,7 +678,7 @@ def _sums_in_full(n_angles: int, n_support: int) -> bool:
     their families are within these)."""
     if n_angles > 2:  # more: no denominators past 3, degree 2 only in each of 3
         return False
-    return all(len(_trig_monomials(n_angles, degree, each)) * max(1, n_support) <= most
+    return all(len(trig_monomials(n_angles, degree, each)) * max(1, n_support) <= most
                for degree, each, most in _trig_families(n_angles))
 
 
@@ -748,46 +688,20 @@ TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (de
 MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
 
 
-@functools.lru_cache(maxsize=1024)
-def _trig_monomials(n_angles: int, max_degree: int = 2, each: bool = False, limit: int | None = None
-                    ) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...] | None:
-    """(sin exponents, cos exponents) with sin^2 + cos^2 = 1 used to keep them independent:
-    per angle s^i c^j with j <= 1 (c^2 = 1 - s^2), total degree <= max_degree (each: the
-    degree in each angle <= max_degree, the trig polynomials of that degree in every angle).
-    None when there are more than `limit` (they are counted while generated: a path of 12
-    named angles has 5^12 of them in each angle). Kept per arguments (romeo asked 2135 times)."""
-    per_angle = [(i, j) for j in (0, 1) for i in range(max_degree + 1 - j)]
-    out: list = []
-
-    def extend(sines: tuple, cosines: tuple, left: int) -> bool:
-        if len(sines) == n_angles:
-            out.append((sines, cosines))
-            return limit is None or len(out) <= limit
-        return all(extend(sines + (i,), cosines + (j,), left if each else left - i - j)
-                   for i, j in per_angle if each or i + j <= left)
-
-    return tuple(out) if extend((), (), max_degree) else None
-
-
 def sum_basis(dimension: int, length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int,
               trig_degree: int = 2, limit: int | None = None) -> list[Monomial] | None:
     """Polynomial monomials of length degree `dimension` in the relevant lengths, times trig
     monomials of the relevant angles: the admissible terms of a serial-chain weight (None
     when there are more than `limit`)."""
-    n_length_monomials = _monomial_count(len(length_idx), dimension)
-    trig = _trig_monomials(len(angle_idx), trig_degree, limit=limit)
+    n_length_monomials = monomial_count(len(length_idx), dimension)
+    trig = trig_monomials(len(angle_idx), trig_degree, limit=limit)
     if limit is not None and (trig is None or n_length_monomials * len(trig) > limit):
         return None
     basis = []
     for lens in itertools.combinations_with_replacement(length_idx, dimension):
-        le = [0] * n_lengths
-        for k in lens:
-            le[k] += 1
-        for s_rel, c_rel in trig:
-            se, ce = [0] * n_angles, [0] * n_angles
-            for a, s, c in zip(angle_idx, s_rel, c_rel):
-                se[a], ce[a] = s, c
-            basis.append(Monomial(Fraction(1), tuple(le), tuple(se), tuple(ce)))
+        le = exponent_vector(lens, n_lengths)
+        basis += [Monomial(Fraction(1), le, spread_exponents(s, angle_idx, n_angles),
+                           spread_exponents(c, angle_idx, n_angles)) for s, c in trig]
     return basis
 
 
@@ -799,18 +713,14 @@ def _rational(x: float) -> Fraction | None:
 def denominators(length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int) -> list[Monomial]:
     """Monomial denominators tried for a rational weight N/D, simplest first: 1, then up to
     two relevant lengths times up to two sin/cos factors of one relevant angle."""
-    trig = [None] + [(a, s, c) for a in angle_idx for s, c in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))]
+    trig = [((), (), ())] + [((a,), (s,), (c,)) for a in angle_idx for s, c in ((0, 1), (1, 0), (0, 2), (2, 0), (1, 1))]
     out = []
     for k in range(3):
         for lens in itertools.combinations_with_replacement(length_idx, k):
-            for t in trig:
-                le, se, ce = [0] * n_lengths, [0] * n_angles, [0] * n_angles
-                for i in lens:
-                    le[i] += 1
-                if t is not None:
-                    se[t[0]], ce[t[0]] = t[1], t[2]
-                out.append(Monomial(Fraction(1), tuple(le), tuple(se), tuple(ce)))
-    return sorted(set(out), key=lambda m: (m.complexity, m))
+            for a, s, c in trig:
+                out.append(Monomial(Fraction(1), exponent_vector(lens, n_lengths), spread_exponents(s, a, n_angles),
+                                    spread_exponents(c, a, n_angles)))
+    return simplest_first(set(out))
 
 
 def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]], geometry: Geometry,

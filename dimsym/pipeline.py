@@ -22,7 +22,7 @@ from .numeric.loops import freed_nominal
 from .numeric.observation import PART_QUANTITY, observe
 from .numeric.redrawn import RedrawnObservations, run_soon
 from .numeric.special import EqualConstantsTied, redrawn_rank, special_geometry
-from .symbolic.weights import ZERO_WEIGHT, Slots, Space, symbolic_weights
+from .symbolic.weights import ZERO_WEIGHT, NumericWeights, Slots, Space, symbolic_weights
 from .types import AnalysisOptions, BaseParameter, ObservationSpec, Result, Status, Term
 
 
@@ -245,7 +245,7 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     named = Space(search_geometry(mech),
                   observed.weights_of(nb), _paths(mech, nb),
                   bool(mech.couplings))
-    return symbolic_weights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape), named,
+    return symbolic_weights(NumericWeights(nb.beta, scaled > ZERO_WEIGHT, dim.reshape(nb.beta.shape)), named,
                             np.random.default_rng(options.seed + 1), options, slots=slots,
                             wide_fits=not mech.closures)
 

@@ -28,14 +28,15 @@ import benchlib
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the dimsym of this checkout
 from dimsym.symbolic import kernels  # noqa: E402
+from dimsym.symbolic.algebra import Monomial  # noqa: E402
 from dimsym.symbolic.search import (  # noqa: E402
     DEFAULT_COEFFICIENTS,
     DEFAULT_LENGTH_FACTORS,
-    Monomial,
-    _search_indexed,
-    _search_indexed_numpy,
-    enumerate_candidates,
-    find_monomials,
+    Query,
+    SearchSettings,
+    search_enumerate,
+    search_indexed_numba,
+    search_indexed_numpy,
 )
 
 KEY = (12, 3, 4, 4)
@@ -64,15 +65,31 @@ def random_monomial(rng: np.random.Generator, n_lengths: int, n_angles: int, d: 
     return Monomial(Fraction(c), tuple(lam_exp), tuple(fun[:n_angles]), tuple(fun[n_angles:]))
 
 
+ENGINES = {"enumerate": lambda q: (search_enumerate(q), None), "indexed-numba": search_indexed_numba,
+           "indexed-numpy": search_indexed_numpy}  # each form of the indexed engine forced
+
+
+def enumerate_candidates(n_lengths: int, n_angles: int, alpha_factors: int, length_factors: int,
+                         n_coefficients: int) -> int:
+    """Number of (alpha combination, lambda variation, coefficient) the paper's search compares."""
+    n_alpha = 4 * n_angles + 1
+    return math.comb(n_alpha + alpha_factors - 1, alpha_factors) * n_lengths**length_factors * n_coefficients
+
+
 def timed(fn, *args, **kw):
     t = time.perf_counter()
     out = fn(*args, **kw)
     return out, time.perf_counter() - t
 
 
-def search(engine: str, target: float, d: int, lam, ang, n_alpha: int, n: int):
-    return find_monomials(target, d, lam, ang, engine=engine, alpha_factors=n_alpha,
-                          length_factors=n, max_matches=10**6)
+def query(target: float, d: int, lam, ang, n_alpha: int = 4, n: int | None = None) -> Query:
+    return Query.of(target, d, lam, ang, SearchSettings(alpha_factors=n_alpha, length_factors=n))
+
+
+def search(engine: str, target: float, d: int, lam, ang, n_alpha: int = 4, n: int | None = None,
+           limit: int | None = None) -> list[Monomial]:
+    """The matches of `target` by one engine (ENGINES), simplest first (the first `limit`)."""
+    return ENGINES[engine](query(target, d, lam, ang, n_alpha, n))[0].simplest(limit)
 
 
 def measure_rate() -> float:
@@ -91,9 +108,9 @@ def bench_row(rng, n_lengths: int, q: int, n_alpha: int, n: int, rate: float, li
     lam, ang = random_geometry(rng, n_lengths, q)
     monos = [random_monomial(rng, n_lengths, q, d, n_alpha, n) for _ in range(n_warm + 1)]
     targets = [m.value(lam, ang) for m in monos]
-    (first, stats), t_cold = timed(_search_indexed, targets[0], d, lam, ang, n_alpha, n,
-                                   DEFAULT_COEFFICIENTS, 1e-9)
-    _, t_np_cold = timed(_search_indexed_numpy, targets[0], d, lam, ang, n_alpha, n, DEFAULT_COEFFICIENTS, 1e-9)
+    first_query = query(targets[0], d, lam, ang, n_alpha, n)
+    (first, stats), t_cold = timed(search_indexed_numba, first_query)
+    _, t_np_cold = timed(search_indexed_numpy, first_query)
     found_idx, found_np, work = [], [], []
     t0 = time.perf_counter()
     for t in targets[1:]:
@@ -104,7 +121,7 @@ def bench_row(rng, n_lengths: int, q: int, n_alpha: int, n: int, rate: float, li
         found_np.append(search("indexed-numpy", t, d, lam, ang, n_alpha, n))
     t_np_warm = (time.perf_counter() - t0) / n_warm
     for t in targets[1:]:
-        _, s = _search_indexed(t, d, lam, ang, n_alpha, n, DEFAULT_COEFFICIENTS, 1e-9)
+        _, s = search_indexed_numba(query(t, d, lam, ang, n_alpha, n))
         work.append(s["probes"] + s["hits"])
     cand = enumerate_candidates(n_lengths, q, n_alpha, n, len(DEFAULT_COEFFICIENTS))
     est = cand / rate
@@ -158,7 +175,7 @@ def big_case(rng, n_weights: int) -> list[str]:
         t0, found, n_matches = time.perf_counter(), 0, 0
         per_d = dict.fromkeys((0, 1, 2), 0.0)
         for d, m in zip(dims, monos):
-            res, dt = timed(find_monomials, m.value(lam, ang), d, lam, ang, engine=engine)
+            res, dt = timed(search, engine, m.value(lam, ang), d, lam, ang, limit=1000)
             per_d[d] += dt
             found += m in res
             n_matches += len(res)
@@ -194,12 +211,11 @@ def main() -> None:
         table.emit(s)
 
     lam, ang = random_geometry(np.random.default_rng(2), 4, 1)
-    t_import = timed(lambda: kernels.enumerate_kernel)[1]
-    _, t_e = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="enumerate")
+    _, t_e = timed(search, "enumerate", float(lam[0]), 1, lam, ang)
     jit = "numba cache load" if kernels.enumerate_kernel.stats.cache_hits else "JIT compile"
-    _, t_i = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed-numba")
+    _, t_i = timed(search, "indexed-numba", float(lam[0]), 1, lam, ang)
     jit_i = "numba cache load" if kernels.length_half.stats.cache_hits else "JIT compile"
-    _, t_n = timed(find_monomials, float(lam[0]), 1, lam, ang, engine="indexed-numpy")
+    _, t_n = timed(search, "indexed-numpy", float(lam[0]), 1, lam, ang)
     emit(f"cold first call: enumerate {t_e:.3f} s ({jit}), indexed (numba) {t_i:.3f} s ({jit_i}), "
          f"indexed numpy {t_n:.3f} s; kernels {'cached' if kernels.CACHED else 'UNCACHED'}")
     rate = measure_rate()

@@ -7,7 +7,7 @@ import pytest
 import dimsym
 from dimsym.numeric.dimensions import parameter_dimensions, weight_dimension
 from dimsym.pipeline import numeric_stage
-from dimsym.symbolic.search import find_monomials
+from dimsym.symbolic.search import SearchSettings, find_monomials
 from dimsym.numeric.geometry import Geometry
 
 from conftest import CASES
@@ -40,9 +40,9 @@ def test_indexed_and_enumerate_find_the_same_matches(case):
     lengths, angles = (v[k] for v, k in zip(geometry.arrays(geometry.values), (li, ai)))
     for factor in (1.0, 3 ** 0.5):
         for target, d in nominal_weights(mech):
-            kwargs = dict(alpha_factors=4)  # the pipeline's default
-            indexed = find_monomials(target / factor, d, lengths, angles, engine="indexed", **kwargs)
-            enumerated = find_monomials(target / factor, d, lengths, angles, engine="enumerate", **kwargs)
+            # alpha_factors=4: the pipeline's default
+            indexed = find_monomials(target / factor, d, lengths, angles, SearchSettings("indexed", alpha_factors=4))
+            enumerated = find_monomials(target / factor, d, lengths, angles, SearchSettings("enumerate", alpha_factors=4))
             assert indexed == enumerated, (target, d)
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import sympy as sp
 
 from dimsym.numeric.geometry import Geometry
-from dimsym.symbolic.weights import Space, symbolic_weights
+from dimsym.symbolic.weights import NumericWeights, Space, symbolic_weights
 from dimsym.types import Status
 
 ROWS, OFF_PATH = 14, 16  # a path of 14 rows of two lengths (406 monomials of degree 2), and lengths beyond it
@@ -29,7 +29,7 @@ def _weight_over_pair_rows(expected: sp.Expr, lengths: dict):
         seen.append(dict(g))
         return np.array([[value(*(g[n] for n in lengths))]])
 
-    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
+    terms, _ = symbolic_weights(NumericWeights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object)),
                                 Space(Geometry(lengths, {}), beta_at, lambda a, b: _pair_rows()),
                                 np.random.default_rng(0))
     return terms[0, 0], seen
@@ -75,7 +75,7 @@ def test_a_weight_whose_path_holds_no_constant_is_found_over_the_constants_that_
     def beta_at(g: dict) -> np.ndarray:
         return np.array([[value(g["L1"], g["L2"], g["L3"])]])
 
-    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object),
+    terms, _ = symbolic_weights(NumericWeights(beta_at(lengths), np.array([[True]]), np.array([[2]], dtype=object)),
                                 Space(Geometry(lengths, {}), beta_at, lambda a, b: [set(), set()]),
                                 np.random.default_rng(0))
     term = terms[0, 0]
@@ -95,7 +95,7 @@ def test_a_ratio_of_constants_beyond_the_path_is_not_missed_by_moving_them_toget
     def beta_at(g: dict) -> np.ndarray:
         return np.array([[value(g["X00"], g["X07"], g["X14"])]])
 
-    terms, _ = symbolic_weights(beta_at(lengths), np.array([[True]]), np.array([[0]], dtype=object),
+    terms, _ = symbolic_weights(NumericWeights(beta_at(lengths), np.array([[True]]), np.array([[0]], dtype=object)),
                                 Space(Geometry(lengths, {}), beta_at, lambda a, b: [{"P1"}, {"P2"}]),
                                 np.random.default_rng(0))
     term = terms[0, 0]
@@ -106,10 +106,11 @@ def test_a_ratio_of_constants_beyond_the_path_is_not_missed_by_moving_them_toget
 def test_a_path_without_lengths_is_said_to_have_none():
     """A weight of dimension 2 whose path holds no length has no polynomial there; the reason
     must say so, not that its path has too many monomials."""
-    from dimsym.symbolic.fitting import MAX_LENGTH_BASIS, Unresolved, fit_separated
+    from dimsym.symbolic.fitting import MAX_LENGTH_BASIS, FitPools, Unresolved, fit_separated
     g = Geometry({"L1": 0.3}, {})
     it = Unresolved((0, 0), 2, [], [], 1.0)
-    (expr, why), = fit_separated([it], g, lambda v: np.array([[v["L1"] ** 2]]), np.random.default_rng(0)).values()
+    pools = FitPools(g, lambda v: np.array([[v["L1"] ** 2]]), np.random.default_rng(0))
+    (expr, why), = fit_separated([it], pools).values()
     assert expr is None and f"more than {MAX_LENGTH_BASIS}" not in why and "no length" in why
 
 
@@ -249,7 +250,7 @@ def _long_path_weight(expected: sp.Expr, lengths: dict, angles: dict, rows: int)
     import pytest
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(symbolic, "fit_separated", counted)
-        terms, _ = symbolic_weights(beta_at(geometry.values), np.array([[True]]), np.array([[1]], dtype=object),
+        terms, _ = symbolic_weights(NumericWeights(beta_at(geometry.values), np.array([[True]]), np.array([[1]], dtype=object)),
                                     Space(geometry, beta_at, path), np.random.default_rng(0))
     return terms[0, 0], seen, fitted
 

@@ -9,9 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dimsym.symbolic.search import find_monomials
+from dimsym.symbolic.search import Query, SearchSettings, find_monomials, search_indexed_numba, search_indexed_numpy
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def both_forms(target, dimension, lengths, angles, settings):
+    """The matches of the indexed engine's numba form and of its numpy form, simplest first."""
+    query = Query.of(target, dimension, lengths, angles, settings)
+    return search_indexed_numba(query)[0].simplest(), search_indexed_numpy(query)[0].simplest()
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -26,8 +32,7 @@ def test_jitted_indexed_engine_equals_the_numpy_form(seed):
         targets.append(float(np.prod(rng.choice(lengths, d)) * np.sin(angles).prod() * 2 / 3))
         for t in targets:
             for kw in ({}, {"alpha_factors": 2}, {"length_factors": d + 2}):
-                a = find_monomials(t, d, lengths, angles, engine="indexed-numba", **kw)
-                b = find_monomials(t, d, lengths, angles, engine="indexed-numpy", **kw)
+                a, b = both_forms(t, d, lengths, angles, SearchSettings(**kw))
                 assert a == b
         assert find_monomials(targets[1], d, lengths, angles)  # the constructed target is found
 
@@ -43,10 +48,9 @@ def test_angle_only_searches_fold_the_coefficients_into_the_lambda_half_and_find
     targets = [rng.uniform(-3, 3), float(-3 / 4 * np.sin(angles[picked[0]]) ** 2 / np.cos(angles[picked[1]]))]
     for t in targets:
         for factors in (4, 6):
-            a = find_monomials(t, 0, np.zeros(0), angles, engine="indexed-numba", alpha_factors=factors, rel_tol=1e-7)
-            b = find_monomials(t, 0, np.zeros(0), angles, engine="indexed-numpy", alpha_factors=factors, rel_tol=1e-7)
+            a, b = both_forms(t, 0, np.zeros(0), angles, SearchSettings(alpha_factors=factors, rel_tol=1e-7))
             assert a == b
-    assert find_monomials(targets[1], 0, np.zeros(0), angles, engine="indexed-numba", rel_tol=1e-7)
+    assert both_forms(targets[1], 0, np.zeros(0), angles, SearchSettings(rel_tol=1e-7))[0]
 
 
 def _run(code: str, env: dict, cwd: Path) -> subprocess.CompletedProcess:
@@ -78,7 +82,8 @@ def test_kernels_run_uncached_where_no_cache_can_be_written(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(package), "HOME": str(blocked), "NUMBA_CACHE_DIR": str(blocked / "numba"),
            "XDG_CACHE_HOME": str(blocked / "cache"), "PYTHONDONTWRITEBYTECODE": "1"}
     code = ("import dimsym, dimsym.symbolic.search as s; from dimsym.symbolic import kernels; assert dimsym.__file__.startswith(%r); "
-            "r = [s.find_monomials(0.5 * 0.7, 2, [0.5, 0.7], [0.3], engine=e) for e in ('indexed-numba', 'enumerate')]; "
+            "q = s.Query.of(0.5 * 0.7, 2, [0.5, 0.7], [0.3]); "
+            "r = [s.search_indexed_numba(q)[0].simplest(), s.search_enumerate(q).simplest()]; "
             "print(kernels.CACHED, r[0] == r[1], r[0][0])") % str(package)
     out = _run(code, env, tmp_path)
     assert out.returncode == 0, out.stderr

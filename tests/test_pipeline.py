@@ -427,15 +427,15 @@ def test_check_keeps_numeric_rows_to_the_nominal_geometry_even_when_rational():
 
 
 def test_weights_alike_at_every_geometry_share_one_search():
-    """_alike groups weights by their values at the nominal and every re-drawn geometry and
+    """group_alike groups weights by their values at the nominal and every re-drawn geometry and
     by dimension; one differing anywhere, or of another dimension, is a group of its own;
     the lead is the weight of the shortest path."""
-    from dimsym.symbolic.weights import _alike
+    from dimsym.symbolic.weights import group_alike
     beta = np.array([[2.0, 2.0, 2.0, 2.0]])
     redrawn = [({}, np.array([[3.0, 3.0, 3.0, 5.0]])), ({}, np.array([[7.0, 7.0, 7.0, 7.0]]))]
     dims = np.array([[2, 2, 1, 2]], dtype=object)
     rows = {0: 5, 1: 2, 2: 1, 3: 1}
-    groups = _alike([(0, b) for b in range(4)], beta, dims, redrawn, lambda a, b: [set()] * rows[b])
+    groups = group_alike([(0, b) for b in range(4)], beta, dims, redrawn, lambda a, b: [set()] * rows[b])
     assert groups == {(0, 1): [(0, 0)], (0, 2): [], (0, 3): []}
 
 
@@ -447,10 +447,10 @@ def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkey
     from khalil import regrouped_base
     mech = dimsym.load(write_case(long_chain(10)))
     leads = []
-    grouped = symbolic._alike
-    monkeypatch.setattr(symbolic, "_alike", lambda *a: leads.append(g := grouped(*a)) or g)
+    grouped = symbolic.group_alike
+    monkeypatch.setattr(symbolic, "group_alike", lambda *a: leads.append(g := grouped(*a)) or g)
     shared = dimsym.analyze(mech)
-    monkeypatch.setattr(symbolic, "_alike", lambda pairs, *a: {ab: [] for ab in pairs})
+    monkeypatch.setattr(symbolic, "group_alike", lambda pairs, *a: {ab: [] for ab in pairs})
     alone = dimsym.analyze(mech)
     n_weights = sum(len(p.terms) - 1 for p in shared.base_parameters)
     assert len(leads[0]) < n_weights / 2
@@ -462,10 +462,10 @@ def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkey
 
 def test_a_numeric_weight_alike_another_shows_its_own_number():
     """A weight that stays numeric is written as its own value, not its lead's (alike to 10 digits only)."""
-    from dimsym.symbolic.weights import _alike_term
+    from dimsym.symbolic.weights import alike_term
     from dimsym.types import Status, Term
     lead = Term("", sp.Float(0.123456789012, 12), 0.123456789012, 1, Status.NUMERIC, ("why",))
-    term = _alike_term(lead, 0.123456789013)
+    term = alike_term(lead, 0.123456789013)
     assert term.value == 0.123456789013 and abs(float(term.weight) - 0.123456789013) < 1e-13 and term.rejected == ("why",)
     found = Term("", sp.Symbol("L1"), 0.5, 1, Status.VERIFIED)
-    assert _alike_term(found, 0.5000000000001).weight == sp.Symbol("L1")
+    assert alike_term(found, 0.5000000000001).weight == sp.Symbol("L1")

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dimsym.symbolic.algebra import Monomial
-from dimsym.symbolic.search import DEFAULT_COEFFICIENTS, find_monomials
+from dimsym.symbolic.search import DEFAULT_COEFFICIENTS, SearchSettings, find_monomials
 
 LAM = np.array([0.7, 1.3, 0.45, 0.83])
 ANG = np.array([0.3, 1.1])
@@ -24,8 +24,8 @@ def mono(c, lengths, sines, cosines) -> Monomial:
 
 def search_both(target, d, lengths, angles, **kw) -> list[Monomial]:
     """Both engines' results; asserts they are identical and returns them."""
-    a = find_monomials(target, d, lengths, angles, engine="indexed", **kw)
-    b = find_monomials(target, d, lengths, angles, engine="enumerate", **kw)
+    a = find_monomials(target, d, lengths, angles, SearchSettings(engine="indexed", **kw))
+    b = find_monomials(target, d, lengths, angles, SearchSettings(engine="enumerate", **kw))
     assert a == b
     return a
 
@@ -42,7 +42,7 @@ def check_wellformed(found, target, lengths, angles, rel_tol=1e-9) -> None:
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_square_of_a_length(engine):
-    found = find_monomials(0.7**2, 2, LAM, ANG, engine=engine)
+    found = find_monomials(0.7**2, 2, LAM, ANG, SearchSettings(engine=engine))
     assert found[0] == mono(1, (2, 0, 0, 0), (0, 0), (0, 0))
     check_wellformed(found, 0.49, LAM, ANG)
 
@@ -51,11 +51,11 @@ def test_square_of_a_length(engine):
 def test_two_times_rl4_d1(engine):
     # the weight 2*RL4 of an MZ-type parameter (Khalil's RL4: one named length), d = 1
     lengths = np.array([0.35, 0.62, 1.08])            # D3, RL4, L2
-    found = find_monomials(2 * lengths[1], 1, lengths, ANG, engine=engine)
+    found = find_monomials(2 * lengths[1], 1, lengths, ANG, SearchSettings(engine=engine))
     assert found[0] == mono(2, (0, 1, 0), (0, 0), (0, 0))
     check_wellformed(found, 2 * lengths[1], lengths, ANG)
     # the dimension constrains the search: D3 * RL4 is not a d = 1 weight
-    assert find_monomials(lengths[0] * lengths[1], 1, lengths, ANG, engine=engine) == []
+    assert find_monomials(lengths[0] * lengths[1], 1, lengths, ANG, SearchSettings(engine=engine)) == []
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -63,7 +63,7 @@ def test_inverted_tan_squared(engine):
     # beta = -tan(a1)^2 / lm has dimension m^-1; the caller searches 1/beta at d = 1
     lm, a = LAM[0], ANG[0]
     beta = -math.tan(a) ** 2 / lm
-    found = find_monomials(1 / beta, 1, LAM, ANG, engine=engine)
+    found = find_monomials(1 / beta, 1, LAM, ANG, SearchSettings(engine=engine))
     assert found[0] == mono(-1, (1, 0, 0, 0), (-2, 0), (2, 0))
     check_wellformed(found, 1 / beta, LAM, ANG)
 
@@ -72,27 +72,27 @@ def test_inverted_tan_squared(engine):
 def test_sin_squared_over_cos(engine):
     target = math.sin(ANG[1]) ** 2 / math.cos(ANG[1])
     expected = mono(1, (0, 0, 0, 0), (0, 2), (0, -1))
-    assert find_monomials(target, 0, LAM, ANG, engine=engine)[0] == expected
+    assert find_monomials(target, 0, LAM, ANG, SearchSettings(engine=engine))[0] == expected
     # three alpha factors are needed: not reachable with two
-    assert expected not in find_monomials(target, 0, LAM, ANG, engine=engine, alpha_factors=2)
+    assert expected not in find_monomials(target, 0, LAM, ANG, SearchSettings(engine=engine, alpha_factors=2))
 
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_half_coefficient(engine):
     target = -0.5 * LAM[0] * LAM[3] * math.cos(ANG[0])
-    found = find_monomials(target, 2, LAM, ANG, engine=engine)
+    found = find_monomials(target, 2, LAM, ANG, SearchSettings(engine=engine))
     assert found[0] == mono(Fraction(-1, 2), (1, 0, 0, 1), (0, 0), (1, 0))
-    assert find_monomials(target, 2, LAM, ANG, engine=engine, coefficients=(Fraction(1),)) == []
+    assert find_monomials(target, 2, LAM, ANG, SearchSettings(engine=engine, coefficients=(Fraction(1),))) == []
 
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_pure_number_without_lengths(engine):
-    assert find_monomials(1.5, 0, np.array([]), np.array([]), engine=engine) == [
+    assert find_monomials(1.5, 0, np.array([]), np.array([]), SearchSettings(engine=engine)) == [
         mono(Fraction(3, 2), (), (), ())]
     target = -4 * math.sin(0.4)
-    found = find_monomials(target, 0, np.array([]), np.array([0.4]), engine=engine)
+    found = find_monomials(target, 0, np.array([]), np.array([0.4]), SearchSettings(engine=engine))
     assert found[0] == mono(-4, (), (1,), (0,))
-    assert find_monomials(1.5, 1, np.array([]), np.array([0.4]), engine=engine) == []
+    assert find_monomials(1.5, 1, np.array([]), np.array([0.4]), SearchSettings(engine=engine)) == []
 
 
 def test_negative_length_and_angle_signs():
@@ -107,15 +107,15 @@ def test_negative_length_and_angle_signs():
 def test_special_inputs():
     assert find_monomials(0.0, 1, LAM, ANG) == []
     assert find_monomials(math.nan, 1, LAM, ANG) == []
-    assert find_monomials(math.inf, 0, LAM, ANG, engine="enumerate") == []
+    assert find_monomials(math.inf, 0, LAM, ANG, SearchSettings(engine="enumerate")) == []
     with pytest.raises(ValueError):
         find_monomials(1.0, 3, LAM, ANG)
     with pytest.raises(ValueError):
         find_monomials(1.0, -1, LAM, ANG)
     with pytest.raises(ValueError):
-        find_monomials(1.0, 1, LAM, ANG, length_factors=4)  # parity of d
+        find_monomials(1.0, 1, LAM, ANG, SearchSettings(length_factors=4))  # parity of d
     with pytest.raises(ValueError):
-        find_monomials(1.0, 1, LAM, ANG, engine="fast")
+        SearchSettings(engine="fast")
 
 
 def test_max_matches_keeps_the_simplest():
@@ -211,12 +211,12 @@ def geometry_and_monomial(draw):
 def test_random_monomial_is_found(case):
     lam, ang, m, d, n_alpha, n = case
     target = m.value(lam, ang)
-    kw = dict(alpha_factors=n_alpha, length_factors=n, max_matches=10**6)
-    found = find_monomials(target, d, lam, ang, **kw)
+    kw = dict(alpha_factors=n_alpha, length_factors=n)
+    found = find_monomials(target, d, lam, ang, SearchSettings(**kw), max_matches=10**6)
     assert m in found
     check_wellformed(found, target, lam, ang)
     if lam.size <= 4:
-        assert found == find_monomials(target, d, lam, ang, engine="enumerate", **kw)
+        assert found == find_monomials(target, d, lam, ang, SearchSettings(engine="enumerate", **kw), max_matches=10**6)
 
 
 @settings(max_examples=30, deadline=None)

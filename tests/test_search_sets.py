@@ -12,6 +12,7 @@ from dimsym import pipeline
 from dimsym.symbolic import monomials
 from dimsym.symbolic import weights as symbolic
 from dimsym.numeric.geometry import Geometry
+from dimsym.symbolic.monomials import SearchedSets, WeightToMatch
 from dimsym.symbolic.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
 
 from conftest import CASES
@@ -43,10 +44,10 @@ def searched(monkeypatch):
     sizes = _Sizes()
     search = monomials.find_candidates
 
-    def recorded(target, dimension, lengths, *args, **kwargs):
+    def recorded(target, dimension, lengths, angles, settings):
         sizes.append(len(lengths))
-        searches.append((tuple(lengths), kwargs.get("length_factors")))
-        return search(target, dimension, lengths, *args, **kwargs)
+        searches.append((tuple(lengths), settings.length_factors))
+        return search(target, dimension, lengths, angles, settings)
 
     searches: list[tuple] = []
     sizes.searches = searches
@@ -73,8 +74,8 @@ def test_a_large_search_with_few_entries_to_match_never_asks_what_a_weight_depen
     def never():
         raise AssertionError("asked")
 
-    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
-                                         depends_on=never)
+    expr, _ = monomials.resolve_monomial(WeightToMatch(value, 2, targets), g,
+                                         sets=SearchedSets(within={"L1", "L2", "L3"}, depends_on=never))
     assert expr is None
 
 
@@ -84,8 +85,9 @@ def test_a_sum_on_its_path_is_not_searched_beyond_the_path(searched):
     g = geometry()
     value, targets = weight_and_targets(g, lambda v: v["L1"] ** 2 + v["L2"] * v["L3"])
     asked = []
-    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
-                                         depends_on=lambda: asked.append(1) or {"L1", "L2", "L3"})
+    depends_on = lambda: asked.append(1) or {"L1", "L2", "L3"}  # noqa: E731
+    expr, _ = monomials.resolve_monomial(WeightToMatch(value, 2, targets), g,
+                                         sets=SearchedSets(within={"L1", "L2", "L3"}, depends_on=depends_on))
     assert expr is None and asked == [1]
     assert searched and max(searched) == 3
     assert len(set(searched.searches)) == len(searched.searches)  # the path once, not again as the last set
@@ -96,8 +98,8 @@ def test_without_what_it_depends_on_every_length_is_searched(searched):
     over all 40 lengths."""
     g = geometry()
     value, targets = weight_and_targets(g, lambda v: v["L1"] ** 2 + v["L2"] * v["L3"])
-    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
-                                         depends_on=lambda: None)
+    expr, _ = monomials.resolve_monomial(WeightToMatch(value, 2, targets), g,
+                                         sets=SearchedSets(within={"L1", "L2", "L3"}, depends_on=lambda: None))
     assert expr is None and max(searched) == N_LENGTHS
 
 
@@ -105,8 +107,8 @@ def test_a_weight_beyond_its_path_is_found_over_what_it_depends_on(searched):
     """2 L3 L30 with L30 off the path {L1, L2, L3}: found over {L3, L30}, never over all."""
     g = geometry()
     value, targets = weight_and_targets(g, lambda v: 2 * v["L3"] * v["L30"])
-    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"L1", "L2", "L3"},
-                                         depends_on=lambda: {"L3", "L30"})
+    expr, _ = monomials.resolve_monomial(WeightToMatch(value, 2, targets), g,
+                                         sets=SearchedSets(within={"L1", "L2", "L3"}, depends_on=lambda: {"L3", "L30"}))
     assert sp.expand(expr - 2 * sp.Symbol("L3") * sp.Symbol("L30")) == 0
     assert max(searched) == 3
 
@@ -119,7 +121,8 @@ def test_small_tables_never_ask_what_a_weight_depends_on():
     def never():
         raise AssertionError("asked")
 
-    expr, _ = monomials.resolve_monomial(value, 2, targets, g, "indexed", 4, within={"A"}, depends_on=never)
+    expr, _ = monomials.resolve_monomial(WeightToMatch(value, 2, targets), g,
+                                         sets=SearchedSets(within={"A"}, depends_on=never))
     assert expr is None
 
 
@@ -167,21 +170,22 @@ def test_with_the_open_fits_a_large_search_past_the_path_waits_for_them(monkeypa
     from khalil import regrouped_base
     from test_pipeline import identical
     events = []
-    resolve, fit_open = symbolic.resolve_monomial, symbolic._fit_open
+    resolve, fit_separated = symbolic.resolve_monomial, symbolic.fit_separated
 
-    def recorded(*args, **kwargs):
-        expr, rejected = resolve(*args, **kwargs)
-        events.append((args[-1], expr is not None))
+    def recorded(weight, geometry, settings, sets):
+        expr, rejected = resolve(weight, geometry, settings, sets)
+        events.append((sets.parts, expr is not None))
         return expr, rejected
 
     monkeypatch.setattr(symbolic, "resolve_monomial", recorded)
-    monkeypatch.setattr(symbolic, "_fit_open", lambda *args: events.append("fits") or fit_open(*args))
+    monkeypatch.setattr(symbolic, "fit_separated", lambda *args: events.append("fits") or fit_separated(*args))
     monkeypatch.setattr(monomials, "table_halves", lambda *args: (SMALL_TABLES + 1, monomials.PATH_TABLE_ENTRIES + 1))
     mech = dimsym.load(CASES / "torso_two_arms.yaml")
     result = dimsym.analyze(mech)
-    fits = events.index("fits")
+    fits = events.index("fits")  # the first separated fit
+    searches = [e for e in events[fits:] if e != "fits"]
     assert fits > 0 and all(parts == ("path",) for parts, _ in events[:fits])
-    assert all(parts == ("past",) for parts, _ in events[fits + 1:])
+    assert all(parts == ("past",) for parts, _ in searches)
     rules = regrouped_base(mech)
     assert sorted(result.expressions) == sorted(rules)
     for key, rule in rules.items():

@@ -78,14 +78,17 @@ def _update_sums(prefix: np.ndarray, values: np.ndarray, idx: np.ndarray, start:
 # ------------------------------------------------ engine="enumerate"
 
 @_jit
-def enumerate_kernel(alpha: np.ndarray, n_alpha: int, lam: np.ndarray, n_num: int, n_den: int,
-                     coefs: np.ndarray, target_abs: float, tol: float, out_alpha: np.ndarray,
-                     out_lam: np.ndarray, out_coef: np.ndarray) -> int:
-    """The paper's loop nest: every alpha combination x lambda variation x coefficient.
+def enumerate_kernel(alpha: np.ndarray, lam: np.ndarray, coefs: np.ndarray, n_num: int, target_abs: float,
+                     tol: float, out: tuple[np.ndarray, np.ndarray, np.ndarray]) -> int:
+    """The paper's loop nest: every combination of n_alpha entries of alpha x every variation
+    of n_l entries of lam (the first n_num multiply, the others divide) x every coefficient,
+    compared with target_abs to the relative `tol`.
 
-    Stores up to out_*.shape[0] hits (index tuples) and returns the total number of hits.
+    out = (alpha indices (cap, n_alpha), lam indices (cap, n_l), coefficient indices (cap,)):
+    their widths give n_alpha and n_l. Stores up to cap hits and returns the total number of hits.
     """
-    n_l = n_num + n_den
+    out_alpha, out_lam, out_coef = out
+    n_alpha, n_l = out_alpha.shape[1], out_lam.shape[1]
     if n_l > 0 and lam.size == 0:
         return 0
     a_idx = np.zeros(n_alpha, np.int64)

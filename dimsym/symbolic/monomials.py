@@ -13,6 +13,7 @@ the reason, the others counted.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -20,8 +21,18 @@ import sympy as sp
 
 from ..numeric.geometry import MATCH_TOL, Geometry
 from .algebra import Monomial, simplest_first, spread
-from .search import (DEFAULT_LENGTH_FACTORS, MAX_TABLE_ENTRIES, SMALL_TABLES, Candidates, TableTooLarge,
-                     find_candidates, table_entries, table_halves)
+from .search import (
+    DEFAULT_LENGTH_FACTORS,
+    DEFAULT_SEARCH,
+    MAX_TABLE_ENTRIES,
+    SMALL_TABLES,
+    Candidates,
+    SearchSettings,
+    TableTooLarge,
+    find_candidates,
+    table_entries,
+    table_halves,
+)
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
@@ -29,7 +40,51 @@ STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this or
 PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
 PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
 FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
-PARTS = ("path", "past")  # the sets of a weight's search: its path's constants, then past them
+SEARCH_PARTS = ("path", "past")  # the sets of a weight's search: its path's constants, then past them
+
+Indices = tuple[list[int], list[int]]  # (length, angle) indices of constants into Geometry.arrays
+
+
+@dataclass(frozen=True)
+class WeightToMatch:
+    """A weight a monomial must match: its value at the geometry searched; its length
+    dimension (negative: the monomial matches 1 / value; None: it has none, and no monomial
+    is sought); the weights at the re-drawn geometries it must match too, (geometry, weight)
+    each; and `scale`, the size below which a value counts as zero (a weight that vanishes at
+    one of the geometries)."""
+
+    value: float
+    dimension: int | None
+    targets: list[tuple[dict[str, float], float]]
+    scale: float = 0.0
+
+    @property
+    def inverted(self) -> bool:
+        return self.dimension is not None and self.dimension < 0
+
+    @property
+    def searched(self) -> float:
+        """What the monomial equals at the geometry searched: the value, or its inverse."""
+        return 1 / self.value if self.inverted else self.value
+
+
+@dataclass(frozen=True)
+class SearchedSets:
+    """Which constants a weight's search covers, in turn. `within`: the constants of the
+    weight's path, searched first (few constants: small tables, few coincidences), then past
+    it all of them; `depends_on`, asked only when the tables of all of them would be large
+    (large_beyond_path): the constants the weight changes with (None: not known), searched
+    instead of all of them, and not at all when the path held them and its tables were
+    searched whole (a monomial in a constant the weight does not change with cannot match at
+    the re-drawn geometries). `parts`: the path, past it, or both in turn (a caller with
+    something cheaper to try first asks for the two apart)."""
+
+    within: set[str] | None = None
+    depends_on: Callable[[], set[str] | None] | None = None
+    parts: tuple[str, ...] = SEARCH_PARTS
+
+
+PATH_THEN_ALL = SearchedSets()
 
 
 def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> float:
@@ -55,48 +110,48 @@ def _monomial_weight(m: Monomial, geometry: Geometry, inverted: bool, factor: sp
     return 1 / expr if inverted else expr
 
 
-def resolve_monomial(value: float, dimension: int | None, targets: list[tuple[dict, float]], geometry: Geometry,
-                     engine: str, alpha_factors: int, scale: float = 0.0, within: set[str] | None = None,
-                     depends_on: Callable[[], set[str] | None] | None = None, parts: tuple[str, ...] = PARTS
-                     ) -> tuple[sp.Expr | None, list[str]]:
-    """The simplest monomial that matches the weight at the nominal and every re-drawn geometry
-    (None if there is none), and the candidates rejected on the way. `scale` is the size below
-    which a target counts as zero (a weight that vanishes at one of the geometries). `within`:
-    the constants of the weight's path, searched first (few constants: small tables, few
-    coincidences), then past it all of them; `depends_on`, asked only when the tables of all
-    of them would be large (large_beyond_path): the constants the weight changes with (None:
-    not known), searched instead of all of them, and not at all when the path held them and
-    its tables were searched whole (a monomial in a constant the weight does not change with
-    cannot match at the re-drawn geometries). `parts`: the path, past it, or both in turn (a
-    caller with something cheaper to try first asks for the two apart)."""
+def resolve_monomial(weight: WeightToMatch, geometry: Geometry, settings: SearchSettings = DEFAULT_SEARCH,
+                     sets: SearchedSets = PATH_THEN_ALL) -> tuple[sp.Expr | None, list[str]]:
+    """The simplest monomial that matches the weight at the geometry searched and at every
+    re-drawn one (None if there is none), and the candidates rejected on the way. The
+    engine and the sin/cos factors are those of `settings`; the length factors and the
+    table sizes are chosen here, set by set."""
     rejected = _Rejected()
-    if dimension is None:
+    if weight.dimension is None:
         return None, rejected.lines()
-    inverted = dimension < 0
-    target = 1 / value if inverted else value
-    path, past = _searched_sets(geometry, within, abs(dimension), alpha_factors,
-                                depends_on if "past" in parts else None)
-    sets = [(path, False)] if "path" in parts and path is not None else []
-    if "past" in parts and not (path is not None and _held(past, path) and
-                                _tabulated(path, abs(dimension), alpha_factors)):
-        sets.append((past, True))
-    for (li, ai), whole in sets:
-        for length_factors in _levels(len(li), abs(dimension)):
-            for factor in structural_factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
-                try:
-                    kept = _first_surviving(target / float(factor), abs(dimension), targets, geometry, (li, ai),
-                                            MAX_TABLE_ENTRIES if whole else PATH_TABLE_ENTRIES, engine,
-                                            alpha_factors, length_factors, inverted, factor, rejected, scale)
-                except TableTooLarge as too_large:
-                    if whole:  # a path too large is searched with the rest
-                        rejected.listed.append(f"not searched as a monomial: {too_large}")
-                    break
-                if kept is not None:
-                    return kept, rejected.lines()
-            else:
-                continue
-            break  # a level too large to search: so are the next ones
+    dimension = abs(weight.dimension)
+    path, past = _searched_sets(geometry, sets, dimension, settings.alpha_factors)
+    in_turn = [(path, False)] if "path" in sets.parts and path is not None else []
+    if "past" in sets.parts and not (path is not None and _contained(past, path) and
+                                     _tabulated(path, dimension, settings.alpha_factors)):
+        in_turn.append((past, True))
+    for searched, whole in in_turn:
+        kept = _first_in_set(weight, geometry, searched, whole, settings, rejected)
+        if kept is not None:
+            return kept, rejected.lines()
     return None, rejected.lines()
+
+
+def _first_in_set(weight: WeightToMatch, geometry: Geometry, searched: Indices, whole: bool,
+                  settings: SearchSettings, rejected: _Rejected) -> sp.Expr | None:
+    """The simplest surviving monomial over one set of constants: at each number of length
+    factors (_levels) and structural factor in turn, with tables of at most PATH_TABLE_ENTRIES
+    (a path) or MAX_TABLE_ENTRIES (`whole`: all the constants, or those the weight depends
+    on). A level whose tables are too large ends the set's search (so are the next ones'),
+    said in `rejected` where the set is whole (a path too large is searched with the rest)."""
+    limited = replace(settings, max_entries=MAX_TABLE_ENTRIES if whole else PATH_TABLE_ENTRIES)
+    for length_factors in _levels(len(searched[0]), abs(weight.dimension)):
+        level = replace(limited, length_factors=length_factors if searched[0] else None)
+        for factor in structural_factors(geometry):  # sqrt(3) and sqrt(2) come from bare angles such as 2*pi/3
+            try:
+                kept = _first_surviving(weight, geometry, searched, level, factor, rejected)
+            except TableTooLarge as too_large:
+                if whole:
+                    rejected.listed.append(f"not searched as a monomial: {too_large}")
+                return None
+            if kept is not None:
+                return kept
+    return None
 
 
 def large_beyond_path(geometry: Geometry, dimension: int | None, alpha_factors: int) -> bool:
@@ -119,11 +174,12 @@ def _levels(n_lengths: int, dimension: int) -> list[int]:
     return levels
 
 
-def _held(inner: tuple[list[int], list[int]], outer: tuple[list[int], list[int]]) -> bool:
+def _contained(inner: Indices, outer: Indices) -> bool:
+    """Whether every constant of `inner` is in `outer`."""
     return set(inner[0]) <= set(outer[0]) and set(inner[1]) <= set(outer[1])
 
 
-def _tabulated(searched: tuple[list[int], list[int]], dimension: int, alpha_factors: int) -> bool:
+def _tabulated(searched: Indices, dimension: int, alpha_factors: int) -> bool:
     """Whether a path's search builds its tables at every level (none past PATH_TABLE_ENTRIES)."""
     li, ai = searched
     return all(table_entries(len(li), len(ai), dimension, alpha_factors, n) <= PATH_TABLE_ENTRIES
@@ -136,27 +192,26 @@ def structural_factors(geometry: Geometry) -> list[sp.Expr]:
     return [f for f in STRUCTURAL_FACTORS if f == 1 or int(f**2) in geometry.radicals]
 
 
-def _searched_sets(geometry: Geometry, within: set[str] | None, dimension: int, alpha_factors: int,
-                   depends_on: Callable[[], set[str] | None] | None = None
-                   ) -> tuple[tuple[list[int], list[int]] | None, tuple[list[int], list[int]]]:
+def _searched_sets(geometry: Geometry, sets: SearchedSets, dimension: int, alpha_factors: int
+                   ) -> tuple[Indices | None, Indices]:
     """The (length, angle) indices searched in turn: those of the path when it holds few of
     the lengths (its tables are then small and built anew per path; None otherwise), then
     all of them, or only those the weight depends on when the tables of all of them would be
-    large (and `depends_on` knows them)."""
+    large (and `depends_on` knows them: asked only where the search goes past the path)."""
     every = geometry.searchable()
     past = every
-    if depends_on is not None and large_beyond_path(geometry, dimension, alpha_factors):
-        names = depends_on()
+    if sets.depends_on is not None and "past" in sets.parts and large_beyond_path(geometry, dimension, alpha_factors):
+        names = sets.depends_on()
         if names is not None:
-            past = _within(geometry, every, names)
-    if within is None:
+            past = _named_among(geometry, every, names)
+    if sets.within is None:
         return None, past
-    li, ai = _within(geometry, every, within)
+    li, ai = _named_among(geometry, every, sets.within)
     few = len(li) <= PATH_LENGTHS and (len(li), len(ai)) != (len(every[0]), len(every[1]))
     return ((li, ai) if few else None), past
 
 
-def _within(geometry: Geometry, every: tuple[list[int], list[int]], names: set[str]) -> tuple[list[int], list[int]]:
+def _named_among(geometry: Geometry, every: Indices, names: set[str]) -> Indices:
     """The indices of `every` that are constants in `names`, and every structural angle."""
     length_names, angle_names = list(geometry.lengths), list(geometry.angles)
     return ([k for k in every[0] if length_names[k] in names],
@@ -200,19 +255,16 @@ class _Rejected:
                               if more else [])
 
 
-def _first_surviving(target, dimension, targets, geometry: Geometry, searched: tuple[list[int], list[int]],
-                     max_entries: int, engine, alpha_factors, length_factors, inverted, factor, rejected: _Rejected,
-                     scale: float) -> sp.Expr | None:
-    """The simplest nominal match that also matches at every re-drawn geometry. Every nominal
-    match is tested there at once, as arrays; objects are built only for the survivors and
-    for the rejects that get listed. `searched`: the indices of the lengths and angles searched,
-    with tables of at most `max_entries`."""
+def _first_surviving(weight: WeightToMatch, geometry: Geometry, searched: Indices, settings: SearchSettings,
+                     factor: sp.Expr, rejected: _Rejected) -> sp.Expr | None:
+    """The simplest nominal match (of weight / factor, over the constants `searched`) that
+    also matches at every re-drawn geometry. Every nominal match is tested there at once, as
+    arrays; objects are built only for the survivors and for the rejects that get listed."""
     lengths, angles = geometry.arrays(geometry.values)
     li, ai = searched
-    found = find_candidates(target, dimension, lengths[li], angles[ai], engine=engine,
-                            alpha_factors=alpha_factors, length_factors=length_factors if li else None,
-                            max_entries=max_entries)
-    first_bad, values = _first_disagreement(found, targets, geometry, li, ai, inverted, float(factor), scale)
+    inverted, targets = weight.inverted, weight.targets
+    found = find_candidates(weight.searched / float(factor), abs(weight.dimension), lengths[li], angles[ai], settings)
+    first_bad, values = _first_disagreement(found, weight, geometry, searched, float(factor))
 
     def full(i: int) -> Monomial:
         return found.monomial(i).widened(li, ai, len(lengths), len(angles))
@@ -242,10 +294,12 @@ def _widened_rows(found: Candidates, order: np.ndarray, li, ai, n_lengths: int, 
                       spread(functions[:, q:], ai, n_angles)))
 
 
-def _first_disagreement(found: Candidates, targets: list[tuple[dict, float]], geometry: Geometry, li, ai,
-                        inverted: bool, f: float, scale: float) -> tuple[np.ndarray, list[np.ndarray]]:
-    """For every candidate, the first re-drawn geometry where its weight differs from the
-    target (-1: none), and the weights of all candidates at each re-drawn geometry."""
+def _first_disagreement(found: Candidates, weight: WeightToMatch, geometry: Geometry, searched: Indices,
+                        f: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """For every candidate (times f), the first re-drawn geometry where its weight differs
+    from the target (-1: none), and the weights of all candidates at each re-drawn geometry."""
+    li, ai = searched
+    targets, inverted, scale = weight.targets, weight.inverted, weight.scale
     first_bad = np.full(len(found), -1)
     values = []
     for g, t in targets:

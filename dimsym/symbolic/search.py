@@ -52,10 +52,9 @@ the window log|beta| - y + [log(1-rel_tol), log(1+rel_tol)] (+-1e-10) in the lar
 one; every hit is then confirmed by the relative comparison above.  Work per weight:
 min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  The same search is also written
 in numpy (searchsorted); "indexed" runs it instead of the kernels while numba is not
-loaded yet and both halves have at most SMALL_TABLES entries (a six-joint arm's are far
-smaller: there importing numba and loading its kernels costs more than every search of the
-robot). "indexed-numba" and "indexed-numpy" force one form, for scripts/bench_search.py and
-for the tests that compare the two.
+loaded yet and both halves have at most SMALL_TABLES entries (for a small robot, importing
+numba and loading its kernels would cost more than all its searches). search_indexed_numba
+and search_indexed_numpy run one form each (the benchmark, and the tests that compare them).
 
 numba is imported when a kernel first runs, never by importing this module.
 """
@@ -72,15 +71,14 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..choices import ENGINES
 from .algebra import Monomial, exponent_rows, power_products, simplest_first
+
 DEFAULT_COEFFICIENTS: tuple[Fraction, ...] = tuple(
     Fraction(s) for s in ("1", "2", "3", "4", "1/2", "1/3", "1/4", "2/3", "3/2", "3/4", "4/3")
 )
-from ..choices import ENGINES
-# the two forms of the indexed engine, each forced, for benches and tests
-BENCH_ENGINES = ENGINES + ("indexed-numba", "indexed-numpy")
 SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba is not loaded yet
-MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB: 95 lengths at d = 2 would be 14 M) is not built
+MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB of arrays; 95 lengths at d = 2 would be 14 M) is not built
 MAX_MATCH_CELLS = 1_000_000  # nominal matches x constants tested at once (each at every re-drawn geometry)
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
 # Candidate slack (relative, and absolute in log space): far above the rounding of
@@ -90,6 +88,35 @@ _SLACK = 1e-10
 
 class TableTooLarge(ValueError):
     """The search would build a half larger than its cap, or match more than MAX_MATCH_CELLS."""
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """How a weight is searched: the engine and the limits of the search space.
+
+    engine: one of choices.ENGINES; alpha_factors: the sin/cos factors of a monomial (Np);
+    length_factors: its length factors (n; None: DEFAULT_LENGTH_FACTORS of the dimension);
+    coefficients: the positive coefficients c (each also negated); rel_tol: the relative
+    agreement of a match; max_entries: the largest half the indexed engine builds (a search
+    that needs a larger one raises TableTooLarge). ValueError for an unknown engine or a
+    negative alpha_factors or rel_tol.
+    """
+
+    engine: str = "indexed"
+    alpha_factors: int = 4
+    length_factors: int | None = None
+    coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS
+    rel_tol: float = 1e-9
+    max_entries: int = MAX_TABLE_ENTRIES
+
+    def __post_init__(self):
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, not {self.engine!r}")
+        if self.alpha_factors < 0 or self.rel_tol < 0:
+            raise ValueError("alpha_factors and rel_tol must be non-negative")
+
+
+DEFAULT_SEARCH = SearchSettings()
 
 
 # ----------------------------------------------------------------- inputs
@@ -125,6 +152,54 @@ def _length_factors(dimension: int, length_factors: int | None, n_lengths: int) 
     if n < dimension or (n - dimension) % 2:
         raise ValueError(f"length_factors={n} must be >= {dimension} with the parity of the dimension")
     return n if n_lengths else 0
+
+
+@dataclass(frozen=True, eq=False)
+class Query:
+    """One search with its inputs checked (Query.of): the target, its length dimension d, the
+    lengths (N,) and angles (q,) searched over, and the search space: alpha_factors (Np),
+    length_factors (n, 0 without lengths), the distinct positive coefficients and rel_tol."""
+
+    target: float
+    dimension: int
+    lengths: np.ndarray
+    angles: np.ndarray
+    alpha_factors: int
+    length_factors: int
+    coefficients: tuple[Fraction, ...]
+    rel_tol: float
+
+    @classmethod
+    def of(cls, target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray,
+           settings: SearchSettings = DEFAULT_SEARCH) -> Query:
+        """The search of `target` with `settings`. ValueError for a dimension other than 0, 1
+        or 2, lengths or angles that are no 1-D arrays of finite floats, a zero length, an angle
+        of zero sine or cosine, coefficients that are not positive, or length_factors below
+        the dimension or of the other parity."""
+        if isinstance(dimension, bool) or dimension not in DEFAULT_LENGTH_FACTORS:
+            raise ValueError(f"dimension must be 0, 1 or 2, not {dimension!r}")
+        dimension = int(dimension)
+        lengths, angles = _as_vector(lengths, "lengths"), _as_vector(angles, "angles")
+        _check_inputs(lengths, angles)
+        coefficients = _coefficients(settings.coefficients)
+        n = _length_factors(dimension, settings.length_factors, lengths.size)
+        return cls(float(target), dimension, lengths, angles, settings.alpha_factors, n, coefficients,
+                   settings.rel_tol)
+
+    @property
+    def unmatchable(self) -> bool:
+        """Whether no monomial can match: a zero or non-finite target, or lengths asked for and none given."""
+        t = self.target
+        return t == 0 or not math.isfinite(t) or (self.dimension > 0 and self.lengths.size == 0)
+
+    def no_candidates(self) -> Candidates:
+        """The empty result of this search."""
+        return _no_candidates(self.lengths.size, self.angles.size, self.coefficients)
+
+    def table_entries(self) -> int:
+        """Entries of the larger half the indexed engine builds for this search."""
+        return table_entries(self.lengths.size, self.angles.size, self.dimension, self.alpha_factors,
+                             self.length_factors, len(self.coefficients))
 
 
 def _alpha_vector(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -175,7 +250,13 @@ class Candidates:
         return (np.abs(self.lengths).sum(axis=1) + np.abs(self.functions).sum(axis=1)
                 + (np.abs(self.coefficients) != 1))
 
+    def simplest(self, limit: int | None = None) -> list[Monomial]:
+        """The candidates as Monomials, simplest first (algebra.simplest_first); the first
+        `limit` of them (all: None)."""
+        return simplest_first(self.monomial(i) for i in range(len(self)))[:limit]
+
     def monomial(self, i: int) -> Monomial:
+        """Candidate i as a Monomial."""
         q = self.functions.shape[1] // 2
         sign = -1 if self.coefficients[i] < 0 else 1
         row = self.functions[i].tolist()
@@ -188,9 +269,10 @@ def _no_candidates(n_lengths: int, n_angles: int, coefs: tuple[Fraction, ...]) -
                       np.zeros((0, 2 * n_angles), np.int64), coefs)
 
 
-def _confirmed(target: float, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp: np.ndarray,
-               lengths: np.ndarray, angles: np.ndarray, coefs: tuple[Fraction, ...], rel_tol: float) -> Candidates:
-    """De-duplicate canonical candidates, attach the sign and confirm each one."""
+def _confirmed(query: Query, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp: np.ndarray) -> Candidates:
+    """De-duplicate canonical candidates (coefficient index (k,), length exponents (k, N),
+    trig exponents (k, 2q)), attach the sign and confirm each one."""
+    target, lengths, angles, coefs = query.target, query.lengths, query.angles, query.coefficients
     n, q = lengths.size, angles.size
     rows = np.column_stack((coef_idx, lam_exp, fun_exp)).astype(np.int64).reshape(-1, 1 + n + 2 * q)
     if rows.shape[0] == 0:
@@ -201,7 +283,7 @@ def _confirmed(target: float, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp
     sign = np.where(odd != (target < 0), -1.0, 1.0)
     c = sign * np.array([float(x) for x in coefs])[rows[:, 0]]
     found = Candidates(c, rows[:, 0], rows[:, 1:1 + n], rows[:, 1 + n:], coefs)
-    ok = np.abs(found.values_at(lengths, angles) - target) <= rel_tol * abs(target)
+    ok = np.abs(found.values_at(lengths, angles) - target) <= query.rel_tol * abs(target)
     return Candidates(c[ok], rows[ok, 0], rows[ok, 1:1 + n], rows[ok, 1 + n:], coefs)
 
 
@@ -243,24 +325,19 @@ def _kernels():
     return kernels
 
 
-def enumerate_candidates(n_lengths: int, n_angles: int, alpha_factors: int, length_factors: int,
-                         n_coefficients: int) -> int:
-    """Number of (alpha combination, lambda variation, coefficient) the paper's search compares."""
-    n_alpha = 4 * n_angles + 1
-    return math.comb(n_alpha + alpha_factors - 1, alpha_factors) * n_lengths**length_factors * n_coefficients
-
-
-def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
-                      n: int, coefs: tuple[Fraction, ...], rel_tol: float) -> list[Monomial]:
+def search_enumerate(query: Query) -> Candidates:
+    """engine="enumerate": the paper's loop nest over every (alpha combination, lambda
+    variation, coefficient), in numba; the matches confirmed."""
+    lengths, angles, n_alpha, n = query.lengths, query.angles, query.alpha_factors, query.length_factors
     alpha, E = _alpha_vector(angles)
-    n_num, n_den = (n + d) // 2, (n - d) // 2
-    cvals = np.array([float(c) for c in coefs])
+    n_num = (n + query.dimension) // 2
+    cvals = np.array([float(c) for c in query.coefficients])
     cap = 4096
     while True:
         oa, ol = np.empty((cap, n_alpha), np.int64), np.empty((cap, n), np.int64)
         oc = np.empty(cap, np.int64)
-        count = _kernels().enumerate_kernel(alpha, n_alpha, lengths, n_num, n_den, cvals, abs(target),
-                                            rel_tol + _SLACK, oa, ol, oc)
+        count = _kernels().enumerate_kernel(alpha, lengths, cvals, n_num, abs(query.target), query.rel_tol + _SLACK,
+                                            (oa, ol, oc))
         if count <= cap:
             break
         _check_hits(count, n_alpha + n + 1)  # before the buffer for them is allocated
@@ -268,7 +345,7 @@ def _search_enumerate(target: float, d: int, lengths: np.ndarray, angles: np.nda
     oa, ol, oc = oa[:count], ol[:count], oc[:count]
     fun_exp = E[oa].sum(axis=1) if n_alpha else np.zeros((count, 2 * angles.size), np.int64)
     lam_exp = exponent_rows(ol[:, :n_num], ol[:, n_num:], lengths.size)
-    return _confirmed(target, oc, lam_exp, fun_exp, lengths, angles, coefs, rel_tol)
+    return _confirmed(query, oc, lam_exp, fun_exp)
 
 
 # ------------------------------------------------------ engine="indexed" (numba)
@@ -326,16 +403,16 @@ def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
     return logs[order], exps, index[0][order], index[1][order]
 
 
-def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
-                    n: int, coefs: tuple[Fraction, ...], rel_tol: float
-                    ) -> tuple[list[Monomial], dict[str, int]]:
+def search_indexed_numba(query: Query) -> tuple[Candidates, dict[str, int]]:
     """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits).
     The coefficients join the smaller half: the alpha half where the lambda half is the larger,
     the lambda half where it has few entries, as in a weight's angle coefficients (no length:
     one entry), whose alpha half would otherwise hold every alpha monomial once a coefficient
-    (romeo: 175 such tables of up to 600 k entries, 3 s of sorting and copying)."""
+    (many large tables to sort and copy)."""
     k = _kernels()
-    window, width = _log_window(target, rel_tol), lengths.size + 2 * angles.size
+    d, n, n_alpha, coefs = query.dimension, query.length_factors, query.alpha_factors, query.coefficients
+    lengths, angles = query.lengths, query.angles
+    window, width = _log_window(query.target, query.rel_tol), lengths.size + 2 * angles.size
     l_logs, num, den = _length_half(lengths.tobytes(), d, n)
     if l_logs.size * len(coefs) <= _alpha_capacity(angles.size, n_alpha):
         a_logs, a_exp, a_row, _ = _alpha_half(angles.tobytes(), n_alpha, (Fraction(1),))
@@ -348,7 +425,7 @@ def _search_indexed(target: float, d: int, lengths: np.ndarray, angles: np.ndarr
         li, ai = _matched(l_logs, a_logs, window, width, k.match_halves)
         coef_idx = a_coef[ai]
     lam_exp = k.length_exponents(num, den, li, lengths.size)
-    found = _confirmed(target, coef_idx, lam_exp, a_exp[a_row[ai]], lengths, angles, coefs, rel_tol)
+    found = _confirmed(query, coef_idx, lam_exp, a_exp[a_row[ai]])
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
@@ -449,73 +526,53 @@ def _window_hits(big: np.ndarray, small: np.ndarray, lo: float, hi: float
     return i_small, np.repeat(starts, counts) + offsets
 
 
-def _search_indexed_numpy(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
-                          n: int, coefs: tuple[Fraction, ...], rel_tol: float
-                          ) -> tuple[list[Monomial], dict[str, int]]:
-    """Meet in the middle in numpy (searchsorted); also returns the work done."""
-    l_logs, num, den = _length_table(lengths.tobytes(), d, n)
-    a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), n_alpha, coefs)
-    li, ai = _matched(l_logs, a_logs, _log_window(target, rel_tol), lengths.size + 2 * angles.size, _window_hits)
+def search_indexed_numpy(query: Query) -> tuple[Candidates, dict[str, int]]:
+    """Meet in the middle in numpy (searchsorted); also returns the work done (as search_indexed_numba)."""
+    lengths, angles = query.lengths, query.angles
+    l_logs, num, den = _length_table(lengths.tobytes(), query.dimension, query.length_factors)
+    a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), query.alpha_factors, query.coefficients)
+    li, ai = _matched(l_logs, a_logs, _log_window(query.target, query.rel_tol), lengths.size + 2 * angles.size,
+                      _window_hits)
     lam_exp = exponent_rows(num[li], den[li], lengths.size)
-    found = _confirmed(target, a_coef[ai], lam_exp, a_exp[ai], lengths, angles, coefs, rel_tol)
+    found = _confirmed(query, a_coef[ai], lam_exp, a_exp[ai])
     stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
              "probes": min(l_logs.size, a_logs.size), "hits": li.size}
     return found, stats
 
 
-def _search_indexed_any(target: float, d: int, lengths: np.ndarray, angles: np.ndarray, n_alpha: int,
-                        n: int, coefs: tuple[Fraction, ...], rel_tol: float):
-    """The indexed engine: the numba kernels, or their numpy form while numba is not loaded and
-    both halves are small (a six-joint arm: importing numba and loading its kernels would cost
-    more than every search of the robot). Both forms give the same matches (tests/test_kernels.py)."""
-    small = table_entries(lengths.size, angles.size, d, n_alpha, n, len(coefs)) <= SMALL_TABLES
-    if small and "dimsym.symbolic.kernels" not in sys.modules:
-        return _search_indexed_numpy(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
-    return _search_indexed(target, d, lengths, angles, n_alpha, n, coefs, rel_tol)
+def search_indexed(query: Query) -> tuple[Candidates, dict[str, int]]:
+    """engine="indexed": the numba kernels, or their numpy form while numba is not loaded and
+    both halves are small (importing numba and loading its kernels would cost more than the
+    searches of a small robot). Both forms give the same matches (tests/test_kernels.py)."""
+    if query.table_entries() <= SMALL_TABLES and "dimsym.symbolic.kernels" not in sys.modules:
+        return search_indexed_numpy(query)
+    return search_indexed_numba(query)
 
 
 # ------------------------------------------------------------------ API
 
-def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
-                    engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
-                    coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS, rel_tol: float = 1e-9,
-                    max_entries: int = MAX_TABLE_ENTRIES) -> Candidates:
+def find_candidates(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray,
+                    settings: SearchSettings = DEFAULT_SEARCH) -> Candidates:
     """Every distinct canonical monomial within the search limits that equals `target` to
-    rel_tol, as arrays (unordered); TableTooLarge when a half would have more than
-    max_entries entries."""
-    if engine not in BENCH_ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, not {engine!r}")
-    if isinstance(dimension, bool) or dimension not in DEFAULT_LENGTH_FACTORS:
-        raise ValueError(f"dimension must be 0, 1 or 2, not {dimension!r}")
-    dimension = int(dimension)
-    if alpha_factors < 0 or rel_tol < 0:
-        raise ValueError("alpha_factors and rel_tol must be non-negative")
-    lengths, angles = _as_vector(lengths, "lengths"), _as_vector(angles, "angles")
-    _check_inputs(lengths, angles)
-    coefs = _coefficients(coefficients)
-    n = _length_factors(dimension, length_factors, lengths.size)
-    target = float(target)
-    if target == 0 or not math.isfinite(target) or (dimension > 0 and lengths.size == 0):
-        return _no_candidates(lengths.size, angles.size, coefs)
-    if engine != "enumerate":
-        entries = table_entries(lengths.size, angles.size, dimension, alpha_factors, n, len(coefs))
-        if entries > max_entries:
-            raise TableTooLarge(f"a search over {lengths.size} lengths and {angles.size} angles would build a table "
-                                f"of {entries:,} entries (at most {max_entries:,})")
-    search = {"enumerate": _search_enumerate, "indexed": _search_indexed_any, "indexed-numba": _search_indexed,
-              "indexed-numpy": _search_indexed_numpy}[engine]
-    found = search(target, dimension, lengths, angles, alpha_factors, n, coefs, rel_tol)
-    return found[0] if isinstance(found, tuple) else found
+    rel_tol, as arrays (unordered): `lengths` (N,) and `angles` (q,, radians) are the values
+    of the constants at the geometry `target` was taken at. ValueError for inputs Query.of
+    refuses; TableTooLarge when a half would have more than settings.max_entries entries."""
+    query = Query.of(target, dimension, lengths, angles, settings)
+    if query.unmatchable:
+        return query.no_candidates()
+    if settings.engine == "enumerate":
+        return search_enumerate(query)
+    entries = query.table_entries()
+    if entries > settings.max_entries:
+        raise TableTooLarge(f"a search over {query.lengths.size} lengths and {query.angles.size} angles would build a "
+                            f"table of {entries:,} entries (at most {settings.max_entries:,})")
+    return search_indexed(query)[0]
 
 
-def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray, *,
-                   engine: str = "indexed", alpha_factors: int = 4, length_factors: int | None = None,
-                   coefficients: Sequence[Fraction] = DEFAULT_COEFFICIENTS,
-                   rel_tol: float = 1e-9, max_matches: int = 1000) -> list[Monomial]:
+def find_monomials(target: float, dimension: int, lengths: np.ndarray, angles: np.ndarray,
+                   settings: SearchSettings = DEFAULT_SEARCH, max_matches: int = 1000) -> list[Monomial]:
     """find_candidates as Monomials, sorted simplest first (complexity, then dataclass order);
     at most `max_matches` (the simplest ones) are returned."""
     if max_matches < 0:
         raise ValueError("max_matches must be non-negative")
-    found = find_candidates(target, dimension, lengths, angles, engine=engine, alpha_factors=alpha_factors,
-                            length_factors=length_factors, coefficients=coefficients, rel_tol=rel_tol)
-    return simplest_first(found.monomial(i) for i in range(len(found)))[:max_matches]
+    return find_candidates(target, dimension, lengths, angles, settings).simplest(max_matches)

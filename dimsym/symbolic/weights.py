@@ -1,4 +1,4 @@
-"""Stage 7: numeric weights -> sympy weights, each checked at re-drawn geometries.
+"""The symbolic stage: numeric weights -> sympy weights, each checked at re-drawn geometries.
 
 A weight is searched in the quantities the rows are written in (the slots: `d: -(D3 +
 sin(aa)/sin(2*aa)*D4)` is one length of the search, as Iriarte's lambda are the geometric
@@ -19,15 +19,40 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from .fitting import (MAX_LENGTH_BASIS, MAX_RELEVANT_BASIS, AngleFailure, FitPools, Unresolved, fit_over_divisors,
-                      fit_rational, fit_separated, length_bases, moved_by, relevant_constants)
-from ..numeric.geometry import UNDRAWABLE, Geometry, RedrawnWeights, agrees  # noqa: F401 (Geometry, RedrawnWeights re-exported)
-from .monomials import PARTS, large_beyond_path, resolve_monomial
+from ..numeric.geometry import Geometry, RedrawnWeights, agrees
 from ..types import AnalysisOptions, Status, Term
+from .fitting import (
+    MAX_LENGTH_BASIS,
+    MAX_RELEVANT_BASIS,
+    AngleFailure,
+    FitPools,
+    RationalWeight,
+    Unresolved,
+    fit_over_divisors,
+    fit_rational,
+    fit_separated,
+    length_bases,
+    moved_by,
+    relevant_constants,
+)
+from .monomials import SEARCH_PARTS, SearchedSets, WeightToMatch, large_beyond_path, resolve_monomial
+from .search import SearchSettings
 
 ZERO_WEIGHT = 1e-9  # |beta_ij| * norm ratio below which a weight is structurally zero
 END_ROWS = 4  # rows at each end of a long path a weight is fitted over before the relevance probe
 RELEVANCE_BUDGET = 200  # constants moved one by one to find the ones a weight depends on (one re-drawn W each)
+
+
+@dataclass(frozen=True)
+class NumericWeights:
+    """The numeric weights of one split: `beta` (n_independent, n_dependent), the weight of
+    each dependent parameter in each independent one; `nonzero`, a boolean array of that
+    shape, the weights that are not structurally zero (those searched); `dimensions`, an
+    object array of that shape, the length dimension of each weight (None: it has none)."""
+
+    beta: np.ndarray
+    nonzero: np.ndarray
+    dimensions: np.ndarray
 
 
 @dataclass
@@ -53,110 +78,162 @@ def _numeric(value: float, dimension, rejected=()) -> Term:
     return Term("", sp.Float(value, 12), float(value), dimension, Status.NUMERIC, list(rejected))
 
 
-def symbolic_weights(beta: np.ndarray, nonzero: np.ndarray, dimensions: np.ndarray, named: Space,
-                     rng: np.random.Generator, options: AnalysisOptions = AnalysisOptions(), *,
-                     slots: Slots | None = None, wide_fits: bool = True
+def symbolic_weights(weights: NumericWeights, named: Space, rng: np.random.Generator,
+                     options: AnalysisOptions | None = None, *, slots: Slots | None = None, wide_fits: bool = True
                      ) -> tuple[dict[tuple[int, int], Term], list[str]]:
     """A Term (without its parameter name) for every non-zero weight beta[a, b], and warnings.
     With `slots`, the weights are searched in the slot geometry and written in the named
-    constants (searched in those when the slot geometry cannot be re-drawn). wide_fits: draw
-    every re-drawn geometry wide (see Geometry.redraw), off for closed loops."""
-    redraws, engine, alpha_factors, sums = options.redraws, options.engine, options.alpha_factors, options.sums
+    constants (searched in those when the slot geometry cannot be re-drawn). `options`: the
+    engine, sin/cos factors, sums and re-draws of the analysis (default AnalysisOptions()).
+    wide_fits: draw every re-drawn geometry wide (see Geometry.redraw), off for closed loops."""
+    options = AnalysisOptions() if options is None else options
     if slots is not None:
         pool = RedrawnWeights(slots.geometry, slots.beta_at, rng, wide=wide_fits)
-        if len(pool.take(redraws)) == redraws:
-            terms, warnings = _search(beta, nonzero, dimensions, slots, pool, engine, alpha_factors, sums,
-                                      wide_fits, redraws)
-            return _in_named_constants(terms, beta, slots.substitution, named, rng, redraws), warnings
+        if len(pool.take(options.redraws)) == options.redraws:
+            terms, warnings = _search(weights, slots, pool, options, wide_fits)
+            return _in_named_constants(terms, weights.beta, slots.substitution, named, rng, options.redraws), warnings
     pool = RedrawnWeights(named.geometry, named.beta_at, rng, wide=wide_fits)
-    return _search(beta, nonzero, dimensions, named, pool, engine, alpha_factors, sums, wide_fits, redraws)
+    return _search(weights, named, pool, options, wide_fits)
 
 
-def _search(beta, nonzero, dimensions, space: Space, pool: RedrawnWeights, engine, alpha_factors, sums,
-            wide_fits, redraws) -> tuple[dict[tuple[int, int], Term], list[str]]:
-    """Monomials first, then the structured fit, in one geometry."""
-    geometry = space.geometry
-    checks = pool.take(redraws)
-    warnings = []
-    if geometry.values and len(checks) < redraws:
-        warnings.append(f"only {len(checks)} of {redraws} re-drawn geometries could be evaluated: "
-                        + "; ".join(sorted(set(pool.failures))[:3]))
-    redrawn_size = np.abs(np.array([B for _, B in checks])).max(axis=0) if checks else np.zeros_like(beta)
-    moved = ~nonzero & (redrawn_size > 1e-6 * redrawn_size.max(initial=1e-300))  # zero at the nominal only
-    if moved.any():
-        warnings.append("weights that vanish at the nominal geometry do not vanish at a re-drawn one: "
-                        "the nominal geometry is special; give the file generic values")
-    size = np.maximum(np.abs(beta), redrawn_size)  # below it a value counts as zero
-    status = Status.VERIFIED if checks or not geometry.values else Status.NOMINAL_ONLY
-    terms: dict[tuple[int, int], Term] = {}
-    left: list[_Left] = []
-    relevance = Relevance(geometry, pool, space.beta_at)
-    open_fits = sums and bool(checks) and wide_fits and space.path is not None
-    later: dict[tuple[int, int], tuple] = {}  # weights searched past their path after the fits
-
-    def monomial(ab, value, targets, at: Geometry, parts=PARTS) -> tuple[sp.Expr | None, list[str]]:
-        """resolve_monomial of one weight; with the open fits to come, a search past its path
-        that would be large waits for them (they find the sums at a few solves each; what is
-        left of a robot of 68 lengths is then searched there)."""
-        if parts == PARTS and open_fits and large_beyond_path(at, dimensions[ab], alpha_factors):
-            parts, later[ab] = ("path",), (value, targets, at)
-        path = set().union(*space.path(*ab)) if space.path is not None else None
-        return resolve_monomial(value, dimensions[ab], targets, at, engine, alpha_factors, size[ab], path,
-                                relevance.of(ab), parts)
-
-    alike = _alike(zip(*np.nonzero(nonzero)), beta, dimensions, checks, space.path) \
-        if checks or not geometry.values else {ab: [] for ab in zip(*np.nonzero(nonzero))}
-    for a, b in alike:
-        targets = [(g, B[a, b]) for g, B in checks]
-        expr, rejected = monomial((a, b), beta[a, b], targets, geometry)
-        terms[a, b] = Term("", expr, beta[a, b], dimensions[a, b], status, rejected) if expr is not None \
-            else _numeric(beta[a, b], dimensions[a, b], rejected)
-        if expr is None:
-            left.append(_Left((a, b), geometry, beta[a, b], [], targets))
-    if len(checks) >= 2:  # a weight zero at the nominal only: searched at the first re-drawn geometry
-        (g1, B1), rest = checks[0], checks[1:]
-        shifted = geometry.at(g1)
-        for a, b in zip(*np.nonzero(moved)):
-            targets = [(g, B[a, b]) for g, B in rest] + [(geometry.values, beta[a, b])]
-            expr, rejected = monomial((a, b), B1[a, b], targets, shifted)
-            terms[a, b] = Term("", expr, float(beta[a, b]), dimensions[a, b], status, rejected) \
-                if expr is not None else _numeric(beta[a, b], dimensions[a, b], rejected)
-            if expr is None:
-                left.append(_Left((a, b), shifted, B1[a, b], [(geometry.values, beta[a, b])],
-                                  [(g1, B1[a, b])] + targets))
-    left = [w for w in left if dimensions[w.ab] is not None]
-    if sums and checks and left:
-        fits = (_fit_open(left, dimensions, size, space, pool, engine, relevance)
-                if wide_fits and space.path is not None
-                else _fit_rational(left, dimensions, size, space, pool, around_first=wide_fits))
-        for ab, (expr, why) in fits.items():
-            t = terms[ab]
-            terms[ab] = Term("", expr, t.value, t.dimension, Status.VERIFIED, t.rejected) if expr is not None \
-                else _numeric(t.value, t.dimension, list(t.rejected) + [why])
-    for ab, (value, targets, at) in later.items():
-        if terms[ab].status is Status.NUMERIC:
-            expr, rejected = monomial(ab, value, targets, at, ("past",))
-            t = terms[ab]
-            if expr is not None:
-                terms[ab] = Term("", expr, t.value, t.dimension, status, list(t.rejected) + rejected)
+def _search(weights: NumericWeights, space: Space, pool: RedrawnWeights, options: AnalysisOptions, wide_fits: bool
+            ) -> tuple[dict[tuple[int, int], Term], list[str]]:
+    """Monomials first, then the structured fit, in one geometry; the weights alike share
+    their lead's search (group_alike)."""
+    search = _WeightSearch(weights, space, pool, options, wide_fits)
+    pairs = zip(*np.nonzero(weights.nonzero), strict=True)
+    alike = group_alike(pairs, weights.beta, weights.dimensions, search.checks, space.path) \
+        if search.checks or not space.geometry.values else {ab: [] for ab in pairs}
+    search.search_leads(alike)
+    search.search_moved()
+    search.fit_left()
+    search.search_later()
     for lead, others in alike.items():
-        terms.update({ab: _alike_term(terms[lead], float(beta[ab])) for ab in others})
-    return terms, warnings
+        search.terms.update({ab: alike_term(search.terms[lead], float(weights.beta[ab])) for ab in others})
+    return search.terms, search.warnings
 
 
-def _alike_term(lead: Term, value: float) -> Term:
+@dataclass
+class _Unmatched:
+    """A weight no monomial matched: searched at `geometry` where it is `value`, and checked at
+    `extra` (the nominal geometry, when it was searched at a re-drawn one)."""
+
+    ab: tuple[int, int]
+    geometry: Geometry
+    value: float
+    extra: list[tuple[dict, float]]
+    targets: list[tuple[dict, float]]  # every re-drawn geometry of the checks, with the weight there
+
+
+class _WeightSearch:
+    """The search of one split's weights in one geometry, in the order of _search; `terms`
+    is what it found so far, `warnings` what it has to say about the geometry."""
+
+    def __init__(self, weights: NumericWeights, space: Space, pool: RedrawnWeights, options: AnalysisOptions,
+                 wide_fits: bool):
+        self.weights, self.space, self.pool, self.wide_fits = weights, space, pool, wide_fits
+        self.settings = SearchSettings(engine=options.engine, alpha_factors=options.alpha_factors)
+        self.sums = options.sums
+        geometry, beta = space.geometry, weights.beta
+        self.checks = pool.take(options.redraws)
+        self.warnings = []
+        if geometry.values and len(self.checks) < options.redraws:
+            self.warnings.append(f"only {len(self.checks)} of {options.redraws} re-drawn geometries could be "
+                                 "evaluated: " + "; ".join(sorted(set(pool.failures))[:3]))
+        redrawn_size = np.abs(np.array([B for _, B in self.checks])).max(axis=0) if self.checks \
+            else np.zeros_like(beta)
+        self.moved = ~weights.nonzero & (redrawn_size > 1e-6 * redrawn_size.max(initial=1e-300))  # zero at the nominal only
+        if self.moved.any():
+            self.warnings.append("weights that vanish at the nominal geometry do not vanish at a re-drawn one: "
+                                 "the nominal geometry is special; give the file generic values")
+        self.size = np.maximum(np.abs(beta), redrawn_size)  # below it a value counts as zero
+        self.status = Status.VERIFIED if self.checks or not geometry.values else Status.NOMINAL_ONLY
+        self.terms: dict[tuple[int, int], Term] = {}
+        self.left: list[_Unmatched] = []
+        self.relevance = Relevance(geometry, pool, space.beta_at)
+        self.open_fits = options.sums and bool(self.checks) and wide_fits and space.path is not None
+        self.later: dict[tuple[int, int], tuple] = {}  # weights searched past their path after the fits
+
+    def monomial(self, ab: tuple[int, int], value: float, targets: list[tuple[dict, float]], at: Geometry,
+                 parts: tuple[str, ...] = SEARCH_PARTS) -> tuple[sp.Expr | None, list[str]]:
+        """resolve_monomial of one weight; with the open fits to come, a search past its path
+        that would be large waits for them (they find the sums at a few solves each; what they
+        leave is then searched there)."""
+        dimension = self.weights.dimensions[ab]
+        if parts == SEARCH_PARTS and self.open_fits and large_beyond_path(at, dimension, self.settings.alpha_factors):
+            parts, self.later[ab] = ("path",), (value, targets, at)
+        path = set().union(*self.space.path(*ab)) if self.space.path is not None else None
+        return resolve_monomial(WeightToMatch(value, dimension, targets, self.size[ab]), at, self.settings,
+                                SearchedSets(path, self.relevance.of(ab), parts))
+
+    def found(self, ab: tuple[int, int], expr: sp.Expr | None, value: float, rejected: list[str]) -> None:
+        """The term of a weight its monomial search gave (numeric where it gave none)."""
+        dimension = self.weights.dimensions[ab]
+        self.terms[ab] = Term("", expr, value, dimension, self.status, rejected) if expr is not None \
+            else _numeric(self.weights.beta[ab], dimension, rejected)
+
+    def search_leads(self, leads) -> None:
+        """The monomial search of each lead weight at the geometry searched."""
+        beta, geometry = self.weights.beta, self.space.geometry
+        for a, b in leads:
+            targets = [(g, B[a, b]) for g, B in self.checks]
+            expr, rejected = self.monomial((a, b), beta[a, b], targets, geometry)
+            self.found((a, b), expr, beta[a, b], rejected)
+            if expr is None:
+                self.left.append(_Unmatched((a, b), geometry, beta[a, b], [], targets))
+
+    def search_moved(self) -> None:
+        """The weights zero at the nominal geometry only, searched at the first re-drawn one."""
+        if len(self.checks) < 2:
+            return
+        beta, geometry = self.weights.beta, self.space.geometry
+        (g1, B1), rest = self.checks[0], self.checks[1:]
+        shifted = geometry.at(g1)
+        for a, b in zip(*np.nonzero(self.moved), strict=True):
+            targets = [(g, B[a, b]) for g, B in rest] + [(geometry.values, beta[a, b])]
+            expr, rejected = self.monomial((a, b), B1[a, b], targets, shifted)
+            self.found((a, b), expr, float(beta[a, b]), rejected)
+            if expr is None:
+                self.left.append(_Unmatched((a, b), shifted, B1[a, b], [(geometry.values, beta[a, b])],
+                                            [(g1, B1[a, b])] + targets))
+
+    def fit_left(self) -> None:
+        """The structured fit of the weights no monomial matched: the separated fits of open
+        chains where each weight has a path, the rational path otherwise."""
+        left = [w for w in self.left if self.weights.dimensions[w.ab] is not None]
+        if not (self.sums and self.checks and left):
+            return
+        fits = _fit_open(left, self) if self.wide_fits and self.space.path is not None else _fit_rational(left, self)
+        for ab, (expr, why) in fits.items():
+            t = self.terms[ab]
+            self.terms[ab] = Term("", expr, t.value, t.dimension, Status.VERIFIED, t.rejected) if expr is not None \
+                else _numeric(t.value, t.dimension, list(t.rejected) + [why])
+
+    def search_later(self) -> None:
+        """The searches past their paths that waited for the fits, of the weights they left."""
+        for ab, (value, targets, at) in self.later.items():
+            if self.terms[ab].status is Status.NUMERIC:
+                expr, rejected = self.monomial(ab, value, targets, at, ("past",))
+                t = self.terms[ab]
+                if expr is not None:
+                    self.terms[ab] = Term("", expr, t.value, t.dimension, self.status, list(t.rejected) + rejected)
+
+
+def alike_term(lead: Term, value: float) -> Term:
     """The lead's term for a weight alike it, with its own value (its own number, if numeric)."""
     if lead.status is Status.NUMERIC:
         return _numeric(value, lead.dimension, lead.rejected)
     return replace(lead, value=value)
 
 
-def _alike(pairs, beta: np.ndarray, dimensions: np.ndarray, checks, path) -> dict[tuple, list[tuple]]:
-    """The weights grouped by their values (10 digits) at the nominal geometry and at every
-    re-drawn one, and their dimension: each group's lead (the one of the shortest path) is
-    searched for all, since an expression that matches it at those geometries matches the
-    others there, the standard of any check. On a chain the masses beyond a body regroup
-    with one weight: the 5593 weights of a 48-joint chain are 406 functions."""
+def group_alike(pairs, beta: np.ndarray, dimensions: np.ndarray, checks: list[tuple[dict, np.ndarray]],
+                path: Callable[[int, int], list[set[str]]] | None) -> dict[tuple, list[tuple]]:
+    """The weights (a, b) of `pairs` grouped by their values (10 digits) at the nominal
+    geometry and at every re-drawn one (`checks`: (geometry, beta there)), and their
+    dimension: each group's lead (the one of the shortest path) is searched for all, since an
+    expression that matches it at those geometries matches the others there, the standard of
+    any check. On a chain the masses beyond a body regroup with one weight: most weights of a
+    long chain are alike. Returns lead -> the others of its group."""
     groups: dict[tuple, list[tuple]] = defaultdict(list)
     for a, b in pairs:
         values = [beta[a, b]] + [B[a, b] for _, B in checks]
@@ -202,113 +279,128 @@ class Relevance:
         return names
 
 
-@dataclass
-class _Left:
-    """A weight no monomial matched: searched at `geometry` where it is `value`, and checked at
-    `extra` (the nominal geometry, when it was searched at a re-drawn one)."""
-
-    ab: tuple[int, int]
-    geometry: Geometry
-    value: float
-    extra: list[tuple[dict, float]]
-    targets: list[tuple[dict, float]]  # every re-drawn geometry of the checks, with the weight there
+def _fit_open(left: list[_Unmatched], search: _WeightSearch) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+    """The separated fit of every weight left (_OpenFits)."""
+    return _OpenFits(search).fitted(left)
 
 
-def _fit_open(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWeights, engine, relevance: Relevance):
-    """The separated fit of every weight left, grouped by dimension and path; a weight of a
-    long path it leaves is fitted over the END_ROWS rows at either end of its path (what the
-    regrouping carries down a chain arrives with weight 1, as the masses summed into MR_j,
-    so a weight sees the rows next to its bodies: on a 48-joint chain every one of 1763
-    such weights did), which is verified like any fit at geometries where every constant
-    moves; the weights still left are tried once more over the constants that move them,
-    found by moving each alone: those of their paths, then, when they are few, the others
-    for the weights that moving those together moves (an unusual split draws on rows beyond
-    the path); where weights may be quotients, those are first tried as polynomials over a
-    denominator shared by the weights of one parameter (fit_over_divisors). A weight whose
-    angle coefficients failed is not fitted again over the same angles (the coefficients
-    are the same whatever the lengths fitted over: the same search), nor over fewer where
-    every search was made in full, nor at all once the failure is final (romeo: tilted joint
-    axes put numbers of the file in its coefficients)."""
-    geometry = space.geometry
-    angle_names = list(geometry.angles)
+class _OpenFits:
+    """The separated fits of the weights an open chain's monomial search left, in turn:
+    grouped by dimension and path; a weight of a long path they leave is fitted over the
+    END_ROWS rows at either end of its path (what the regrouping carries down a chain arrives
+    with weight 1, as the masses summed into MR_j, so a weight sees the rows next to its
+    bodies), which is verified like any fit at geometries where every constant moves; the
+    weights still left are tried once more over the constants that move them, found by
+    moving each alone: those of their paths, then, when they are few, the others for the
+    weights that moving those together moves (an unusual split draws on rows beyond the path);
+    last, one larger solve over those constants. Where weights may be quotients, they are first
+    tried as polynomials over a denominator shared by the weights of one parameter
+    (fit_over_divisors). A weight whose angle coefficients failed is not fitted again over the
+    same angles (the coefficients are the same whatever the lengths fitted over: the same
+    search), nor over fewer where every search was made in full, nor at all once the failure is
+    final (numbers of the file in its coefficients, from tilted joint axes for instance)."""
 
-    def moving_angles(ab: tuple[int, int], angles: list[int]) -> list[int]:
+    def __init__(self, search: _WeightSearch):
+        self.space, self.engine, self.relevance = search.space, search.settings.engine, search.relevance
+        self.dimensions, self.size = search.weights.dimensions, search.size
+        geometry = self.space.geometry
+        self.angle_names = list(geometry.angles)
+        self.pools = FitPools(geometry, self.space.beta_at, search.pool.rng, self.moving_angles)
+        self.failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
+        self.out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
+        self.relevant: dict[str, np.ndarray] = {}  # the masks of the constants moved alone so far
+
+    def fitted(self, left: list[_Unmatched]) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+        """(expression, 'verified') or (None, why) for each weight of `left`."""
+        items = [self.item(w, self.space.path(*w.ab)) for w in left]
+        self.out = self.fit_anew(items)
+        if self.space.quotients:
+            self.out.update(fit_over_divisors([it for it in items if self.out[it.ab][0] is None], self.pools,
+                                              self.engine))
+        again = self.over_end_rows(self.left_open(left))
+        self.over_moving_constants(again)
+        if self.relevant:
+            self.over_many_moving_lengths(left)
+        return self.out
+
+    def moving_angles(self, ab: tuple[int, int], angles: list[int]) -> list[int]:
         """The angles of the list (into geometry.angles) that move the weight (relevance probe)."""
-        masks = relevance.probe({angle_names[k] for k in angles})
-        return [k for k in angles if angle_names[k] not in masks or masks[angle_names[k]][ab]]
+        masks = self.relevance.probe({self.angle_names[k] for k in angles})
+        return [k for k in angles if self.angle_names[k] not in masks or masks[self.angle_names[k]][ab]]
 
-    pools = FitPools(geometry, space.beta_at, pool.rng, moving_angles)
-
-    def item(w: _Left, rows: list[set[str]]) -> Unresolved:
+    def item(self, w: _Unmatched, rows: list[set[str]]) -> Unresolved:
+        """The weight to fit over the constants of `rows`."""
+        geometry = self.space.geometry
         names = set().union(*rows)
         length_rows = [[k for k, n in enumerate(geometry.lengths) if n in r] for r in rows]
-        return Unresolved(w.ab, int(dimensions[w.ab]), [k for k, n in enumerate(geometry.lengths) if n in names],
-                          [k for k, n in enumerate(geometry.angles) if n in names], float(size[w.ab]),
+        return Unresolved(w.ab, int(self.dimensions[w.ab]), [k for k, n in enumerate(geometry.lengths) if n in names],
+                          [k for k, n in enumerate(geometry.angles) if n in names], float(self.size[w.ab]),
                           w.targets + [(w.geometry.values, w.value)] + w.extra, [r for r in length_rows if r])
 
-    failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
+    def moving(self, w: _Unmatched) -> Unresolved:
+        """The item over the constants found so far to move the weight, one row."""
+        return self.item(w, [{n for n, mask in self.relevant.items() if mask[w.ab]}])
 
-    def fit_anew(its: list[Unresolved], most: int = MAX_LENGTH_BASIS) -> dict[tuple[int, int], tuple]:
+    def fit_anew(self, its: list[Unresolved], most: int = MAX_LENGTH_BASIS) -> dict[tuple[int, int], tuple]:
         """fit_separated of the items that do not ask again what their weight's angle
         coefficients failed on (AngleFailure.answers); the failures are kept."""
-        new = [it for it in its if not any(f.answers(it.angles) for f in failed[it.ab])]
+        new = [it for it in its if not any(f.answers(it.angles) for f in self.failed[it.ab])]
         found: dict[tuple[int, int], AngleFailure] = {}
-        fits = fit_separated(new, geometry, space.beta_at, pool.rng, engine, pools, found, most)
+        fits = fit_separated(new, self.pools, self.engine, found, most)
         for ab, failure in found.items():
-            failed[ab].append(failure)
+            self.failed[ab].append(failure)
         return fits
 
-    def left_open(weights: list[_Left]) -> list[_Left]:
+    def keep_found(self, fits: dict[tuple[int, int], tuple]) -> None:
+        self.out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
+
+    def left_open(self, weights: list[_Unmatched]) -> list[_Unmatched]:
         """The weights not fitted yet that some fit may still find."""
-        return [w for w in weights if out[w.ab][0] is None and not any(f.final for f in failed[w.ab])]
+        return [w for w in weights if self.out[w.ab][0] is None and not any(f.final for f in self.failed[w.ab])]
 
-    items = [item(w, space.path(*w.ab)) for w in left]
-    out = fit_anew(items)
-    if space.quotients:
-        out.update(fit_over_divisors([it for it in items if out[it.ab][0] is None], geometry, pools, engine))
-    again = left_open(left)
-    for end in (slice(None, END_ROWS), slice(-END_ROWS, None)):
-        long = [w for w in again if len(space.path(*w.ab)) > END_ROWS]
-        if not long:
-            break
-        fits = fit_anew([item(w, space.path(*w.ab)[end]) for w in long])
-        out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
-        again = left_open(again)
-    relevant: dict[str, np.ndarray] = {}
-
-    def moving(w: _Left) -> Unresolved:
-        """The item over the constants found so far to move the weight, one row."""
-        return item(w, [{n for n, mask in relevant.items() if mask[w.ab]}])
-
-    on_paths = set().union(*(set().union(*space.path(*w.ab)) for w in again))
-    for names in (on_paths, set(geometry.values) - on_paths):  # the paths' constants first: a few of many
-        if not names:  # paths of bare numbers: the constants beyond them are still probed
-            continue
-        if not again or len(relevant) + len(names) > RELEVANCE_BUDGET:
-            break
-        if relevant and not names <= set(relevance.known):  # beyond the paths: only for the weights
-            beyond = relevance.moved_together(names)  # that those constants, moved together, move
-            again = [w for w in again if beyond[w.ab]]
-            if not again:
+    def over_end_rows(self, again: list[_Unmatched]) -> list[_Unmatched]:
+        """The weights of long paths fitted over the END_ROWS rows at either end; those left."""
+        path = self.space.path
+        for end in (slice(None, END_ROWS), slice(-END_ROWS, None)):
+            long = [w for w in again if len(path(*w.ab)) > END_ROWS]
+            if not long:
                 break
-        relevant.update(relevance.probe(names))
-        second = fit_anew([moving(w) for w in again])
-        out.update({ab: fit for ab, fit in second.items() if fit[0] is not None})
-        again = left_open(again)
-    if relevant:  # the last try: one larger solve, for the weights whose moving lengths are too many for one
-        n_l = len(geometry.lengths)
-        over = [it for it in map(moving, left_open(left))
+            self.keep_found(self.fit_anew([self.item(w, path(*w.ab)[end]) for w in long]))
+            again = self.left_open(again)
+        return again
+
+    def over_moving_constants(self, again: list[_Unmatched]) -> None:
+        """The weights left fitted over the constants found to move them alone: those of their
+        paths first (a few of many), then the others, within RELEVANCE_BUDGET constants."""
+        on_paths = set().union(*(set().union(*self.space.path(*w.ab)) for w in again))
+        for names in (on_paths, set(self.space.geometry.values) - on_paths):
+            if not names:  # paths of bare numbers: the constants beyond them are still probed
+                continue
+            if not again or len(self.relevant) + len(names) > RELEVANCE_BUDGET:
+                break
+            if self.relevant and not names <= set(self.relevance.known):  # beyond the paths: only for the weights
+                beyond = self.relevance.moved_together(names)  # that those constants, moved together, move
+                again = [w for w in again if beyond[w.ab]]
+                if not again:
+                    break
+            self.relevant.update(self.relevance.probe(names))
+            self.keep_found(self.fit_anew([self.moving(w) for w in again]))
+            again = self.left_open(again)
+
+    def over_many_moving_lengths(self, left: list[_Unmatched]) -> None:
+        """The last try: one larger solve, for the weights whose moving lengths are too many for one."""
+        n_l = len(self.space.geometry.lengths)
+        over = [it for it in map(self.moving, self.left_open(left))
                 if it.dimension >= 0 and not length_bases(it, n_l) and length_bases(it, n_l, MAX_RELEVANT_BASIS)]
-        last = fit_anew(over, MAX_RELEVANT_BASIS)
-        out.update({ab: fit for ab, fit in last.items() if fit[0] is not None})
-    return out
+        self.keep_found(self.fit_anew(over, MAX_RELEVANT_BASIS))
 
 
-def _fit_rational(left: list[_Left], dimensions, size, space: Space, pool: RedrawnWeights, around_first: bool):
+def _fit_rational(left: list[_Unmatched], search: _WeightSearch) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
     """The rational path, weight by weight (closed loops, and weights with no tree path such
     as the entries of an equivalence matrix), its relevant constants found around the geometry
-    each weight was searched at (around the first re-drawn one when `around_first`: no length
-    is tiny there)."""
+    each weight was searched at (around the first re-drawn one when the geometries are drawn
+    wide: no length is tiny there)."""
+    space, pool, around_first = search.space, search.pool, search.wide_fits
     relevant: dict[int, dict] = {}
     out = {}
     for w in left:
@@ -319,8 +411,8 @@ def _fit_rational(left: list[_Left], dimensions, size, space: Space, pool: Redra
             else:
                 at = w.geometry.values
                 relevant[id(w.geometry)] = relevant_constants(w.geometry, space.beta_at(at), space.beta_at)
-        out[w.ab] = fit_rational(w.value, int(dimensions[w.ab]), w.ab, relevant[id(w.geometry)], w.geometry, pool,
-                                 extra_checks=w.extra, scale=float(size[w.ab]))
+        weight = RationalWeight(w.ab, w.value, int(search.weights.dimensions[w.ab]), w.extra, float(search.size[w.ab]))
+        out[w.ab] = fit_rational(weight, relevant[id(w.geometry)], w.geometry, pool)
     return out
 
 

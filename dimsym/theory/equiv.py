@@ -37,8 +37,8 @@ from ..numeric.dimensions import column_scales, parameter_dimensions
 from ..errors import InputError
 from ..io.mechanism import Mechanism, characteristic_length
 from ..io.parse import read_document
-from ..numeric.geometry import search_geometry
-from ..symbolic.weights import UNDRAWABLE, RedrawnWeights, Space, symbolic_weights
+from ..numeric.geometry import UNDRAWABLE, RedrawnWeights, search_geometry
+from ..symbolic.weights import NumericWeights, Space, symbolic_weights
 from ..types import AnalysisOptions, ObservationSpec
 from ..checks.verify import CheckReport, coefficient_function, check_result, coefficient_rows
 
@@ -298,7 +298,8 @@ def _symbolic_M(out: Equivalence, a: _Set, b: _Set, mech: Mechanism, redraws: in
             M[i, j], status[i][j] = sp.Float(value, 15), "numeric"
     if search.any():
         at_nominal = search & (np.abs(out.values) / units > ZERO_ENTRY * rel.max(axis=1, keepdims=True))
-        terms, _ = symbolic_weights(np.where(search, out.values, 0.0), at_nominal, np.where(search, dims, None),
+        terms, _ = symbolic_weights(NumericWeights(np.where(search, out.values, 0.0), at_nominal,
+                                                   np.where(search, dims, None)),
                                     Space(geometry, lambda g: np.where(search, M_at(g), 0.0)),
                                     np.random.default_rng(seed + 12),
                                     AnalysisOptions(redraws=redraws, engine=engine), wide_fits=not mech.closures)

@@ -10,10 +10,10 @@ constants a weight changes with.
 """
 from .divisors import fit_over_divisors
 from .items import AngleFailure, FitPools, Unresolved
-from .rational import fit_rational
+from .rational import RationalWeight, fit_rational
 from .relevance import moved_by, relevant_constants
 from .separated import MAX_LENGTH_BASIS, MAX_RELEVANT_BASIS, fit_separated, length_bases
 from .trig_sums import fit_trig_sums
 
-__all__ = ["MAX_LENGTH_BASIS", "MAX_RELEVANT_BASIS", "AngleFailure", "FitPools", "Unresolved", "fit_over_divisors",
-           "fit_rational", "fit_separated", "fit_trig_sums", "length_bases", "moved_by", "relevant_constants"]
+__all__ = ["MAX_LENGTH_BASIS", "MAX_RELEVANT_BASIS", "AngleFailure", "FitPools", "RationalWeight", "Unresolved",
+           "fit_over_divisors", "fit_rational", "fit_separated", "fit_trig_sums", "length_bases", "moved_by", "relevant_constants"]

@@ -53,7 +53,7 @@ def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Di
     return Divisor(tuple(e for e, k in zip(denominator, keep) if k), tuple(coefficients))
 
 
-def fit_over_divisors(items: list[Unresolved], geometry: Geometry, pools: FitPools, engine: str = "indexed"
+def fit_over_divisors(items: list[Unresolved], pools: FitPools, engine: str = "indexed"
                       ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
     """Weights that are quotients N / D (coupled trees: joints that turn together on different
     branches regroup parameters through the inverse of a matrix of their placements, as
@@ -65,6 +65,7 @@ def fit_over_divisors(items: list[Unresolved], geometry: Geometry, pools: FitPoo
     by_column: dict[int, list[Unresolved]] = defaultdict(list)
     for it in items:
         by_column[it.ab[1]].append(it)
+    geometry = pools.geometry
     _, (pool,) = pools.sets(1)
     for column in by_column.values():
         tried: list[Divisor] = []
@@ -77,6 +78,6 @@ def fit_over_divisors(items: list[Unresolved], geometry: Geometry, pools: FitPoo
             tried.append(D)
             over = [replace(it, lengths=sorted(set(it.lengths) | set(D.lengths)), rows=it.rows + [D.lengths],
                             divisor=D) for it in column if it.ab not in out]
-            fits = fit_separated(over, geometry, pools.beta_at, pools.rng, engine, pools)
+            fits = fit_separated(over, pools, engine)
             out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
     return out

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -19,6 +21,31 @@ from .items import small_rational
 MAX_DENOMINATORS = 40  # monomial denominators tried for a rational weight
 TRIG_DEGREES = (2, 4)  # sin/cos degree of the sums tried, the smaller first (degree 4 over D = 1 only)
 MAX_BASIS = 60  # larger sum bases are not fitted (too many re-drawn geometries)
+
+
+@dataclass(frozen=True)
+class RationalWeight:
+    """A weight the rational path fits: (a, b), its value at the geometry it is fitted
+    around, its length dimension, checks beyond those of the pool ((geometry, weight) each:
+    the nominal geometry, where the weight was searched at a re-drawn one) and the scale
+    below which a value counts as zero."""
+
+    ab: tuple[int, int]
+    value: float
+    dimension: int
+    extra_checks: Sequence[tuple[dict[str, float], float]] = ()
+    scale: float = 0.0
+
+
+@dataclass(frozen=True)
+class SumForm:
+    """The form of N / D a fit tries: N a sum over the monomials of sum_basis in the
+    (length, angle) indices `relevant`, of trig degree at most `trig_degree`; D a monomial
+    (None: 1)."""
+
+    relevant: tuple[list[int], list[int]]
+    denominator: Monomial | None = None
+    trig_degree: int = 2
 
 
 def sum_basis(dimension: int, length_idx: list[int], angle_idx: list[int], n_lengths: int, n_angles: int,
@@ -51,19 +78,17 @@ def denominators(length_idx: list[int], angle_idx: list[int], n_lengths: int, n_
     return simplest_first(set(out))
 
 
-def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]], geometry: Geometry,
-            points: list[tuple[dict, float]], fresh: list[tuple[dict, float]],
-            denominator: Monomial | None = None, scale: float = 0.0, trig_degree: int = 2
-            ) -> tuple[sp.Expr, str] | tuple[None, str]:
-    """N / D: N a sum of admissible monomials with small rational coefficients, D a monomial
-    (default 1), that reproduces the weight at `points` (fit), at `fresh` (check) and at the
-    nominal geometry."""
+def fit_sum(weight: RationalWeight, form: SumForm, geometry: Geometry, points: list[tuple[dict, float]],
+            fresh: list[tuple[dict, float]]) -> tuple[sp.Expr, str] | tuple[None, str]:
+    """N / D of the given form, with small rational coefficients, that reproduces the weight
+    at `points` (fit), at `fresh` (check) and at the nominal geometry, each (geometry, weight)."""
     n_l, n_a = len(geometry.lengths), geometry.n_angles
+    denominator = form.denominator
     D = denominator or Monomial(Fraction(1), (0,) * n_l, (0,) * n_a, (0,) * n_a)
-    degree = dimension + sum(D.lengths)
+    degree = weight.dimension + sum(D.lengths)
     if degree < 0:
         return None, "no numerator of negative length degree"
-    basis = sum_basis(degree, relevant[0], relevant[1], n_l, n_a, trig_degree, limit=MAX_BASIS)
+    basis = sum_basis(degree, form.relevant[0], form.relevant[1], n_l, n_a, form.trig_degree, limit=MAX_BASIS)
     if basis is None:
         return None, f"a basis of more than {MAX_BASIS} terms"
     if not basis or len(points) < len(basis) + 2:
@@ -83,10 +108,10 @@ def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]],
         terms.append(Monomial(r, m.lengths, m.sines, m.cosines))
     if not terms:
         return None, "the fit is zero"
-    for g, target in fresh + [(geometry.values, value)]:
+    for g, target in fresh + [(geometry.values, weight.value)]:
         d = safe_value(D, geometry, g)
         v = sum(safe_value(t, geometry, g) for t in terms) / d if d else math.nan
-        if not agrees(v, target, scale):
+        if not agrees(v, target, weight.scale):
             return None, f"the fitted sum differs at a check geometry: {v:.6g} vs {target:.6g}"
     numerator = sp.Add(*[t.to_sympy(*geometry.symbols) for t in terms])
     if denominator is None or D.complexity == 0:
@@ -94,10 +119,13 @@ def fit_sum(value: float, dimension: int, relevant: tuple[list[int], list[int]],
     return sp.factor(numerator) / D.to_sympy(*geometry.symbols), "verified"
 
 
-def fit_rational(value, dimension, ab, relevant, geometry: Geometry, pool: RedrawnWeights,
-                 extra_checks: list[tuple[dict, float]] = (), scale: float = 0.0) -> tuple[sp.Expr | None, str]:
-    """A sum of monomials, then sums over monomial denominators, for one weight."""
+def fit_rational(weight: RationalWeight, relevant: dict[str, np.ndarray], geometry: Geometry, pool: RedrawnWeights
+                 ) -> tuple[sp.Expr | None, str]:
+    """A sum of monomials, then sums over monomial denominators, for one weight, over the
+    constants that move it (`relevant`: each constant's mask over the weights, relevant_constants)
+    and the re-drawn geometries of `pool` (its first three are the checks of the monomial search)."""
     n_l, n_a = len(geometry.lengths), geometry.n_angles
+    ab, dimension = weight.ab, weight.dimension
     rel = ([k for k, n in enumerate(geometry.lengths) if relevant[n][ab]],
            [k for k, n in enumerate(geometry.angles) if relevant[n][ab]])
     why = "no admissible denominator"
@@ -112,8 +140,8 @@ def fit_rational(value, dimension, ab, relevant, geometry: Geometry, pool: Redra
             size = len(basis)
             points = pool.take(size + 8)
             fit, fresh = points[3:], points[:3]  # the first three were the monomial checks
-            expr, why = fit_sum(value, dimension, rel, geometry, [(g, B[ab]) for g, B in fit],
-                                [(g, B[ab]) for g, B in fresh] + list(extra_checks), D, scale, trig_degree)
+            expr, why = fit_sum(weight, SumForm(rel, D, trig_degree), geometry, [(g, B[ab]) for g, B in fit],
+                                [(g, B[ab]) for g, B in fresh] + list(weight.extra_checks))
             if expr is not None:
                 return expr, "verified"
     return None, f"sum of monomials (over monomial denominators): {why}"

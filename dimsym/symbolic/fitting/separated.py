@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from dataclasses import dataclass
 from fractions import Fraction
-from typing import Callable
 
 import numpy as np
 import sympy as sp
@@ -23,7 +23,7 @@ import sympy as sp
 from ...numeric.geometry import Geometry, RedrawnWeights, agrees
 from ..algebra import Monomial, exponent_vector, length_basis, length_monomial, power_products, spread
 from ..monomials import structural_factors
-from ..search import TableTooLarge, find_monomials
+from ..search import SearchSettings, TableTooLarge, find_monomials
 from .items import FIT_TOL, AngleFailure, FitPools, MovingAngles, Unresolved, shorter_factored
 from .trig_sums import fit_trig_sums
 
@@ -65,84 +65,133 @@ def length_bases(it: Unresolved, n_lengths: int, most: int = MAX_LENGTH_BASIS
     return out
 
 
-def fit_separated(items: list[Unresolved], geometry: Geometry, beta_at: Callable[[dict], np.ndarray],
-                  rng: np.random.Generator, engine: str = "indexed", pools: FitPools | None = None,
+@dataclass(frozen=True)
+class LengthFit:
+    """A weight's exact fit over a basis of length monomials: `basis`, the exponents of the
+    numerator monomials over all lengths; `denominator`, the exponents of the length monomial
+    the weight was multiplied by; `per_set`, at each angle set, the coefficient of each
+    monomial of the basis, (len(basis),)."""
+
+    basis: list[tuple[int, ...]]
+    denominator: tuple[int, ...]
+    per_set: list[np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class _CoefficientSearch:
+    """How the angle coefficients of one fit_separated are written: the geometry, the engine
+    of the monomial search, the fixed angle sets the coefficients were solved at, the pool
+    of lengths and angles re-drawn together (for trig sums) and, when given, the probe of the
+    angles that move a weight."""
+
+    geometry: Geometry
+    engine: str
+    angle_sets: list[dict[str, float]]
+    joint: RedrawnWeights
+    moving_angles: MovingAngles | None
+
+    def angle_indices(self, it: Unresolved) -> list[int]:
+        """The angles a coefficient of the item is a function of: the named ones of its path,
+        then every structural one (indices into Geometry.arrays' angles)."""
+        return list(it.angles) + list(range(len(self.geometry.angles), self.geometry.n_angles))
+
+
+def fit_separated(items: list[Unresolved], pools: FitPools, engine: str = "indexed",
                   failures: dict[tuple[int, int], AngleFailure] | None = None, most: int = MAX_LENGTH_BASIS
                   ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
-    """(expression, 'verified') or (None, why not) for each item (see the module doc); `pools`:
-    re-drawn geometries to share with other fits (default: drawn for this call); `failures`,
+    """(expression, 'verified') or (None, why not) for each item (see the module doc), over
+    the re-drawn geometries of `pools` (shared with the other fits of a search); `failures`,
     when given, receives the AngleFailure of each weight whose angle coefficients fit nothing;
     `most`: the length monomials of a solve at most."""
-    out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
-    n_l = len(geometry.lengths)
+    geometry = pools.geometry
+    out, groups = _grouped(items, len(geometry.lengths), most)
+    if not groups:
+        return out
+    n_sets = ANGLE_SETS if any(it.angles for g in groups.values() for it in g) else 1  # no angle: one set
+    angle_sets, set_pools = pools.sets(n_sets)
+    search = _CoefficientSearch(geometry, engine, angle_sets, pools.joint, pools.moving_angles)
+    for group in groups.values():
+        out.update(_fit_group(group, set_pools, search, most, failures))
+    return out
+
+
+def _grouped(items: list[Unresolved], n_lengths: int, most: int
+             ) -> tuple[dict[tuple[int, int], tuple[None, str]], dict[tuple, list[Unresolved]]]:
+    """The items no polynomial can fit, with the reason, and the others grouped by dimension,
+    path and divisor (one solve fits every weight of a group)."""
+    out: dict[tuple[int, int], tuple[None, str]] = {}
     groups: dict[tuple, list[Unresolved]] = defaultdict(list)
     for it in items:
         if it.dimension < 0:
             out[it.ab] = (None, "a negative length dimension is no polynomial")
-        elif not length_bases(it, n_l, most):
+        elif not length_bases(it, n_lengths, most):
             out[it.ab] = (None, f"more than {most} length monomials on its path" if it.lengths
                           else f"no length on its path for a weight of length dimension {it.dimension}")
         else:
             groups[(it.dimension, tuple(it.lengths), tuple(map(tuple, it.rows)), it.divisor)].append(it)
-    if not groups:
-        return out
-    named_angles = list(geometry.angles)
-    n_sets = ANGLE_SETS if any(it.angles for g in groups.values() for it in g) else 1  # no angle: one set
-    shared = pools or FitPools(geometry, beta_at, rng)
-    angle_sets, pools = shared.sets(n_sets)
-    joint = shared.joint  # lengths and angles together
-    for group in groups.values():
-        pending = list(group)
-        for basis, den in length_bases(group[0], n_l, most):
-            coefficients = _solve_at_sets(basis, den, pending, pools)
-            if coefficients is None:
-                break
-            still = []
-            for j, it in enumerate(pending):
-                per_set = [c[j] for c in coefficients]
-                if any(c is None for c in per_set):
-                    still.append(it)
-                else:
-                    out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
-                                           joint, failures, shared.moving_angles)
-            pending = still
-            if not pending:
-                break
-        pending = _sparse(pending, pools, geometry, angle_sets, named_angles, engine, joint, out, shared.moving_angles)
-        for it in pending:
-            out[it.ab] = (None, "no polynomial of its dimension in the lengths of its path (within "
-                                f"{most} monomials, over at most one length of its end rows), "
-                                "or its lengths could not be re-drawn alone")
+    return out, groups
+
+
+def _fit_group(group: list[Unresolved], set_pools: list[RedrawnWeights], search: _CoefficientSearch, most: int,
+               failures: dict[tuple[int, int], AngleFailure] | None) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+    """The weights of one group fitted over each basis of length_bases in turn (those an
+    earlier basis did not fit exactly), then the sparse fit; an AngleFailure kept in
+    `failures` (not for an item over a divisor: it asks another question than the same weight
+    without it)."""
+    out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
+    pending = list(group)
+    for basis, den in length_bases(group[0], len(search.geometry.lengths), most):
+        coefficients = _solve_at_sets(basis, den, pending, set_pools)
+        if coefficients is None:
+            break
+        still = []
+        for j, it in enumerate(pending):
+            per_set = [c[j] for c in coefficients]
+            if any(c is None for c in per_set):
+                still.append(it)
+                continue
+            expr, why, failure = _from_length_fit(it, LengthFit(basis, den, per_set), search)
+            if expr is None and failures is not None and it.divisor is None:
+                failures[it.ab] = failure
+            out[it.ab] = expr, why
+        pending = still
+        if not pending:
+            break
+    found, pending = _sparse(pending, set_pools, search)
+    out.update(found)
+    for it in pending:
+        out[it.ab] = (None, "no polynomial of its dimension in the lengths of its path (within "
+                            f"{most} monomials, over at most one length of its end rows), "
+                            "or its lengths could not be re-drawn alone")
     return out
 
 
-def _sparse(pending: list[Unresolved], pools, geometry: Geometry, angle_sets, named_angles, engine, joint,
-            out: dict, moving_angles: MovingAngles | None = None) -> list[Unresolved]:
+def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: _CoefficientSearch
+            ) -> tuple[dict[tuple[int, int], tuple[sp.Expr | None, str]], list[Unresolved]]:
     """Weights whose path has too many length monomials for a full solve: the few monomials of
     the full basis that reproduce the weight exactly (orthogonal matching pursuit on the
-    geometries drawn already), solved again at every angle set; the weights left."""
+    geometries drawn already), solved again at every angle set. The fits, and the weights left."""
+    geometry = search.geometry
     n_l = len(geometry.lengths)
-    still = []
+    out, still = {}, []
     for it in pending:
         full = length_basis(it.degree, it.lengths, n_l, MAX_SPARSE_BASIS)
-        n = len(pools[0].points)  # the geometries drawn already at the first angle set
+        n = len(set_pools[0].points)  # the geometries drawn already at the first angle set
         if full is None or len(full) <= MAX_LENGTH_BASIS or n < 8:
             still.append(it)
             continue
-        support = _pursuit(full, it, geometry, pools[0].points, max_terms=n - 4)
+        support = _pursuit(full, it, geometry, set_pools[0].points, max_terms=n - 4)
         if support is None:
             still.append(it)
             continue
         basis = [full[k] for k in support]
         den = (0,) * n_l
-        per_set = [_solve(basis, den, [it], *_points_and_lengths(p, len(basis) + 3))[0] for p in pools]
+        per_set = [_solve(basis, den, [it], *_points_and_lengths(p, len(basis) + 3))[0] for p in set_pools]
         if any(c is None for c in per_set):
             still.append(it)
         else:
-            out[it.ab] = _assemble(it, basis, den, per_set, angle_sets, geometry, named_angles, engine, joint,
-                                   moving_angles=moving_angles)
-    return still
-
+            out[it.ab] = _from_length_fit(it, LengthFit(basis, den, per_set), search)[:2]
+    return out, still
 
 def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) -> list[int] | None:
     """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None."""
@@ -209,30 +258,15 @@ def _solve(basis, den, group: list[Unresolved], points, lengths: np.ndarray) -> 
     return [C[:, j] if residual[j] <= FIT_TOL * size[j] else None for j in range(len(group))]
 
 
-def _assemble(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
-              joint: RedrawnWeights, failures: dict | None = None, moving_angles: MovingAngles | None = None
-              ) -> tuple[sp.Expr | None, str]:
-    """_angle_coefficients, its failure kept in `failures` (an item over a divisor asks another
-    question than the same weight without it: not kept)."""
-    expr, why, failure = _angle_coefficients(it, basis, den, per_set, angle_sets, geometry, named_angles, engine,
-                                             joint, moving_angles)
-    if expr is None and failures is not None and it.divisor is None:
-        failures[it.ab] = failure
-    return expr, why
-
-
-def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometry: Geometry, named_angles, engine,
-                        joint: RedrawnWeights, moving_angles: MovingAngles | None = None
-                        ) -> tuple[sp.Expr | None, str, AngleFailure | None]:
-    """The sum of (monomial in the angles) * (length monomial), verified at the item's checks;
-    when a coefficient is no monomial in the angles, a sum of them (fit_trig_sums); with the
-    AngleFailure of a failure."""
-    typical = max(abs(v) for v in geometry.lengths.values()) if geometry.lengths else 1.0
-    idx = list(it.angles) + list(range(len(named_angles), geometry.n_angles))
-    den = np.array(den)
-    support = [(k, e) for k, e in enumerate(basis)
-               if max(abs(c[k]) for c in per_set) * typical ** (it.degree + den.sum())
-               > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
+def _from_length_fit(it: Unresolved, fit: LengthFit, search: _CoefficientSearch
+                     ) -> tuple[sp.Expr | None, str, AngleFailure | None]:
+    """The sum of (monomial in the angles) * (length monomial) over the fit's monomials,
+    verified at the item's checks; when a coefficient is no monomial in the angles, a sum of
+    them (fit_trig_sums); with the AngleFailure of a failure."""
+    geometry = search.geometry
+    idx = search.angle_indices(it)
+    den = np.array(fit.denominator)
+    support = _support(it, fit, geometry)
     asked = AngleFailure(frozenset(it.angles))
     if not support:
         return None, "the fit is zero", asked
@@ -244,8 +278,7 @@ def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometr
         `factor`; None if one is no such monomial."""
         terms = []
         for k, e in support:
-            trig, complete = _angle_function([c[k] / float(factor) for c in per_set], idx, angle_sets, geometry,
-                                             named_angles, engine)
+            trig, complete = _angle_function([c[k] / float(factor) for c in fit.per_set], idx, search)
             if trig is None:
                 limited.append(not complete)
                 return None
@@ -257,18 +290,35 @@ def _angle_coefficients(it: Unresolved, basis, den, per_set, angle_sets, geometr
     if found is None:
         if it.divisor is not None:
             return None, "a coefficient of its numerator is no monomial in the angles", asked
-        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, joint, not any(limited),
-                             moving_angles)
-    factor, angle_part = found
+        return fit_trig_sums(it, [np.array(e) - den for _, e in support], geometry, search.joint, not any(limited),
+                             search.moving_angles)
+    return _verified_sum(it, *found, idx, geometry)
+
+
+def _support(it: Unresolved, fit: LengthFit, geometry: Geometry) -> list[tuple[int, tuple[int, ...]]]:
+    """(index, exponents) of the monomials of the fit's basis whose coefficient is not
+    negligible at some angle set (relative to the weight's scale, at typical lengths)."""
+    typical = max(abs(v) for v in geometry.lengths.values()) if geometry.lengths else 1.0
+    den = np.array(fit.denominator)
+    return [(k, e) for k, e in enumerate(fit.basis)
+            if max(abs(c[k]) for c in fit.per_set) * typical ** (it.degree + den.sum())
+            > 1e-9 * max(it.scale, 1e-300) * typical ** (it.degree - it.dimension)]
+
+
+def _verified_sum(it: Unresolved, factor: sp.Expr, angle_part: list[tuple[Monomial, np.ndarray]], idx: list[int],
+                  geometry: Geometry) -> tuple[sp.Expr | None, str, AngleFailure | None]:
+    """factor * sum of (angle monomial over the angles idx) * (length exponents) (over the
+    item's divisor), verified at the item's checks, as an expression."""
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
     why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
-        m.value(np.zeros(0), angles[idx]) * float(power_products(lengths, [e])[0]) for m, e in angle_part) / divisor(lengths))
+        m.value(np.zeros(0), angles[idx]) * float(power_products(lengths, [e])[0]) for m, e in angle_part)
+        / divisor(lengths))
     if why:
-        return None, why, asked
+        return None, why, AngleFailure(frozenset(it.angles))
     lsyms, asyms = geometry.symbols
     expr = factor * sp.Add(*[m.to_sympy([], [asyms[k] for k in idx]) * length_monomial(lsyms, e)
                              for m, e in angle_part])
-    if it.divisor is None:  # factored only over a radical (sp.factor on every fit: 3 s of the Talos' 400)
+    if it.divisor is None:  # factored only over a radical: sp.factor on every fit would cost more than the fits
         return (expr if factor == 1 else shorter_factored(expr)), "verified", None
     return min((expr / it.divisor.to_sympy(lsyms), sp.factor(expr) / sp.factor(it.divisor.to_sympy(lsyms))),
                key=sp.count_ops), "verified", None
@@ -287,16 +337,17 @@ def _verify(it: Unresolved, geometry: Geometry, value_at) -> str | None:
     return None
 
 
-def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, named_angles, engine
-                    ) -> tuple[Monomial | None, bool]:
+def _angle_function(values: list[float], idx: list[int], search: _CoefficientSearch) -> tuple[Monomial | None, bool]:
     """A monomial in the sin/cos of the angles idx (named ones of the path, then the
     structural ones) with the given values at the angle sets, or None; and whether the search
     was made in full (no limit of the number of angles, of a table or of the matches kept
     stopped it: over fewer angles it finds nothing more)."""
-    def at(A):
-        return np.array([A[n] for n in named_angles] + list(geometry.structural), dtype=float)[idx]
+    named_angles, structural = list(search.geometry.angles), list(search.geometry.structural)
 
-    A0 = at(angle_sets[0])
+    def at(A):
+        return np.array([A[n] for n in named_angles] + structural, dtype=float)[idx]
+
+    A0 = at(search.angle_sets[0])
     if any(abs(math.sin(a)) <= 1e-9 or abs(math.cos(a)) <= 1e-9 for a in A0) or len(idx) > MAX_COEFFICIENT_ANGLES:
         return None, False
     if not idx:  # a constant: a small rational
@@ -306,14 +357,14 @@ def _angle_function(values, idx: list[int], angle_sets, geometry: Geometry, name
     for factors in TRIG_FACTORS:
         if factors > 4 and len(idx) > {6: 5, 8: 3}[factors]:
             return None, False
+        settings = SearchSettings(engine=search.engine, alpha_factors=factors, rel_tol=COEFFICIENT_TOL)
         try:
-            found = find_monomials(values[0], 0, np.zeros(0), A0, engine=engine, alpha_factors=factors,
-                                   rel_tol=COEFFICIENT_TOL, max_matches=MAX_COEFFICIENT_MATCHES)
+            found = find_monomials(values[0], 0, np.zeros(0), A0, settings, MAX_COEFFICIENT_MATCHES)
         except TableTooLarge:  # too many angles on the path for these factors
             return None, False
         complete = complete and len(found) < MAX_COEFFICIENT_MATCHES
         for m in found:
             if all(abs(m.value(np.zeros(0), at(A)) - v) <= 1e-6 * max(abs(v), 1e-300)
-                   for A, v in zip(angle_sets[1:], values[1:])):
+                   for A, v in zip(search.angle_sets[1:], values[1:], strict=False)):
                 return m, complete
     return None, complete

@@ -13,8 +13,8 @@ the reason, the others counted.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Callable
 
 import numpy as np
 import sympy as sp
@@ -35,7 +35,7 @@ from .search import (
 )
 
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
-REJECTS_COUNTED = 20_000  # up to this many (a robot of many equal lengths has millions a weight)
+REJECTS_COUNTED = 20_000  # up to this many (many equal lengths give millions a weight)
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
 PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
 PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
@@ -60,6 +60,7 @@ class WeightToMatch:
 
     @property
     def inverted(self) -> bool:
+        """Whether the monomial matches 1 / value (a negative length dimension)."""
         return self.dimension is not None and self.dimension < 0
 
     @property
@@ -247,9 +248,10 @@ class _Rejected:
                 self.listed.append(text(i))
 
     def lines(self) -> list[str]:
+        """The rejects listed, and a line counting the others (distinct ones only)."""
         rows = np.ascontiguousarray(np.concatenate(self.rows)) if self.rows else np.zeros((0, 1))
         keys = rows.view(np.dtype((np.void, rows.itemsize * rows.shape[1]))).ravel()  # a row as bytes:
-        more = np.unique(keys).size - len(self.listed_keys) if rows.size else 0  # 6x np.unique(axis=0)
+        more = np.unique(keys).size - len(self.listed_keys) if rows.size else 0  # faster than np.unique(axis=0)
         at_least = "at least " if self.uncounted else ""
         return self.listed + ([f"and {at_least}{more} more candidates that matched the nominal numbers only"]
                               if more else [])
@@ -275,10 +277,13 @@ def _first_surviving(weight: WeightToMatch, geometry: Geometry, searched: Indice
     order = order[np.argsort(found.complexity()[order], kind="stable")]
     rows = _widened_rows(found, order[:rejected.room()], li, ai, len(lengths), len(angles),
                          STRUCTURAL_FACTORS.index(factor))
-    rejected.add(rows, lambda i: f"{monomial_text(full(order[i]), geometry, inverted, factor)}: differs at "
-                                 f"re-drawn geometry {first_bad[order[i]] + 1}: "
-                                 f"{values[first_bad[order[i]]][order[i]]:.6g} vs {targets[first_bad[order[i]]][1]:.6g}",
-                 len(order))
+
+    def reject(i: int) -> str:
+        k, at = order[i], first_bad[order[i]]
+        return (f"{monomial_text(full(k), geometry, inverted, factor)}: differs at re-drawn geometry {at + 1}: "
+                f"{values[at][k]:.6g} vs {targets[at][1]:.6g}")
+
+    rejected.add(rows, reject, len(order))
     rejected.listed += [f"{monomial_text(m, geometry, inverted, factor)}: also matches at every re-drawn geometry; "
                         f"the simpler {sp.sstr(kept)} is kept" for m in survivors[1:REJECTS_LISTED + 1]]
     return kept
@@ -302,7 +307,7 @@ def _first_disagreement(found: Candidates, weight: WeightToMatch, geometry: Geom
     targets, inverted, scale = weight.targets, weight.inverted, weight.scale
     first_bad = np.full(len(found), -1)
     values = []
-    for g, t in targets:
+    for g, _ in targets:
         L, A = geometry.arrays(g)
         v = f * found.values_at(L[li], A[ai])
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -317,9 +322,9 @@ def _first_disagreement(found: Candidates, weight: WeightToMatch, geometry: Geom
 def monomial_text(m: Monomial, geometry: Geometry, inverted: bool, factor: sp.Expr) -> str:
     """m as text in the style of sympy (D3*RL4**2*sin(a)), without building it in sympy."""
     lsyms, asyms = geometry.symbols
-    parts = [(str(s), n) for s, n in zip(lsyms, m.lengths) if n]
-    parts += [(f"sin({a})", n) for a, n in zip(asyms, m.sines) if n]
-    parts += [(f"cos({a})", n) for a, n in zip(asyms, m.cosines) if n]
+    parts = [(str(s), n) for s, n in zip(lsyms, m.lengths, strict=True) if n]
+    parts += [(f"sin({a})", n) for a, n in zip(asyms, m.sines, strict=True) if n]
+    parts += [(f"cos({a})", n) for a, n in zip(asyms, m.cosines, strict=True) if n]
     num = [t if n == 1 else f"{t}**{n}" for t, n in sorted(parts) if n > 0]
     den = [t if n == -1 else f"{t}**{-n}" for t, n in sorted(parts) if n < 0]
     c = m.coefficient

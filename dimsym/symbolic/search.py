@@ -210,7 +210,7 @@ def _alpha_vector(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     fun[0::2], fun[1::2] = s, c
     alpha = np.concatenate(([1.0], fun, 1.0 / fun))
     E = np.zeros((4 * q + 1, 2 * q), dtype=np.int64)
-    cols = np.array([l for l in range(q) for _ in (0, 1)], dtype=np.int64)
+    cols = np.array([k for k in range(q) for _ in (0, 1)], dtype=np.int64)
     cols[1::2] += q                                   # cos_l -> column q + l
     E[1 + np.arange(2 * q), cols] = 1
     E[1 + 2 * q + np.arange(2 * q), cols] = -1
@@ -397,9 +397,10 @@ def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
     """The alpha half x coefficients, sorted by log|value|: (logs, exponent rows, row of each
     entry, coefficient of each entry), from the kernel."""
     angles = np.frombuffer(angles_bytes, dtype=np.float64)
-    logs, exps, index = _kernels().alpha_half(np.log(np.abs(_function_values(angles))), n_alpha, _log_coefficients(coefs),
+    log_functions = np.log(np.abs(_function_values(angles)))
+    logs, exps, index = _kernels().alpha_half(log_functions, n_alpha, _log_coefficients(coefs),
                                               _alpha_capacity(angles.size, n_alpha))
-    order = np.argsort(logs)  # not stable: 3x faster on 2.5 M entries (5 angles at 6 factors, 0.3 s), same matches
+    order = np.argsort(logs)  # not stable, which is faster: every pair in a window is matched whatever its order
     return logs[order], exps, index[0][order], index[1][order]
 
 
@@ -453,8 +454,8 @@ def _match_count(big: np.ndarray, small: np.ndarray, lo: float, hi: float) -> in
 
 def _check_hits(hits: int, width: int) -> None:
     """TableTooLarge when the nominal matches would take more than MAX_MATCH_CELLS cells as
-    exponent rows (a robot of many equal values and structural factors: anymal_c's links
-    turned by 5 pi/6 gave 10 M matches of one weight, 3.6 GB)."""
+    exponent rows (constants of few distinct values, with structural factors, can give
+    millions of matches of one weight, gigabytes of rows)."""
     if hits * max(width, 1) > MAX_MATCH_CELLS:
         raise TableTooLarge(f"{hits:,} monomials match the weight at the nominal geometry (too many to test: "
                             "its constants take too few distinct values)")

@@ -12,9 +12,9 @@ expression is the one outcome that is never acceptable.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from decimal import Decimal, localcontext
-from typing import Callable
 
 import numpy as np
 import sympy as sp
@@ -75,6 +75,7 @@ class Slots(Space):
 
 
 def _numeric(value: float, dimension, rejected=()) -> Term:
+    """The term of a weight that stays a number (12 digits), with the reasons no expression was kept."""
     return Term("", sp.Float(value, 12), float(value), dimension, Status.NUMERIC, list(rejected))
 
 
@@ -142,7 +143,8 @@ class _WeightSearch:
                                  "evaluated: " + "; ".join(sorted(set(pool.failures))[:3]))
         redrawn_size = np.abs(np.array([B for _, B in self.checks])).max(axis=0) if self.checks \
             else np.zeros_like(beta)
-        self.moved = ~weights.nonzero & (redrawn_size > 1e-6 * redrawn_size.max(initial=1e-300))  # zero at the nominal only
+        # zero at the nominal geometry only
+        self.moved = ~weights.nonzero & (redrawn_size > 1e-6 * redrawn_size.max(initial=1e-300))
         if self.moved.any():
             self.warnings.append("weights that vanish at the nominal geometry do not vanish at a re-drawn one: "
                                  "the nominal geometry is special; give the file generic values")
@@ -203,7 +205,8 @@ class _WeightSearch:
         left = [w for w in self.left if self.weights.dimensions[w.ab] is not None]
         if not (self.sums and self.checks and left):
             return
-        fits = _fit_open(left, self) if self.wide_fits and self.space.path is not None else _fit_rational(left, self)
+        open_chain = self.wide_fits and self.space.path is not None
+        fits = _OpenFits(self).fitted(left) if open_chain else _fit_rational(left, self)
         for ab, (expr, why) in fits.items():
             t = self.terms[ab]
             self.terms[ab] = Term("", expr, t.value, t.dimension, Status.VERIFIED, t.rejected) if expr is not None \
@@ -279,11 +282,6 @@ class Relevance:
         return names
 
 
-def _fit_open(left: list[_Unmatched], search: _WeightSearch) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
-    """The separated fit of every weight left (_OpenFits)."""
-    return _OpenFits(search).fitted(left)
-
-
 class _OpenFits:
     """The separated fits of the weights an open chain's monomial search left, in turn:
     grouped by dimension and path; a weight of a long path they leave is fitted over the
@@ -352,6 +350,7 @@ class _OpenFits:
         return fits
 
     def keep_found(self, fits: dict[tuple[int, int], tuple]) -> None:
+        """The fits that found an expression, kept (a failure does not replace an earlier reason)."""
         self.out.update({ab: fit for ab, fit in fits.items() if fit[0] is not None})
 
     def left_open(self, weights: list[_Unmatched]) -> list[_Unmatched]:
@@ -440,7 +439,8 @@ def _in_named_constants(terms: dict[tuple[int, int], Term], beta: np.ndarray, su
     out = dict(terms)
     for j, ab in enumerate(keys):
         t = terms[ab]
-        bad = next((k for k, (v, (_, B)) in enumerate(zip(values, checks)) if not agrees(v[j], B[ab], size[ab])), None)
+        bad = next((k for k, (v, (_, B)) in enumerate(zip(values, checks, strict=True))
+                    if not agrees(v[j], B[ab], size[ab])), None)
         if bad is None:
             out[ab] = Term("", found[ab], t.value, t.dimension, status, t.rejected)
         else:

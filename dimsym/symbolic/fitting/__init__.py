@@ -16,4 +16,5 @@ from .separated import MAX_LENGTH_BASIS, MAX_RELEVANT_BASIS, fit_separated, leng
 from .trig_sums import fit_trig_sums
 
 __all__ = ["MAX_LENGTH_BASIS", "MAX_RELEVANT_BASIS", "AngleFailure", "FitPools", "RationalWeight", "Unresolved",
-           "fit_over_divisors", "fit_rational", "fit_separated", "fit_trig_sums", "length_bases", "moved_by", "relevant_constants"]
+           "fit_over_divisors", "fit_rational", "fit_separated", "fit_trig_sums", "length_bases", "moved_by",
+           "relevant_constants"]

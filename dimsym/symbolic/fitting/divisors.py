@@ -50,7 +50,7 @@ def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Di
     coefficients = [small_rational(x) for x in d[keep] / np.abs(d[keep]).min()]
     if any(c is None for c in coefficients):
         return None
-    return Divisor(tuple(e for e, k in zip(denominator, keep) if k), tuple(coefficients))
+    return Divisor(tuple(e for e, k in zip(denominator, keep, strict=True) if k), tuple(coefficients))
 
 
 def fit_over_divisors(items: list[Unresolved], pools: FitPools, engine: str = "indexed"

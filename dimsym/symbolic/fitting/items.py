@@ -4,9 +4,9 @@ failure of a weight's angle coefficients (AngleFailure), the pools of re-drawn g
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Callable
 
 import numpy as np
 import sympy as sp
@@ -28,7 +28,7 @@ class Unresolved:
     scale: float  # below it a value counts as zero
     checks: list[tuple[dict, float]] = field(default_factory=list)  # (geometry, weight) it must match
     rows: list[list[int]] = field(default_factory=list)  # the lengths of each row of its path, in path order
-    divisor: "Divisor | None" = None  # the weight is a polynomial over this one (fit_over_divisors)
+    divisor: Divisor | None = None  # the weight is a polynomial over this one (fit_over_divisors)
 
     @property
     def degree(self) -> int:
@@ -42,25 +42,30 @@ class Unresolved:
 
 @dataclass(frozen=True)
 class Divisor:
-    """A polynomial in the lengths (rational coefficients) that a weight is a polynomial over."""
+    """A polynomial in the lengths (rational coefficients) that a weight is a polynomial over:
+    sum of coefficients[i] * prod lengths^exponents[i], each exponent tuple over all lengths."""
 
     exponents: tuple[tuple[int, ...], ...]
     coefficients: tuple[Fraction, ...]
 
     @property
     def degree(self) -> int:
+        """Its degree in the lengths (every term has the same)."""
         return sum(self.exponents[0])
 
     @property
     def lengths(self) -> list[int]:
+        """The indices of the lengths it is a polynomial in."""
         return sorted({k for e in self.exponents for k, n in enumerate(e) if n})
 
     def value(self, lengths: np.ndarray) -> float:
+        """Its value at the lengths (n_lengths,) of a geometry."""
         return float(power_products(lengths, self.exponents) @ np.array([float(c) for c in self.coefficients]))
 
-    def to_sympy(self, symbols) -> sp.Expr:
+    def to_sympy(self, symbols: list[sp.Symbol]) -> sp.Expr:
+        """It as a sympy expression in the length symbols."""
         return sp.Add(*[rational(c) * length_monomial(symbols, e)
-                        for e, c in zip(self.exponents, self.coefficients)])
+                        for e, c in zip(self.exponents, self.coefficients, strict=True)])
 
 
 @dataclass(frozen=True)
@@ -93,8 +98,8 @@ class FitPools:
     lengths and angles together; `moving_angles`, when given, tells which of a weight's angles
     move it (fit_trig_sums asks it before its largest family). Each pool draws from a stream of
     its own (Generator.spawn, which leaves `rng` as it is), so what one fit asks of its pool
-    moves no other pool's geometries (romeo's weights at the edge of the fits' tolerance came
-    and went with the size of the joint pool)."""
+    moves no other pool's geometries (a weight at the edge of the fits' tolerance would
+    otherwise come and go with the size of another pool)."""
 
     def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
                  moving_angles: MovingAngles | None = None):
@@ -116,8 +121,8 @@ class FitPools:
 
 @functools.lru_cache(maxsize=4096)
 def shorter_factored(expr: sp.Expr) -> sp.Expr:
-    """The expression or its sp.factor, whichever is shorter: the same weight is fitted again
-    by each split a robot tries (tiago_pro: 405 fits of 204 expressions, 14 ms a factor)."""
+    """The expression or its sp.factor, whichever is shorter; kept per expression, since the
+    same weight is fitted again by each split a robot tries and a factorisation is slow."""
     return min((expr, sp.factor(expr)), key=sp.count_ops)
 
 

@@ -99,7 +99,7 @@ def fit_sum(weight: RationalWeight, form: SumForm, geometry: Geometry, points: l
         return None, "the denominator vanishes at a fit geometry"
     coef, *_ = np.linalg.lstsq(A, y, rcond=None)
     terms = []
-    for m, c in zip(basis, coef):
+    for m, c in zip(basis, coef, strict=True):
         if abs(c) < 1e-8:
             continue
         r = small_rational(c)

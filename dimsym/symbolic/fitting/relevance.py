@@ -2,7 +2,7 @@
 the weights compared with those before the move."""
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

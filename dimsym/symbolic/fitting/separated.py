@@ -49,10 +49,11 @@ def length_bases(it: Unresolved, n_lengths: int, most: int = MAX_LENGTH_BASIS
     full = length_basis(it.degree, it.lengths, n_lengths, most) or []
     tiers = [(full, none)]
     if it.degree == 2:
-        def product(k, l):
-            return exponent_vector((k, l), n_lengths)
-        within = list(dict.fromkeys(product(k, l) for r in it.rows for i, k in enumerate(r) for l in r[i:]))
-        near = list(dict.fromkeys(within + [product(k, l) for r, s in zip(it.rows, it.rows[1:]) for k in r for l in s]))
+        def product(a, b):
+            return exponent_vector((a, b), n_lengths)
+        within = list(dict.fromkeys(product(a, b) for r in it.rows for i, a in enumerate(r) for b in r[i:]))
+        neighbours = zip(it.rows, it.rows[1:], strict=False)
+        near = list(dict.fromkeys(within + [product(a, b) for r, s in neighbours for a in r for b in s]))
         tiers = [(within, none), (near, none), (full, none)]
     ends = dict.fromkeys((it.rows[0] + it.rows[-1]) if it.rows else [])
     over = length_basis(it.degree + 1, it.lengths, n_lengths, most) or []
@@ -133,7 +134,8 @@ def _grouped(items: list[Unresolved], n_lengths: int, most: int
 
 
 def _fit_group(group: list[Unresolved], set_pools: list[RedrawnWeights], search: _CoefficientSearch, most: int,
-               failures: dict[tuple[int, int], AngleFailure] | None) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
+               failures: dict[tuple[int, int], AngleFailure] | None
+               ) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
     """The weights of one group fitted over each basis of length_bases in turn (those an
     earlier basis did not fit exactly), then the sparse fit; an AngleFailure kept in
     `failures` (not for an item over a divisor: it asks another question than the same weight
@@ -197,7 +199,7 @@ def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) 
     """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None."""
     L = np.array([geometry.arrays(g)[0] for g, _ in points])
     X = power_products(L, basis)
-    y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(L, points)])
+    y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(L, points, strict=True)])
     X = X / np.linalg.norm(X, axis=0)
     chosen: list[int] = []
     r = y.copy()
@@ -217,9 +219,8 @@ def _solve_at_sets(basis, den, group: list[Unresolved], pools: list[RedrawnWeigh
                    ) -> list[list[np.ndarray | None]] | None:
     """_solve at each angle set: over the whole basis at the first, over the monomials some
     weight of the group has there at the others (a coefficient that vanishes at random
-    angles is zero: the few terms need few re-drawn geometries, a third of the W of a robot
-    with named angles), each vector of coefficients over the whole basis. None when the
-    geometries cannot be drawn."""
+    angles is zero: the few terms need few re-drawn geometries, each a W to compute), each
+    vector of coefficients over the whole basis. None when the geometries cannot be drawn."""
     first, lengths = _points_and_lengths(pools[0], len(basis) + 3)
     if len(first) < len(basis) + 3:
         return None
@@ -248,7 +249,7 @@ def _solve(basis, den, group: list[Unresolved], points, lengths: np.ndarray) -> 
     at one angle set (None for a weight the fit does not reproduce exactly); `lengths`: those of
     the points, one a row (RedrawnWeights.arrays: the fits ask for the same points thousands of times)."""
     X = power_products(lengths, basis)
-    Y = np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points)]) * \
+    Y = np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points, strict=True)]) * \
         power_products(lengths, [den])
     norms = np.linalg.norm(X, axis=0)
     C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)

@@ -18,7 +18,7 @@ from .items import FIT_TOL, AngleFailure, MovingAngles, Unresolved, shorter_fact
 TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
 MAX_EACH_BASIS = 130  # unknowns of the last trig family (degree 4 in each of two angles: 81 a length monomial)
-_DESIGNS: "weakref.WeakKeyDictionary[RedrawnWeights, dict]" = weakref.WeakKeyDictionary()
+_DESIGNS: weakref.WeakKeyDictionary[RedrawnWeights, dict] = weakref.WeakKeyDictionary()
 
 
 def _product_columns(cols, angle_idx: list[int], L: np.ndarray, A: np.ndarray) -> np.ndarray:
@@ -43,7 +43,7 @@ def _verify_columns(it: Unresolved, geometry: Geometry, cols, weights: np.ndarra
     D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, L, A)[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         values = (_product_columns(cols, it.angles, L, A) @ weights) / D
-    for k, (v, (_, target)) in enumerate(zip(values, it.checks)):
+    for k, (v, (_, target)) in enumerate(zip(values, it.checks, strict=True)):
         if not agrees(v, target, it.scale):
             return f"the fitted sum differs at check geometry {k + 1}: {v:.6g} vs {target:.6g}"
     return None
@@ -126,8 +126,8 @@ def _over_moving_angles(it: Unresolved, fewer: list[int], support, geometry: Geo
                         monomials_in_full: bool) -> tuple[sp.Expr | None, str, AngleFailure | None]:
     """fit_trig_sums over the angles that move the weight. A coefficient that does not change
     with an angle is the same trig sum without it (the sums' monomials are independent), and
-    the families over fewer angles hold those over more (romeo's shoulders, 1 - sin(r)^2 cos(p)^2
-    of 3 angles: 45 geometries of lengths and angles instead of 129). A failure stands for the
+    the families over fewer angles hold those over more, and need fewer geometries of lengths
+    and angles (1 - sin(r)^2 cos(p)^2 on a path of 3 angles: 45 instead of 129). A failure stands for the
     item's own angles, as fitted over all of them (in full as that would be: a fit over other
     lengths asks again where it was not), final where the fit was exact (its coefficients unique)."""
     expr, why, failure = fit_trig_sums(replace(it, angles=fewer), support, geometry, joint, monomials_in_full)
@@ -140,8 +140,7 @@ def _over_moving_angles(it: Unresolved, fewer: list[int], support, geometry: Geo
 def _design(joint: RedrawnWeights, angles: list[int], cols, dens, n: int):
     """The columns of a trig family and of the denominators at the first n points of the joint
     pool, the columns' norms and the least-squares solve over them (min-norm, numpy's lstsq
-    cutoff, from one SVD), kept with the pool: the weights of one path and support share them
-    (romeo: 748 fits over 240 designs)."""
+    cutoff, from one SVD), kept with the pool: the weights of one path and support share them."""
     designs = _DESIGNS.setdefault(joint, {})
     key = (tuple(angles), tuple((tuple(map(int, e)), s, c) for e, s, c in cols), tuple(dens), n)
     if key not in designs:
@@ -165,7 +164,7 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     checks (expression, 'verified', False); (None, why, unique) when a coefficient is no small
     rational (unique: nor over any structural factor) or the check fails; None when every
     coefficient is negligible (at most `negligible`)."""
-    terms = [(v, col) for col, v in zip(cols, coef) if abs(v) > negligible]
+    terms = [(v, col) for col, v in zip(cols, coef, strict=True) if abs(v) > negligible]
     if not terms:
         return None
     ratios = [small_rational(v) for v, _ in terms]
@@ -174,7 +173,7 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
         over_factor = any(all(small_rational(x / float(f)) is not None for x, _ in terms)
                           for f in structural_factors(geometry) if f != 1)
         return None, f"a coefficient {v:.10g} is no small rational", not over_factor
-    kept = [(r, *col) for r, (_, col) in zip(ratios, terms)]
+    kept = [(r, *col) for r, (_, col) in zip(ratios, terms, strict=True)]
     weights = np.array([float(r) for r, *_ in kept])
     why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
     if why is not None:

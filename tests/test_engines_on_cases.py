@@ -40,9 +40,8 @@ def test_indexed_and_enumerate_find_the_same_matches(case):
     lengths, angles = (v[k] for v, k in zip(geometry.arrays(geometry.values), (li, ai)))
     for factor in (1.0, 3 ** 0.5):
         for target, d in nominal_weights(mech):
-            # alpha_factors=4: the pipeline's default
-            indexed = find_monomials(target / factor, d, lengths, angles, SearchSettings("indexed", alpha_factors=4))
-            enumerated = find_monomials(target / factor, d, lengths, angles, SearchSettings("enumerate", alpha_factors=4))
+            indexed = find_monomials(target / factor, d, lengths, angles, SearchSettings("indexed"))
+            enumerated = find_monomials(target / factor, d, lengths, angles, SearchSettings("enumerate"))
             assert indexed == enumerated, (target, d)
 
 

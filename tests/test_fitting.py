@@ -250,8 +250,8 @@ def _long_path_weight(expected: sp.Expr, lengths: dict, angles: dict, rows: int)
     import pytest
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(symbolic, "fit_separated", counted)
-        terms, _ = symbolic_weights(NumericWeights(beta_at(geometry.values), np.array([[True]]), np.array([[1]], dtype=object)),
-                                    Space(geometry, beta_at, path), np.random.default_rng(0))
+        weights = NumericWeights(beta_at(geometry.values), np.array([[True]]), np.array([[1]], dtype=object))
+        terms, _ = symbolic_weights(weights, Space(geometry, beta_at, path), np.random.default_rng(0))
     return terms[0, 0], seen, fitted
 
 

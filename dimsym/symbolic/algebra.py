@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+import numpy.typing as npt
 import sympy as sp
 
 
@@ -50,7 +51,9 @@ class Monomial:
 
     def to_sympy(self, length_symbols: Sequence[sp.Expr], angle_symbols: Sequence[sp.Expr]) -> sp.Expr:
         """The monomial as a sympy expression in the given symbols (an angle may be a number,
-        such as a structural pi/12), multiplied factor by factor in the order of the constants."""
+        such as a structural pi/12), multiplied factor by factor in the order of the constants:
+        sympy distributes a number over a sum of radicals in some orders, not in others, so
+        one order gives one form of each expression."""
         expr = rational(self.coefficient)
         for sym, n in zip(length_symbols, self.lengths, strict=True):
             if n:
@@ -125,13 +128,14 @@ def spread_exponents(exponents: Sequence[int], positions: Sequence[int], size: i
     return tuple(out)
 
 
-def power_products(bases: np.ndarray, exponents: Sequence[Sequence[int]] | np.ndarray) -> np.ndarray:
+def power_products(bases: np.ndarray, exponents: npt.ArrayLike) -> np.ndarray:
     """prod_k bases[k] ** exponents[j, k] for every row j of `exponents` (m, n): at one point,
     `bases` (n,), gives (m,); at p points, `bases` (p, n), gives (p, m). Only the columns some
     row uses are raised (a basis over a few of many lengths); their product is taken in the
     order of the columns."""
     B = np.atleast_2d(bases)
-    E = np.asarray(exponents, dtype=np.int64).reshape(len(exponents), B.shape[1])
+    E = np.asarray(exponents, dtype=np.int64)
+    E = E.reshape(len(E), B.shape[1])
     used = np.flatnonzero(E.any(axis=0))
     out = np.prod(B[:, None, used] ** E[None, :, used], axis=2)
     return out[0] if np.ndim(bases) == 1 else out

@@ -56,6 +56,9 @@ loaded yet and both halves have at most SMALL_TABLES entries (for a small robot,
 numba and loading its kernels would cost more than all its searches). search_indexed_numba
 and search_indexed_numpy run one form each (the benchmark, and the tests that compare them).
 
+A search is asked with find_candidates (arrays) or find_monomials (Monomials, simplest first)
+and a SearchSettings; Query is the checked form of one search that the engines take.
+
 numba is imported when a kernel first runs, never by importing this module.
 """
 from __future__ import annotations

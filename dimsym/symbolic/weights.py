@@ -12,7 +12,7 @@ expression is the one outcome that is never acceptable.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from decimal import Decimal, localcontext
 
@@ -174,7 +174,7 @@ class _WeightSearch:
         self.terms[ab] = Term("", expr, value, dimension, self.status, rejected) if expr is not None \
             else _numeric(self.weights.beta[ab], dimension, rejected)
 
-    def search_leads(self, leads) -> None:
+    def search_leads(self, leads: Iterable[tuple[int, int]]) -> None:
         """The monomial search of each lead weight at the geometry searched."""
         beta, geometry = self.weights.beta, self.space.geometry
         for a, b in leads:
@@ -229,8 +229,9 @@ def alike_term(lead: Term, value: float) -> Term:
     return replace(lead, value=value)
 
 
-def group_alike(pairs, beta: np.ndarray, dimensions: np.ndarray, checks: list[tuple[dict, np.ndarray]],
-                path: Callable[[int, int], list[set[str]]] | None) -> dict[tuple, list[tuple]]:
+def group_alike(pairs: Iterable[tuple[int, int]], beta: np.ndarray, dimensions: np.ndarray,
+                checks: list[tuple[dict, np.ndarray]], path: Callable[[int, int], list[set[str]]] | None
+                ) -> dict[tuple, list[tuple]]:
     """The weights (a, b) of `pairs` grouped by their values (10 digits) at the nominal
     geometry and at every re-drawn one (`checks`: (geometry, beta there)), and their
     dimension: each group's lead (the one of the shortest path) is searched for all, since an

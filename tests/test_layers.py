@@ -155,3 +155,59 @@ def test_one_rank_tolerance_and_one_column_scaling():
         text = _path(module).read_text()
         assert "RANK_TOL =" not in text and "def _unit_columns" not in text, module
         assert "np.sum(s >" not in text, f"{module} counts singular values itself"
+
+
+MAX_MODULE_LINES = 600
+MAX_PARAMETERS = 7  # positional and keyword-only ones, not self/cls, *args, **kwargs
+
+
+def test_no_module_is_over_600_lines():
+    long = {m: n for m in _modules() if (n := len(_path(m).read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"over {MAX_MODULE_LINES} lines: {long}"
+
+
+def _functions(module: str):
+    for node in ast.walk(ast.parse(_path(module).read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield node
+
+
+def test_no_function_takes_more_than_seven_parameters():
+    """Options travel as one frozen object, not as loose arguments."""
+    wide = []
+    for module in _modules():
+        for f in _functions(module):
+            a = f.args
+            names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs if x.arg not in ("self", "cls")]
+            if len(names) > MAX_PARAMETERS:
+                wide.append(f"{module}.{f.name} ({len(names)})")
+    assert not wide, wide
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def test_no_private_name_is_used_outside_its_module():
+    """Neither `from m import _x` nor `m._x` of a dimsym module: what two modules share is
+    public in the lower one."""
+    known = set(_modules())
+    found = []
+    for module in known:
+        tree = ast.parse(_path(module).read_text())
+        aliases = {}  # local name -> dimsym module it names
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("dimsym")):
+                target = _resolve(module, node.level, node.module) if node.level else \
+                    (node.module.partition(".")[2] or "__init__")
+                for a in node.names:
+                    sub = f"{target}.{a.name}" if target != "__init__" else a.name
+                    if sub in known:
+                        aliases[a.asname or a.name] = sub
+                    elif _private(a.name):
+                        found.append(f"{module}: from {target} import {a.name}")
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and _private(node.attr) and isinstance(node.value, ast.Name) \
+                    and node.value.id in aliases:
+                found.append(f"{module}: {node.value.id}.{node.attr}")
+    assert not found, found

@@ -25,7 +25,7 @@ import sympy as sp
 class Monomial:
     """c * prod lengths^n * prod sin^s cos^t, with net (cancelled) exponents."""
 
-    coefficient: Fraction
+    coefficient: Fraction | float  # a float only where it is a number of the file (fit_trig_sums)
     lengths: tuple[int, ...]
     sines: tuple[int, ...]
     cosines: tuple[int, ...]
@@ -76,9 +76,15 @@ def simplest_first(monomials: Iterable[Monomial]) -> list[Monomial]:
     return sorted(monomials, key=lambda m: (m.complexity, m))
 
 
-def rational(c: Fraction) -> sp.Rational:
-    """A Fraction as a sympy Rational."""
-    return sp.Rational(c.numerator, c.denominator)
+FILE_NUMBER_DIGITS = 12  # significant digits of a coefficient that is a number of the file
+
+
+def rational(c: Fraction | float) -> sp.Expr:
+    """A coefficient in sympy: a Fraction as a Rational, exactly; a float (a number of the
+    file, such as cot of a tilted axis' angle) as a Float of FILE_NUMBER_DIGITS digits."""
+    if isinstance(c, Fraction):
+        return sp.Rational(c.numerator, c.denominator)
+    return sp.Float(c, FILE_NUMBER_DIGITS)
 
 
 def length_monomial(symbols: Sequence[sp.Symbol], exponents: Iterable[int]) -> sp.Expr:

@@ -12,7 +12,7 @@ import numpy as np
 import sympy as sp
 
 from ...numeric.geometry import Geometry, RedrawnWeights
-from ..algebra import length_monomial, power_products, rational
+from ..algebra import FILE_NUMBER_DIGITS, length_monomial, power_products, rational
 
 FIT_TOL = 1e-7  # relative residual of an exact fit
 
@@ -124,6 +124,19 @@ def shorter_factored(expr: sp.Expr) -> sp.Expr:
     """The expression or its sp.factor, whichever is shorter; kept per expression, since the
     same weight is fitted again by each split a robot tries and a factorisation is slow."""
     return min((expr, sp.factor(expr)), key=sp.count_ops)
+
+
+NEAR_RATIONAL = 1e-5  # a coefficient this close to a small rational is taken for one fitted inexactly
+
+
+def file_number(x: float) -> float | None:
+    """x as a number of the file (a coefficient that no small rational is, rounded to
+    FILE_NUMBER_DIGITS), or None where it lies within NEAR_RATIONAL of a small rational: more
+    likely an inexact fit of that rational than a number the file holds."""
+    f = Fraction(x).limit_denominator(12)
+    if abs(float(f) - x) <= NEAR_RATIONAL * max(1.0, abs(x)):
+        return None
+    return float(f"{x:.{FILE_NUMBER_DIGITS}g}")
 
 
 def small_rational(x: float) -> Fraction | None:

@@ -13,7 +13,7 @@ import sympy as sp
 from ...numeric.geometry import Geometry, RedrawnWeights, agrees
 from ..algebra import Monomial, power_products, spread_exponents, trig_monomials
 from ..monomials import structural_factors
-from .items import FIT_TOL, AngleFailure, MovingAngles, Unresolved, shorter_factored, small_rational
+from .items import FIT_TOL, AngleFailure, MovingAngles, Unresolved, file_number, shorter_factored, small_rational
 
 TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
@@ -161,9 +161,11 @@ def _design(joint: RedrawnWeights, angles: list[int], cols, dens, n: int):
 def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, geometry: Geometry
               ) -> tuple[sp.Expr | None, str, bool] | None:
     """The exact fit `coef` of fit_trig_sums as an expression over `den`, verified at the item's
-    checks (expression, 'verified', False); (None, why, unique) when a coefficient is no small
-    rational (unique: nor over any structural factor) or the check fails; None when every
-    coefficient is negligible (at most `negligible`)."""
+    checks (expression, 'verified', False); (None, why, unique) when the check fails or a
+    coefficient is no small rational but near one (unique: nor over any structural factor);
+    None when every coefficient is negligible (at most `negligible`). The fit's coefficients
+    are unique: where one is no small rational and no structural factor makes it one, it is a
+    number of the file (a tilted axis, an rpy triple), written as such (file_number)."""
     terms = [(v, col) for col, v in zip(cols, coef, strict=True) if abs(v) > negligible]
     if not terms:
         return None
@@ -172,7 +174,10 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
         v = terms[ratios.index(None)][0]
         over_factor = any(all(small_rational(x / float(f)) is not None for x, _ in terms)
                           for f in structural_factors(geometry) if f != 1)
-        return None, f"a coefficient {v:.10g} is no small rational", not over_factor
+        numbers = [r if r is not None else file_number(x) for r, (x, _) in zip(ratios, terms, strict=True)]
+        if over_factor or None in numbers:
+            return None, f"a coefficient {v:.10g} is no small rational", not over_factor
+        ratios = numbers
     kept = [(r, *col) for r, (_, col) in zip(ratios, terms, strict=True)]
     weights = np.array([float(r) for r, *_ in kept])
     why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
@@ -183,6 +188,8 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     numerator = sp.Add(*[Monomial(r, tuple(map(int, e)), tuple(s), tuple(c)).to_sympy(lsyms, names)
                          for r, e, s, c in kept])
     expr = numerator / Monomial(Fraction(1), (), *den).to_sympy((), names) if any(map(any, den)) else numerator
+    if any(isinstance(r, float) for r, *_ in kept):  # factoring over floats is slow and finds nothing
+        return sp.factor_terms(expr), "verified", False
     return shorter_factored(expr), "verified", False
 
 

@@ -32,7 +32,7 @@ SLOW = 10.0  # seconds: the issue's target for every robot of the collection
 CHILD = """
 import json, sys, time
 from dimsym.errors import InputError, MechanismError
-from dimsym.io.mechanism import parse_mechanism, robot_document
+from dimsym.io.parse import parse_mechanism, robot_document
 from dimsym.pipeline import analyze
 path, out = sys.argv[1], {}
 def report(**values):  # one line per finished stage: a robot stopped by the time limit keeps them

@@ -137,9 +137,9 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
 
 def tilted_axes_note(mech: Mechanism, params: list[BaseParameter]) -> list[str]:
     """Why numeric weights between bodies with a joint axis off the coordinate axes stay so:
-    the axis is numbers of the file, not named constants, and the search writes weights in
-    the named constants with small rational coefficients."""
-    tilted = [b.name for b in mech.bodies if b.joint != "fixed" and sum(c != 0 for c in b.axis) > 1]
+    the axis is numbers of the file, which the fits write as coefficients (cot of a tilt)
+    only within sums of a few sin/cos monomials of the named angles."""
+    tilted = [b.name for b in mech.bodies if b.joint not in ("fixed", "spherical") and sum(c != 0 for c in b.axis) > 1]
     if not tilted:
         return []
     body = {k + b: b for k, b in mech.parameters}
@@ -149,9 +149,8 @@ def tilted_axes_note(mech: Mechanism, params: list[BaseParameter]) -> list[str]:
         return []
     names = ", ".join(tilted[:4]) + (f" and {len(tilted) - 4} more" if len(tilted) > 4 else "")
     return [f"{across} numeric weights are between bodies with a joint axis off the coordinate axes ({names}): "
-            "an axis is numbers of the file, not named constants, and weights are written in the named constants "
-            "with small rational coefficients (a tilt given as named angles of the row's rpy, about z, is re-drawn "
-            "and searched)"]
+            "the axis is numbers of the file, written as coefficients where a sum of few sin/cos monomials of the "
+            "named angles holds them, and these need more"]
 
 
 def _nominal_vector(names: list[str], nominal: dict[str, float]) -> np.ndarray:

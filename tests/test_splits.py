@@ -1,6 +1,7 @@
 """Which candidate splits the pipeline analyses: each phi2 once (two priority orders that give
 the same dependent parameters give the same weights); and what it says of the weights of the
 one chosen that stay numeric."""
+import dataclasses
 import math
 
 import dimsym
@@ -8,7 +9,8 @@ from dimsym import pipeline
 from dimsym.numeric.base import compressed, greedy_split
 from dimsym.numeric.observation import observe
 from dimsym.checks.verify import check_result
-from dimsym.types import ObservationSpec
+from dimsym.pipeline import tilted_axes_note
+from dimsym.types import ObservationSpec, Status
 
 from conftest import CASES
 
@@ -45,20 +47,27 @@ bodies:
 """
 
 
-def test_numeric_weights_across_a_tilted_axis_are_said_to_be_so(write_case):
-    """b2 turns about (sin t, 0, cos t) with t = 0.3 rad written as numbers: the weights that
-    stay numeric are counted in a warning naming b2; with b2's axis along z none stays numeric
-    and nothing is said."""
+def test_weights_across_a_tilted_axis_are_verified_with_the_file_s_numbers(write_case):
+    """b2 turns about (sin t, 0, cos t) with t = 0.3 rad written as numbers: every weight is
+    verified, its coefficients those numbers, and nothing is said; a weight left numeric
+    across b2 would be counted in a warning naming b2 (tilted_axes_note)."""
     tilted = TILTED.replace("AX", repr(math.sin(0.3))).replace("AZ", repr(math.cos(0.3)))
     result = dimsym.analyze(write_case(tilted))
-    numeric = result.status_counts()["numeric"]
-    assert numeric > 0
-    note = [w for w in result.warnings if "off the coordinate axes" in w]
-    assert len(note) == 1 and note[0].startswith(f"{numeric} numeric weights") and "(b2)" in note[0]
+    assert result.status_counts()["numeric"] == 0
+    assert not [w for w in result.warnings if "off the coordinate axes" in w]
+    assert check_result(result.mechanism, result.to_dict()).ok
+    across = [(p, t) for p in result.base_parameters for t in p.terms if t.parameter.endswith("b3") and
+              p.lead.endswith("b2") and t.weight != 1]
+    assert across
+    p, t = across[0]
+    numeric = dataclasses.replace(t, status=Status.NUMERIC)
+    marked = dataclasses.replace(p, terms=tuple(numeric if u is t else u for u in p.terms))
+    params = [marked if q is p else q for q in result.base_parameters]
+    note = tilted_axes_note(result.mechanism, params)
+    assert len(note) == 1 and note[0].startswith("1 numeric weights") and "(b2)" in note[0]
     aligned = dimsym.analyze(write_case(TILTED.replace("AX", "0").replace("AZ", "1"), "aligned.yaml"))
     assert aligned.status_counts()["numeric"] == 0
-    assert not [w for w in aligned.warnings if "off the coordinate axes" in w]
-
+    assert not tilted_axes_note(aligned.mechanism, list(aligned.base_parameters))
 
 def test_other_splits_are_skipped_when_every_numeric_weight_runs_through_a_coupling(write_case):
     """The mimic gripper: a numeric weight between the motor and the coupled tip is a quotient

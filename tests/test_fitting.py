@@ -261,13 +261,14 @@ def _moved_alone(seen: list[dict]) -> set[str]:
 
 def test_a_weight_whose_exact_trig_sum_has_no_rational_coefficient_is_fitted_once():
     """L1 (1 + 0.123456 sin(a)) on a path of 6 rows: its length polynomial fits exactly and its
-    trig sum too, with a coefficient no structural factor makes a small rational. The
-    coefficients of an exact fit are unique, so neither the end-row windows nor the relevance
-    probe can change that: one fit, and no constant is moved alone (each such move is a W)."""
+    trig sum too, with a coefficient no structural factor makes a small rational: a number of
+    the file, written as such and verified. One fit, and no constant is moved alone (each such
+    move is a W)."""
     L1, a = sp.symbols("L1 a")
     lengths = {f"L{k}": round(0.2 + 0.037 * k, 4) for k in range(1, 7)}
     term, seen, fitted = _long_path_weight(L1 * (1 + sp.Float("0.123456") * sp.sin(a)), lengths, {"a": 0.7}, 6)
-    assert term.status is Status.NUMERIC
+    assert term.status is Status.VERIFIED
+    assert sp.simplify(term.weight - L1 * (1 + sp.Rational(123456, 10 ** 6) * sp.sin(a))) == 0
     assert [len(items) for items in fitted if items] == [1]
     assert not _moved_alone(seen)
 

@@ -71,7 +71,7 @@ def test_pinocchio_s_own_model_of_the_file_gives_the_same_torques(result, tmp_pa
 @pytest.mark.parametrize("x, expected", [(1 / math.tan(math.radians(10)), 5.67128181962),
                                          (-math.sqrt(2) * 0.3, -0.424264068712),
                                          (0.9999997607, None),  # an inexact 1, not a number of the file
-                                         (2 / 3 + 4e-6, None)])
+                                         (2 / 3 + 4e-7, None), (139.0001623, 139.0001623)])
 def test_a_coefficient_is_a_number_of_the_file_unless_it_is_near_a_small_rational(x, expected):
     from dimsym.symbolic.fitting.items import file_number
     assert file_number(x) == expected

@@ -126,7 +126,7 @@ def shorter_factored(expr: sp.Expr) -> sp.Expr:
     return min((expr, sp.factor(expr)), key=sp.count_ops)
 
 
-NEAR_RATIONAL = 1e-5  # a coefficient this close to a small rational is taken for one fitted inexactly
+NEAR_RATIONAL = 1e-6  # a coefficient this close to a small rational is taken for one fitted inexactly
 
 
 def file_number(x: float) -> float | None:

@@ -73,7 +73,7 @@ def _remove_stale_temporaries(out: Path, stem: str) -> None:
             temp.unlink(missing_ok=True)
 
 
-def run_case(case: str, out: str, stem: str, options: "AnalysisOptions") -> Outcome:
+def run_case(case: str, out: str, stem: str, options: AnalysisOptions) -> Outcome:
     """Analyse one case and write its outputs; never raises (a failure is an Outcome)."""
     from .io.parse import load
     from .pipeline import analyze
@@ -194,7 +194,7 @@ class BatchRun:
     jsonl: bool = False
 
 
-def run_batch(folder: Path, out: Path, options: "AnalysisOptions", how: BatchRun = BatchRun(), echo=print) -> int:
+def run_batch(folder: Path, out: Path, options: AnalysisOptions, how: BatchRun = BatchRun(), echo=print) -> int:
     """Every case of `folder` (module doc); returns the exit status. With `how.jsonl`, stdout
     gets one JSON line per case as it finishes (its Outcome.record) and the human lines
     (`echo`) go to stderr."""
@@ -225,5 +225,7 @@ def run_batch(folder: Path, out: Path, options: "AnalysisOptions", how: BatchRun
         if jsonl:
             print(json.dumps(outcomes[case.name].record), flush=True)
     failed = [c.name for c in cases if not outcomes[c.name].ok]
-    echo(f"{len(cases) - len(failed)} of {len(cases)} cases done" + (f"; failed: {', '.join(failed)}" if failed else ""))
+    echo(
+        f"{len(cases) - len(failed)} of {len(cases)} cases done" + (f"; failed: {', '.join(failed)}" if failed else "")
+    )
     return 1 if failed else 0

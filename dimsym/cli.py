@@ -52,8 +52,12 @@ def _count(text: str) -> int:
 
 def _analysis_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engine", choices=ENGINES, default="indexed", help="symbolic search engine (default: indexed)")
-    p.add_argument("--redraws", type=_count, default=3, help="re-drawn geometries each weight is checked at (default 3)")
-    p.add_argument("--samples", type=_count, default=None, help="random states stacked in W (default: rows >= 4x columns)")
+    p.add_argument(
+        "--redraws", type=_count, default=3, help="re-drawn geometries each weight is checked at (default 3)"
+    )
+    p.add_argument(
+        "--samples", type=_count, default=None, help="random states stacked in W (default: rows >= 4x columns)"
+    )
     p.add_argument("--seed", type=_count, default=0, help="seed of every random draw (default 0)")
     p.add_argument("--alpha-factors", type=_count, default=4, help="sin/cos factors a monomial may have (default 4)")
     p.add_argument("--no-sums", action="store_true", help="do not fit non-monomial weights as sums")
@@ -460,8 +464,12 @@ def parser() -> argparse.ArgumentParser:
     idf.add_argument("--order", type=int, default=4, help="of the Butterworth filters (default 4)")
     idf.add_argument("--decimate", type=int, metavar="K", help="keep every K-th row after the parallel low-pass "
                                                                "(default: from the cut-off; 1: none)")
-    idf.add_argument("--rest-speed", type=float, metavar="V", help="drop the samples where a joint moves slower "
-                                                                   "than V rad/s (or m/s): Coulomb's sign is noise there")
+    idf.add_argument(
+        "--rest-speed",
+        type=float,
+        metavar="V",
+        help="drop the samples where a joint moves slower than V rad/s (or m/s): Coulomb's sign is noise there",
+    )
     idf.add_argument("--gain", action="append", type=_gain, metavar="BODY=K",
                      help="drive gain of a joint logged as current i_BODY (tau = K i); without it, identified")
     _analysis_options(idf)

@@ -61,7 +61,7 @@ class _Forms:
     K: sp.Matrix
 
 
-def _forms(result: "Result", lang: str, constants: str) -> _Forms:
+def _forms(result: Result, lang: str, constants: str) -> _Forms:
     mech = result.mechanism
     standard = mech.parameter_names
     exprs = [p.expression.xreplace({sp.pi: sp.pi.evalf(17)}) for p in result.base_parameters]  # no M_PI in C99
@@ -92,7 +92,7 @@ def _renamed(expr: sp.Expr, f: _Forms) -> sp.Expr:
     return expr.xreplace({s: sp.Symbol(n) for s, n in f.inputs.items() if n != str(s)})
 
 
-def _header_lines(result: "Result", f: _Forms, constants: str) -> list[str]:
+def _header_lines(result: Result, f: _Forms, constants: str) -> list[str]:
     mech = result.mechanism
     lines = [f"written by dimsym {__version__} from {mech.name}", f"standard parameters (phi): {' '.join(f.standard)}",
              f"base parameters (phi_b): {' '.join(f.base)}"]
@@ -105,7 +105,7 @@ def _header_lines(result: "Result", f: _Forms, constants: str) -> list[str]:
 
 
 # ---------------------------------------------------------------- Python
-def _python(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
+def _python(result: Result, f: _Forms, constants: str) -> dict[str, str]:
     args = "phi, c" if f.constants else "phi"
     kargs = "c" if f.constants else ""
     doc = "\n".join(_header_lines(result, f, constants))
@@ -127,7 +127,7 @@ def _python(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
 
 
 # ---------------------------------------------------------------- C
-def _c(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
+def _c(result: Result, f: _Forms, constants: str) -> dict[str, str]:
     nb, ns = len(f.base), len(f.standard)
     c_arg = ", const double *c" if f.constants else ""
     comment = "\n".join(" * " + line for line in _header_lines(result, f, constants))
@@ -218,7 +218,7 @@ def _unpack(f: _Forms, exprs, matrix: bool, *, prefix: str = "  ", first: int = 
     return lines
 
 
-def _matlab(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
+def _matlab(result: Result, f: _Forms, constants: str) -> dict[str, str]:
     comment = ["% " + line for line in _header_lines(result, f, constants)]
     c_arg = ", c" if f.constants else ""
     k_arg = "c" if f.constants else ""
@@ -242,13 +242,20 @@ def _matlab(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
             "standard_from_base.m": "\n".join(inv)}
 
 
-def _julia(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
+def _julia(result: Result, f: _Forms, constants: str) -> dict[str, str]:
     comment = ["# " + line for line in _header_lines(result, f, constants)]
     c_arg = ", c" if f.constants else ""
     k_arg = "c" if f.constants else ""
     nb, ns = len(f.base), len(f.standard)
-    out = [*comment, "module DimsymBaseParameters", "", "export base_parameters, coefficient_matrix, standard_from_base",
-           "", f"\"phi_b from phi (standard order)\"", f"function base_parameters(phi{c_arg})"]
+    out = [
+        *comment,
+        "module DimsymBaseParameters",
+        "",
+        "export base_parameters, coefficient_matrix, standard_from_base",
+        "",
+        '"phi_b from phi (standard order)"',
+        f"function base_parameters(phi{c_arg})",
+    ]
     out += _unpack(f, f.phi_b, False, brackets="[]")
     out += [f"  {s} = {sp.julia_code(_renamed(e, f))}" for s, e in f.replacements]
     out += [f"  phib = zeros({nb})"]
@@ -265,7 +272,7 @@ def _julia(result: "Result", f: _Forms, constants: str) -> dict[str, str]:
 
 
 # ---------------------------------------------------------------- the base regressor (Python)
-def regressor_python(result: "Result") -> str:
+def regressor_python(result: Result) -> str:
     """A standalone module (numpy + pinocchio) with `base_regressor(q, qd, qdd[, G])`."""
     from .numeric.regressor import BaseRegressor
     reg = BaseRegressor(result)
@@ -280,30 +287,40 @@ def regressor_python(result: "Result") -> str:
     couplings = [(reg.model.q_index(body), reg.model.q_index(master), ratio, offset)
                  for body, master, ratio, offset in reg.model.resolved_couplings] if not reg.closed else []
     coupling = reg.coupling.tolist() if couplings else None
-    lines = [f'"""Base regressor of {result.mechanism.name}, written by dimsym {__version__}: tau = W_b @ phi_b.',
-             "", f"phi_b order (BASE): {' '.join(reg.names)}",
-             "Geometry baked in: " + " ".join(f"{n}={v!r}" for n, v in result.mechanism.geometry.items()),
-             "Open chains: q, qd, qdd are the coordinates of COORDINATES (the actuated bodies; with",
-             "couplings, the free ones: the coupled joints follow, q_B = k q_A + c, and the rows are G^T W_tree).",
-             "Closed loops: q, qd, qdd are full tree states (TREE order, closing the loops) and G the",
-             "projection dq_tree/dq_actuated; the result is G^T W_tree.",
-             "Floating base: q = (base position, unit quaternion x y z w, joints), qd and qdd = (base",
-             "twist in the base frame, joints); the rows are the base wrench, then the joint torques",
-             "(with couplings: the free joints, rows G^T W_tree).",
-             "A spherical joint (open trees) takes four numbers in q, its unit quaternion x y z w, and",
-             "three in qd, qdd and the rows: angular velocity, acceleration and moment in its child frame.",
-             '"""',
-             "import numpy as np", "import pinocchio as pin", "",
-             f"BASE = {tuple(reg.names)!r}", f"COORDINATES = {tuple(reg.coordinates)!r}",
-             f"TREE = {tuple(pm.names[j] for j in range(1, pm.njoints))!r}",
-             f"CLOSED = {reg.closed!r}", f"FLOATING = {mech.floating!r}",
-             f"GRAVITY = {list(map(float, pm.gravity.linear))!r}",
-             f"JOINTS = {joints!r}  # parent, revolute|prismatic|spherical, axis, rotation, translation, name",
-             f"COUPLINGS = {couplings!r}  # q index, its master's, ratio, offset (masters first)",
-             f"_G = {'None' if coupling is None else f'np.array({coupling!r})'}",
-             f"_ROWS = {coordinates!r}", f"_Q_ROWS = {reg.q_rows.tolist()!r}", f"_SLOT = {reg.inertial_columns.tolist()!r}",
-             f"_MAP = np.array({reg.inertial_map.tolist()!r})",
-             f"_JOINT_COLUMNS = {[(int(c), int(k), kind) for c, k, kind in reg.joint_columns]!r}", _REGRESSOR_BODY]
+    lines = [
+        f'"""Base regressor of {result.mechanism.name}, written by dimsym {__version__}: tau = W_b @ phi_b.',
+        "",
+        f"phi_b order (BASE): {' '.join(reg.names)}",
+        "Geometry baked in: " + " ".join(f"{n}={v!r}" for n, v in result.mechanism.geometry.items()),
+        "Open chains: q, qd, qdd are the coordinates of COORDINATES (the actuated bodies; with",
+        "couplings, the free ones: the coupled joints follow, q_B = k q_A + c, and the rows are G^T W_tree).",
+        "Closed loops: q, qd, qdd are full tree states (TREE order, closing the loops) and G the",
+        "projection dq_tree/dq_actuated; the result is G^T W_tree.",
+        "Floating base: q = (base position, unit quaternion x y z w, joints), qd and qdd = (base",
+        "twist in the base frame, joints); the rows are the base wrench, then the joint torques",
+        "(with couplings: the free joints, rows G^T W_tree).",
+        "A spherical joint (open trees) takes four numbers in q, its unit quaternion x y z w, and",
+        "three in qd, qdd and the rows: angular velocity, acceleration and moment in its child frame.",
+        '"""',
+        "import numpy as np",
+        "import pinocchio as pin",
+        "",
+        f"BASE = {tuple(reg.names)!r}",
+        f"COORDINATES = {tuple(reg.coordinates)!r}",
+        f"TREE = {tuple(pm.names[j] for j in range(1, pm.njoints))!r}",
+        f"CLOSED = {reg.closed!r}",
+        f"FLOATING = {mech.floating!r}",
+        f"GRAVITY = {list(map(float, pm.gravity.linear))!r}",
+        f"JOINTS = {joints!r}  # parent, revolute|prismatic|spherical, axis, rotation, translation, name",
+        f"COUPLINGS = {couplings!r}  # q index, its master's, ratio, offset (masters first)",
+        f"_G = {'None' if coupling is None else f'np.array({coupling!r})'}",
+        f"_ROWS = {coordinates!r}",
+        f"_Q_ROWS = {reg.q_rows.tolist()!r}",
+        f"_SLOT = {reg.inertial_columns.tolist()!r}",
+        f"_MAP = np.array({reg.inertial_map.tolist()!r})",
+        f"_JOINT_COLUMNS = {[(int(c), int(k), kind) for c, k, kind in reg.joint_columns]!r}",
+        _REGRESSOR_BODY,
+    ]
     return "\n".join(lines)
 
 
@@ -377,7 +394,7 @@ def base_regressor(q, qd, qdd, G=None):
 GENERATORS = {"python": _python, "c": _c, "matlab": _matlab, "julia": _julia}
 
 
-def generate(result: "Result", lang: str, constants: str = "args") -> dict[str, str]:
+def generate(result: Result, lang: str, constants: str = "args") -> dict[str, str]:
     """File name -> text of the generated code for one language (see the module doc)."""
     if lang not in GENERATORS:
         raise ValueError(f"lang must be one of {', '.join(LANGUAGES)}, got {lang!r}")

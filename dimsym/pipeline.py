@@ -174,7 +174,9 @@ def make_options(options: AnalysisOptions | None = None, **overrides) -> Analysi
     """`options` (default: the defaults) with the fields named in `overrides` replaced, validated."""
     unknown = sorted(set(overrides) - set(AnalysisOptions.names()))
     if unknown:
-        raise ValueError(f"unknown analysis option(s) {', '.join(unknown)}; expected {', '.join(AnalysisOptions.names())}")
+        raise ValueError(
+            f"unknown analysis option(s) {', '.join(unknown)}; expected {', '.join(AnalysisOptions.names())}"
+        )
     options = AnalysisOptions() if options is None else options
     return dataclasses.replace(options, **overrides) if overrides else options
 

@@ -13,14 +13,14 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
+from .choices import ENGINES, METHODS, OBSERVATIONS, PARTS, resolve_observation
 from .report import latex
 from .report import render as report
-from .choices import ENGINES, METHODS, OBSERVATIONS, PARTS, resolve_observation
 
 if TYPE_CHECKING:
+    from .io.mechanism import Mechanism
     from .numeric.base import NumericBase
     from .numeric.identifiability import Identifiability
-    from .io.mechanism import Mechanism
 
 
 class Status(str, Enum):

@@ -13,9 +13,9 @@ from pathlib import Path
 import yaml
 
 import dimsym
-from dimsym.numeric.loops import freed_nominal
 from dimsym.io.mechanism import floating
 from dimsym.io.parse import parse_mechanism
+from dimsym.numeric.loops import freed_nominal
 
 import benchlib
 

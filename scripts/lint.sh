@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Lint and type-check with the configuration of pyproject.toml: ruff check, ruff format --check
-# and mypy (its `files`: the public modules). Runs all three, prints what each found, and
-# exits non-zero if any of them did. Not run by .ci/run yet (docs/architecture.md says why).
+# Lint and type-check with the configuration of pyproject.toml: ruff check (pyflakes,
+# pycodestyle, isort, bugbear, pyupgrade, complexity) and mypy (its `files`: the public
+# modules). Runs both, prints what each found, and exits non-zero if either did. .ci/run runs
+# it before the tests. Formatting is not enforced: the code keeps its own line breaks.
 #   bash scripts/lint.sh            # the whole repository
 #   bash scripts/lint.sh dimsym     # ruff on some paths only (mypy keeps its `files`)
 set -uo pipefail
@@ -12,9 +13,7 @@ done
 paths=("${@:-.}")
 status=0
 echo "== ruff check ${paths[*]}"
-ruff check --statistics "${paths[@]}" || status=1
-echo "== ruff format --check ${paths[*]}"
-ruff format --check "${paths[@]}" | tail -n 1 || status=1
+ruff check "${paths[@]}" || status=1
 echo "== mypy (pyproject's files)"
 mypy || status=1
 exit "$status"

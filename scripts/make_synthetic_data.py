@@ -60,11 +60,11 @@ def fourier_trajectory(n_joints: int, rng: np.random.Generator):
     q = np.zeros((len(t), n_joints))
     qd, qdd = np.zeros_like(q), np.zeros_like(q)
     for j in range(n_joints):
-        for l in range(HARMONICS):
-            s, c = np.sin(w[l] * t), np.cos(w[l] * t)
-            q[:, j] += a[j, l] / w[l] * s - b[j, l] / w[l] * c + b[j, l] / w[l]
-            qd[:, j] += a[j, l] * c + b[j, l] * s
-            qdd[:, j] += -a[j, l] * w[l] * s + b[j, l] * w[l] * c
+        for h in range(HARMONICS):
+            s, c = np.sin(w[h] * t), np.cos(w[h] * t)
+            q[:, j] += a[j, h] / w[h] * s - b[j, h] / w[h] * c + b[j, h] / w[h]
+            qd[:, j] += a[j, h] * c + b[j, h] * s
+            qdd[:, j] += -a[j, h] * w[h] * s + b[j, h] * w[h] * c
     return t, q, qd, qdd
 
 

@@ -2,6 +2,7 @@ from pathlib import Path
 
 import pytest
 
+
 def pytest_addoption(parser):
     parser.addoption("--robots", action="store_true", help="run the tests marked robots (the whole robot collection)")
     parser.addoption("--robot-seconds", type=float, default=None,

@@ -8,9 +8,9 @@ tests/test_hostile.py and timed by scripts/bench_hostile.py.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 TWO_R = (CASES / "planar2r.yaml").read_text()
@@ -97,16 +97,29 @@ CORPUS: list[Hostile] = [
     run(_two_r("a: L1, theta: q", f'a: "{IMPORT}", theta: q'), "inject-slot-import", "bodies[1].a"),
     run(_two_r("a: L1, theta: q", f'a: L1, theta: "q + {EVAL}"'), "inject-slot-eval", "bodies[1].theta"),
     run(_two_r("L1: 0.5", f'L1: 0.5\nangles:\n  t: "{LAMBDA}"'), "inject-angle-lambda", "angles.t"),
-    run(_two_r("theta: q, d: 0}\n  - {name: \"2\"", f'theta: q, d: 0, q0: "{IMPORT}"}}\n  - {{name: "2"'),
-        "inject-q0", "bodies[0].q0"),
-    run(_two_r('  - {name: "2", parent: "1",  joint: revolute, alpha: 0, a: L1, theta: q, d: 0}',
-               f'  - {{name: "2", parent: "1", joint: revolute, origin: {{xyz: [L1, 0, 0], rpy: [0, 0, "{GLOBALS}"]}}}}'),
-        "inject-origin-rpy", "bodies[1].origin.rpy[2]"),
+    run(
+        _two_r('theta: q, d: 0}\n  - {name: "2"', f'theta: q, d: 0, q0: "{IMPORT}"}}\n  - {{name: "2"'),
+        "inject-q0",
+        "bodies[0].q0",
+    ),
+    run(
+        _two_r(
+            '  - {name: "2", parent: "1",  joint: revolute, alpha: 0, a: L1, theta: q, d: 0}',
+            f'  - {{name: "2", parent: "1", joint: revolute, origin: {{xyz: [L1, 0, 0], rpy: [0, 0, "{GLOBALS}"]}}}}',
+        ),
+        "inject-origin-rpy",
+        "bodies[1].origin.rpy[2]",
+    ),
     run(_fourbar("xyz: [L3, 0, 0]", f'xyz: ["{SUBCLASSES}", 0, 0]'), "inject-closure-frame", "closures[0].a.xyz[0]"),
     run(_two_r('name: "2"', f'name: "{IMPORT}"'), "inject-body-name", "bodies[1].name"),
-    run(_two_r("actuated:", f'options: {{dependent: ["{IMPORT}"]}}\nactuated:'), "inject-dependent",
-        "options.dependent[0]"),
-    run(_two_r("bodies:", "evil: !!python/object/apply:os.system ['touch {marker}']\nbodies:"), "inject-yaml-tag", None),
+    run(
+        _two_r("actuated:", f'options: {{dependent: ["{IMPORT}"]}}\nactuated:'),
+        "inject-dependent",
+        "options.dependent[0]",
+    ),
+    run(
+        _two_r("bodies:", "evil: !!python/object/apply:os.system ['touch {marker}']\nbodies:"), "inject-yaml-tag", None
+    ),
     run(_two_r("a: L1, theta: q", "a: L1.__class__, theta: q"), "inject-attribute", "bodies[1].a"),
     run(_two_r("a: L1, theta: q", "a: \"Symbol('x')\", theta: q"), "inject-sympy-call", "bodies[1].a"),
     check(_result(f"ZZ1 + {SUBCLASSES.replace(' or 0.5', '')}*M2"), "inject-check-subclasses"),
@@ -120,24 +133,49 @@ CORPUS: list[Hostile] = [
     run(_two_r("a: L1, theta: q", "a: L1**L1, theta: q"), "symbolic-exponent", "bodies[1].a"),
     check(_result("ZZ1 + 10**10**10*M2"), "power-tower-check"),
     check(_result("ZZ1 + ((L1 + 1)**32)**32*M2"), "expansion-bomb-check"),
-    run(_two_r("a: L1, theta: q", 'a: "L1 + (((((1/2)**32)**32)**32)**32)**32", theta: q'), "fraction-power-tower",
-        "bodies[1].a"),  # 2**-(2**25), then 2**-(2**30): a tiny value, which the magnitude bound let through
-    run(_two_r("a: L1, theta: q", 'a: "L1 + 0*exp(exp(exp(exp(exp(2*L1)))))", theta: q'), "exp-tower-at-nominal",
-        "bodies[1].a"),  # exp(exp(exp(exp(1)))) is beyond a float; one more exp never ended
-    run(_two_r("a: L1, theta: q", 'a: L1, theta: "q + exp(exp(exp(exp(exp(q + 1)))))"'), "exp-tower-in-q",
-        "bodies[1].theta"),  # the reader had no value of q, and the nominal check at q = 0 computed it for ever
+    run(
+        _two_r("a: L1, theta: q", 'a: "L1 + (((((1/2)**32)**32)**32)**32)**32", theta: q'),
+        "fraction-power-tower",
+        "bodies[1].a",
+    ),  # 2**-(2**25), then 2**-(2**30): a tiny value, which the magnitude bound let through
+    run(
+        _two_r("a: L1, theta: q", 'a: "L1 + 0*exp(exp(exp(exp(exp(2*L1)))))", theta: q'),
+        "exp-tower-at-nominal",
+        "bodies[1].a",
+    ),  # exp(exp(exp(exp(1)))) is beyond a float; one more exp never ended
+    run(
+        _two_r("a: L1, theta: q", 'a: L1, theta: "q + exp(exp(exp(exp(exp(q + 1)))))"'),
+        "exp-tower-in-q",
+        "bodies[1].theta",
+    ),  # the reader had no value of q, and the nominal check at q = 0 computed it for ever
     check(_result("ZZ1 + (((((1/2)**32)**32)**32)**32)**32*M2"), "fraction-power-tower-check"),
     check(_result("ZZ1 + exp(exp(exp(exp(exp(2*L1)))))*M2"), "exp-tower-check"),
-    check(json.dumps({"n_base": 6, "base_parameters": [
-        {"expression": HAND_RESULT[0], "terms": [{"parameter": "M2", "weight": "exp(exp(exp(exp(exp(2*L1)))))"}]}]
-        + [{"expression": e} for e in HAND_RESULT[1:]]}), "exp-tower-weight", "base_parameters[0].terms[0].weight"),
+    check(
+        json.dumps(
+            {
+                "n_base": 6,
+                "base_parameters": [
+                    {
+                        "expression": HAND_RESULT[0],
+                        "terms": [{"parameter": "M2", "weight": "exp(exp(exp(exp(exp(2*L1)))))"}],
+                    }
+                ]
+                + [{"expression": e} for e in HAND_RESULT[1:]],
+            }
+        ),
+        "exp-tower-weight",
+        "base_parameters[0].terms[0].weight",
+    ),
     run(_bomb(), "yaml-billion-laughs", None),
     run("bodies: &a [*a]\n", "yaml-recursive-alias", "bodies[0]"),
     run("a: &a 1\nbodies: [" + ", ".join(["*a"] * 101) + "]\n", "yaml-too-many-aliases", None),
     run(_many_rows(24_000), "rows-24000", None),
     run(_many_rows(300), "rows-300", "bodies"),
-    run(_two_r("a: L1, theta: q", "a: " + "(" * 250 + "L1" + ")" * 250 + ", theta: q"), "deep-parentheses",
-        "bodies[1].a"),
+    run(
+        _two_r("a: L1, theta: q", "a: " + "(" * 250 + "L1" + ")" * 250 + ", theta: q"),
+        "deep-parentheses",
+        "bodies[1].a",
+    ),
     run(_two_r("a: L1, theta: q", 'a: "' + "-" * 60 + 'L1", theta: q'), "deep-unary", "bodies[1].a"),
     run(_two_r("a: L1, theta: q", 'a: "' + "sin(" * 50 + "L1" + ")" * 50 + '", theta: q'), "deep-calls", "bodies[1].a"),
     run(_two_r("a: L1, theta: q", 'a: "' + "+".join(["L1"] * 4000) + '", theta: q'), "long-expression", "bodies[1].a"),
@@ -145,10 +183,20 @@ CORPUS: list[Hostile] = [
     run('{"bodies": ' + "[" * 100_000 + "]" * 100_000 + "}", "deep-json", None, "case.json"),
     run("bodies = " + "[" * 3000 + "]" * 3000 + "\n", "deep-toml", None, "case.toml"),
     run("# padding\n" * 300_000, "file-3-mib", None),
-    Hostile("samples-a-billion", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--samples", "1000000000"],
-            "case.yaml", "samples"),
-    Hostile("rank-samples-a-billion", {"case.yaml": TWO_R}, ["rank", "{tmp}/case.yaml", "--samples", "1000000000"],
-            "case.yaml", "samples"),
+    Hostile(
+        "samples-a-billion",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--samples", "1000000000"],
+        "case.yaml",
+        "samples",
+    ),
+    Hostile(
+        "rank-samples-a-billion",
+        {"case.yaml": TWO_R},
+        ["rank", "{tmp}/case.yaml", "--samples", "1000000000"],
+        "case.yaml",
+        "samples",
+    ),
     # --- values that ended in a traceback
     run(_two_r("a: L1, theta: q", 'a: "L1 + sqrt(-1) - sqrt(-1)", theta: q'), "complex-cancelling", "bodies[1].a"),
     run(_two_r("a: L1, theta: q", 'a: "L1*sin(sqrt(-1))", theta: q'), "complex-in-sin", "bodies[1].a"),
@@ -181,32 +229,87 @@ CORPUS: list[Hostile] = [
     check(json.dumps({"base_parameters": "ZZ1"}), "result-rows-a-string", "base_parameters"),
     check(json.dumps({"base_parameters": ["ZZ1"]}), "result-row-a-string", "base_parameters[0]"),
     check(json.dumps([1, 2]), "result-a-list", None),
-    check(json.dumps({"base_parameters": [{"expression": "ZZ1"}] * 100}), "result-too-many-rows",
-          "base_parameters"),
+    check(json.dumps({"base_parameters": [{"expression": "ZZ1"}] * 100}), "result-too-many-rows", "base_parameters"),
     check("{", "result-not-json", None),
     check(_result("ZZ1 + L1**2*M2 +"), "result-syntax-error"),
     check("base_parameters: &a [*a]\n", "result-recursive-yaml", "base_parameters[0]", "result.yaml"),
     # --- outputs that cannot be written: said before any work
-    Hostile("json-into-folder", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--json", "{tmp}/out"],
-            "out", None, _folder("out")),
-    Hostile("json-under-a-file", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--json", "{tmp}/case.yaml/r.json"],
-            "case.yaml/r.json", None),
-    Hostile("markdown-on-sysfs", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--markdown", "/sys/dimsym.md"],
-            "/sys/dimsym.md", None),
-    Hostile("latex-under-proc-file", {"case.yaml": TWO_R},
-            ["run", "{tmp}/case.yaml", "--latex", "/proc/version/r.tex"], "/proc/version/r.tex", None),
-    Hostile("json-over-the-case", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--json", "{tmp}/case.yaml"],
-            "case.yaml", None),
-    Hostile("json-over-a-user-file", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--json", "{tmp}/notes.json"],
-            "notes.json", None, _file("notes.json", '{"mine": 1}')),
-    Hostile("two-reports-one-file", {"case.yaml": TWO_R},
-            ["run", "{tmp}/case.yaml", "--json", "{tmp}/r.txt", "--latex", "{tmp}/r.txt"], "--json", None),
-    Hostile("json-in-readonly-folder", {"case.yaml": TWO_R}, ["run", "{tmp}/case.yaml", "--json", "{tmp}/ro/r.json"],
-            "ro/r.json", None, _readonly, root_can=True),
-    Hostile("batch-out-a-file", {"cases/case.yaml": TWO_R}, ["batch", "{tmp}/cases", "--out", "{tmp}/out.txt"],
-            "out.txt", "--out", _file("out.txt", "mine\n")),
-    Hostile("batch-out-under-a-file", {"cases/case.yaml": TWO_R}, ["batch", "{tmp}/cases", "--out", "{tmp}/f/out"],
-            "f/out", None, _file("f", "mine\n")),
+    Hostile(
+        "json-into-folder",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--json", "{tmp}/out"],
+        "out",
+        None,
+        _folder("out"),
+    ),
+    Hostile(
+        "json-under-a-file",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--json", "{tmp}/case.yaml/r.json"],
+        "case.yaml/r.json",
+        None,
+    ),
+    Hostile(
+        "markdown-on-sysfs",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--markdown", "/sys/dimsym.md"],
+        "/sys/dimsym.md",
+        None,
+    ),
+    Hostile(
+        "latex-under-proc-file",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--latex", "/proc/version/r.tex"],
+        "/proc/version/r.tex",
+        None,
+    ),
+    Hostile(
+        "json-over-the-case",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--json", "{tmp}/case.yaml"],
+        "case.yaml",
+        None,
+    ),
+    Hostile(
+        "json-over-a-user-file",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--json", "{tmp}/notes.json"],
+        "notes.json",
+        None,
+        _file("notes.json", '{"mine": 1}'),
+    ),
+    Hostile(
+        "two-reports-one-file",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--json", "{tmp}/r.txt", "--latex", "{tmp}/r.txt"],
+        "--json",
+        None,
+    ),
+    Hostile(
+        "json-in-readonly-folder",
+        {"case.yaml": TWO_R},
+        ["run", "{tmp}/case.yaml", "--json", "{tmp}/ro/r.json"],
+        "ro/r.json",
+        None,
+        _readonly,
+        root_can=True,
+    ),
+    Hostile(
+        "batch-out-a-file",
+        {"cases/case.yaml": TWO_R},
+        ["batch", "{tmp}/cases", "--out", "{tmp}/out.txt"],
+        "out.txt",
+        "--out",
+        _file("out.txt", "mine\n"),
+    ),
+    Hostile(
+        "batch-out-under-a-file",
+        {"cases/case.yaml": TWO_R},
+        ["batch", "{tmp}/cases", "--out", "{tmp}/f/out"],
+        "f/out",
+        None,
+        _file("f", "mine\n"),
+    ),
     # --- names
     run(_two_r('name: "2", parent: "1"', 'name: "2\\n", parent: "1"'), "body-name-newline", "bodies[1].name"),
     run(_two_r('name: "2", parent: "1"', 'name: "a b", parent: "1"'), "body-name-space", "bodies[1].name"),
@@ -223,17 +326,25 @@ CORPUS: list[Hostile] = [
     run(TWO_R + "lengths: {L1: 0.7}\n", "yaml-key-twice", "lengths"),
     run("? [a, b]\n: 1\n", "yaml-list-key", None),
     run(_two_r("bodies:", "colour: red\nbodies:"), "unknown-top-key", "colour"),
-    run(_two_r("joint: revolute, alpha: 0, a: 0,", "joint: [revolute], alpha: 0, a: 0,"), "joint-a-list",
-        "bodies[0].joint"),
+    run(
+        _two_r("joint: revolute, alpha: 0, a: 0,", "joint: [revolute], alpha: 0, a: 0,"),
+        "joint-a-list",
+        "bodies[0].joint",
+    ),
     run(_two_r("L1: 0.5", "L1: [0.5]"), "length-a-list", "lengths.L1"),
     run(_two_r("gravity: [0, -9.81, 0]", "gravity: down"), "gravity-a-word", "gravity"),
-    run(_two_r("theta: q, d: 0}\n  - {name: \"2\"", "theta: 0, d: q}\n  - {name: \"2\""), "q-in-wrong-slot",
-        "bodies[0].d"),
-    run(_two_r("theta: q, d: 0}\n  - {name: \"2\"", "theta: q + q**2, d: 0}\n  - {name: \"2\""), "q-not-linear",
-        "bodies[0].theta"),
-    run(_two_r('parent: base', 'parent: "2"'), "parent-cycle", None),
-    run(_two_r("actuated:", f'couplings: [{{body: "2", master: "1", ratio: "{IMPORT}"}}]\nactuated:'),
-        "inject-coupling-ratio", "couplings[0].ratio"),
+    run(_two_r('theta: q, d: 0}\n  - {name: "2"', 'theta: 0, d: q}\n  - {name: "2"'), "q-in-wrong-slot", "bodies[0].d"),
+    run(
+        _two_r('theta: q, d: 0}\n  - {name: "2"', 'theta: q + q**2, d: 0}\n  - {name: "2"'),
+        "q-not-linear",
+        "bodies[0].theta",
+    ),
+    run(_two_r("parent: base", 'parent: "2"'), "parent-cycle", None),
+    run(
+        _two_r("actuated:", f'couplings: [{{body: "2", master: "1", ratio: "{IMPORT}"}}]\nactuated:'),
+        "inject-coupling-ratio",
+        "couplings[0].ratio",
+    ),
     run(_fourbar("b: {body: base", 'b: {body: "3"'), "closure-same-body", "closures[0]"),
     run(_fourbar("b: {body: base", 'b: {body: "9"'), "closure-unknown-body", "closures[0].b.body"),
     run(_two_r("actuated:", "options: {friction: sometimes}\nactuated:"), "friction-a-word", "options.friction"),
@@ -242,6 +353,7 @@ CORPUS: list[Hostile] = [
     Hostile("case-not-a-mechanism-suffix", {"case.txt": TWO_R}, ["run", "{tmp}/case.txt"], "case.txt", None),
     Hostile("case-missing", {}, ["rank", "{tmp}/none.yaml"], "none.yaml", None),
     Hostile("case-a-folder", {"dir.yaml/x": "1"}, ["rank", "{tmp}/dir.yaml"], "dir.yaml", None),
-    Hostile("too-few-samples", {"case.yaml": TWO_R}, ["rank", "{tmp}/case.yaml", "--samples", "1"], "case.yaml",
-            "samples"),
+    Hostile(
+        "too-few-samples", {"case.yaml": TWO_R}, ["rank", "{tmp}/case.yaml", "--samples", "1"], "case.yaml", "samples"
+    ),
 ]

@@ -11,9 +11,9 @@ import sys
 import pytest
 
 from dimsym.batch import BatchRun, run_batch
-from dimsym.types import AnalysisOptions
 from dimsym.cli import main
 from dimsym.io.files import atomic_write
+from dimsym.types import AnalysisOptions
 
 from conftest import CASES, ROOT
 
@@ -37,7 +37,9 @@ def untimed(text: str) -> str:
 
 def run(folder, out, *extra) -> tuple[int, list[str], dict[str, str]]:
     lines = []
-    code = run_batch(folder, out, AnalysisOptions(seed=0), BatchRun(*extra), echo=lambda line, **_: lines.append(untimed(line)))
+    code = run_batch(
+        folder, out, AnalysisOptions(seed=0), BatchRun(*extra), echo=lambda line, **_: lines.append(untimed(line))
+    )
     files = {}
     for p in sorted(out.iterdir()):
         text = p.read_text()

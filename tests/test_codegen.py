@@ -9,6 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 import sympy as sp
+from test_regressor import analysed
 
 import dimsym
 from dimsym.codegen import generate
@@ -18,7 +19,6 @@ from dimsym.numeric.observation import random_samples
 from dimsym.numeric.regressor import base_regressor, base_values
 
 from conftest import CASES
-from test_regressor import analysed
 
 CASES_UNDER_TEST = ["puma560.yaml", "scara_friction.yaml", "fivebar.yaml"]
 
@@ -140,7 +140,7 @@ def test_matlab_files_are_well_formed_and_run_in_octave_if_present(tmp_path, con
     files = generate(result, "matlab", constants)
     assert sorted(files) == ["base_parameters.m", "coefficient_matrix.m", "standard_from_base.m"]
     for name, text in files.items():
-        assert text.startswith(f"function ") and name[:-2] in text.splitlines()[0]
+        assert text.startswith("function ") and name[:-2] in text.splitlines()[0]
         assert balanced(text) and block_structure_ok(text, ("function",))
         assert not re.search(r"\bphi\[|\bc\[", text), "MATLAB indexes with ()"
     octave = shutil.which("octave-cli") or shutil.which("octave")
@@ -222,8 +222,9 @@ def test_generated_base_regressor_matches_dimsyms(tmp_path, case, write_case):
 def test_generated_base_regressor_of_a_floating_base_matches_dimsyms(tmp_path, write_case, case):
     """The two-armed torso and the mimic gripper on a floating base: free-flyer coordinates
     first, wrench rows first (the gripper's coupled joints applied by the generated module)."""
-    from dimsym.io.mechanism import floating
     from test_coupled_trees import GRIPPER
+
+    from dimsym.io.mechanism import floating
     path = write_case(GRIPPER.replace("ratio: -1}", "ratio: -1, offset: 0.2}")) if case == "gripper" else CASES / case
     result = dimsym.analyze(floating(dimsym.load(path)))
     write({"base_regressor.py": generate(result, "python")["base_regressor.py"]}, tmp_path)
@@ -258,6 +259,7 @@ def test_generated_base_regressor_of_a_closed_loop_takes_tree_states_and_G(tmp_p
 
 def test_cli_writes_and_refuses_to_overwrite(tmp_path, capsys):
     from dimsym.cli import main
+
     from conftest import CASES
     out = tmp_path / "gen"
     assert main(["codegen", str(CASES / "planar3r.yaml"), "--lang", "c", "-o", str(out), "--constants", "baked"]) == 0

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robot_data import ABSENT, urdf_files
-
 from dimsym.errors import InputError
+
+from robot_data import ABSENT, urdf_files
 
 SNAP = 1e-3  # radians: docs/FORMAT.md's snapping of rpy values (to multiples of pi/12) and axis components
 ZERO_LENGTH = 1e-6  # metres: docs/FORMAT.md's zero translation
@@ -111,7 +111,10 @@ def test_unreadable_and_snapped_decide_by_themselves():
     def robot(joints: str) -> ET.Element:
         return ET.fromstring(f"<robot name='r'><link name='a'/><link name='b'/>{joints}</robot>")
     assert unreadable(ET.fromstring("<robot name='r'/>")) == "no link"
-    assert unreadable(robot("<joint name='j' type='fixed'><parent link='a'/><child link='b'/></joint>")) == "no moving joint"
+    assert (
+        unreadable(robot("<joint name='j' type='fixed'><parent link='a'/><child link='b'/></joint>"))
+        == "no moving joint"
+    )
     mimic = "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><mimic joint='k'/></joint>"
     assert unreadable(robot(mimic)) == "a mimic naming no joint"
     assert unreadable(robot(mimic.replace("'k'", "'j'"))) is None
@@ -141,8 +144,12 @@ def redrawn(root: ET.Element, seed: int = 11) -> ET.Element:
             origin.set("xyz", " ".join(repr(float(v) * rng.uniform(0.5, 1.5)) for v in origin.get("xyz").split()))
         if origin.get("rpy"):
             values = [float(v) for v in origin.get("rpy").split()]
-            origin.set("rpy", " ".join(repr(v if abs(v - round(v / step) * step) < 1e-12 else v + rng.uniform(-0.3, 0.3))
-                                       for v in values))
+            origin.set(
+                "rpy",
+                " ".join(
+                    repr(v if abs(v - round(v / step) * step) < 1e-12 else v + rng.uniform(-0.3, 0.3)) for v in values
+                ),
+            )
     return root
 
 
@@ -150,6 +157,7 @@ def assert_same_link_frames(root: ET.Element, mech, urdf_model, configurations: 
     """Every link frame dimsym models sits where pinocchio's URDF model puts it (world
     placement within 1e-9 m and rad) at random joint values, mimic joints following theirs."""
     import pinocchio as pin
+
     from dimsym.io.convert import unique_names
     from dimsym.numeric.model import build_model
     ours = build_model(mech)
@@ -254,9 +262,9 @@ def test_every_robot_of_the_collection(path, request):
     """The whole analysis: a result for every readable robot, its count pinocchio's rank
     (--robot-seconds S, --robot-memory GB: a robot over them fails instead of holding up the others
     or exhausting the machine)."""
+    from dimsym.checks.verify import check_result
     from dimsym.io.parse import load
     from dimsym.pipeline import analyze
-    from dimsym.checks.verify import check_result
     root = ET.parse(path).getroot()
     if unreadable(root) is not None:
         return assert_clear_refusal(path)

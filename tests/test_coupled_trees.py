@@ -17,13 +17,11 @@ import sympy as sp
 import yaml
 
 import dimsym
+from dimsym.checks.verify import check_result
 from dimsym.cli import main
-from dimsym.errors import InputError
 from dimsym.io.parse import load, parse_mechanism
 from dimsym.types import Status
-from dimsym.checks.verify import check_result
 
-from conftest import CASES
 from robot_data import TALOS_FULL, robot_file
 
 # A wrist (two joints) carrying the parallel gripper of the Talos in miniature: the motor and

@@ -8,13 +8,13 @@ import pinocchio as pin
 import pytest
 import sympy as sp
 import yaml
+from test_loops import _physical_parameters
 
 import dimsym
 from dimsym.errors import InputError
 from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import observation_matrix, random_samples
-from test_loops import _physical_parameters
 
 COUPLED_2R = """\
 name: planar 2R, joint 2 geared to joint 1, vertical plane

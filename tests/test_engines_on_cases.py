@@ -6,9 +6,9 @@ import pytest
 
 import dimsym
 from dimsym.numeric.dimensions import parameter_dimensions, weight_dimension
+from dimsym.numeric.geometry import Geometry
 from dimsym.pipeline import numeric_stage
 from dimsym.symbolic.search import SearchSettings, find_monomials
-from dimsym.numeric.geometry import Geometry
 
 from conftest import CASES
 

@@ -8,8 +8,8 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dimsym.io import expressions
 from dimsym.errors import InputError
+from dimsym.io import expressions
 from dimsym.io.expressions import ExpressionError, parse, read_expression
 
 L1, L2, Q = sp.symbols("L1 L2 q")
@@ -61,27 +61,75 @@ def test_the_grammar_reads_what_it_should(text, value):
     assert float(expr.subs(VALUES)) == pytest.approx(value, rel=1e-12, abs=1e-300)
 
 
-@pytest.mark.parametrize("text, words", [
-    ("10**10**10", "below 1e+12"), ("9**9**9**9", "below 1e+12"), ("L1**10**10", "exponents of at most"), ("L1**100", "exponents of at most"),
-    ("L1**L2", "must be a number"), ("sqrt(-1) - sqrt(-1)", "'sqrt(-1)' is not real"),
-    ("sin(sqrt(-1))", "is not real"), ("(-8)**(1/3)", "is not real"), ("asin(2)", "is not real"),
-    ("log(-1)", "is not real"), ("L1*sqrt(-1)", "is not real"), ("1/0", "not finite"), ("L1/0", "not finite"),
-    ("0/0", "not finite"), ("log(0)", "not finite"), ("tan(pi/2)", "not finite"), ("atan2(0, 0)", "not finite"),
-    ("exp(exp(100))", "below"), ("exp(1e12)", "below"), ("1e999", "finite numbers"), ("1" + "0" * 400, "below"),
-    ("1j", "not allowed"), ("'a'", "strings"), ("True", "not allowed"), ("None", "not allowed"),
-    ("().__class__", ".__class__"), ("sin.eval", ".eval"), ("[1][0]", "subscripts"), ("(1, 2)", "comma"),
-    ("lambda: 1", "lambdas"), ("[x for x in L1]", "comprehensions"), ("1 < 2", "comparisons"),
-    ("L1 if L2 else 1", "if/else"), ("(x := 1)", ":="), ("L1 and L2", "and/or"), ("not L1", "not"),
-    ("~1", "~"), ("2^3", "write **"), ("1 // 2", "//"), ("1 % 2", "%"), ("L1 @ L2", "@"),
-    ("sin(x=1)", "keyword"), ("sin(*[1])", "*arguments"), ("sin()", "takes 1 argument"),
-    ("atan2(1)", "takes 2 arguments"), ("eval('1')", "calls of eval"), ("L1(2)", "calls of L1"),
-    ("sin + 1", "unknown name(s) sin"), ("x + y", "unknown name(s) x, y"),
-    ("E", "unknown name"), ("I", "unknown name"), ("", "empty"), ("   ", "empty"), ("1;2", "cannot read"),
-    ("import os", "cannot read"), ("1 +", "cannot read"), ("\x00", "NUL"), ("a" * 20000, "at most 10000 characters"),
-    ("-" * 60 + "1", "nested at most"), ("(" * 300 + "1" + ")" * 300, "cannot read"),
-    ("sin(" * 50 + "1" + ")" * 50, "nested at most"), ("((L1 + L2 + 1)**32)**32", "expand to more than"),
-    ("*".join(["(L1 + L2)"] * 20), "expand to more than"), ("+".join(["1"] * 4999), "at most 5000 elements"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("10**10**10", "below 1e+12"),
+        ("9**9**9**9", "below 1e+12"),
+        ("L1**10**10", "exponents of at most"),
+        ("L1**100", "exponents of at most"),
+        ("L1**L2", "must be a number"),
+        ("sqrt(-1) - sqrt(-1)", "'sqrt(-1)' is not real"),
+        ("sin(sqrt(-1))", "is not real"),
+        ("(-8)**(1/3)", "is not real"),
+        ("asin(2)", "is not real"),
+        ("log(-1)", "is not real"),
+        ("L1*sqrt(-1)", "is not real"),
+        ("1/0", "not finite"),
+        ("L1/0", "not finite"),
+        ("0/0", "not finite"),
+        ("log(0)", "not finite"),
+        ("tan(pi/2)", "not finite"),
+        ("atan2(0, 0)", "not finite"),
+        ("exp(exp(100))", "below"),
+        ("exp(1e12)", "below"),
+        ("1e999", "finite numbers"),
+        ("1" + "0" * 400, "below"),
+        ("1j", "not allowed"),
+        ("'a'", "strings"),
+        ("True", "not allowed"),
+        ("None", "not allowed"),
+        ("().__class__", ".__class__"),
+        ("sin.eval", ".eval"),
+        ("[1][0]", "subscripts"),
+        ("(1, 2)", "comma"),
+        ("lambda: 1", "lambdas"),
+        ("[x for x in L1]", "comprehensions"),
+        ("1 < 2", "comparisons"),
+        ("L1 if L2 else 1", "if/else"),
+        ("(x := 1)", ":="),
+        ("L1 and L2", "and/or"),
+        ("not L1", "not"),
+        ("~1", "~"),
+        ("2^3", "write **"),
+        ("1 // 2", "//"),
+        ("1 % 2", "%"),
+        ("L1 @ L2", "@"),
+        ("sin(x=1)", "keyword"),
+        ("sin(*[1])", "*arguments"),
+        ("sin()", "takes 1 argument"),
+        ("atan2(1)", "takes 2 arguments"),
+        ("eval('1')", "calls of eval"),
+        ("L1(2)", "calls of L1"),
+        ("sin + 1", "unknown name(s) sin"),
+        ("x + y", "unknown name(s) x, y"),
+        ("E", "unknown name"),
+        ("I", "unknown name"),
+        ("", "empty"),
+        ("   ", "empty"),
+        ("1;2", "cannot read"),
+        ("import os", "cannot read"),
+        ("1 +", "cannot read"),
+        ("\x00", "NUL"),
+        ("a" * 20000, "at most 10000 characters"),
+        ("-" * 60 + "1", "nested at most"),
+        ("(" * 300 + "1" + ")" * 300, "cannot read"),
+        ("sin(" * 50 + "1" + ")" * 50, "nested at most"),
+        ("((L1 + L2 + 1)**32)**32", "expand to more than"),
+        ("*".join(["(L1 + L2)"] * 20), "expand to more than"),
+        ("+".join(["1"] * 4999), "at most 5000 elements"),
+    ],
+)
 def test_refusals_name_the_offending_token(text, words):
     with pytest.raises(ExpressionError) as info:
         parse(text, NAMES)
@@ -269,8 +317,8 @@ def test_a_whitelisted_expression_reads_as_its_trusted_value_or_is_refused(tree)
         with pytest.raises((TypeError, ValueError, OverflowError)):
             v = _sympy_value(expr)
             if v.imag == 0 and math.isfinite(v.real):
-                raise AssertionError(f"{tree.text} read as {v} where math refuses it")
-            raise ValueError
+                raise AssertionError(f"{tree.text} read as {v} where math refuses it") from None
+            raise ValueError from None
         return
     if ill or not math.isfinite(value):
         return

@@ -13,9 +13,9 @@ import pinocchio as pin
 import pytest
 
 import dimsym
-from dimsym.identification import feasible
 from dimsym.cli import main
 from dimsym.errors import InputError
+from dimsym.identification import feasible
 from dimsym.identification.identify import read_trajectory
 from dimsym.numeric.regressor import base_regressor, coefficient_matrix, minimum_norm_standard
 

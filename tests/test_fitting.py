@@ -118,8 +118,8 @@ def _trig_items(expressions: list[sp.Expr], lengths: dict, angles: dict, rng):
     """An Unresolved of dimension 1 for each weight given as a formula (beta[0, k] the k-th),
     with three checks, and the pool of lengths and angles re-drawn together that
     fit_trig_sums fits over."""
-    from dimsym.symbolic.fitting import Unresolved
     from dimsym.numeric.geometry import RedrawnWeights
+    from dimsym.symbolic.fitting import Unresolved
     values = [sp.lambdify([sp.Symbol(n) for n in {**lengths, **angles}], e) for e in expressions]
     geometry = Geometry(lengths, angles)
 

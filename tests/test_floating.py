@@ -12,13 +12,13 @@ import pytest
 import yaml
 
 import dimsym
-from dimsym.numeric.base import numeric_rank
 from dimsym.errors import InputError
 from dimsym.io.mechanism import floating
 from dimsym.io.parse import load, parse_mechanism
+from dimsym.numeric.base import numeric_rank
 from dimsym.numeric.model import build_model
-from dimsym.pipeline import numeric_stage
 from dimsym.numeric.observation import draw_samples, observation_matrix, random_samples
+from dimsym.pipeline import numeric_stage
 
 from conftest import CASES
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from dimsym.cli import main
+
 from hostile_corpus import CORPUS, TWO_R, Hostile
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -94,8 +95,8 @@ def test_help_version_and_bad_files_do_not_import_the_heavy_modules(args, code, 
     (tmp_path / "bad.yaml").write_text("bodies: [\n")
     (tmp_path / "evil.yaml").write_text(TWO_R.replace("a: L1,", "a: L1.__class__,"))
     argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
-    probe = ("import sys\nfrom dimsym.cli import main\ntry:\n    code = main(%r)\nexcept SystemExit as e:\n"
-             "    code = e.code\nprint(code, *[m for m in %r if m in sys.modules])\n") % (argv, absent)
+    probe = (f"import sys\nfrom dimsym.cli import main\ntry:\n    code = main({argv!r})\nexcept SystemExit as e:\n"
+             f"    code = e.code\nprint(code, *[m for m in {absent!r} if m in sys.modules])\n")
     proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT)
     assert proc.stdout.split()[-1:] == [str(code)], proc.stdout + proc.stderr
 

@@ -7,6 +7,8 @@ import json
 
 import numpy as np
 import pytest
+from test_observation import rnea_torque
+from test_regressor import analysed
 
 from dimsym.cli import main
 from dimsym.errors import InputError
@@ -16,8 +18,6 @@ from dimsym.numeric.model import build_model
 from dimsym.numeric.regressor import base_values
 
 from conftest import CASES, ROOT
-from test_observation import rnea_torque
-from test_regressor import analysed
 
 DATA = CASES / "data"
 
@@ -149,19 +149,25 @@ GOOD_HEADER = "t,q_1,qd_1,qdd_1,tau_1,q_2,qd_2,qdd_2,tau_2,q_3,qd_3,qdd_3,tau_3"
 GOOD_ROW = "0," + ",".join(["0.1"] * 12)
 
 
-@pytest.mark.parametrize("text, words", [
-    ("", "header"),
-    (GOOD_HEADER + "\n" + GOOD_ROW + "\n" + GOOD_ROW.replace("0.1", "abc", 1) + "\n", ":3: column q_1: expected a number"),
-    (GOOD_HEADER + "\n" + GOOD_ROW + "\n0,1\n", ":3: 2 cells; expected 13"),
-    (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "nan", 1) + "\n", "column q_1: expected a finite number"),
-    (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "1e999", 1) + "\n", "finite"),
-    (GOOD_HEADER.replace("tau_3", "torque_3") + "\n", "column 'torque_3': unknown"),
-    (GOOD_HEADER.replace(",tau_3", "") + "\n", "column tau_3: missing"),
-    (GOOD_HEADER.replace("t,", "").replace(",qd_2", "") + "\n", "no t column"),
-    (GOOD_HEADER + ",q_1\n", "given twice"),
-    (GOOD_HEADER + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 12) for t in (0, 1, 1)) + "\n", "increasing"),
-    (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "9" * 100, 1) + "\n", "expected a number"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("", "header"),
+        (
+            GOOD_HEADER + "\n" + GOOD_ROW + "\n" + GOOD_ROW.replace("0.1", "abc", 1) + "\n",
+            ":3: column q_1: expected a number",
+        ),
+        (GOOD_HEADER + "\n" + GOOD_ROW + "\n0,1\n", ":3: 2 cells; expected 13"),
+        (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "nan", 1) + "\n", "column q_1: expected a finite number"),
+        (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "1e999", 1) + "\n", "finite"),
+        (GOOD_HEADER.replace("tau_3", "torque_3") + "\n", "column 'torque_3': unknown"),
+        (GOOD_HEADER.replace(",tau_3", "") + "\n", "column tau_3: missing"),
+        (GOOD_HEADER.replace("t,", "").replace(",qd_2", "") + "\n", "no t column"),
+        (GOOD_HEADER + ",q_1\n", "given twice"),
+        (GOOD_HEADER + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 12) for t in (0, 1, 1)) + "\n", "increasing"),
+        (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "9" * 100, 1) + "\n", "expected a number"),
+    ],
+)
 def test_bad_csv_files_are_one_line_input_errors(tmp_path, capsys, text, words):
     path = tmp_path / "bad.csv"
     path.write_text(text)

@@ -15,18 +15,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from dimsym.types import ObservationSpec
 import sympy as sp
 import yaml
 
 import dimsym
+from dimsym.checks.verify import check_result
 from dimsym.numeric.base import numeric_base
 from dimsym.numeric.dimensions import column_scales
 from dimsym.numeric.model import Samples, build_model
 from dimsym.numeric.observation import default_sample_count, draw_samples, observation_matrix
 from dimsym.pipeline import candidate_orders
-from dimsym.checks.verify import check_result
+from dimsym.types import ObservationSpec
 
 from conftest import CASES
 

@@ -15,9 +15,9 @@ import pytest
 import sympy as sp
 
 sys.path.insert(0, str(Path(__file__).parent))
-import khalil  # noqa: E402
-
 import dimsym  # noqa: E402
+
+import khalil  # noqa: E402
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 REFERENCE = Path(__file__).resolve().parent / "data" / "reference" / "README.md"  # source: tests/data/README.md
@@ -82,7 +82,7 @@ def with_options(mech, friction: bool):
 VARIANTS = ("inertial", "armature", "full")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def load(name: str, variant: str = "inertial"):
     """cases/<name>.yaml, or its _friction companion with (full) or without friction."""
     if variant == "inertial":
@@ -90,7 +90,7 @@ def load(name: str, variant: str = "inertial"):
     return with_options(dimsym.load(CASES / f"{name}_friction.yaml"), variant == "full")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def base(name: str, variant: str = "inertial") -> dict[str, sp.Expr]:
     return khalil.regrouped_base(load(name, variant))
 

@@ -7,13 +7,13 @@ from dataclasses import replace
 
 import pytest
 import sympy as sp
+from test_regressor import analysed
 
 from dimsym.cli import main
 from dimsym.report.latex import broken_expression, factored_result, to_latex_table
-from dimsym.report.render import latex_name, expression_latex
+from dimsym.report.render import expression_latex, latex_name
 
 from conftest import CASES
-from test_regressor import analysed
 
 
 def rows(tex: str) -> list[list[str]]:

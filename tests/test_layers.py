@@ -39,7 +39,12 @@ def _part(module: str) -> str:
 
 def _type_checking(node: ast.If) -> bool:
     t = node.test
-    return isinstance(t, ast.Name) and t.id == "TYPE_CHECKING" or isinstance(t, ast.Attribute) and t.attr == "TYPE_CHECKING"
+    return (
+        isinstance(t, ast.Name)
+        and t.id == "TYPE_CHECKING"
+        or isinstance(t, ast.Attribute)
+        and t.attr == "TYPE_CHECKING"
+    )
 
 
 def _resolve(module: str, level: int, name: str | None) -> str:

@@ -6,8 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from dimsym.numeric.base import greedy_split
 from dimsym.linalg import RANK_TOL, blas_thread_cap, matrix_rank, rank, solve_upper, unit_columns
+from dimsym.numeric.base import greedy_split
 
 
 def test_rank_counts_singular_values_above_the_tolerance():
@@ -58,6 +58,7 @@ def test_analyze_runs_on_one_blas_thread_and_restores_the_pool(setting, inside, 
     """In a fresh interpreter with BLAS free to use every core: 1 thread inside analyze, the
     pool as it was after it (and untouched with DIMSYM_BLAS_THREADS=off)."""
     import json
+
     from conftest import CASES
     env = {k: v for k, v in os.environ.items()
            if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "DIMSYM_BLAS_THREADS")}

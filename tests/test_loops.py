@@ -10,12 +10,18 @@ import pytest
 import yaml
 
 from dimsym import load
-from dimsym.numeric.base import numeric_rank
 from dimsym.errors import MechanismError
-from dimsym.numeric.loops import (FREED_CONDITIONING, LoopConstraints, _conditioned_start, closed_samples, freed_nominal,
-                          nominal_configuration)
 from dimsym.io.mechanism import INERTIAL, with_q0
 from dimsym.io.parse import parse_mechanism
+from dimsym.numeric.base import numeric_rank
+from dimsym.numeric.loops import (
+    FREED_CONDITIONING,
+    LoopConstraints,
+    _conditioned_start,
+    closed_samples,
+    freed_nominal,
+    nominal_configuration,
+)
 from dimsym.numeric.model import Model, build_model
 from dimsym.numeric.observation import observation_matrix
 
@@ -133,9 +139,15 @@ def _model(source):
     return build_model(load(source) if isinstance(source, Path) else _parse(source))
 
 
-KINDS = {"revolute": FOURBAR, "revolute-and-coupling": GEARED_FOURBAR, "prismatic": SLIDER_CRANK, "weld": WELD_FOURBAR, "universal": RSUR,
-         "spherical": CASES / "rps3.yaml",
-         **{f"spatial-{kind}": (kind, 1) for kind in ("spherical", "universal", "revolute", "prismatic", "weld")}}
+KINDS = {
+    "revolute": FOURBAR,
+    "revolute-and-coupling": GEARED_FOURBAR,
+    "prismatic": SLIDER_CRANK,
+    "weld": WELD_FOURBAR,
+    "universal": RSUR,
+    "spherical": CASES / "rps3.yaml",
+    **{f"spatial-{kind}": (kind, 1) for kind in ("spherical", "universal", "revolute", "prismatic", "weld")},
+}
 
 
 @pytest.fixture(scope="module", params=sorted(KINDS))

@@ -88,7 +88,9 @@ def test_yaml_errors_carry_the_line(write_case):
 
 
 def test_closed_loops_must_name_their_actuated_joints(write_case):
-    text = TWO_R + "closures:\n  - {joint: revolute, a: {body: \"2\", xyz: [L1, 0, 0]}, b: {body: base, xyz: [L1, 0, 0]}}\n"
+    text = (
+        TWO_R + 'closures:\n  - {joint: revolute, a: {body: "2", xyz: [L1, 0, 0]}, b: {body: base, xyz: [L1, 0, 0]}}\n'
+    )
     err = error_of(write_case, text)
     assert err.key == "actuated"
 

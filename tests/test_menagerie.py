@@ -10,8 +10,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from dimsym.io.parse import load  # noqa: E402
 from dimsym.checks.physics import check_physics  # noqa: E402
+from dimsym.io.parse import load  # noqa: E402
 from dimsym.pipeline import analyze  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data" / "mjcf"

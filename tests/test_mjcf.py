@@ -8,15 +8,15 @@ import pytest
 import sympy as sp
 
 from dimsym.errors import InputError
-from dimsym.types import Status
 from dimsym.io.mechanism import INERTIAL
 from dimsym.io.parse import load
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import sample_matrix
+from dimsym.types import Status
 
 mujoco = pytest.importorskip("mujoco", reason="the MJCF reader needs the optional extra dimsym[mjcf]")
 
-from dimsym.io.mjcf import quaternion_rotation, mjcf_document  # noqa: E402  (after the skip)
+from dimsym.io.mjcf import mjcf_document, quaternion_rotation  # noqa: E402  (after the skip)
 
 ROOT = Path(__file__).resolve().parent.parent
 MJCF = ROOT / "cases" / "mjcf"
@@ -209,6 +209,7 @@ def test_free_body_with_two_hinges_has_24_base_parameters(tmp_path):
     or --floating-base says it floats: 24, MuJoCo's own rank, as from the URDF (the importer
     dropped the trunk's parameters and gave 17)."""
     from mujoco_rank import mujoco_rank
+
     from dimsym.pipeline import analyze
     free, bare, urdf = tmp_path / "free.xml", tmp_path / "bare.xml", tmp_path / "free.urdf"
     free.write_text(FREE_BODY.format(free="<freejoint/>"))
@@ -220,7 +221,9 @@ def test_free_body_with_two_hinges_has_24_base_parameters(tmp_path):
         result = analyze(mech, redraws=1)
         assert (mech.floating, result.n_standard, result.n_base) == (True, 30, 24)
         assert "Mtrunk" in mech.parameter_names
-        assert not result.unresolved and all(t.status is Status.VERIFIED for b in result.base_parameters for t in b.terms)
+        assert not result.unresolved and all(
+            t.status is Status.VERIFIED for b in result.base_parameters for t in b.terms
+        )
 
 
 BALLS = """<mujoco model="balls">
@@ -327,8 +330,10 @@ def test_includes_and_asset_folders_inside_the_model_folder(tmp_path):
     main = tmp_path / "robot.xml"
     main.write_text('<mujoco><compiler meshdir="parts"/><include file="parts/arm.xml"/></mujoco>')
     assert [r["name"] for r in mjcf_document(main)["bodies"]] == ["a"]
-    (tmp_path / "parts" / "joint.xml").write_text('<mujoco><asset><mesh name="m" file="../../x.stl"/></asset>'
-                                                  '<worldbody><body><joint/><geom size="0.1"/></body></worldbody></mujoco>')
+    (tmp_path / "parts" / "joint.xml").write_text(
+        '<mujoco><asset><mesh name="m" file="../../x.stl"/></asset>'
+        '<worldbody><body><joint/><geom size="0.1"/></body></worldbody></mujoco>'
+    )
     with pytest.raises(InputError, match=r"joint.xml: mesh.file: '../../x.stl': expected a file or folder inside"):
         mjcf_document(main)
     (tmp_path / "parts" / "joint.xml").write_text('<mujoco><include file="parts/joint.xml"/></mujoco>')
@@ -408,6 +413,7 @@ def test_joints_off_the_body_origin_share_their_anchor(tmp_path):
     body row goes back by its negative, so re-drawn geometries are MuJoCo's own family (apart,
     the body origin left the first joint's axis there and every weight was nominal-only)."""
     from mujoco_rank import mujoco_rank
+
     from dimsym.pipeline import analyze
     path = tmp_path / "two.xml"
     path.write_text('<mujoco model="two"><worldbody><body name="l1" pos="0 0 0.5"><joint name="j1a" axis="0 0 1"/>'
@@ -425,12 +431,15 @@ def test_a_weld_with_an_anchor_closes_where_mujoco_says(tmp_path):
     """MuJoCo's weld puts body2's anchor (eq_data[0:3]) at relpose in body1: the closure frames
     coincide at qpos0 (before, the anchor was dropped and the loop could not be closed)."""
     path = tmp_path / "weld.xml"
-    path.write_text('<mujoco><worldbody><body name="a" pos="0.1 0.2 0.3" euler="0.3 0.2 0.1"><joint axis="0 0 1"/>'
-                    '<geom size=".1"/><body name="b" pos="0.4 0 0"><joint axis="0 1 0"/><geom size=".1"/></body></body>'
-                    '<body name="c" pos="0.5 -0.1 0.2" euler="0.5 -0.4 0.7"><joint axis="1 0 0"/><geom size=".1"/>'
-                    '</body></worldbody><equality><weld body1="b" body2="c" anchor="0.1 0.05 -0.02"/></equality>'
-                    '<actuator><motor joint="a_joint"/></actuator></mujoco>'.replace('<joint axis="0 0 1"/>',
-                                                                                    '<joint name="a_joint" axis="0 0 1"/>'))
+    path.write_text(
+        '<mujoco><worldbody><body name="a" pos="0.1 0.2 0.3" euler="0.3 0.2 0.1"><joint axis="0 0 1"/>'
+        '<geom size=".1"/><body name="b" pos="0.4 0 0"><joint axis="0 1 0"/><geom size=".1"/></body></body>'
+        '<body name="c" pos="0.5 -0.1 0.2" euler="0.5 -0.4 0.7"><joint axis="1 0 0"/><geom size=".1"/>'
+        '</body></worldbody><equality><weld body1="b" body2="c" anchor="0.1 0.05 -0.02"/></equality>'
+        '<actuator><motor joint="a_joint"/></actuator></mujoco>'.replace(
+            '<joint axis="0 0 1"/>', '<joint name="a_joint" axis="0 0 1"/>'
+        )
+    )
     doc = mjcf_document(path)
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
@@ -441,13 +450,21 @@ def test_a_weld_with_an_anchor_closes_where_mujoco_says(tmp_path):
     np.testing.assert_allclose(world(2, numbers(weld["a"]["xyz"])), world(3, numbers(weld["b"]["xyz"])), atol=1e-12)
 
 
-@pytest.mark.parametrize("text, expected", [
-    ('<mujoco><asset><texture name="t" type="2d" builtin="checker" width="40000" height="40000"/></asset>'
-     '<worldbody><body><joint/><geom size="0.1"/></body></worldbody></mujoco>', "texture.width/height: expected at most"),
-    ('<mujoco><size memory="100G"/><worldbody><body><joint/><geom size="0.1"/></body></worldbody></mujoco>',
-     "size.memory: expected at most"),
-    ('<mujoco><asset><model name="m" file="other.xml"/></asset><worldbody/></mujoco>', "asset models"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        (
+            '<mujoco><asset><texture name="t" type="2d" builtin="checker" width="40000" height="40000"/></asset>'
+            '<worldbody><body><joint/><geom size="0.1"/></body></worldbody></mujoco>',
+            "texture.width/height: expected at most",
+        ),
+        (
+            '<mujoco><size memory="100G"/><worldbody><body><joint/><geom size="0.1"/></body></worldbody></mujoco>',
+            "size.memory: expected at most",
+        ),
+        ('<mujoco><asset><model name="m" file="other.xml"/></asset><worldbody/></mujoco>', "asset models"),
+    ],
+)
 def test_allocations_and_asset_models_a_file_asks_for_are_refused(tmp_path, text, expected):
     (tmp_path / "other.xml").write_text("<mujoco/>")
     path = tmp_path / "robot.xml"
@@ -490,10 +507,12 @@ def test_chained_couplings_with_a_keyframe_and_ball_actuators(tmp_path):
                     '<keyframe><key name="home" qpos="0.2 0.1 0.2"/></keyframe></mujoco>')
     rows = {r["name"]: r for r in mjcf_document(path)["bodies"]}
     assert rows["l1"]["q0"] == pytest.approx(0.2) and "q0" not in rows["l2"] and "q0" not in rows["l3"]
-    path.write_text(f'<mujoco><worldbody><body name="a"><joint name="jb" type="ball"/><geom size="0.1"/><site name="s"/>'
-                    '<body name="b" pos="1 0 0"><joint name="k"/><geom size="0.1"/><site name="t" pos="0.1 0 0"/></body>'
-                    '</body></worldbody><equality><connect site1="s" site2="t"/></equality>'
-                    '<actuator><motor name="m" joint="jb" gear="0 0 1"/></actuator></mujoco>')
+    path.write_text(
+        '<mujoco><worldbody><body name="a"><joint name="jb" type="ball"/><geom size="0.1"/><site name="s"/>'
+        '<body name="b" pos="1 0 0"><joint name="k"/><geom size="0.1"/><site name="t" pos="0.1 0 0"/></body>'
+        '</body></worldbody><equality><connect site1="s" site2="t"/></equality>'
+        '<actuator><motor name="m" joint="jb" gear="0 0 1"/></actuator></mujoco>'
+    )
     with pytest.raises(InputError, match=r"actuator\[m\]: an actuator on the ball joint jb is not read"):
         mjcf_document(path)
 
@@ -503,6 +522,7 @@ def test_joints_of_a_body_at_one_point_share_its_anchor(tmp_path):
     of anchor lengths, nothing tied, MuJoCo's rank (named twice, the anchors' equal values
     made the nominal geometry special)."""
     from mujoco_rank import mujoco_rank
+
     from dimsym.pipeline import analyze
     path = tmp_path / "hip.xml"
     path.write_text('<mujoco model="hip"><worldbody><body name="torso" pos="0 0 1"><freejoint/>'

@@ -10,10 +10,10 @@ import pytest
 import sympy as sp
 
 import dimsym
+from dimsym.checks.verify import check_result
 from dimsym.cli import main
 from dimsym.errors import MechanismError
 from dimsym.pipeline import numeric_stage
-from dimsym.checks.verify import check_result
 
 from conftest import CASES
 

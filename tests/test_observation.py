@@ -8,12 +8,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robot_data import TALOS_REDUCED, robot_file
-
 import dimsym
-from dimsym.numeric.model import build_model
 from dimsym.numeric.geometry import search_geometry
+from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import _joint_columns, draw_samples, observation_matrix, random_samples, sample_matrix
+
+from robot_data import TALOS_REDUCED, robot_file
 
 MIXED = """\
 name: mixed tree (standard DH, prismatic, fixed, branch)

@@ -9,14 +9,14 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from dimsym.io.parse import load, parse_mechanism  # noqa: E402
-from dimsym.io.mjcf import mjcf_document  # noqa: E402
 from dimsym.checks.engines import random_states  # noqa: E402
 from dimsym.checks.mujoco_engine import MujocoEngine  # noqa: E402
 from dimsym.checks.physics import check_physics  # noqa: E402
 from dimsym.checks.urdf_engine import UrdfEngine  # noqa: E402
-from dimsym.pipeline import analyze  # noqa: E402
 from dimsym.checks.verify import check_result  # noqa: E402
+from dimsym.io.mjcf import mjcf_document  # noqa: E402
+from dimsym.io.parse import load, parse_mechanism  # noqa: E402
+from dimsym.pipeline import analyze  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

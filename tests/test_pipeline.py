@@ -8,9 +8,9 @@ import pytest
 import sympy as sp
 
 import dimsym
+from dimsym.checks.verify import check_result
 from dimsym.errors import InputError
 from dimsym.pipeline import numeric_stage
-from dimsym.checks.verify import check_result
 
 from conftest import CASES
 
@@ -86,7 +86,9 @@ def test_rx90_with_armature_merges_ia1_and_ia2():
     got = expressions(dimsym.analyze(mech))
     published = rx90_published(armature=True)
     assert {k: v for k, v in got.items() if not k.startswith(("FV", "FC"))} == published
-    assert sorted(k for k in got if k.startswith(("FV", "FC"))) == sorted(f"{p}{j}" for p in ("FV", "FC") for j in range(1, 7))
+    assert sorted(k for k in got if k.startswith(("FV", "FC"))) == sorted(
+        f"{p}{j}" for p in ("FV", "FC") for j in range(1, 7)
+    )
 
 
 def test_puma560_sums_of_squares_come_out_right():
@@ -444,6 +446,7 @@ def test_a_shared_search_gives_each_weight_its_own_expression(write_case, monkey
     searches than weights run; every weight must still be the one its own search finds
     (equal as functions) and agree with Khalil's rules."""
     import dimsym.symbolic.weights as symbolic
+
     from khalil import regrouped_base
     mech = dimsym.load(write_case(long_chain(10)))
     leads = []
@@ -466,6 +469,8 @@ def test_a_numeric_weight_alike_another_shows_its_own_number():
     from dimsym.types import Status, Term
     lead = Term("", sp.Float(0.123456789012, 12), 0.123456789012, 1, Status.NUMERIC, ("why",))
     term = alike_term(lead, 0.123456789013)
-    assert term.value == 0.123456789013 and abs(float(term.weight) - 0.123456789013) < 1e-13 and term.rejected == ("why",)
+    assert (
+        term.value == 0.123456789013 and abs(float(term.weight) - 0.123456789013) < 1e-13 and term.rejected == ("why",)
+    )
     found = Term("", sp.Symbol("L1"), 0.5, 1, Status.VERIFIED)
     assert alike_term(found, 0.5000000000001).weight == sp.Symbol("L1")

@@ -8,24 +8,24 @@ import threading
 
 import numpy as np
 import pytest
+from test_redrawn import FINGER
 
 import dimsym
 import dimsym.numeric.observation as observation
 import dimsym.numeric.redrawn as redrawn
 import dimsym.pipeline as pipeline
+from dimsym.errors import MechanismError
+from dimsym.io.parse import parse_mechanism
+from dimsym.linalg import worker_threads
 from dimsym.numeric.base import compressed, numeric_base
 from dimsym.numeric.dimensions import column_scales
-from dimsym.errors import MechanismError
 from dimsym.numeric.geometry import RedrawnWeights, search_geometry
-from dimsym.linalg import worker_threads
-from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.observation import observe
 from dimsym.numeric.redrawn import RedrawnObservations
 from dimsym.pipeline import candidate_orders
 from dimsym.types import AnalysisOptions, ObservationSpec
 
 from conftest import CASES, ROOT
-from test_redrawn import FINGER
 
 
 @pytest.fixture
@@ -43,7 +43,8 @@ def counted_prefetch(monkeypatch):
     return used
 
 
-def _nominal_split(mech, options=AnalysisOptions()):
+def _nominal_split(mech, options: AnalysisOptions | None = None):
+    options = options or AnalysisOptions()
     W = observe(mech, None, ObservationSpec(seed=options.seed))
     return numeric_base(compressed(W), mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
 
@@ -204,6 +205,7 @@ def test_the_loops_file_nominal_is_shared_safely_by_worker_threads(monkeypatch):
     several threads that switch often, no call fails (main: 'dictionary changed size during
     iteration', a KeyError where two popped the same entry) and the cache keeps its 16 at most."""
     import sys
+
     from dimsym.numeric import loops
 
     class _Mech:
@@ -282,6 +284,7 @@ def test_the_redrawn_rank_computed_beside_the_numeric_base_says_what_it_says_aft
     (run_soon, forced on small W): the planar 2R with L1 = 0 warns as before, and the 2R whose
     twist al = 0 is refused with the same message; a thread ran each time."""
     from test_special_geometry import TWISTED
+
     from dimsym.errors import InputError
     monkeypatch.setattr(redrawn, "THREADED_WORK", 0)
     threads = []

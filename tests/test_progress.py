@@ -11,8 +11,8 @@ import yaml
 
 import dimsym
 from dimsym.cli import TerminalProgress, main
-from dimsym.numeric.loops import LoopConstraints
 from dimsym.io.parse import load, parse_mechanism
+from dimsym.numeric.loops import LoopConstraints
 from dimsym.numeric.model import build_model
 
 from conftest import CASES

@@ -1,8 +1,8 @@
 """Bounded reading: a file cannot make the reader hang or exhaust memory."""
 import pytest
 
-from dimsym.io import reading
 from dimsym.errors import InputError
+from dimsym.io import reading
 from dimsym.io.reading import read_document
 
 

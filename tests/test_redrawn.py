@@ -5,16 +5,15 @@ import pytest
 import yaml
 
 import dimsym
+from dimsym.errors import MechanismError
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.base import beta_qr, compressed, numeric_base
 from dimsym.numeric.dimensions import column_scales
-from dimsym.errors import MechanismError
 from dimsym.numeric.geometry import search_geometry
-from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.observation import observe, subtree_columns_and_rows
 from dimsym.numeric.redrawn import RedrawnObservations
 from dimsym.pipeline import candidate_orders
-from dimsym.types import AnalysisOptions
-from dimsym.types import ObservationSpec
+from dimsym.types import AnalysisOptions, ObservationSpec
 
 from conftest import CASES
 

@@ -1,9 +1,10 @@
 """The base regressor: W_b phi_b equals pinocchio's RNEA torques (projected with G^T for loops)
 for random standard parameters phi, with phi_b from the result's symbolic expressions."""
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
+from test_observation import MIXED, rnea_torque
 
 import dimsym
 from dimsym.numeric.loops import closed_samples
@@ -12,10 +13,9 @@ from dimsym.numeric.observation import random_samples
 from dimsym.numeric.regressor import base_regressor, base_values, coefficient_matrix, minimum_norm_standard
 
 from conftest import CASES
-from test_observation import MIXED, rnea_torque
 
 
-@lru_cache(maxsize=None)
+@cache
 def analysed(name: str):
     return dimsym.analyze(CASES / name)
 
@@ -116,6 +116,7 @@ def test_base_regressor_of_a_floating_base_reproduces_rnea_with_its_base_wrench(
     pinocchio's RNEA with a free-flyer, the base wrench (6 rows) and the joint torques, for
     random standard parameters and random states."""
     from test_floating import FLOATING_CHAIN
+
     from dimsym.io.mechanism import floating
     for result in (dimsym.analyze(write_case(FLOATING_CHAIN.replace("GRAVITY", gravity))),
                    dimsym.analyze(floating(dimsym.load(CASES / "torso_two_arms.yaml")))):
@@ -139,8 +140,9 @@ def test_base_regressor_of_a_floating_base_reproduces_rnea_with_its_base_wrench(
 def test_base_regressor_of_a_floating_tree_with_couplings_reproduces_projected_rnea(write_case):
     """The miniature Talos gripper (mimic couplings, an offset) on a floating base:
     W_b(q, qd, qdd) phi_b == G^T RNEA(q_tree, G qd, G qdd), the free-flyer's six first."""
-    from dimsym.io.mechanism import floating
     from test_coupled_trees import GRIPPER
+
+    from dimsym.io.mechanism import floating
     result = dimsym.analyze(floating(dimsym.load(write_case(GRIPPER.replace("ratio: -1}",
                                                                             "ratio: -1, offset: 0.2}")))))
     model = build_model(result.mechanism)
@@ -159,8 +161,9 @@ def test_base_regressor_of_a_floating_tree_with_couplings_reproduces_projected_r
 
 
 def test_a_floating_base_with_loops_is_refused_plainly():
-    from dimsym.errors import MechanismError
     from test_floating import _floating_fourbar
+
+    from dimsym.errors import MechanismError
     result = dimsym.analyze(_floating_fourbar())
     with pytest.raises(MechanismError, match="floating base with closed loops"):
         base_regressor(result)

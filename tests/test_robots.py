@@ -9,13 +9,13 @@ import pinocchio as pin
 import pytest
 import sympy as sp
 
-from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
-
+from dimsym.checks.verify import check_result, coefficient_rows
 from dimsym.cli import main
 from dimsym.io.parse import load
 from dimsym.numeric.model import _inertial_map, build_model
 from dimsym.pipeline import analyze, numeric_stage
-from dimsym.checks.verify import check_result, coefficient_rows
+
+from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "cases" / "urdf"
@@ -60,7 +60,9 @@ def panda_arm(tmp_path) -> Path:
     for joint in root.findall("joint"):
         if "finger" in joint.get("name"):
             root.remove(joint)
-            root.remove(next(link for link in root.findall("link") if link.get("name") == joint.find("child").get("link")))
+            root.remove(
+                next(link for link in root.findall("link") if link.get("name") == joint.find("child").get("link"))
+            )
     path = tmp_path / "panda_arm.urdf"
     tree.write(path)
     return path

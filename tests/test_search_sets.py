@@ -9,9 +9,9 @@ import sympy as sp
 
 import dimsym
 from dimsym import pipeline
+from dimsym.numeric.geometry import Geometry
 from dimsym.symbolic import monomials
 from dimsym.symbolic import weights as symbolic
-from dimsym.numeric.geometry import Geometry
 from dimsym.symbolic.monomials import SearchedSets, WeightToMatch
 from dimsym.symbolic.search import MAX_TABLE_ENTRIES, SMALL_TABLES, table_halves
 
@@ -167,8 +167,9 @@ def test_a_tree_searched_over_what_each_weight_depends_on_gives_khalils_weights(
 def test_with_the_open_fits_a_large_search_past_the_path_waits_for_them(monkeypatch):
     """Every search over all constants counted as large: none is made before the fits, and
     after them only for the weights they left; the set is still Khalil's."""
-    from khalil import regrouped_base
     from test_pipeline import identical
+
+    from khalil import regrouped_base
     events = []
     resolve, fit_separated = symbolic.resolve_monomial, symbolic.fit_separated
 

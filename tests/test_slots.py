@@ -15,11 +15,11 @@ import pytest
 import sympy as sp
 
 sys.path.insert(0, str(Path(__file__).parent))
-import khalil  # noqa: E402
-
 import dimsym  # noqa: E402
-from dimsym.io.mechanism import slot_mechanism  # noqa: E402
 from dimsym.checks.verify import check_result  # noqa: E402
+from dimsym.io.mechanism import slot_mechanism  # noqa: E402
+
+import khalil  # noqa: E402
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 SLOT_CASES = ["curved_wrist", "offsets", "arm7_angles", "urdf_like", "tree_origins", "decimals"]
@@ -90,7 +90,9 @@ def test_bare_decimals_are_written_as_given():
     body 6's frame is d6 along z of frame 5), and its square is exact."""
     result = dimsym.analyze(CASES / "decimals.yaml")
     got = result.expressions
-    assert sp.expand(got["MZR5"] - (sp.Symbol("MZ5") + sp.Symbol("MZ6") + sp.Float("0.0823", 15) * sp.Symbol("M6"))) == 0
+    assert (
+        sp.expand(got["MZR5"] - (sp.Symbol("MZ5") + sp.Symbol("MZ6") + sp.Float("0.0823", 15) * sp.Symbol("M6"))) == 0
+    )
     assert "0.00677329*M6" in sp.sstr(got["XXR5"])  # 0.0823**2, not 0.006773289999...
 
 
@@ -115,7 +117,9 @@ def random_robot(seed: int) -> str:
 
     rows = []
     for j in range(1, n + 1):
-        parent = "base" if j == 1 else (str(j - 1) if rng.random() < 0.75 or j < 3 else str(int(rng.integers(1, j - 1))))
+        parent = (
+            "base" if j == 1 else (str(j - 1) if rng.random() < 0.75 or j < 3 else str(int(rng.integers(1, j - 1))))
+        )
         offset = rng.choice(["q", f"q + {T[rng.integers(2)]}"], p=[0.8, 0.2])
         if style == "origin":
             xyz, rpy = [length() for _ in range(3)], [angle() for _ in range(3)]

@@ -6,13 +6,12 @@ import math
 
 import pytest
 
-from dimsym.types import ObservationSpec
-
 import dimsym
 from dimsym.checks import verify
-from dimsym.errors import MechanismError
 from dimsym.checks.verify import check_result
 from dimsym.cli import main
+from dimsym.errors import MechanismError
+from dimsym.types import ObservationSpec
 
 from conftest import CASES
 
@@ -138,7 +137,9 @@ def test_a_wrong_set_is_still_wrong_where_a_geometry_is_drawn_again(near_special
     data = copy.deepcopy(data)
     row = next(r for r in data["base_parameters"] if r["name"] == "ZZR1")
     del row["terms"]
-    assert check_result(mech, data, spec=ObservationSpec(observation="hg", part="inertia")).ok  # the control: the row as run wrote it
+    assert check_result(
+        mech, data, spec=ObservationSpec(observation="hg", part="inertia")
+    ).ok  # the control: the row as run wrote it
     assert old in row["expression"]
     row["expression"] = row["expression"].replace(old, new)
     report = check_result(mech, data, spec=ObservationSpec(observation="hg", part="inertia"))

@@ -6,9 +6,9 @@ import math
 
 import dimsym
 from dimsym import pipeline
+from dimsym.checks.verify import check_result
 from dimsym.numeric.base import compressed, greedy_split
 from dimsym.numeric.observation import observe
-from dimsym.checks.verify import check_result
 from dimsym.pipeline import tilted_axes_note
 from dimsym.types import ObservationSpec, Status
 
@@ -75,6 +75,7 @@ def test_other_splits_are_skipped_when_every_numeric_weight_runs_through_a_coupl
     other splits are skipped only when every numeric weight is of the first kind, and none is
     nominal-only. A mechanism without couplings never skips them on this account."""
     from test_coupled_trees import GRIPPER
+
     from dimsym.pipeline import _numeric_through_couplings, numeric_stage
     from dimsym.types import Status, Term
     mech = dimsym.load(write_case(GRIPPER))

@@ -3,18 +3,16 @@ is seen by the rows of its master and its ancestors only, whatever rows the rest
 adds, so a count from the whole tree's rows can leave W short of its rank (a wrong base set
 that `dimsym check`, observing as many samples, would confirm)."""
 import numpy as np
-import pytest
 
+from dimsym.io.parse import parse_mechanism
 from dimsym.numeric.base import beta_qr, compressed, numeric_base, numeric_rank
 from dimsym.numeric.dimensions import column_scales
-from dimsym.io.parse import parse_mechanism
-from dimsym.numeric.model import build_model
 from dimsym.numeric.geometry import search_geometry
+from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import default_sample_count, minimum_sample_count, observe
 from dimsym.numeric.redrawn import RedrawnObservations
 from dimsym.pipeline import candidate_orders
-from dimsym.types import AnalysisOptions
-from dimsym.types import ObservationSpec
+from dimsym.types import AnalysisOptions, ObservationSpec
 
 
 def _finger_and_leg(fingers: int = 10, leg: int = 20) -> dict:
@@ -59,7 +57,12 @@ def _default_and_many_rank(mech, observation):
     """The rank of W at the default samples and at 4x as many (nothing else depends on them)."""
     scales = column_scales(mech)
     n = default_sample_count(build_model(mech), observation)
-    return tuple(numeric_rank(compressed(observe(mech, None, ObservationSpec(samples=s, seed=0, observation=observation))), scales)[0] for s in (None, 4 * n))
+    return tuple(
+        numeric_rank(
+            compressed(observe(mech, None, ObservationSpec(samples=s, seed=0, observation=observation))), scales
+        )[0]
+        for s in (None, 4 * n)
+    )
 
 
 def test_the_sample_counts_give_each_subtree_rows_for_its_columns():

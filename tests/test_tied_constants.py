@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 import dimsym
+from dimsym.checks.verify import check_result
+from dimsym.io.parse import load
 from dimsym.numeric.base import numeric_rank
 from dimsym.numeric.dimensions import column_scales
-from dimsym.io.parse import load
 from dimsym.numeric.observation import observe
-from dimsym.checks.verify import check_result
 from dimsym.types import ObservationSpec
 
 CASE = """name: RPRR, joint 3 coaxial with joint 1 where B1 = B2; L4 only happens to share their value
@@ -23,7 +23,9 @@ bodies:
 
 
 def _rank(mech, geometry) -> int:
-    return numeric_rank(observe(mech, geometry, ObservationSpec(seed=0, observation="dynamic", part="full")), column_scales(mech))[0]
+    return numeric_rank(
+        observe(mech, geometry, ObservationSpec(seed=0, observation="dynamic", part="full")), column_scales(mech)
+    )[0]
 
 
 @pytest.mark.parametrize("row3", ["-B2", "B1 - B2 - B1"])  # a bare name, and a slot that the tie makes -B1

@@ -5,9 +5,9 @@ import pytest
 import sympy as sp
 
 import dimsym
+from dimsym.checks.verify import check_result
 from dimsym.cli import main
 from dimsym.types import AnalysisOptions, OptionError, Status, Term
-from dimsym.checks.verify import check_result
 
 from conftest import CASES
 
@@ -73,7 +73,9 @@ def test_result_repr_str_and_latex():
     assert r.count("\n") == 0 and result.mechanism.name in r
     assert f"n_base={result.n_base}" in r and f"verified={c['verified']}" in r
     text = str(result)
-    assert all(p.name in text for p in result.base_parameters) and text.splitlines()[0].startswith(result.mechanism.name)
+    assert all(p.name in text for p in result.base_parameters) and text.splitlines()[0].startswith(
+        result.mechanism.name
+    )
     latex = result._repr_latex_()
     assert latex.startswith("$$") and latex.endswith("$$") and latex.count("&=") == result.n_base
     with pytest.raises(AttributeError):

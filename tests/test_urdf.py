@@ -6,14 +6,14 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
-
-from dimsym.io import convert
 from dimsym.errors import InputError
+from dimsym.io import convert
 from dimsym.io.parse import parse_mechanism
+from dimsym.io.urdf import urdf_document
 from dimsym.numeric.model import build_model
 from dimsym.numeric.observation import sample_matrix
-from dimsym.io.urdf import urdf_document
+
+from robot_data import TALOS_FULL, TALOS_REDUCED, robot_file
 
 ROBOTS = Path(__file__).resolve().parent.parent / "cases" / "urdf"
 
@@ -100,7 +100,11 @@ SMALL = """<robot name="small bot">
 
 def test_unaligned_axes_are_pinocchios(tmp_path):
     """-x and (0, 0.6, 0.8) axes, a prismatic joint, a welded body, exact angles (no snapping)."""
-    exact = SMALL.replace("1.57 ", f"{np.pi / 2!r} ").replace("3.14159", repr(np.pi)).replace("-0.5235988", repr(-np.pi / 6))
+    exact = (
+        SMALL.replace("1.57 ", f"{np.pi / 2!r} ")
+        .replace("3.14159", repr(np.pi))
+        .replace("-0.5235988", repr(-np.pi / 6))
+    )
     path = tmp_path / "exact.urdf"
     path.write_text(exact)
     compare_with_pinocchio(path)

@@ -51,7 +51,8 @@ class MujocoEngine:
     def __init__(self, path: str, mech: Mechanism):
         import mujoco
 
-        from ..io.mjcf import ModelNames, compile_model
+        from ..io.mjcf import ModelNames
+        from ..io.mjcf_files import compile_model
         self.mujoco, self.path, self.mech = mujoco, path, mech
         self.m = m = _floating(compile_model(path), path, mech)
         self.mi, self.mc = self._inverse_model(), self._constraint_model()

@@ -43,8 +43,8 @@ import numpy as np
 
 from .. import linalg
 from ..errors import InputError, MechanismError
-from .limits import JointLimits
 from ..types import OptionError
+from .limits import JointLimits
 
 if TYPE_CHECKING:
     from ..numeric.regressor import BaseRegressor
@@ -431,8 +431,8 @@ def excite(path, mech, options: ExciteOptions = ExciteOptions(), progress: Calla
     """`dimsym excite`: the limits read from the file at `path` (or given, or the defaults),
     the base set of `mech` by `analyze` with default options (the set `dimsym identify`
     uses), then the design."""
-    from .limits import joint_limits
     from ..pipeline import analyze
+    from .limits import joint_limits
     _check_mechanism_name(mech)  # before the limits and the analysis
     limits = joint_limits(path, mech, options.given_limits())
     result = analyze(mech, progress=progress)

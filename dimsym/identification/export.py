@@ -114,8 +114,8 @@ def _text(root: ET.Element) -> str:
 # ---------------------------------------------------------------- URDF source
 def urdf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:
     """The source URDF with the identified inertials and friction (module doc)."""
-    from .inertials import urdf_links
     from ..io.urdf import read_xml
+    from .inertials import urdf_links
 
     root = read_xml(source)
     carried = urdf_links(source, import_options.get("keep_fixed", False), import_options.get("floating_base", False))
@@ -169,9 +169,9 @@ def _xml_joints(bodies: list[ET.Element]) -> list[ET.Element]:
 
 def mjcf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:
     """The source MJCF with the identified inertials and joint friction (module doc)."""
-    from .inertials import mjcf_bodies, mjcf_joint_rows
-    from ..io.mjcf import compile_model
+    from ..io.mjcf_files import compile_model
     from ..io.urdf import read_xml
+    from .inertials import mjcf_bodies, mjcf_joint_rows
 
     model, root = compile_model(source), read_xml(source)
     elements = _xml_bodies(root)

@@ -65,8 +65,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def check_before(args, case: Path, data: Path) -> None:
     """Refuse what cannot be done before the analysis runs: a target dimsym may not write,
     an export of the wrong kind, options without --feasible."""
-    from .export import check_suffix
     from ..io.files import check_output
+    from .export import check_suffix
 
     if (args.regularisation is not None or args.prior_distance is not None) and not args.feasible:
         raise InputError(None, "--regularisation/--prior-distance", "expected --feasible with them")
@@ -119,8 +119,8 @@ def _import(args) -> dict:
 
 def _rows(result, log, options):
     """W_b of a log processed as identify processes it (N, n_eq, n_base)."""
-    from .preprocess import prepare, stacked_rows
     from ..numeric.regressor import base_regressor
+    from .preprocess import prepare, stacked_rows
 
     trajectory = prepare(log, None if options is None else options.processing)
     return stacked_rows(base_regressor(result), trajectory)[0]
@@ -217,8 +217,8 @@ def run(args, result, case: Path, data: Path, ident, options=None) -> Outcome | 
 
 def export(args, result, case: Path, phi) -> str:
     """Write the identified robot; the line saying where and what."""
-    from . import export as writer
     from ..io.files import write_output
+    from . import export as writer
 
     target = Path(args.export)
     write_output(

@@ -1,8 +1,8 @@
 """Least-squares identification of the base parameters from measured torques.
 
-Data: the log's columns, limits and checks are dimsym.identification.logs's; dimsym.identification.preprocess resamples,
-filters and differentiates it (dimsym.identification.signals) and splits a hold-out part off; dimsym.identification.validation
-computes the errors on fit and validation data. A joint logged as motor current i_<b> has
+Data: the log's columns, limits and checks are logs.py's; preprocess.py resamples, filters
+and differentiates it (signals.py) and splits a hold-out part off; validation.py computes the
+errors on fit and validation data. A joint logged as motor current i_<b> has
 tau_b = k_b i_b, k_b given (`Drives`) or identified with the parameters (`estimate`).
 
 Estimation: tau = W_b phi_b stacked over the samples (rows sample by sample, joints in the
@@ -32,8 +32,8 @@ from .logs import BASE_COLUMNS, Trajectory, read_log, read_mechanism_log  # noqa
 from .preprocess import stacked_rows
 
 if TYPE_CHECKING:
-    from .signals import Applied, Processing
     from ..types import Result
+    from .signals import Applied, Processing
     from .validation import Check
 
 

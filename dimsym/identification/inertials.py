@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.convert import origin_transform, unique_names
 from ..errors import InputError
-from .feasible import BODY
+from ..io.convert import origin_transform, unique_names
 from ..numeric.model import transfer
+from .feasible import BODY
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ def standard10(mass: float, com: np.ndarray, inertia_com: np.ndarray, T: np.ndar
 # ---------------------------------------------------------------- URDF
 def urdf_links(path: str | Path, keep_fixed: bool = False, floating_base: bool = False) -> dict[str, Carried]:
     """Each link of a URDF and the row carrying it (urdf.urdf_document's walk)."""
-    from ..io.urdf import UrdfReader, tree_order, read_xml
+    from ..io.urdf import UrdfReader, read_xml, tree_order
 
     root, rd = read_xml(path), UrdfReader(str(path))
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
@@ -126,7 +126,7 @@ def mjcf_bodies(model, keep_fixed: bool = False, floating_base: bool = False, pa
     one without is lumped into its parent's row)."""
     import mujoco
 
-    from ..io.mjcf import floating_root, ModelNames, needed_bodies, pose_matrix
+    from ..io.mjcf import ModelNames, floating_root, needed_bodies, pose_matrix
 
     names = ModelNames(model, mujoco)
     root = floating_root(model, names, path, floating_base)
@@ -137,7 +137,9 @@ def mjcf_bodies(model, keep_fixed: bool = False, floating_base: bool = False, pa
             out.append(Carried(names.body[b], names.body[b], np.eye(4), True))
         else:
             above = out[int(model.body_parentid[b])]
-            out.append(Carried(names.body[b], above.row, above.frame @ pose_matrix(model.body_pos[b], model.body_quat[b])))
+            out.append(
+                Carried(names.body[b], above.row, above.frame @ pose_matrix(model.body_pos[b], model.body_quat[b]))
+            )
     return out
 
 
@@ -146,7 +148,7 @@ def mjcf_joint_rows(path: str | Path, model, keep_fixed: bool = False, floating_
     import mujoco
 
     from ..io.convert import Symbols
-    from ..io.mjcf import HINGE, SLIDE, body_rows, floating_root, ModelNames, needed_bodies
+    from ..io.mjcf import HINGE, SLIDE, ModelNames, body_rows, floating_root, needed_bodies
 
     names = ModelNames(model, mujoco)
     root = floating_root(model, names, str(path), floating_base)
@@ -157,7 +159,8 @@ def mjcf_joint_rows(path: str | Path, model, keep_fixed: bool = False, floating_
 
 def mjcf_prior(path: str | Path, mech, keep_fixed: bool = False, floating_base: bool = False) -> np.ndarray:
     """The standard vector of an MJCF's body inertials (as MuJoCo compiles them) on the rows."""
-    from ..io.mjcf import quaternion_rotation, compile_model
+    from ..io.mjcf import quaternion_rotation
+    from ..io.mjcf_files import compile_model
 
     model = compile_model(path)
     parts = {}

@@ -180,7 +180,8 @@ def _mjcf_limits(path: str | Path) -> dict[str, dict]:
     """Each limited hinge or slide joint's range minus qpos0, under its row's name (mjcf.py's
     rows, built as `mjcf_document` builds them; a ball joint's range is a cone: not read)."""
     from ..io.convert import Symbols
-    from ..io.mjcf import HINGE, SLIDE, body_rows, floating_root, import_mujoco, ModelNames, needed_bodies, compile_model
+    from ..io.mjcf import HINGE, SLIDE, ModelNames, body_rows, floating_root, needed_bodies
+    from ..io.mjcf_files import compile_model, import_mujoco
     m, name = compile_model(path), str(path)
     names = ModelNames(m, import_mujoco())
     root = floating_root(m, names, name, False)

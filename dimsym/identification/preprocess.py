@@ -14,8 +14,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import signals
 from ..errors import InputError
+from . import signals
 from .logs import BASE_COLUMNS, CURRENT, SPHERICAL_COLUMNS, Log, Trajectory, spherical_columns, unit_quaternions
 from .signals import Applied, Processing
 

@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from ..types import Result
     from .identify import Identification
     from .logs import Trajectory
-    from ..types import Result
 
 
 def _ratio(a: float, b: float) -> float | None:
@@ -50,8 +50,8 @@ def fit_check(ident: Identification) -> Check:
 
 def check(result: Result, ident: Identification, data: Trajectory, source: str | None = None) -> Check:
     """The chosen estimate's torques on a validation trajectory, processed as the fit's."""
-    from .preprocess import stacked_rows
     from ..numeric.regressor import base_regressor
+    from .preprocess import stacked_rows
     blocks, y, t = stacked_rows(base_regressor(result), data)
     measured = np.array(y, dtype=float)
     for j in data.current:

@@ -143,15 +143,25 @@ class Symbols:
         T = above @ own
         moved = np.abs(above[:3, :3] @ own[:3, 3]) >= ZERO_LENGTH
         turned = not np.allclose(own[:3, :3], np.eye(3), rtol=0, atol=1e-15)
-        return {"xyz": [self.length(f"L_{row}_{a}", float(v)) if m else self._shared(self.length, f"L_{lumped}_{a}", float(v))
-                        for a, v, m in zip(AXIS_NAMES, T[:3, 3], moved)],
-                "rpy": [self.angle(f"A_{row}_{a}", v) if turned else self._shared(self.angle, f"A_{lumped}_{a}", v)
-                        for a, v in zip(RPY_NAMES, rpy_from_matrix(T[:3, :3]))]}
+        return {
+            "xyz": [
+                self.length(f"L_{row}_{a}", float(v)) if m else self._shared(self.length, f"L_{lumped}_{a}", float(v))
+                for a, v, m in zip(AXIS_NAMES, T[:3, 3], moved)
+            ],
+            "rpy": [
+                self.angle(f"A_{row}_{a}", v) if turned else self._shared(self.angle, f"A_{lumped}_{a}", v)
+                for a, v in zip(RPY_NAMES, rpy_from_matrix(T[:3, :3]))
+            ],
+        }
 
     def _shared(self, make, name: str, value: float):
         """The symbol `name` again when it already stands for this value, else `make`'s."""
         for table in (self.lengths, self.angles):
-            if not self.merge_equal and name in table and abs(table[name] - value) <= MERGE_TOL * max(abs(value), 1e-300):
+            if (
+                not self.merge_equal
+                and name in table
+                and abs(table[name] - value) <= MERGE_TOL * max(abs(value), 1e-300)
+            ):
                 return name
         return make(name, value)
 

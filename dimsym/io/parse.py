@@ -16,9 +16,29 @@ import sympy as sp
 
 from ..errors import InputError
 from . import expressions
-from .mechanism import (BASE_KINDS, CLOSURE_KINDS, FRICTION_KINDS, FRICTION_TRUE, IDENTITY_QUATERNION, JOINT_KINDS,
-                        NAME_RE, Q, RESERVED, SYMBOL_RE, Body, Closure, Coupling, Frame, Mechanism, Options, Slot,
-                        rot_x, rot_z, rpy_rotation, translation)
+from .mechanism import (
+    BASE_KINDS,
+    CLOSURE_KINDS,
+    FRICTION_KINDS,
+    FRICTION_TRUE,
+    IDENTITY_QUATERNION,
+    JOINT_KINDS,
+    NAME_RE,
+    RESERVED,
+    SYMBOL_RE,
+    Body,
+    Closure,
+    Coupling,
+    Frame,
+    Mechanism,
+    Options,
+    Q,
+    Slot,
+    rot_x,
+    rot_z,
+    rpy_rotation,
+    translation,
+)
 from .reading import key_text, read_document
 
 
@@ -320,7 +340,9 @@ def _options(data, ctx) -> Options:
     if friction is False or friction is None:
         friction = []
     if not isinstance(friction, list) or any(f not in FRICTION_KINDS for f in friction):
-        raise ctx.error(("options", "friction"), f"expected a list of {', '.join(FRICTION_KINDS)}, got {_short(friction)}")
+        raise ctx.error(
+            ("options", "friction"), f"expected a list of {', '.join(FRICTION_KINDS)}, got {_short(friction)}"
+        )
     armature = raw.get("armature", False)
     if not isinstance(armature, bool):
         raise ctx.error(("options", "armature"), f"expected true or false, got {_short(armature)}")
@@ -334,7 +356,7 @@ def _options(data, ctx) -> Options:
     return Options(ordered, armature, jp, tuple(dependent))
 
 
-def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = None) -> Mechanism:
+def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = None) -> Mechanism:  # noqa: C901
     """Validate a parsed document against the contract and build a `Mechanism`."""
     ctx = _Ctx(path, lines or {})
     data = _mapping(data, ctx, (), {"name", "convention", "gravity", "lengths", "angles", "bodies",
@@ -397,7 +419,9 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
             raise ctx.error(("actuated",), f"expected at least one actuated body, one of {', '.join(moving)}")
         for i, a in enumerate(actuated):
             if a not in moving:
-                raise ctx.error(("actuated", i), f"'{a}' is not a body with a moving joint; expected one of {', '.join(moving)}")
+                raise ctx.error(
+                    ("actuated", i), f"'{a}' is not a body with a moving joint; expected one of {', '.join(moving)}"
+                )
             if actuated.count(a) > 1:
                 raise ctx.error(("actuated", i), f"'{a}' is named twice")
             if a in coupled:

@@ -178,7 +178,9 @@ def _expanded_size(root: yaml.Node, path: str) -> int:
         if isinstance(node, yaml.MappingNode):
             children = [(key + (k.value,), c) for k, v in node.value for c in (k, v)]
         else:
-            children = [(key + (i,), c) for i, c in enumerate(node.value)] if isinstance(node, yaml.SequenceNode) else []
+            children = (
+                [(key + (i,), c) for i, c in enumerate(node.value)] if isinstance(node, yaml.SequenceNode) else []
+            )
         if children_done:
             on_path.discard(id(node))
             size[id(node)] = min(1 + sum(size[id(c)] for _, c in children), MAX_VALUES + 1)

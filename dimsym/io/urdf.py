@@ -19,8 +19,8 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from .convert import MAX_SIZE, MAX_VALUE, Symbols, origin_transform, unique_names, unit_axis
 from ..errors import InputError
+from .convert import MAX_SIZE, MAX_VALUE, Symbols, origin_transform, unique_names, unit_axis
 
 JOINT_KINDS = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
 
@@ -80,7 +80,7 @@ class UrdfReader:
         return values
 
 
-def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,
+def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,  # noqa: C901
                   floating_base: bool = False) -> dict:
     """The mechanism document (as the YAML loader gives it) of a URDF file; `floating_base`
     puts the root link on a free-flyer joint (`base: floating`) instead of the fixed base."""
@@ -113,8 +113,11 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     if len(roots) != 1:
         raise rd.error("link", f"expected one root link (the fixed base), found {len(roots)}: {', '.join(roots[:5])}")
     if not floating_base and all(r[2] == "fixed" for r in rows_in):
-        raise rd.error("joint", "expected at least one revolute, continuous or prismatic joint: rigidly joined "
-                                "links on a fixed base have no dynamics (--floating-base analyses them as one free body)")
+        raise rd.error(
+            "joint",
+            "expected at least one revolute, continuous or prismatic joint: rigidly joined "
+            "links on a fixed base have no dynamics (--floating-base analyses them as one free body)",
+        )
     body = dict(zip(links, unique_names(links, taken={"base"})))
     rows = []
     if floating_base:  # the root link is the floating body, with its own parameters
@@ -187,7 +190,9 @@ def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd:
         where = f"joint[{name}].mimic"
         master = rd.attr(mimic, "joint", where)
         if master not in joints:
-            raise rd.error(f"{where}.joint", f"expected the name of a joint of the robot, got {master!r} (no such joint)")
+            raise rd.error(
+                f"{where}.joint", f"expected the name of a joint of the robot, got {master!r} (no such joint)"
+            )
         if joints[master][2] == "fixed":
             raise rd.error(f"{where}.joint", f"expected a moving joint, got the fixed joint {master!r}")
         ratio, = rd.numbers(mimic.get("multiplier"), 1, f"{where}.multiplier", (1.0,))

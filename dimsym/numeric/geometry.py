@@ -7,9 +7,8 @@ from __future__ import annotations
 import copy
 import functools
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import sympy as sp
@@ -85,7 +84,7 @@ class Geometry:
             out[n] = angles[n] if angles is not None else v + spread * rng.uniform(-turn, turn)
         return out
 
-    def at(self, values: dict[str, float]) -> "Geometry":
+    def at(self, values: dict[str, float]) -> Geometry:
         """The same constants with `values` as their nominal values."""
         return Geometry({n: values[n] for n in self.lengths}, {n: values[n] for n in self.angles}, self.structural,
                         self.radicals)

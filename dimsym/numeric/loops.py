@@ -30,8 +30,8 @@ import pinocchio as pin
 import sympy as sp
 
 from ..errors import MechanismError
-from ..linalg import RANK_TOL, rank
 from ..io.mechanism import Frame, Mechanism
+from ..linalg import RANK_TOL, rank
 from .model import Model, Samples, build_model, evaluate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -33,7 +33,6 @@ from ..io.mechanism import Mechanism
 from ..types import ObservationSpec
 from .model import Model, Samples, build_model
 
-
 PART_QUANTITY = {"full": "the motion", "inertia": "the inertia matrix", "gravity": "the gravity load"}
 TIGHT_SUBTREE = 1.2  # known_split_sample_count: a subtree this far above the whole tree counts for itself
 FEWEST_SAMPLES = {"dynamic": 30, "hg": 10}  # hg samples are whole matrices: fewer configurations suffice

@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from ..types import Result
 
 
-def coefficient_matrix(result: "Result", geometry: dict[str, float] | None = None) -> np.ndarray:
+def coefficient_matrix(result: Result, geometry: dict[str, float] | None = None) -> np.ndarray:
     """K (n_base x n_standard) with phi_b = K phi, the result's expressions at a geometry."""
     mech = result.mechanism
     geometry = dict(mech.geometry if geometry is None else geometry)
@@ -58,12 +58,12 @@ def coefficient_matrix(result: "Result", geometry: dict[str, float] | None = Non
     return K
 
 
-def base_values(result: "Result", phi: np.ndarray, geometry: dict[str, float] | None = None) -> np.ndarray:
+def base_values(result: Result, phi: np.ndarray, geometry: dict[str, float] | None = None) -> np.ndarray:
     """phi_b of standard parameters phi (in `mechanism.parameter_names` order)."""
     return coefficient_matrix(result, geometry) @ np.asarray(phi, dtype=float)
 
 
-def minimum_norm_standard(result: "Result", phi_b: np.ndarray, geometry: dict[str, float] | None = None) -> np.ndarray:
+def minimum_norm_standard(result: Result, phi_b: np.ndarray, geometry: dict[str, float] | None = None) -> np.ndarray:
     """The standard-parameter vector of least norm realising phi_b: pinv(K) phi_b."""
     return np.linalg.pinv(coefficient_matrix(result, geometry)) @ np.asarray(phi_b, dtype=float)
 
@@ -78,7 +78,7 @@ class BaseRegressor:
     `coupling`, G of an open tree's couplings (v_tree = G v_coordinates), None without.
     """
 
-    def __init__(self, result: "Result", geometry: dict[str, float] | None = None):
+    def __init__(self, result: Result, geometry: dict[str, float] | None = None):
         self.result = result
         self.mechanism = mech = result.mechanism
         if mech.floating and mech.closures:
@@ -227,6 +227,6 @@ class BaseRegressor:
         return BRANCH_MARGIN * self._loops.passive_conditioning(self._loops.evaluate(self._q_nominal)[1])[1]
 
 
-def base_regressor(result: "Result", geometry: dict[str, float] | None = None) -> BaseRegressor:
+def base_regressor(result: Result, geometry: dict[str, float] | None = None) -> BaseRegressor:
     """The base regressor of a result: `W_b(q, qd, qdd) @ phi_b == tau` (see the module doc)."""
     return BaseRegressor(result, geometry)

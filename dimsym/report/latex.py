@@ -20,14 +20,14 @@ if TYPE_CHECKING:
 LINE_WIDTH = 48  # visible characters of an expression line before it is broken
 
 
-def factored(p: "BaseParameter") -> "BaseParameter":
+def factored(p: BaseParameter) -> BaseParameter:
     """The base parameter with each symbolic weight factored (sympy.factor)."""
     terms = [t if str(t.status) == "numeric" or not isinstance(t.weight, sp.Basic) else
              replace(t, weight=sp.factor(t.weight)) for t in p.terms]
     return replace(p, terms=type(p.terms)(terms))
 
 
-def factored_result(result: "Result") -> "Result":
+def factored_result(result: Result) -> Result:
     """The result with every base parameter's weights factored (for the printed outputs)."""
     return replace(result, base_parameters=type(result.base_parameters)(map(factored, result.base_parameters)))
 
@@ -37,7 +37,7 @@ def _visible_length(latex: str) -> int:
     return len(re.sub(r"\\(mathrm|left|right|operatorname)|[{}_^\\]", "", latex))
 
 
-def _pieces(p: "BaseParameter") -> list[str]:
+def _pieces(p: BaseParameter) -> list[str]:
     """The lead and then one `+ w (params)` piece per weight group, in LaTeX."""
     from .render import grouped_terms, latex_name
     pieces = [latex_name(p.terms[0].parameter)]
@@ -54,7 +54,7 @@ def _pieces(p: "BaseParameter") -> list[str]:
     return pieces
 
 
-def broken_expression(p: "BaseParameter", width: int = LINE_WIDTH) -> str:
+def broken_expression(p: BaseParameter, width: int = LINE_WIDTH) -> str:
     """The expression in math mode, over several `aligned` lines when longer than `width`."""
     lines, current = [], ""
     for piece in _pieces(p):
@@ -69,12 +69,12 @@ def broken_expression(p: "BaseParameter", width: int = LINE_WIDTH) -> str:
     return rf"$\begin{{aligned}}[t] &{body} \end{{aligned}}$"
 
 
-def _body_of(result: "Result", p: "BaseParameter") -> str:
+def _body_of(result: Result, p: BaseParameter) -> str:
     names = result.mechanism.parameter_names
     return result.mechanism.parameters[names.index(p.lead)][1]
 
 
-def grouped_by_body(result: "Result") -> list[tuple[str, list["BaseParameter"]]]:
+def grouped_by_body(result: Result) -> list[tuple[str, list[BaseParameter]]]:
     """(body, its base parameters) in the order of the bodies in the file."""
     order = [b.name for b in result.mechanism.bodies]
     groups: dict[str, list] = {}
@@ -87,7 +87,7 @@ def _escape(text: str) -> str:
     return re.sub(r"([&%$#_{}])", r"\\\1", text).replace("~", r"\textasciitilde{}").replace("^", r"\^{}")
 
 
-def to_latex_table(result: "Result", factor: bool = False) -> str:
+def to_latex_table(result: Result, factor: bool = False) -> str:
     """A booktabs `table` of the base parameters, grouped by body (module doc)."""
     from .render import latex_name
     mech = result.mechanism
@@ -115,7 +115,7 @@ def to_latex_table(result: "Result", factor: bool = False) -> str:
 _MARK = {"verified": "", "nominal-only": r"$^\dagger$", "numeric": r"$^*$"}
 
 
-def _notes(result: "Result") -> list[str]:
+def _notes(result: Result) -> list[str]:
     counts = result.status_counts()
     out = []
     if counts.get("nominal-only"):

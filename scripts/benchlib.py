@@ -8,6 +8,8 @@ A benchmark script defines what it measures and the lines of its table; this mod
   threads (the caps a child gets, and the pool of this process);
 - `child_env` and `run_child`: a fresh Python process running a snippet, with its BLAS threads
   capped, a time limit and optionally a memory limit, whose last stdout line is its JSON report;
+- `run_process`: any command as a whole process, its wall seconds and its own peak resident
+  memory (from the kernel's accounting of that one child, not the largest child so far);
 - `alternate` and `paired_ratio`: runs of two or more variants interleaved round by round (the
   order flipped every round), so that each pair sees the same load, and the median of the
   per-round ratios, which is what a table of a loaded, shared machine can compare.
@@ -166,6 +168,31 @@ def run_child(code: str, args: Sequence[str | Path] = (), env: dict[str, str] | 
     if stopped:
         report["timeout"] = timeout
     return report
+
+
+def run_process(command: Sequence[str | Path], env: dict[str, str] | None = None, cwd: str | Path = ROOT,
+                timeout: float | None = None) -> dict[str, Any]:
+    """Run `command` to its end and return `wall` (seconds of the whole process), `peak_mib`
+    (its maximum resident set, MiB), `returncode`, `stdout` and `stderr`; a child still running
+    after `timeout` seconds is killed (returncode negative). The resources are the child's own
+    (os.wait4), so a run is not charged for an earlier, larger one."""
+    import tempfile
+    import threading
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        start = time.perf_counter()
+        child = subprocess.Popen(list(map(str, command)), env=env, cwd=cwd, stdout=out, stderr=err, text=True)
+        timer = threading.Timer(timeout, child.kill) if timeout else None
+        if timer:
+            timer.start()
+        _, status, usage = os.wait4(child.pid, 0)
+        wall = time.perf_counter() - start
+        if timer:
+            timer.cancel()
+        child.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        return {"wall": wall, "peak_mib": usage.ru_maxrss / 1024, "returncode": child.returncode,
+                "stdout": out.read(), "stderr": err.read()}
 
 
 def alternate(variants: dict[str, Callable[[], Any]], rounds: int = 1) -> dict[str, list[Any]]:

@@ -49,3 +49,11 @@ def test_run_child_reads_the_last_json_line_or_the_error():
     assert ok["n"] == 9 and ok["blas"] == "1" and ok["process"] > 0
     bad = benchlib.run_child("raise SystemExit('no report from this child')", env=env)
     assert bad["error"] == "no report from this child"
+
+
+def test_run_process_reports_its_own_peak_memory_and_output():
+    big = benchlib.run_process([sys.executable, "-c", "b = bytearray(80 * 2 ** 20); b[::4096] = b'x' * len(b[::4096])"])
+    small = benchlib.run_process([sys.executable, "-c", "import sys; print('out'); sys.exit(3)"])
+    assert big["returncode"] == 0 and big["peak_mib"] > 80
+    assert small["returncode"] == 3 and small["stdout"] == "out\n" and small["peak_mib"] < big["peak_mib"] - 40
+    assert small["wall"] > 0

@@ -1,7 +1,6 @@
 #!/usr/bin/env python3
 """Benchmark of dimsym.symbolic.search: the paper's enumeration, the indexed engine's numba kernels
-(what `analyze` runs, except on halves of at most SMALL_TABLES entries while numba is not
-loaded) and the same indexed search in numpy (searchsorted; the former default).
+and the same indexed search in numpy (dimsym.symbolic.halves: what `analyze` runs).
 
 All run in this process on the same inputs (random lengths in [0.05, 2], random
 angles, targets that are random monomials of the search space).  Times are per weight

@@ -1,5 +1,6 @@
-"""The numba kernels of the search: the jitted indexed engine equals its numpy form, numba is
-imported only when a kernel first runs, and the kernels work where no cache can be written."""
+"""The kernels of the search: the numba and numpy forms build the same halves to the bit and
+find the same matches, numba is imported only when a numba kernel first runs (never by the
+default engine), and the kernels work where no cache can be written."""
 import os
 import shutil
 import subprocess
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from dimsym.symbolic import halves, search
 from dimsym.symbolic.search import Query, SearchSettings, find_monomials, search_indexed_numba, search_indexed_numpy
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -23,7 +25,7 @@ def both_forms(target, dimension, lengths, angles, settings):
 @pytest.mark.parametrize("seed", range(6))
 def test_jitted_indexed_engine_equals_the_numpy_form(seed):
     """Same match sets on random geometries and targets (random monomials of the search space
-    and arbitrary numbers), every dimension; the numpy form is the former default engine."""
+    and arbitrary numbers), every dimension; the numpy form is the default engine."""
     rng = np.random.default_rng(seed)
     for d in (0, 1, 2):
         lengths = rng.uniform(0.05, 2.0, rng.integers(1, 7))
@@ -40,8 +42,8 @@ def test_jitted_indexed_engine_equals_the_numpy_form(seed):
 @pytest.mark.parametrize("seed", range(4))
 def test_angle_only_searches_fold_the_coefficients_into_the_lambda_half_and_find_the_same(seed):
     """A weight's angle coefficient is searched with no length (a lambda half of one entry):
-    the coefficients then join that half, not the alpha half; the match sets stay those of the
-    numpy form, which folds them into the alpha half, at 4 and 6 factors over up to 5 angles."""
+    the coefficients then join that half, not the alpha half, in both forms; their match sets
+    agree at 4 and 6 factors over up to 5 angles."""
     rng = np.random.default_rng(100 + seed)
     angles = rng.uniform(0.1, 1.4, rng.integers(2, 6)) * rng.choice([-1, 1])
     picked = rng.choice(angles.size, 2)
@@ -53,16 +55,39 @@ def test_angle_only_searches_fold_the_coefficients_into_the_lambda_half_and_find
     assert both_forms(targets[1], 0, np.zeros(0), angles, SearchSettings(rel_tol=1e-7))[0]
 
 
+@pytest.mark.parametrize("n_lengths, d, m", [(0, 0, 0), (1, 0, 1), (5, 1, 1), (6, 2, 1), (8, 2, 2), (13, 1, 2),
+                                            (30, 2, 1), (300, 0, 1)])
+def test_the_numpy_length_half_is_the_kernels_to_the_bit(n_lengths, d, m):
+    """Same entries, same order, same log values (each summed factor by factor from 0)."""
+    from dimsym.symbolic import kernels
+    logs = np.log(np.random.default_rng(n_lengths).uniform(0.05, 0.4, n_lengths))
+    a = kernels.length_half(logs, d, m, search.table_halves(n_lengths, 0, d, 0, d + 2 * m)[0])
+    b = halves.length_half(logs, d, m)
+    assert a[0].tobytes() == b[0].tobytes() and np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
+
+
+@pytest.mark.parametrize("n_angles, n_alpha", [(0, 4), (1, 0), (1, 4), (3, 4), (4, 6), (10, 3), (33, 2)])
+def test_the_numpy_alpha_half_is_the_kernels_to_the_bit(n_angles, n_alpha):
+    from dimsym.symbolic import kernels
+    angles = np.random.default_rng(n_angles).uniform(0.1, 1.4, n_angles)
+    functions = np.log(np.abs(np.concatenate((np.sin(angles), np.cos(angles)))))
+    coefficients = np.log([float(c) for c in search.DEFAULT_COEFFICIENTS])
+    a = kernels.alpha_half(functions, n_alpha, coefficients, search.table_halves(0, n_angles, 0, n_alpha, None, 1)[1])
+    b = halves.alpha_half(functions, n_alpha, coefficients)
+    assert a[0].tobytes() == b[0].tobytes() and np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
+
+
 def _run(code: str, env: dict, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd, capture_output=True, text=True,
                           timeout=600)
 
 
 def test_importing_the_search_does_not_import_numba(tmp_path):
-    """Nor does a search whose halves are small (its numpy form runs); a large one loads the kernels."""
-    code = ("import sys, numpy as np; import dimsym.symbolic.search, dimsym; assert 'numba' not in sys.modules, 'numba imported'; "
-            "dimsym.symbolic.search.find_monomials(0.5, 1, [0.5, 0.7], [0.3]); assert 'numba' not in sys.modules, 'small'; "
-            "dimsym.symbolic.search.find_monomials(0.5, 2, np.linspace(0.1, 1, 30), [0.3]); assert 'numba' in sys.modules; "
+    """Nor does the default engine, whatever the size of its halves; the numba form loads the kernels."""
+    code = ("import sys, numpy as np; import dimsym.symbolic.search as s, dimsym; assert 'numba' not in sys.modules; "
+            "s.find_monomials(0.5, 1, [0.5, 0.7], [0.3]); assert 'numba' not in sys.modules, 'small'; "
+            "s.find_monomials(0.5, 2, np.linspace(0.1, 1, 30), [0.3]); assert 'numba' not in sys.modules, 'large'; "
+            "s.search_indexed_numba(s.Query.of(0.5, 2, [0.5, 0.7], [0.3])); assert 'numba' in sys.modules; "
             "print('ok')")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = _run(code, env, tmp_path)

@@ -38,8 +38,8 @@ confirmed in numpy/Python.  Work per weight: C(4q+Np, Np) * N_lambda^n * N_c.
 engine="indexed" (default: the recursive product search, met in the middle, numba)
 -------------------------------------------------------------------------------
 The product c * lambda-part * alpha-part is searched as two halves, each generated
-once per geometry by a numba kernel (dimsym.symbolic.kernels) and kept in a cache bounded in
-bytes, since the pipeline searches many weights with the same geometry:
+once per geometry by a kernel and kept in a cache bounded in bytes, since the pipeline
+searches many weights with the same geometry:
 
 * L: every canonical lambda monomial (numerator multiset of size k+d, disjoint
   denominator multiset of size k, k <= (n-d)/2), each product advanced from the
@@ -50,23 +50,23 @@ bytes, since the pipeline searches many weights with the same geometry:
 For a weight, a third kernel takes each entry y of the smaller half and binary-searches
 the window log|beta| - y + [log(1-rel_tol), log(1+rel_tol)] (+-1e-10) in the larger
 one; every hit is then confirmed by the relative comparison above.  Work per weight:
-min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  The same search is also written
-in numpy (searchsorted); "indexed" runs it instead of the kernels while numba is not
-loaded yet and both halves have at most SMALL_TABLES entries (for a small robot, importing
-numba and loading its kernels would cost more than all its searches). search_indexed_numba
-and search_indexed_numpy run one form each (the benchmark, and the tests that compare them).
+min(|L|, |A|) * log(max(|L|, |A|)) plus the (few) hits.  The kernels are written twice,
+with the same entries in the same order to the bit: in numpy (dimsym.symbolic.halves, what
+"indexed" runs: search_indexed_numpy) and in numba (dimsym.symbolic.kernels:
+search_indexed_numba, for the benchmark and the tests that compare the two). The numpy form
+takes about the time of the numba one on romeo's searches, and never pays numba's import and
+kernel loading (0.5-1 s a process) nor its compile on a fresh machine (about 5 s).
 
 A search is asked with find_candidates (arrays) or find_monomials (Monomials, simplest first)
 and a SearchSettings; Query is the checked form of one search that the engines take.
 
-numba is imported when a kernel first runs, never by importing this module.
+numba is imported when a numba kernel first runs (enumerate, search_indexed_numba), never by
+importing this module nor by the default engine.
 """
 from __future__ import annotations
 
 import functools
-import itertools
 import math
-import sys
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -80,7 +80,7 @@ from .algebra import Monomial, exponent_rows, power_products, simplest_first
 DEFAULT_COEFFICIENTS: tuple[Fraction, ...] = tuple(
     Fraction(s) for s in ("1", "2", "3", "4", "1/2", "1/3", "1/4", "2/3", "3/2", "3/4", "4/3")
 )
-SMALL_TABLES = 5000  # halves up to this size are searched in numpy while numba is not loaded yet
+SMALL_TABLES = 5000  # a half up to this size is matched into any other at little cost (monomials.large_beyond_path)
 MAX_TABLE_ENTRIES = 4_000_000  # a larger half (~160 MB of arrays; 95 lengths at d = 2 would be 14 M) is not built
 MAX_MATCH_CELLS = 1_000_000  # nominal matches x constants tested at once (each at every re-drawn geometry)
 DEFAULT_LENGTH_FACTORS = {0: 2, 1: 3, 2: 4}
@@ -322,8 +322,12 @@ def _bounded_cache(function):
 
 # ------------------------------------------------ engine="enumerate" (numba)
 
-def _kernels():
-    """dimsym.symbolic.kernels, imported (numba with it) when a search first needs a kernel."""
+def _kernels(form: str = "numba"):
+    """The kernels of one form: dimsym.symbolic.kernels (numba, imported with it when a search
+    first needs a kernel) or dimsym.symbolic.halves (the same functions in numpy)."""
+    if form == "numpy":
+        from . import halves
+        return halves
     from . import kernels
     return kernels
 
@@ -376,11 +380,12 @@ def _length_capacity(N: int, d: int, m: int) -> int:
 
 
 @_bounded_cache
-def _length_half(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The lambda half, sorted by log|value|: (logs, numerators, denominators), from the kernel."""
+def _length_half(lengths_bytes: bytes, d: int, n: int, form: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lambda half, sorted by log|value|: (logs, numerators, denominators), from the kernel
+    of `form`."""
     lengths = np.frombuffer(lengths_bytes, dtype=np.float64)
     m = (n - d) // 2
-    logs, num, den = _kernels().length_half(np.log(np.abs(lengths)), d, m, _length_capacity(lengths.size, d, m))
+    logs, num, den = _kernels(form).length_half(np.log(np.abs(lengths)), d, m, _length_capacity(lengths.size, d, m))
     order = np.argsort(logs)  # the order of equal logs is no matter: every pair in a window is matched
     return logs[order], num[order], den[order]
 
@@ -395,37 +400,43 @@ def _log_coefficients(coefs: tuple[Fraction, ...]) -> np.ndarray:
 
 
 @_bounded_cache
-def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
+def _alpha_half(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...], form: str
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The alpha half x coefficients, sorted by log|value|: (logs, exponent rows, row of each
-    entry, coefficient of each entry), from the kernel."""
+    entry, coefficient of each entry), from the kernel of `form`."""
     angles = np.frombuffer(angles_bytes, dtype=np.float64)
     log_functions = np.log(np.abs(_function_values(angles)))
-    logs, exps, index = _kernels().alpha_half(log_functions, n_alpha, _log_coefficients(coefs),
-                                              _alpha_capacity(angles.size, n_alpha))
+    logs, exps, index = _kernels(form).alpha_half(log_functions, n_alpha, _log_coefficients(coefs),
+                                                  _alpha_capacity(angles.size, n_alpha))
     order = np.argsort(logs)  # not stable, which is faster: every pair in a window is matched whatever its order
     return logs[order], exps, index[0][order], index[1][order]
 
 
 def search_indexed_numba(query: Query) -> tuple[Candidates, dict[str, int]]:
-    """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits).
+    """Meet in the middle with the numba kernels; also returns the work done (half sizes, probes, hits)."""
+    return _search_indexed(query, "numba")
+
+
+def _search_indexed(query: Query, form: str) -> tuple[Candidates, dict[str, int]]:
+    """Meet in the middle with the kernels of `form` (numba or numpy: the same matches); also
+    returns the work done (half sizes, probes, hits).
     The coefficients join the smaller half: the alpha half where the lambda half is the larger,
     the lambda half where it has few entries, as in a weight's angle coefficients (no length:
     one entry), whose alpha half would otherwise hold every alpha monomial once a coefficient
     (many large tables to sort and copy)."""
-    k = _kernels()
+    k = _kernels(form)
     d, n, n_alpha, coefs = query.dimension, query.length_factors, query.alpha_factors, query.coefficients
     lengths, angles = query.lengths, query.angles
     window, width = _log_window(query.target, query.rel_tol), lengths.size + 2 * angles.size
-    l_logs, num, den = _length_half(lengths.tobytes(), d, n)
+    l_logs, num, den = _length_half(lengths.tobytes(), d, n, form)
     if l_logs.size * len(coefs) <= _alpha_capacity(angles.size, n_alpha):
-        a_logs, a_exp, a_row, _ = _alpha_half(angles.tobytes(), n_alpha, (Fraction(1),))
+        a_logs, a_exp, a_row, _ = _alpha_half(angles.tobytes(), n_alpha, (Fraction(1),), form)
         with_c = (l_logs[:, None] + _log_coefficients(coefs)[None, :]).ravel()  # entry i * len(coefs) + c
         order = np.argsort(with_c, kind="stable")  # sorted, should _matched take it as the larger half
         lci, ai = _matched(with_c[order], a_logs, window, width, k.match_halves)
         li, coef_idx = np.divmod(order[lci], len(coefs))
     else:
-        a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs)
+        a_logs, a_exp, a_row, a_coef = _alpha_half(angles.tobytes(), n_alpha, coefs, form)
         li, ai = _matched(l_logs, a_logs, window, width, k.match_halves)
         coef_idx = a_coef[ai]
     lam_exp = k.length_exponents(num, den, li, lengths.size)
@@ -471,86 +482,15 @@ def _log_window(target: float, rel_tol: float) -> tuple[float, float]:
     return lo, math.log1p(rel_tol) + t + _SLACK
 
 
-# ------------------------------------------------ engine="indexed-numpy" (the same search in numpy)
-
-def _multisets(n_items: int, size: int) -> np.ndarray:
-    """All sorted index tuples of `size` items from range(n_items), shape (N, size)."""
-    rows = list(itertools.combinations_with_replacement(range(n_items), size))
-    return np.array(rows, dtype=np.int64).reshape(len(rows), size)
-
-
-@_bounded_cache
-def _length_table(lengths_bytes: bytes, d: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Canonical lambda monomials of dimension d within n factors: (sorted logs, num, den).
-
-    num/den hold length indices padded with N_lambda (a length of log 1)."""
-    lengths = np.frombuffer(lengths_bytes, dtype=np.float64)
-    N, p, m = lengths.size, (n + d) // 2, (n - d) // 2
-    nums, dens = [], []
-    for k in range(m + 1):
-        A, B = _multisets(N, k + d), _multisets(N, k)
-        ok = np.ones((A.shape[0], B.shape[0]), dtype=bool)
-        for i, j in itertools.product(range(k + d), range(k)):
-            ok &= A[:, i, None] != B[None, :, j]
-        ia, ib = np.nonzero(ok)
-        nums.append(np.pad(A[ia], ((0, 0), (0, p - k - d)), constant_values=N))
-        dens.append(np.pad(B[ib], ((0, 0), (0, m - k)), constant_values=N))
-    num, den = np.concatenate(nums), np.concatenate(dens)
-    logs_ext = np.append(np.log(np.abs(lengths)), 0.0)
-    logs = logs_ext[num].sum(axis=1) - logs_ext[den].sum(axis=1)
-    order = np.argsort(logs)
-    return logs[order], num[order], den[order]
-
-
-@_bounded_cache
-def _alpha_table(angles_bytes: bytes, n_alpha: int, coefs: tuple[Fraction, ...]
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Canonical alpha monomials within n_alpha factors x coefficients: (sorted logs, exps, coef idx)."""
-    angles = np.frombuffer(angles_bytes, dtype=np.float64)
-    _, E = _alpha_vector(angles)
-    combos = _multisets(E.shape[0], n_alpha)
-    exps = E[combos].sum(axis=1)
-    # keep each canonical vector once: the combination without a factor and its inverse
-    exps = exps[np.abs(exps).sum(axis=1) == (combos > 0).sum(axis=1)]
-    log_fun = exps.astype(np.float64) @ np.log(np.abs(_function_values(angles)))
-    logs = (log_fun[:, None] + _log_coefficients(coefs)[None, :]).ravel()
-    fi, ci = np.divmod(np.arange(logs.size), len(coefs))
-    order = np.argsort(logs)
-    return logs[order], exps[fi[order]], ci[order]
-
-
-def _window_hits(big: np.ndarray, small: np.ndarray, lo: float, hi: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (i_small, i_big) with lo <= small[i] + big[j] <= hi; big sorted."""
-    starts = np.searchsorted(big, lo - small, side="left")
-    ends = np.searchsorted(big, hi - small, side="right")
-    counts = np.maximum(ends - starts, 0)
-    i_small = np.repeat(np.arange(small.size), counts)
-    offsets = np.arange(i_small.size) - np.repeat(np.cumsum(counts) - counts, counts)
-    return i_small, np.repeat(starts, counts) + offsets
-
-
 def search_indexed_numpy(query: Query) -> tuple[Candidates, dict[str, int]]:
-    """Meet in the middle in numpy (searchsorted); also returns the work done (as search_indexed_numba)."""
-    lengths, angles = query.lengths, query.angles
-    l_logs, num, den = _length_table(lengths.tobytes(), query.dimension, query.length_factors)
-    a_logs, a_exp, a_coef = _alpha_table(angles.tobytes(), query.alpha_factors, query.coefficients)
-    li, ai = _matched(l_logs, a_logs, _log_window(query.target, query.rel_tol), lengths.size + 2 * angles.size,
-                      _window_hits)
-    lam_exp = exponent_rows(num[li], den[li], lengths.size)
-    found = _confirmed(query, a_coef[ai], lam_exp, a_exp[ai])
-    stats = {"length_table": l_logs.size, "alpha_table": a_logs.size,
-             "probes": min(l_logs.size, a_logs.size), "hits": li.size}
-    return found, stats
+    """Meet in the middle with the numpy kernels (dimsym.symbolic.halves); also returns the work done."""
+    return _search_indexed(query, "numpy")
 
 
 def search_indexed(query: Query) -> tuple[Candidates, dict[str, int]]:
-    """engine="indexed": the numba kernels, or their numpy form while numba is not loaded and
-    both halves are small (importing numba and loading its kernels would cost more than the
-    searches of a small robot). Both forms give the same matches (tests/test_kernels.py)."""
-    if query.table_entries() <= SMALL_TABLES and "dimsym.symbolic.kernels" not in sys.modules:
-        return search_indexed_numpy(query)
-    return search_indexed_numba(query)
+    """engine="indexed": the numpy form, which never imports numba (tests/test_kernels.py: the
+    numba form gives the same matches)."""
+    return search_indexed_numpy(query)
 
 
 # ------------------------------------------------------------------ API

@@ -9,7 +9,7 @@ A benchmark script defines what it measures and the lines of its table; this mod
 - `child_env` and `run_child`: a fresh Python process running a snippet, with its BLAS threads
   capped, a time limit and optionally a memory limit, whose last stdout line is its JSON report;
 - `run_process`: any command as a whole process, its wall seconds and its own peak resident
-  memory (from the kernel's accounting of that one child, not the largest child so far);
+  memory (that one process's, not the largest child's so far nor its parent's);
 - `alternate` and `paired_ratio`: runs of two or more variants interleaved round by round (the
   order flipped every round), so that each pair sees the same load, and the median of the
   per-round ratios, which is what a table of a loaded, shared machine can compare.
@@ -170,29 +170,48 @@ def run_child(code: str, args: Sequence[str | Path] = (), env: dict[str, str] | 
     return report
 
 
+# Forks and runs the command, then writes its wall seconds, exit code and peak memory (KiB) to
+# argv[1]. Linux counts in a process's peak the memory of the process it was forked from (the
+# copy lives until exec): measured from a launcher of a few MiB, a command started by a large
+# parent (a test run, a notebook) is not charged with the parent's memory.
+LAUNCHER = """
+import json, os, sys, time
+start = time.perf_counter()
+pid = os.fork()
+if pid == 0:
+    try:
+        os.execvp(sys.argv[2], sys.argv[2:])
+    finally:
+        os._exit(127)
+_, status, usage = os.wait4(pid, 0)
+with open(sys.argv[1], "w") as out:
+    json.dump({"wall": time.perf_counter() - start, "returncode": os.waitstatus_to_exitcode(status),
+               "peak_kib": usage.ru_maxrss}, out)
+"""
+
+
 def run_process(command: Sequence[str | Path], env: dict[str, str] | None = None, cwd: str | Path = ROOT,
                 timeout: float | None = None) -> dict[str, Any]:
     """Run `command` to its end and return `wall` (seconds of the whole process), `peak_mib`
-    (its maximum resident set, MiB), `returncode`, `stdout` and `stderr`; a child still running
-    after `timeout` seconds is killed (returncode negative). The resources are the child's own
-    (os.wait4), so a run is not charged for an earlier, larger one."""
+    (its maximum resident set, MiB, its own: see LAUNCHER), `returncode` (negative: the signal
+    that ended it), `stdout` and `stderr`; a command still running after `timeout` seconds is
+    killed with its launcher (returncode None, no wall or peak)."""
+    import signal
     import tempfile
-    import threading
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-        start = time.perf_counter()
-        child = subprocess.Popen(list(map(str, command)), env=env, cwd=cwd, stdout=out, stderr=err, text=True)
-        timer = threading.Timer(timeout, child.kill) if timeout else None
-        if timer:
-            timer.start()
-        _, status, usage = os.wait4(child.pid, 0)
-        wall = time.perf_counter() - start
-        if timer:
-            timer.cancel()
-        child.returncode = os.waitstatus_to_exitcode(status)
-        out.seek(0)
-        err.seek(0)
-        return {"wall": wall, "peak_mib": usage.ru_maxrss / 1024, "returncode": child.returncode,
-                "stdout": out.read(), "stderr": err.read()}
+    with tempfile.TemporaryDirectory() as folder:
+        report, out, err = (Path(folder) / n for n in ("report.json", "stdout", "stderr"))
+        with out.open("w") as stdout, err.open("w") as stderr:
+            child = subprocess.Popen([sys.executable, "-c", LAUNCHER, report, *map(str, command)], env=env, cwd=cwd,
+                                     stdout=stdout, stderr=stderr, start_new_session=True)
+            try:
+                child.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(child.pid, signal.SIGKILL)
+                child.wait()
+        done = json.loads(report.read_text()) if report.exists() else {"wall": None, "returncode": None,
+                                                                        "peak_kib": None}
+        return {"wall": done["wall"], "peak_mib": done["peak_kib"] / 1024 if done["peak_kib"] else None,
+                "returncode": done["returncode"], "stdout": out.read_text(), "stderr": err.read_text()}
 
 
 def alternate(variants: dict[str, Callable[[], Any]], rounds: int = 1) -> dict[str, list[Any]]:

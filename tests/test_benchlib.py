@@ -57,3 +57,11 @@ def test_run_process_reports_its_own_peak_memory_and_output():
     assert big["returncode"] == 0 and big["peak_mib"] > 80
     assert small["returncode"] == 3 and small["stdout"] == "out\n" and small["peak_mib"] < big["peak_mib"] - 40
     assert small["wall"] > 0
+
+
+def test_run_process_does_not_charge_a_command_with_its_parents_memory():
+    parent = bytearray(200 * 2 ** 20)
+    parent[::4096] = b"x" * len(parent[::4096])  # resident in this process, as a test run's imports are
+    small = benchlib.run_process([sys.executable, "-c", "pass"])
+    assert small["peak_mib"] < 100
+    del parent

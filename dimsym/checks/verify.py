@@ -218,7 +218,7 @@ def coefficient_function(coefs: list[list[sp.Expr]], names: list[str],
     substitution per entry; nan where a coefficient is not a finite real number there."""
     if not coefs:
         return lambda g: np.zeros((0, n_columns))
-    f = sp.lambdify([sp.Symbol(n) for n in names], sp.Matrix(coefs), modules="numpy")
+    f = expressions.numeric_function([sp.Symbol(n) for n in names], sp.Matrix(coefs))
     shape = (len(coefs), len(coefs[0]) if coefs else 0)
 
     def at(g):

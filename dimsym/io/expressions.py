@@ -121,6 +121,15 @@ def constant_call_arguments(text: str, functions: tuple[str, ...], names: Mappin
 
 
 # ---------------------------------------------------------------- shape checks
+def numeric_function(args, expr) -> Callable:
+    """sympy.lambdify(args, expr, modules="numpy") without its `from numpy import *`, which
+    imports numpy's lazy submodules (testing, f2py, ma, random: 60-80 ms a process): the
+    namespace is the numpy module itself, so the printer and the generated code are those of
+    modules="numpy", and the functions the same numpy functions."""
+    import numpy as np
+    return sp.lambdify(args, expr, modules=[np])
+
+
 def _syntax_tree(text: str) -> ast.Expression:
     if not isinstance(text, str):
         raise ExpressionError(f"expected an expression (text), got {type(text).__name__}")

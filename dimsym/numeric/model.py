@@ -16,6 +16,7 @@ import pinocchio as pin
 import sympy as sp
 
 from ..io.mechanism import INERTIAL, Mechanism, characteristic_length
+from ..io.expressions import numeric_function
 
 
 
@@ -150,7 +151,7 @@ class Model:
 
 @lru_cache(maxsize=None)
 def _lambdified(matrix: sp.ImmutableMatrix, names: tuple[str, ...]):
-    return sp.lambdify([sp.Symbol(n) for n in names], matrix, modules="numpy")
+    return numeric_function([sp.Symbol(n) for n in names], matrix)
 
 
 def evaluate(matrix: sp.ImmutableMatrix, geometry: dict[str, float]) -> np.ndarray:
@@ -242,7 +243,7 @@ def _joint_model(kind: str, axis: tuple[float, float, float]):
 
 @lru_cache(maxsize=64)
 def _lambdified_rows(matrices: tuple[sp.ImmutableMatrix, ...], names: tuple[str, ...]):
-    return sp.lambdify([sp.Symbol(n) for n in names], list(matrices), modules="numpy")
+    return numeric_function([sp.Symbol(n) for n in names], list(matrices))
 
 
 def row_transforms(mech: Mechanism, geometry: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -19,6 +19,7 @@ from decimal import Decimal, localcontext
 import numpy as np
 import sympy as sp
 
+from ..io.expressions import numeric_function
 from ..numeric.geometry import Geometry, RedrawnWeights, agrees
 from ..types import AnalysisOptions, Status, Term
 from .fitting import (
@@ -430,7 +431,7 @@ def _in_named_constants(terms: dict[tuple[int, int], Term], beta: np.ndarray, su
     found = {ab: rewritten[t.weight] for ab, t in terms.items() if t.status is not Status.NUMERIC}
     symbols = [sp.Symbol(n) for n in named.geometry.values]
     keys, distinct = list(found), list(dict.fromkeys(rewritten.values()))
-    f = sp.lambdify(symbols, distinct, modules="numpy")
+    f = numeric_function(symbols, distinct)
     position = {e: k for k, e in enumerate(distinct)}
     at = np.array([position[found[k]] for k in keys], dtype=int)
     values = [np.array(f(*(g[n] for n in named.geometry.values)), dtype=float).reshape(len(distinct))[at]

@@ -41,6 +41,7 @@ from ..numeric.geometry import UNDRAWABLE, RedrawnWeights, search_geometry
 from ..symbolic.weights import NumericWeights, Space, symbolic_weights
 from ..types import AnalysisOptions, ObservationSpec
 from ..checks.verify import CheckReport, coefficient_function, check_result, coefficient_rows
+from ..io.expressions import numeric_function
 
 ROW_TOL = 1e-7  # residual of a unit row outside the other set's row space
 ZERO_ENTRY = 1e-9  # |M_ij| / L^dim below this (relative to the largest of its row) is a structural zero
@@ -324,7 +325,7 @@ def _check_M(out: Equivalence, a: _Set, b: _Set, mech: Mechanism, pool: RedrawnW
     """B(g) = M(g) A(g) with the recovered M, at the nominal geometry (every entry) and at
     fresh re-drawn ones (the rows without numeric entries)."""
     symbols = [sp.Symbol(n) for n in mech.geometry]
-    f = sp.lambdify(symbols, out.M, modules="numpy")
+    f = numeric_function(symbols, out.M)
     symbolic_rows = [i for i, row in enumerate(out.status) if "numeric" not in row and b.symbolic[i]]
     fresh = pool.take(2 * max(redraws, 3))[max(redraws, 3):] if symbolic_rows and all(a.symbolic) else []
     for label, g, rows in [("nominal", dict(mech.geometry), range(len(b.names)))] + \

@@ -71,6 +71,7 @@ from ..numeric.dimensions import parameter_dimensions
 from ..errors import MechanismError
 from ..io.mechanism import INERTIAL, Body, Mechanism
 from ..types import Term
+from ..io.expressions import numeric_function
 
 PARALLEL_TOL = 1e-9  # |u x v| below this at every sampled configuration: parallel
 N_CONFIGURATIONS = 6  # random configurations of the parallelism tests
@@ -159,7 +160,7 @@ def _axis_part(T: sp.Matrix) -> sp.Matrix:
 
 def _xy_first_column(T: sp.Matrix, values: list[dict[str, float]], symbols) -> bool:
     """Does T's first column lie in the xy-plane (so that _axis_part is a rotation)?"""
-    f = sp.lambdify(symbols, T[2, 0], modules="numpy")
+    f = numeric_function(symbols, T[2, 0])
     return all(abs(float(f(*(v[str(x)] for x in symbols)))) < 1e-10 for v in values)
 
 
@@ -191,7 +192,7 @@ def _common_normal_frame(T: sp.Matrix, values: list[dict[str, float]], symbols) 
     the offset (p_x, p_y, 0), ζ = 0. None where the axes are parallel at some geometries and
     not at others, or coincide (the identity candidate is the frame then)."""
     u, p = T[:3, 2], T[:3, 3]
-    f = sp.lambdify(symbols, sp.Matrix([u[0] ** 2 + u[1] ** 2, p[0] ** 2 + p[1] ** 2]), modules="numpy")
+    f = numeric_function(symbols, sp.Matrix([u[0] ** 2 + u[1] ** 2, p[0] ** 2 + p[1] ** 2]))
     spread = [np.array(f(*(v[str(x)] for x in symbols)), dtype=float).ravel() for v in values]
     skew = [s[0] > 1e-12 for s in spread]
     if any(skew) and not all(skew):
@@ -211,7 +212,7 @@ def _common_normal_frame(T: sp.Matrix, values: list[dict[str, float]], symbols) 
 def _mdh_form(T: sp.Matrix, values: list[dict[str, float]], symbols) -> bool:
     """Does T = Rx(β) Tx(b) Rz(θ) Tz(d)? Its rotation's (1,3) entry is 0 and its offset lies in
     the plane of x and the new z axis (checked at the nominal and at other geometries)."""
-    f = sp.lambdify(symbols, sp.Matrix([T[0, 2], T[1, 3] * T[2, 2] - T[2, 3] * T[1, 2]]), modules="numpy")
+    f = numeric_function(symbols, sp.Matrix([T[0, 2], T[1, 3] * T[2, 2] - T[2, 3] * T[1, 2]]))
     return all(np.allclose(np.array(f(*(v[str(x)] for x in symbols)), dtype=float), 0, atol=1e-10)
                for v in values)
 
@@ -255,7 +256,7 @@ def _sample_axes(mech, bodies, C, symbols, rng) -> tuple[np.ndarray, np.ndarray]
     """Joint axes u_i and origins of E_i in the base frame at random configurations
     (configuration, joint, xyz), at the nominal geometry."""
     nominal = [mech.geometry[str(x)] for x in symbols]
-    Cn = [np.array(sp.lambdify(symbols, c, modules="numpy")(*nominal), dtype=float) for c in C]
+    Cn = [np.array(numeric_function(symbols, c)(*nominal), dtype=float) for c in C]
     axes = np.zeros((N_CONFIGURATIONS, len(bodies), 3))
     origins = np.zeros_like(axes)
     for k in range(N_CONFIGURATIONS):

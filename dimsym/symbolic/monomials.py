@@ -156,15 +156,25 @@ def _first_in_set(weight: WeightToMatch, geometry: Geometry, searched: Indices, 
 
 
 def large_beyond_path(geometry: Geometry, dimension: int | None, alpha_factors: int) -> bool:
-    """Whether a search over all the constants would be costly: both halves large (many
+    """Whether matching over all the constants would be costly: both halves large (many
     entries matched into a large table; a chain without angles matches a few into any),
-    though not too large to search: where depends_on is asked, and something cheaper is
-    worth trying first."""
+    though not too large to search: where depends_on is asked."""
     if dimension is None:
         return False
     every = geometry.searchable()
     small, large = sorted(table_halves(len(every[0]), len(every[1]), abs(dimension), alpha_factors))
     return small > SMALL_TABLES and PATH_TABLE_ENTRIES < large <= MAX_TABLE_ENTRIES
+
+
+def large_table_beyond_path(geometry: Geometry, dimension: int | None, alpha_factors: int) -> bool:
+    """Whether a search over all the constants would build a large half (though not too large
+    to search), whatever the other: a table of every length of a 30-joint humanoid at d = 2
+    has 2 M entries, built for a weight or two that a fit then finds."""
+    if dimension is None:
+        return False
+    every = geometry.searchable()
+    return PATH_TABLE_ENTRIES < max(table_halves(len(every[0]), len(every[1]), abs(dimension), alpha_factors)) \
+        <= MAX_TABLE_ENTRIES
 
 
 def _levels(n_lengths: int, dimension: int) -> list[int]:

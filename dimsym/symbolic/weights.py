@@ -36,7 +36,7 @@ from .fitting import (
     moved_by,
     relevant_constants,
 )
-from .monomials import SEARCH_PARTS, SearchedSets, WeightToMatch, large_beyond_path, resolve_monomial
+from .monomials import SEARCH_PARTS, SearchedSets, WeightToMatch, large_table_beyond_path, resolve_monomial
 from .search import SearchSettings
 
 ZERO_WEIGHT = 1e-9  # |beta_ij| * norm ratio below which a weight is structurally zero
@@ -160,10 +160,11 @@ class _WeightSearch:
     def monomial(self, ab: tuple[int, int], value: float, targets: list[tuple[dict, float]], at: Geometry,
                  parts: tuple[str, ...] = SEARCH_PARTS) -> tuple[sp.Expr | None, list[str]]:
         """resolve_monomial of one weight; with the open fits to come, a search past its path
-        that would be large waits for them (they find the sums at a few solves each; what they
-        leave is then searched there)."""
+        that would build a large table waits for them (they find the sums at a few solves each;
+        what they leave is then searched there)."""
         dimension = self.weights.dimensions[ab]
-        if parts == SEARCH_PARTS and self.open_fits and large_beyond_path(at, dimension, self.settings.alpha_factors):
+        large = large_table_beyond_path(at, dimension, self.settings.alpha_factors)
+        if parts == SEARCH_PARTS and self.open_fits and large:
             parts, self.later[ab] = ("path",), (value, targets, at)
         path = set().union(*self.space.path(*ab)) if self.space.path is not None else None
         return resolve_monomial(WeightToMatch(value, dimension, targets, self.size[ab]), at, self.settings,

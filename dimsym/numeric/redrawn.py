@@ -28,6 +28,8 @@ from .model import build_model
 from .observation import observe, tight_subtree_of_split
 
 
+KEPT_W_BYTES = 64 * 2**20  # re-drawn W kept for the other candidate splits; past it, a W asked again is computed
+# again (the same samples, the same W): romeo kept 231 W of 2.9 MB that nothing read again
 THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second W is computed on a thread; below,
 # the threads contend for the GIL more than they gain (docs/speed.md)
 
@@ -66,7 +68,7 @@ class RedrawnObservations:
 
     def __init__(self, mech: Mechanism, nb: NumericBase, spec: ObservationSpec):
         self.mech, self.nb, self.spec = mech, nb, spec
-        self.cache: dict[tuple, np.ndarray] = {}
+        self.cache: dict[tuple, np.ndarray] = {}  # the first W, up to KEPT_W_BYTES
         self.betas: dict[tuple, np.ndarray] = {}
         self.rows = "rank" if spec.samples is None else "default"  # given samples: those at every level
         model = build_model(mech)
@@ -85,12 +87,15 @@ class RedrawnObservations:
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
         key = _key(geometry)
-        if key not in self.cache:
+        W = self.cache.get(key)
+        if W is None:
             W = self._ahead((key, self.rows))
-            self.cache[key] = self._observed(geometry, self.rows, self.data) if W is None else W
+            W = self._observed(geometry, self.rows, self.data) if W is None else W
+            if not self.cache or sum(w.nbytes for w in self.cache.values()) + W.nbytes <= KEPT_W_BYTES:
+                self.cache[key] = W
             self.observed += 1
             self.tell(self.observed)
-        return self.cache[key]
+        return W
 
     def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:
         """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes

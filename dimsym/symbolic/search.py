@@ -290,7 +290,7 @@ def _confirmed(query: Query, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp:
     return Candidates(c[ok], rows[ok, 0], rows[ok, 1:1 + n], rows[ok, 1 + n:], coefs)
 
 
-TABLE_CACHE_BYTES = 256 * 2**20  # half tables kept per engine (one table of 60 lengths at d = 2 is ~90 MB)
+TABLE_CACHE_BYTES = 32 * 2**20  # half tables kept (60 lengths at d = 2: 26 MB in numpy); past it, built again
 
 
 def _bounded_cache(function):

@@ -11,6 +11,8 @@ import itertools
 
 import numpy as np
 
+MASK_BITS = 64  # functions of alpha up to this many are told apart by the bits of one integer
+
 
 def index_type(n_items: int) -> type[np.integer]:
     """The smallest unsigned type that holds the indices 0..n_items (n_items is the padding)."""
@@ -19,18 +21,21 @@ def index_type(n_items: int) -> type[np.integer]:
 
 def multisets(n_items: int, size: int) -> np.ndarray:
     """All sorted index tuples of `size` items of range(n_items), in lexicographic order (the
-    kernels' odometer order), shape (C(n_items + size - 1, size), size): each tuple of one item
-    fewer followed by every item from its last one on."""
+    kernels' odometer order), shape (C(n_items + size - 1, size), size): item f followed by
+    each tuple of one item fewer that starts at f or later (a tail of those tuples)."""
     dtype = index_type(n_items)
     if size == 0 or n_items == 0:
         return np.zeros((int(size == 0), size), dtype)
-    out = np.arange(n_items, dtype=dtype)[:, None]
-    for _ in range(size - 1):
-        last = out[:, -1].astype(np.intp)
-        counts = n_items - last
-        rows = np.repeat(np.arange(out.shape[0]), counts)
-        step = np.arange(rows.size) - np.repeat(np.cumsum(counts) - counts, counts)
-        out = np.column_stack((out[rows], (last[rows] + step).astype(dtype)))
+    items = np.arange(n_items)
+    out = items.astype(dtype)[:, None]
+    for width in range(2, size + 1):
+        offsets = np.searchsorted(out[:, 0], items)  # where the tuples starting at f or later begin
+        counts = out.shape[0] - offsets
+        tails = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts - offsets, counts)
+        longer = np.empty((tails.size, width), dtype)
+        longer[:, 0] = np.repeat(items, counts)
+        longer[:, 1:] = out[tails]
+        out = longer
     return out
 
 
@@ -69,18 +74,36 @@ def alpha_half(log_functions: np.ndarray, n_alpha: int, log_coefficients: np.nda
     (log |value|, exponents over f, [row; coefficient index] of each entry)."""
     n_f = log_functions.size
     signed = np.concatenate((np.zeros(1), log_functions, -log_functions))
-    combos = multisets(signed.size, n_alpha).astype(np.intp)
+    combos = multisets(signed.size, n_alpha)
+    if n_f <= MASK_BITS:
+        combos = combos[_without_inverse_pairs(combos, n_f)]
+    unit = np.zeros((signed.size, n_f), np.int8)  # the exponents of each factor of alpha
+    unit[1 + np.arange(n_f), np.arange(n_f)] = 1
+    unit[1 + n_f + np.arange(n_f), np.arange(n_f)] = -1
     exps = np.zeros((combos.shape[0], n_f), np.int8)
-    rows = np.arange(combos.shape[0])
     for column in combos.T:
-        factor = column > 0
-        exps[rows[factor], (column[factor] - 1) % n_f] += np.where(column[factor] <= n_f, 1, -1).astype(np.int8)
-    canonical = np.abs(exps).sum(axis=1) == (combos > 0).sum(axis=1)  # x and 1/x together cancel
-    logs, exps = _summed(signed, combos)[canonical], exps[canonical]
+        exps += unit[column]
+    if n_f > MASK_BITS:  # x and 1/x together cancel: fewer exponents than factors
+        canonical = np.abs(exps).sum(axis=1) == np.count_nonzero(combos, axis=1)
+        combos, exps = combos[canonical], exps[canonical]
+    logs = _summed(signed, combos)
     n_c = log_coefficients.size
     out_logs = (logs[:, None] + log_coefficients[None, :]).ravel()
     index = np.stack((np.repeat(np.arange(logs.size), n_c), np.tile(np.arange(n_c), logs.size)))
     return out_logs, exps, index
+
+
+def _without_inverse_pairs(combos: np.ndarray, n_f: int) -> np.ndarray:
+    """The combinations of alpha's factors (0 the unit, 1..n_f the functions, n_f+1..2n_f
+    their inverses) with no function and its inverse together, by bit masks."""
+    bits = np.left_shift(np.uint64(1), np.arange(n_f, dtype=np.uint64))
+    functions = np.concatenate((np.zeros(1, np.uint64), bits, np.zeros(n_f, np.uint64)))
+    inverses = np.concatenate((np.zeros(1 + n_f, np.uint64), bits))
+    seen, inverted = np.zeros(combos.shape[0], np.uint64), np.zeros(combos.shape[0], np.uint64)
+    for column in combos.T:
+        seen |= functions[column]
+        inverted |= inverses[column]
+    return (seen & inverted) == 0
 
 
 def match_halves(big: np.ndarray, small: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:

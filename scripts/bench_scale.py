@@ -4,10 +4,12 @@ rows) and a Talos-like humanoid as origin rows with grippers; seconds per stage,
     python scripts/bench_scale.py [--sizes 6 12 24 48 96] [--limit SECONDS] [--save]
 
 Every mechanism is written as a file (a temporary folder) and analysed as a user would
-(`dimsym.analyze(path)`); `load` is the loader's time, `numeric` and `symbolic` the stages'
-and `total` their sum (result.timings). A family stops at the first size whose total passed
---limit (default 300 s), so that the run ends; the growth exponent is the least-squares slope
-of log(total) against log(joints) over the sizes that ran. Lengths are named (every row its
+(`dimsym.analyze(path)`), each in a fresh process on one BLAS thread; `load` is the loader's
+time, `numeric` and `symbolic` the stages' and `total` their sum (result.timings; imports
+excluded); `peak MiB` the process's peak resident memory and `work MiB` that peak less the one
+after the imports. A family stops at the first size whose total passed --limit (default 300
+s), so that the run ends; the growth exponents are the least-squares slopes of log(total) and
+of log(peak MiB) and log(work MiB) against log(joints) over the sizes that ran. Lengths are named (every row its
 own), values drawn once from a fixed seed: the counts do not depend on them.
 """
 from __future__ import annotations
@@ -15,17 +17,12 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 import benchlib
 from benchlib import ROOT
-
-sys.path.insert(0, str(ROOT))  # the dimsym of this checkout
-
-import dimsym  # noqa: E402
 
 OUT = Path(__file__).with_name("bench_scale.txt")
 SIZES = (6, 12, 24, 48, 96)
@@ -110,24 +107,57 @@ def humanoid() -> str:
     return w.text()
 
 
+CHILD = """
+import json, sys, time
+import dimsym
+import dimsym.pipeline  # what analyze imports: sympy, numpy, pinocchio, the stages
+
+def peak_mib():
+    # this process's own peak (VmHWM): ru_maxrss would count the parent's memory copied at fork
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+imports = peak_mib()
+start = time.perf_counter()
+mech = dimsym.load(sys.argv[1])
+load = time.perf_counter() - start
+result = dimsym.analyze(mech)
+t, counts = result.timings, result.status_counts()
+print(json.dumps({"joints": sum(b.joint != "fixed" for b in mech.bodies), "n_standard": result.n_standard,
+                  "n_base": result.n_base, "load": load, "numeric": t["numeric"], "symbolic": t["symbolic"],
+                  "total": load + t["numeric"] + t["symbolic"], "numeric_weights": counts["numeric"],
+                  "verified": counts["verified"], "imports_mib": imports, "peak_mib": peak_mib()}))
+"""
+
+
 def run(path: Path) -> dict:
-    start = time.perf_counter()
-    mech = dimsym.load(path)
-    load = time.perf_counter() - start
-    result = dimsym.analyze(mech)
-    t = result.timings
-    counts = result.status_counts()
-    return {"joints": sum(b.joint != "fixed" for b in mech.bodies), "n_standard": result.n_standard,
-            "n_base": result.n_base, "load": load, "numeric": t["numeric"], "symbolic": t["symbolic"],
-            "total": load + t["numeric"] + t["symbolic"], "numeric_weights": counts["numeric"],
-            "verified": counts["verified"]}
+    """One mechanism analysed in a fresh process of the dimsym of this checkout, one BLAS thread;
+    its timings (imports excluded) and its peak memory, after the imports and at the end."""
+    r = benchlib.run_child(CHILD, [path], env=benchlib.child_env(1, pythonpath=ROOT))
+    if "error" in r:
+        sys.exit(f"{path.name}: {r['error']}")
+    r["work_mib"] = r["peak_mib"] - r["imports_mib"]
+    return r
 
 
-def slope(rows: list[dict]) -> float | None:
+def slope(rows: list[dict], key: str = "total") -> float | None:
+    """The least-squares slope of log(key) against log(joints): the growth exponent."""
     if len(rows) < 2:
         return None
-    x, y = np.log([r["joints"] for r in rows]), np.log([max(r["total"], 1e-9) for r in rows])
+    x, y = np.log([r["joints"] for r in rows]), np.log([max(r[key], 1e-9) for r in rows])
     return float(np.polyfit(x, y, 1)[0])
+
+
+def row(label: str, r: dict) -> str:
+    return (f"{label:<34} {r['joints']:>6} {r['n_standard']:>6} {r['n_base']:>6} {r['load']:>7.2f} "
+            f"{r['numeric']:>8.2f} {r['symbolic']:>9.2f} {r['total']:>8.2f} {r['verified']:>8} "
+            f"{r['numeric_weights']:>9} {r['peak_mib']:>8.0f} {r['work_mib']:>8.0f}")
 
 
 def main() -> None:
@@ -136,16 +166,15 @@ def main() -> None:
     ap.add_argument("--limit", type=float, default=300.0, help="stop a family after a size above this (s)")
     ap.add_argument("--save", action="store_true", help=f"also write the table to {OUT.name}")
     args = ap.parse_args()
-    table = benchlib.Table("bench_scale: seconds of one run each, in this process (BLAS capped by dimsym)")
+    table = benchlib.Table("bench_scale: seconds of one run each, a fresh process each (imports excluded), one "
+                           "BLAS thread; peak MiB = the process's peak resident memory, work MiB = that peak less "
+                           "the one after the imports", child_blas=1)
     emit = table.emit
     header = (f"{'mechanism':<34} {'joints':>6} {'n_std':>6} {'n_base':>6} {'load':>7} {'numeric':>8} "
-              f"{'symbolic':>9} {'total':>8} {'verified':>8} {'numeric w':>9}")
+              f"{'symbolic':>9} {'total':>8} {'verified':>8} {'numeric w':>9} {'peak MiB':>8} {'work MiB':>8}")
     families = [(f"{'tree' if tree else 'chain'}, {rows} rows", build, tree)
                 for rows, build in (("MDH", mdh_mechanism), ("origin", origin_mechanism)) for tree in (False, True)]
     with tempfile.TemporaryDirectory() as tmp:
-        warm = Path(tmp, "warm.yaml")
-        warm.write_text(mdh_mechanism(3, False))
-        dimsym.analyze(warm)  # imports and numba kernels out of the first timing
         emit(header)
         for label, build, tree in families:
             done = []
@@ -154,21 +183,16 @@ def main() -> None:
                 path.write_text(build(n, tree))
                 r = run(path)
                 done.append(r)
-                emit(f"{label + f' {n}':<34} {r['joints']:>6} {r['n_standard']:>6} {r['n_base']:>6} {r['load']:>7.2f} "
-                     f"{r['numeric']:>8.2f} {r['symbolic']:>9.2f} {r['total']:>8.2f} {r['verified']:>8} "
-                     f"{r['numeric_weights']:>9}")
+                emit(row(label + f" {n}", r))
                 if r["total"] > args.limit:
                     emit(f"{label}: stopped after {n} joints ({r['total']:.0f} s > --limit {args.limit:g} s)")
                     break
-            s = slope(done)
-            emit(f"{label}: growth exponent (log-log slope of total over joints) "
-                 f"{'n/a' if s is None else f'{s:.2f}'}")
+            exponents = [slope(done, key) for key in ("total", "peak_mib", "work_mib")]
+            emit(f"{label}: growth exponents (log-log slopes over joints) of the time, the peak memory and the work "
+                 "memory: " + ", ".join("n/a" if e is None else f"{e:.2f}" for e in exponents))
         path = Path(tmp, "talos_like.yaml")
         path.write_text(humanoid())
-        r = run(path)
-        emit(f"{'Talos-like humanoid + grippers':<34} {r['joints']:>6} {r['n_standard']:>6} {r['n_base']:>6} "
-             f"{r['load']:>7.2f} {r['numeric']:>8.2f} {r['symbolic']:>9.2f} {r['total']:>8.2f} {r['verified']:>8} "
-             f"{r['numeric_weights']:>9}")
+        emit(row("Talos-like humanoid + grippers", run(path)))
     table.save(OUT if args.save else None)
 
 

@@ -1,7 +1,8 @@
 """Real robots end to end: per robot, moving joints, standard and base counts and seconds per
 stage: reading the XML into the mechanism document (parse), validating it into a Mechanism
-(convert), the numeric base, the symbolic stage, the whole analysis; and the status of the
-weights. Each robot in a fresh Python process (imports not counted), with a time limit (a
+(convert), the numeric base, the symbolic stage, the whole analysis; the status of the
+weights; the process's peak resident memory and that peak less the one after the imports
+(work MiB). Each robot in a fresh Python process (imports not counted), with a time limit (a
 robot over it shows the stages it finished and the one it was in) and a memory limit (a
 MemoryError is its result: some robots' search would take the machine's memory).
 
@@ -28,13 +29,22 @@ VENDORED = [ROOT / "cases" / "urdf" / f"{n}.urdf" for n in ("ur5_robot", "panda"
 # Run by default too, read from the installed example-robot-data (their licence headers keep
 # them out of the repository): path below the distribution's robots/ folder.
 INSTALLED = ["talos_data/robots/talos_reduced.urdf", "talos_data/robots/talos_full_v2.urdf"]
-SLOW = 10.0  # seconds: the issue's target for every robot of the collection
+SLOW = 3.0  # seconds: the target for every robot of the collection
 CHILD = """
 import json, sys, time
 from dimsym.errors import InputError, MechanismError
 from dimsym.io.parse import parse_mechanism, robot_document
 from dimsym.pipeline import analyze
-path, out = sys.argv[1], {}
+def peak_mib():  # this process's own peak (VmHWM): ru_maxrss would count the parent copied at fork
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+path, out = sys.argv[1], {"imports_mib": peak_mib()}
 def report(**values):  # one line per finished stage: a robot stopped by the time limit keeps them
     out.update(values)
     print(json.dumps(out), flush=True)
@@ -52,14 +62,14 @@ try:
     result = analyze(mech, progress=progress)
     report(n_standard=result.n_standard, n_base=result.n_base, numeric=result.timings.get("numeric", 0.0),
            symbolic=result.timings.get("symbolic", 0.0), analysis=time.perf_counter() - t2,
-           counts=result.status_counts(), stage="done")
+           counts=result.status_counts(), peak_mib=peak_mib(), stage="done")
 except InputError as exc:
     report(error=str(exc).removeprefix(path + ": "), stage="refused")
 except (MechanismError, Exception) as exc:
     report(error=f"{type(exc).__name__} in the {out.get('stage', 'reading')} stage: {exc}", stage="failed")
 """
 HEADER = ("| robot | joints | coupled | n_std | n_base | parse s | convert s | numeric s | symbolic s "
-          "| analysis s | verified | nominal-only | numeric |")
+          "| analysis s | verified | nominal-only | numeric | peak MiB | work MiB |")
 
 
 def collection(needed: bool = True) -> list[Path]:
@@ -116,7 +126,8 @@ def row(name: str, r: dict) -> str:
     c = r["counts"]
     return (f"| {name} | {r['joints']} | {r['couplings']} | {r['n_standard']} | {r['n_base']} | {r['parse']:.3f} | "
             f"{r['convert']:.3f} | {r['numeric']:.2f} | {r['symbolic']:.2f} | {r['analysis']:.2f} | "
-            f"{c['verified']} | {c['nominal-only']} | {c['numeric']} |")
+            f"{c['verified']} | {c['nominal-only']} | {c['numeric']} | {r['peak_mib']:.0f} | "
+            f"{r['peak_mib'] - r['imports_mib']:.0f} |")
 
 
 def summary(results: dict[str, dict], seconds: float) -> list[str]:
@@ -127,6 +138,11 @@ def summary(results: dict[str, dict], seconds: float) -> list[str]:
              f"verified), {sum('timeout' in r for r in results.values())} over the time limit, "
              f"{sum(r.get('stage') == 'refused' for r in results.values())} refused with an InputError, "
              f"{sum(r.get('stage') == 'failed' for r in results.values())} failed"]
+    lines.append(f"analysis seconds summed over the robots analysed: {sum(r['analysis'] for r in done.values()):.1f}; "
+                 f"peak memory at most {max((r['peak_mib'] for r in done.values()), default=0):.0f} MiB, at most "
+                 f"{max((r['peak_mib'] - r['imports_mib'] for r in done.values()), default=0):.0f} MiB above the "
+                 f"imports' {min((r['imports_mib'] for r in done.values()), default=0):.0f}-"
+                 f"{max((r['imports_mib'] for r in done.values()), default=0):.0f} MiB")
     slow = [(n, r) for n, r in results.items() if "timeout" in r or r.get("analysis", 0) > SLOW]
     if slow:
         lines.append(f"over {SLOW:.0f} s: " + "; ".join(
@@ -156,7 +172,7 @@ def main() -> None:
                            f"{args.timeout:.0f} s and {args.memory:g} GB per robot"
                            + (", --merge-equal" if args.merge_equal else "") + (f"; {args.note}" if args.note else ""),
                            child_blas=1)
-    table.emit("", HEADER, "|" + "---|" * 13)
+    table.emit("", HEADER, "|" + "---|" * 15)
     results, start = {}, time.perf_counter()
     for path in robots:
         name = robot_name(path)

@@ -7,9 +7,11 @@ example-robot-data collection among them) analysed in a fresh process, its resul
     python scripts/snapshot_results.py --compare before.json [--robots] [--cases ...]
 
 --compare runs the same cases again and lists every difference: expressions, terms and their
-status, counts, unresolved and no-effect parameters, warnings ("results"), and apart from them
-weights' values that differ by more than 1e-12 relatively ("values"). It exits 1 on a
-difference of results. A case that fails is kept as its error (and compared as such).
+status, counts, unresolved and no-effect parameters, warnings ("results"); apart from them
+weights' values that differ by more than 1e-12 relatively ("values"), and the candidates a
+term's search rejected on its way ("rejects": which searches run before a weight is found
+changes them, not the weight). It exits 1 on a difference of results. A case that fails is
+kept as its error (and compared as such).
 """
 from __future__ import annotations
 
@@ -57,12 +59,13 @@ def snapshot(files: dict[str, Path], timeout: float) -> dict[str, dict]:
     return results
 
 
-def without_values(doc):
-    """The result with every weight's value removed (compared apart, to a tolerance)."""
+def without(doc, keys: tuple[str, ...] = ("value", "rejected")):
+    """The result without the weights' values (compared apart, to a tolerance) and their
+    searches' rejects (compared apart)."""
     if isinstance(doc, dict):
-        return {k: without_values(v) for k, v in doc.items() if k != "value"}
+        return {k: without(v, keys) for k, v in doc.items() if k not in keys}
     if isinstance(doc, list):
-        return [without_values(v) for v in doc]
+        return [without(v, keys) for v in doc]
     return doc
 
 
@@ -78,20 +81,33 @@ def values(doc, where: str = "") -> dict[str, float]:
     return {}
 
 
-def differences(before: dict, after: dict) -> tuple[list[str], list[str]]:
-    """(results, values): the cases whose results differ, and the values beyond RELATIVE."""
-    results, moved = [], []
+def differences(before: dict, after: dict) -> tuple[list[str], list[str], list[str]]:
+    """(results, values, rejects): the cases whose results differ, the values beyond RELATIVE,
+    and the cases whose rejects differ (how many terms, and the counts of their lines)."""
+    results, moved, rejects = [], [], []
     for name in sorted(set(before) | set(after)):
         a, b = before.get(name), after.get(name)
         if a is None or b is None:
             results.append(f"{name}: only {'after' if a is None else 'before'}")
             continue
-        if without_values(a) != without_values(b):
-            results.append(f"{name}: {first_difference(without_values(a), without_values(b))}")
+        if without(a) != without(b):
+            results.append(f"{name}: {first_difference(without(a), without(b))}")
         va, vb = values(a), values(b)
         moved += [f"{name}{k}: {va[k]!r} -> {vb.get(k)!r}" for k in va
                   if k in vb and abs(va[k] - vb[k]) > RELATIVE * max(abs(va[k]), abs(vb[k]), 1e-300)]
-    return results, moved
+        ra, rb = rejected(a), rejected(b)
+        changed = [k for k in ra if ra[k] != rb.get(k)]
+        if changed:
+            first, was, now = changed[0], ra[changed[0]], rb.get(changed[0], [])
+            rejects.append(f"{name}: {len(changed)} terms, e.g. {first}: {len(was)} lines -> {len(now)}, "
+                           f"the last {was[-1:]} -> {now[-1:]}")
+    return results, moved, rejects
+
+
+def rejected(doc) -> dict[str, list[str]]:
+    """The rejects of every term that lists some, by base parameter and term."""
+    return {f"{p['name']}/{t['parameter']}": t["rejected"] for p in doc.get("base_parameters", [])
+            for t in p.get("terms", []) if t.get("rejected")}
 
 
 def first_difference(a, b, where: str = "") -> str:
@@ -122,10 +138,10 @@ def main() -> None:
         return
     before = json.loads(Path(args.compare).read_text())
     before = {k: v for k, v in before.items() if k in results}
-    changed, moved = differences(before, results)
+    changed, moved, rejects = differences(before, results)
     print(f"{len(results)} cases compared: {len(changed)} with other results, {len(moved)} values beyond "
-          f"{RELATIVE:g} relative")
-    for line in changed + moved[:50]:
+          f"{RELATIVE:g} relative, {len(rejects)} with other rejects")
+    for line in changed + moved[:50] + rejects:
         print("  " + line)
     sys.exit(1 if changed else 0)
 

@@ -1,6 +1,7 @@
 """dimsym against OpenSYMORO (Khalil's symbolic grouping rules) on the same robots: whole-process
 seconds and peak memory of `dimsym run CASE` and of OpenSYMORO's `Robot.compute_baseparams()`
-on a Robot built from the same case file, paired and alternated.
+on a Robot built from the same case file, paired and alternated, beside the imports of a dimsym
+run alone (no work: the floor of its time and memory).
 
     python scripts/bench_symoro.py --source DIR [--cases puma560 humanoid] [--rounds 7]
                                    [--scratch DIR] [--save scripts/bench_symoro.txt]
@@ -44,6 +45,7 @@ PACKAGES = ("pysymoro", "symoroutils")
 HOW_TO_GET = ("OpenSYMORO's source is needed: git clone https://github.com/symoro/symoro DIR, then "
               "python scripts/bench_symoro.py --source DIR (or OPENSYMORO_SRC=DIR); skipped")
 DIMSYM = "import sys; from dimsym.cli import entry; sys.argv[0] = 'dimsym'; entry()"  # the console script
+IMPORTS = "import os, dimsym.cli, dimsym.io.parse, dimsym.pipeline; os._exit(0)"  # what a run imports, no work
 SYMORO = r"""
 import json, sys
 import sympy
@@ -137,27 +139,39 @@ def symoro_run(table: Path, armature: bool, name: str, env: dict[str, str]) -> d
             ["n_base"]}
 
 
+def imports_run(env: dict[str, str]) -> dict:
+    """The imports of `dimsym run` alone (the cli, the reader, the stages), as a whole process."""
+    done = benchlib.run_process([sys.executable, "-c", IMPORTS], env=env)
+    if done["returncode"]:
+        sys.exit(f"dimsym's imports failed: {done['stderr'].strip().splitlines()[-1:]}")
+    return {"wall": done["wall"], "peak_mib": done["peak_mib"]}
+
+
 def measure(case: Path, ported: Path, scratch: Path, rounds: int) -> dict[str, list[dict]]:
-    """The paired, alternated rounds of one case."""
+    """The paired, alternated rounds of one case, dimsym's imports alone among them."""
     rows, armature = mdh_rows(case)
     table = scratch / f"{case.stem}.json"
     table.write_text(json.dumps(rows))
     dimsym_env = benchlib.child_env(1, pythonpath=ROOT)
     symoro_env = benchlib.child_env(1, pythonpath=ported, HOME=str(scratch))
     return benchlib.alternate({"dimsym": lambda: dimsym_run(case, dimsym_env),
-                               "OpenSYMORO": lambda: symoro_run(table, armature, case.stem, symoro_env)}, rounds)
+                               "OpenSYMORO": lambda: symoro_run(table, armature, case.stem, symoro_env),
+                               "imports": lambda: imports_run(dimsym_env)}, rounds)
 
 
 def line(case: str, runs: dict[str, list[dict]]) -> str:
-    ours, theirs = runs["dimsym"], runs["OpenSYMORO"]
+    ours, theirs, imports = runs["dimsym"], runs["OpenSYMORO"], runs["imports"]
 
     def median(rs, key):
         return statistics.median(r[key] for r in rs)
     ratio = benchlib.paired_ratio([r["wall"] for r in ours], [r["wall"] for r in theirs])
     memory = benchlib.paired_ratio([r["peak_mib"] for r in ours], [r["peak_mib"] for r in theirs])
     spread = f"{min(r['wall'] for r in ours):.2f}-{max(r['wall'] for r in ours):.2f}"
+    floor = benchlib.paired_ratio([r["wall"] for r in imports], [r["wall"] for r in theirs])
+    above = statistics.median(a["peak_mib"] - b["peak_mib"] for a, b in zip(ours, imports, strict=True))
     return (f"| {case} | {median(ours, 'wall'):.2f} ({spread}) | {median(theirs, 'wall'):.2f} | {ratio:.2f} | "
-            f"{median(ours, 'peak_mib'):.0f} | {median(theirs, 'peak_mib'):.0f} | {memory:.2f} | "
+            f"{median(imports, 'wall'):.2f} ({floor:.2f}) | {median(ours, 'peak_mib'):.0f} | "
+            f"{median(theirs, 'peak_mib'):.0f} | {memory:.2f} | {above:.0f} | "
             f"{ours[0]['n_base']} / {theirs[0]['n_base']} |")
 
 
@@ -186,8 +200,9 @@ def main() -> None:
                                f"port) compute_baseparams() on the same case, whole process each, {args.rounds} paired "
                                f"rounds alternated; seconds and peak MiB are medians, ratios dimsym / OpenSYMORO are "
                                f"medians of the rounds' ratios", child_blas=1)
-        table.emit("", "| case | dimsym s (range) | OpenSYMORO s | time ratio | dimsym MiB | OpenSYMORO MiB | "
-                   "memory ratio | n_base dimsym / OpenSYMORO |", "|" + "---|" * 8)
+        table.emit("", "| case | dimsym s (range) | OpenSYMORO s | time ratio | dimsym's imports alone s (ratio to "
+                   "OpenSYMORO) | dimsym MiB | OpenSYMORO MiB | memory ratio | dimsym MiB above its imports | "
+                   "n_base dimsym / OpenSYMORO |", "|" + "---|" * 10)
         for name in args.cases:
             table.emit(line(name, measure(ROOT / "cases" / f"{name}.yaml", ported, scratch, args.rounds)))
         table.save(args.save)

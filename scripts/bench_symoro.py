@@ -36,6 +36,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import benchlib
@@ -188,7 +189,9 @@ def main() -> None:
         print(HOW_TO_GET)
         return
     try:
-        import lib2to3  # noqa: F401  (removed in Python 3.13)
+        with warnings.catch_warnings():  # deprecated since 3.9: the port is all it is used for
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import lib2to3  # noqa: F401  (removed in Python 3.13)
     except ImportError:
         print("this Python has no lib2to3 (removed in 3.13) to port OpenSYMORO: run with Python 3.12 or older; skipped")
         return

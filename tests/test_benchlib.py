@@ -65,3 +65,13 @@ def test_run_process_does_not_charge_a_command_with_its_parents_memory():
     small = benchlib.run_process([sys.executable, "-c", "pass"])
     assert small["peak_mib"] < 100
     del parent
+
+
+def test_the_opensymoro_bench_reads_a_case_as_khalils_table():
+    import bench_symoro
+    rows, armature = bench_symoro.mdh_rows(benchlib.ROOT / "cases" / "puma560.yaml")
+    assert [r["ant"] for r in rows] == [0, 1, 2, 3, 4, 5] and not armature
+    assert (rows[2]["d"], rows[2]["r"], rows[2]["alpha"], rows[2]["theta"]) == ("D3", "RL3", "0", "q")
+    rows, _ = bench_symoro.mdh_rows(benchlib.ROOT / "cases" / "humanoid.yaml")
+    assert rows[2]["ant"] == 2 and rows[2]["gamma"] == "pi/2"  # h1 on t2, turned by gamma
+    assert bench_symoro.source_folder("/nonexistent") is None

@@ -19,7 +19,9 @@ are Khalil's `d` and `r`, `gamma` and `b` as they are; a fixed base (`sigma[0]` 
 z, the actuator inertias IA<j> only where the case's options ask for armature (dimsym adds them
 only then), so that both group the same standard parameters. Its whole process is timed: Python
 start, imports, building the Robot, `compute_baseparams()` (which writes its equations to a file
-below HOME, set to the scratch folder). Both children cap BLAS at one thread. Each round runs
+below HOME, set to the scratch folder). Both children cap BLAS at one thread and read every
+module's bytecode from the scratch folder (compiled by one run of each before the rounds, as an
+installed package's is at install). Each round runs
 the two of a case back to back, the order flipped every round; the ratio is the median of the
 per-round ratios. The base counts of both are printed: the same count is the same work.
 
@@ -153,11 +155,15 @@ def measure(case: Path, ported: Path, scratch: Path, rounds: int) -> dict[str, l
     rows, armature = mdh_rows(case)
     table = scratch / f"{case.stem}.json"
     table.write_text(json.dumps(rows))
-    dimsym_env = benchlib.child_env(1, pythonpath=ROOT)
-    symoro_env = benchlib.child_env(1, pythonpath=ported, HOME=str(scratch))
-    return benchlib.alternate({"dimsym": lambda: dimsym_run(case, dimsym_env),
-                               "OpenSYMORO": lambda: symoro_run(table, armature, case.stem, symoro_env),
-                               "imports": lambda: imports_run(dimsym_env)}, rounds)
+    bytecode = scratch / "bytecode"
+    dimsym_env = benchlib.with_bytecode(benchlib.child_env(1, pythonpath=ROOT), bytecode)
+    symoro_env = benchlib.with_bytecode(benchlib.child_env(1, pythonpath=ported, HOME=str(scratch)), bytecode)
+    variants = {"dimsym": lambda: dimsym_run(case, dimsym_env),
+                "OpenSYMORO": lambda: symoro_run(table, armature, case.stem, symoro_env),
+                "imports": lambda: imports_run(dimsym_env)}
+    for variant in variants.values():  # not timed: each compiles its modules' bytecode once
+        variant()
+    return benchlib.alternate(variants, rounds)
 
 
 def line(case: str, runs: dict[str, list[dict]]) -> str:

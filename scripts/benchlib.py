@@ -134,6 +134,16 @@ def child_env(blas_threads: int | None = 1, pythonpath: str | Path | None = None
     return env
 
 
+def with_bytecode(env: dict[str, str], folder: str | Path) -> dict[str, str]:
+    """`env` with every module's bytecode read from and written to `folder` (PYTHONPYCACHEPREFIX),
+    as an installed package runs: where the environment sets PYTHONDONTWRITEBYTECODE, each run
+    would otherwise compile the checkout's modules from their sources (0.1-0.2 s for dimsym's).
+    Run each command once before timing it, to compile them."""
+    env = {k: v for k, v in env.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(folder)
+    return env
+
+
 def run_child(code: str, args: Sequence[str | Path] = (), env: dict[str, str] | None = None,
               timeout: float | None = None, memory_gb: float | None = None, cwd: str | Path = ROOT) -> dict[str, Any]:
     """Run `python -c code *args` and return its last stdout line read as JSON, with `process`

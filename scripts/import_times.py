@@ -6,7 +6,9 @@ processes, and what the run imports that no package of dimsym needs at import.
 
 --root runs another checkout of dimsym (an earlier commit, unpacked with `git archive`) to
 compare. Imports made during the run (lambdify's, sympy's lazy ones) count as well: they are
-what a user waits for. One BLAS thread; all numbers from one run on this machine.
+what a user waits for. Bytecode is compiled by a first run (not counted) into a temporary
+folder, as an installed package's is at install. One BLAS thread; all numbers from one run
+on this machine.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import re
 import statistics
 import subprocess
 import sys
+import tempfile
 from collections import defaultdict
 from pathlib import Path
 
@@ -31,10 +34,10 @@ def package(module: str) -> str:
     return ".".join(parts[:2]) if parts[0] == "dimsym" and len(parts) > 1 else parts[0]
 
 
-def one_run(root: Path, case: Path) -> dict[str, float]:
+def one_run(root: Path, case: Path, env: dict[str, str]) -> dict[str, float]:
     """Milliseconds of own import time by package in one fresh `dimsym run`."""
     out = subprocess.run([sys.executable, "-X", "importtime", "-c", RUN, "run", str(case)], capture_output=True,
-                         text=True, env=benchlib.child_env(1, pythonpath=root), cwd=root)
+                         text=True, env=env, cwd=root)
     if out.returncode:
         sys.exit(f"dimsym run {case.name} failed: {out.stderr.strip().splitlines()[-1:]}")
     totals: dict[str, float] = defaultdict(float)
@@ -57,7 +60,10 @@ def main() -> None:
     table = benchlib.Table(f"import_times: own import time by package of `dimsym run cases/{case.name}` "
                            f"(python -X importtime), median of {args.runs} fresh processes, ms; checkout "
                            f"{'this one' if args.root == ROOT else args.root.name}", child_blas=1)
-    runs = [one_run(args.root.resolve(), case) for _ in range(args.runs)]
+    with tempfile.TemporaryDirectory() as bytecode:
+        env = benchlib.with_bytecode(benchlib.child_env(1, pythonpath=args.root.resolve()), bytecode)
+        one_run(args.root.resolve(), case, env)  # not counted: compiles the bytecode
+        runs = [one_run(args.root.resolve(), case, env) for _ in range(args.runs)]
     names = sorted(set().union(*runs), key=lambda n: -statistics.median(r.get(n, 0.0) for r in runs))
     medians = {n: statistics.median(r.get(n, 0.0) for r in runs) for n in names}
     total = statistics.median(sum(r.values()) for r in runs)

@@ -2,7 +2,8 @@
 stage: reading the XML into the mechanism document (parse), validating it into a Mechanism
 (convert), the numeric base, the symbolic stage, the whole analysis; the status of the
 weights; the process's peak resident memory and that peak less the one after the imports
-(work MiB). Each robot in a fresh Python process (imports not counted), with a time limit (a
+(work MiB). Each robot in a fresh Python process (imports not counted; bytecode compiled once
+into a temporary folder, as an installation's), with a time limit (a
 robot over it shows the stages it finished and the one it was in) and a memory limit (a
 MemoryError is its result: some robots' search would take the machine's memory).
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -103,11 +105,13 @@ def robot_name(path: Path) -> str:
     return f"{path.parent.parent.name.removesuffix('_description')}/{path.stem}"
 
 
-def measure(path: Path, timeout: float, merge_equal: bool = False, memory_gb: float = 6.0) -> dict:
+def measure(path: Path, timeout: float, merge_equal: bool = False, memory_gb: float = 6.0,
+            env: dict[str, str] | None = None) -> dict:
     """The child's last report, with `timeout` set when the time limit stopped it; the child
-    may use `memory_gb` of address space (beyond it, a MemoryError is its report)."""
-    r = benchlib.run_child(CHILD, [path, "1" if merge_equal else "0"], env=benchlib.child_env(1), timeout=timeout,
-                           memory_gb=memory_gb)
+    may use `memory_gb` of address space (beyond it, a MemoryError is its report); `env`: the
+    child's environment (default: one BLAS thread)."""
+    r = benchlib.run_child(CHILD, [path, "1" if merge_equal else "0"], env=env or benchlib.child_env(1),
+                           timeout=timeout, memory_gb=memory_gb)
     if "error" in r and "stage" not in r:  # no report at all: the child died
         r["stage"] = "failed"
     r["wall"] = r.pop("process")
@@ -173,12 +177,14 @@ def main() -> None:
                            + (", --merge-equal" if args.merge_equal else "") + (f"; {args.note}" if args.note else ""),
                            child_blas=1)
     table.emit("", HEADER, "|" + "---|" * 15)
-    results, start = {}, time.perf_counter()
-    for path in robots:
-        name = robot_name(path)
-        results[name] = measure(path, args.timeout, args.merge_equal, args.memory)
-        table.emit(row(name, results[name]))
-    table.emit("", *summary(results, time.perf_counter() - start))
+    with tempfile.TemporaryDirectory() as bytecode:  # compiled by the first robot, as an installation's
+        env = benchlib.with_bytecode(benchlib.child_env(1), bytecode)
+        results, start = {}, time.perf_counter()
+        for path in robots:
+            name = robot_name(path)
+            results[name] = measure(path, args.timeout, args.merge_equal, args.memory, env)
+            table.emit(row(name, results[name]))
+        table.emit("", *summary(results, time.perf_counter() - start))
     table.save(args.save)
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
 import sys
 import tempfile
 from functools import partial
@@ -33,6 +34,15 @@ c = result.status_counts()
 print(json.dumps({"symbolic": result.timings["symbolic"], "total": result.timings["total"],
                   "n_base": result.n_base, "verified": c["verified"], "numeric": c["numeric"]}))
 """
+
+
+def checkout_name(tree: Path) -> str:
+    """The commit of a git checkout, else the folder's name (a table names no path of the run)."""
+    try:
+        return "commit " + subprocess.run(["git", "-C", str(tree), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                          text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return tree.name
 
 
 def run(tree: Path, case: Path, timeout: float) -> dict | None:
@@ -106,7 +116,7 @@ def main() -> None:
     cases += generated(args.generated, Path(tempfile.mkdtemp(prefix="bench_symbolic_")))
     rounds = "one run" if args.rounds == 1 else f"median of {args.rounds} alternating runs"
     table = benchlib.Table(f"bench_symbolic: seconds of the symbolic stage, {rounds}, fresh process each, "
-                           f"before = {args.before}", child_blas=1)
+                           f"before = {checkout_name(args.before)}", child_blas=1)
     table.emit(f"{'case':28s} {'n_base':>6s} {'before s':>9s} {'after s':>9s} {'ratio':>7s} "
                f"{'total before':>13s} {'total after':>12s} {'numeric before':>15s} {'numeric after':>14s}")
     for name, case in cases:

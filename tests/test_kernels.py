@@ -106,10 +106,11 @@ def test_kernels_run_uncached_where_no_cache_can_be_written(tmp_path):
     blocked.write_text("not a directory")
     env = {**os.environ, "PYTHONPATH": str(package), "HOME": str(blocked), "NUMBA_CACHE_DIR": str(blocked / "numba"),
            "XDG_CACHE_HOME": str(blocked / "cache"), "PYTHONDONTWRITEBYTECODE": "1"}
-    code = ("import dimsym, dimsym.symbolic.search as s; from dimsym.symbolic import kernels; assert dimsym.__file__.startswith(%r); "
+    code = ("import dimsym, dimsym.symbolic.search as s; from dimsym.symbolic import kernels; "
+            f"assert dimsym.__file__.startswith({str(package)!r}); "
             "q = s.Query.of(0.5 * 0.7, 2, [0.5, 0.7], [0.3]); "
             "r = [s.search_indexed_numba(q)[0].simplest(), s.search_enumerate(q).simplest()]; "
-            "print(kernels.CACHED, r[0] == r[1], r[0][0])") % str(package)
+            "print(kernels.CACHED, r[0] == r[1], r[0][0])")
     out = _run(code, env, tmp_path)
     assert out.returncode == 0, out.stderr
     here = find_monomials(0.5 * 0.7, 2, [0.5, 0.7], [0.3])[0]

@@ -165,7 +165,8 @@ def terms_disagreeing(mech: Mechanism, data: dict, path: str, coefs: list[list[s
             if not (isinstance(t, dict) and isinstance(t.get("parameter"), str) and isinstance(t.get("weight"), str)):
                 raise InputError(path, key, "expected a mapping with parameter and weight strings")
             if t["parameter"] not in names:
-                raise InputError(path, key + ".parameter", f"expected a standard parameter, got {t['parameter'][:40]!r}")
+                raise InputError(path, key + ".parameter",
+                                 f"expected a standard parameter, got {t['parameter'][:40]!r}")
             weight = expressions.read_expression(t["weight"], constants, file=path, key=key + ".weight",
                                                  max_magnitude=RESULT_MAGNITUDE, at=mech.geometry,
                                                  unknown_hint="expected the mechanism's named lengths and angles")
@@ -345,7 +346,8 @@ def check_result(mech: Mechanism, data: dict, path: str = "<result>", *, redraws
                          [n for n, s in zip(names, symbolic) if not s],
                          redraws if geometry.values and keep else 0, disagreeing=disagreeing)
     if mech.tied:
-        report.notes.append(f"checked with the named constants the file ties kept equal ({tied_text(mech.tied, original)})")
+        report.notes.append("checked with the named constants the file ties kept equal "
+                            f"({tied_text(mech.tied, original)})")
     settings = data.get("settings")
     claimed_part = settings.get("part") if isinstance(settings, dict) else None
     if isinstance(claimed_part, str) and claimed_part != part:

@@ -9,15 +9,14 @@ the model keeps the linear map `phi_pin = P @ phi_contract`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cache, cached_property, lru_cache
 
 import numpy as np
 import pinocchio as pin
 import sympy as sp
 
-from ..io.mechanism import INERTIAL, Mechanism, characteristic_length
 from ..io.expressions import numeric_function
-
+from ..io.mechanism import Mechanism, characteristic_length
 
 
 @dataclass
@@ -149,7 +148,7 @@ class Model:
         return self.couple(q)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _lambdified(matrix: sp.ImmutableMatrix, names: tuple[str, ...]):
     return numeric_function([sp.Symbol(n) for n in names], matrix)
 

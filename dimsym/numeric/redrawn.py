@@ -27,7 +27,6 @@ from .dimensions import column_scales
 from .model import build_model
 from .observation import observe, tight_subtree_of_split
 
-
 KEPT_W_BYTES = 16 * 2**20  # re-drawn W kept for the other candidate splits; past it, a W asked again is computed
 # again (the same samples, the same W): romeo kept 231 W of 2.9 MB that nothing read again
 THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second W is computed on a thread; below,
@@ -118,7 +117,7 @@ class RedrawnObservations:
                 return self.beta(geometry, split)
         return self.betas[key]
 
-    def weights_of(self, split: NumericBase) -> "SplitWeights":
+    def weights_of(self, split: NumericBase) -> SplitWeights:
         """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
         return SplitWeights(self, split)
 
@@ -229,7 +228,7 @@ class SplitWeights:
         self.observed.prefetch(geometries, self.split)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _executor(workers: int):
     """The worker threads of prefetch (one pool of each size, kept for the process; a forked
     child makes its own: it inherits the pools but not their threads, and would wait forever).

@@ -33,15 +33,15 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from ..numeric.dimensions import column_scales, parameter_dimensions
+from ..checks.verify import CheckReport, check_result, coefficient_function, coefficient_rows
 from ..errors import InputError
+from ..io.expressions import numeric_function
 from ..io.mechanism import Mechanism, characteristic_length
 from ..io.parse import read_document
+from ..numeric.dimensions import column_scales, parameter_dimensions
 from ..numeric.geometry import UNDRAWABLE, RedrawnWeights, search_geometry
 from ..symbolic.weights import NumericWeights, Space, symbolic_weights
 from ..types import AnalysisOptions, ObservationSpec
-from ..checks.verify import CheckReport, coefficient_function, check_result, coefficient_rows
-from ..io.expressions import numeric_function
 
 ROW_TOL = 1e-7  # residual of a unit row outside the other set's row space
 ZERO_ENTRY = 1e-9  # |M_ij| / L^dim below this (relative to the largest of its row) is a structural zero
@@ -276,7 +276,7 @@ def _symbolic_M(out: Equivalence, a: _Set, b: _Set, mech: Mechanism, redraws: in
     numeric_rows = {i for i, sym in enumerate(b.symbolic) if not sym}
     all_numeric = not all(a.symbolic)  # a numeric row of A mixes into every entry
     size = np.abs(out.values)  # rows with numeric weights hold at the nominal geometry only
-    for g, Mg in points if not all_numeric else []:
+    for _, Mg in points if not all_numeric else []:
         size = np.maximum(size, np.where([[i not in numeric_rows] for i in range(len(size))], np.abs(Mg), 0.0))
     units = np.array([[L ** d if d is not None else 1.0 for d in row] for row in dims], dtype=float)
     rel = size / units

@@ -67,11 +67,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import sympy as sp
 
-from ..numeric.dimensions import parameter_dimensions
 from ..errors import MechanismError
-from ..io.mechanism import INERTIAL, Body, Mechanism
-from ..types import Term
 from ..io.expressions import numeric_function
+from ..io.mechanism import INERTIAL, Body, Mechanism
+from ..numeric.dimensions import parameter_dimensions
+from ..types import Term
 
 PARALLEL_TOL = 1e-9  # |u x v| below this at every sampled configuration: parallel
 N_CONFIGURATIONS = 6  # random configurations of the parallelism tests
@@ -365,7 +365,7 @@ def _u_r_in(i: int, frames: _Frames) -> sp.Matrix:
 
 
 def _theorem5_elements(mech: Mechanism, bodies: list[Body], frames: _Frames, c: Composite) -> list[Element]:
-    r, s, n = frames.r, frames.s, len(bodies)
+    r, s = frames.r, frames.s
     gravity = np.array(mech.gravity, dtype=float)
     out = []
     for j, b in enumerate(bodies):

@@ -32,20 +32,11 @@ VENDORED = [ROOT / "cases" / "urdf" / f"{n}.urdf" for n in ("ur5_robot", "panda"
 # them out of the repository): path below the distribution's robots/ folder.
 INSTALLED = ["talos_data/robots/talos_reduced.urdf", "talos_data/robots/talos_full_v2.urdf"]
 SLOW = 3.0  # seconds: the target for every robot of the collection
-CHILD = """
+CHILD = benchlib.PEAK_MIB + """
 import json, sys, time
 from dimsym.errors import InputError, MechanismError
 from dimsym.io.parse import parse_mechanism, robot_document
 from dimsym.pipeline import analyze
-def peak_mib():  # this process's own peak (VmHWM): ru_maxrss would count the parent copied at fork
-    try:
-        for line in open("/proc/self/status"):
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    import resource
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 path, out = sys.argv[1], {"imports_mib": peak_mib()}
 def report(**values):  # one line per finished stage: a robot stopped by the time limit keeps them
     out.update(values)

@@ -107,21 +107,10 @@ def humanoid() -> str:
     return w.text()
 
 
-CHILD = """
+CHILD = benchlib.PEAK_MIB + """
 import json, sys, time
 import dimsym
 import dimsym.pipeline  # what analyze imports: sympy, numpy, pinocchio, the stages
-
-def peak_mib():
-    # this process's own peak (VmHWM): ru_maxrss would count the parent's memory copied at fork
-    try:
-        for line in open("/proc/self/status"):
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    import resource
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 imports = peak_mib()
 start = time.perf_counter()

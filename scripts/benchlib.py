@@ -144,6 +144,20 @@ def with_bytecode(env: dict[str, str], folder: str | Path) -> dict[str, str]:
     return env
 
 
+PEAK_MIB = """
+def peak_mib():
+    # this process's own peak (VmHWM): ru_maxrss would count the parent's memory copied at fork
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+"""  # source of peak_mib() for the code of a child (run_child): its own peak memory in MiB
+
+
 def run_child(code: str, args: Sequence[str | Path] = (), env: dict[str, str] | None = None,
               timeout: float | None = None, memory_gb: float | None = None, cwd: str | Path = ROOT) -> dict[str, Any]:
     """Run `python -c code *args` and return its last stdout line read as JSON, with `process`

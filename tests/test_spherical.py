@@ -21,24 +21,9 @@ from dimsym.pipeline import analyze
 
 mujoco = pytest.importorskip("mujoco", reason="the MJCF reader needs the optional extra dimsym[mjcf]")
 
-from dimsym.io.mjcf import mjcf_document  # noqa: E402  (after the skip)
+from test_physics import BALLS  # noqa: E402  (a ball-jointed arm, its shoulder off the body origin)
 
-BALLS = """<mujoco model="balls">
-  <worldbody>
-    <body name="upper" pos="0 0 1">
-      <joint name="shoulder" type="ball" pos="0 0 0.02"/>
-      <inertial mass="2" pos="0.02 0.01 -0.15" quat="0.9 0.1 0.2 0.3" diaginertia="0.02 0.03 0.01"/>
-      <body name="lower" pos="0.01 0.02 -0.3" euler="0.2 0 0">
-        <joint name="elbow" axis="0 1 0"/>
-        <inertial mass="1" pos="0.01 0 -0.12" diaginertia="0.01 0.012 0.004"/>
-        <body name="hand" pos="0 0 -0.25">
-          <joint name="wrist" type="ball"/>
-          <inertial mass="0.4" pos="0.01 0.02 -0.05" quat="0.8 0.3 0.1 0.2" diaginertia="0.001 0.002 0.0015"/>
-        </body>
-      </body>
-    </body>
-  </worldbody>
-</mujoco>"""
+from dimsym.io.mjcf import mjcf_document  # noqa: E402  (after the skip)
 
 
 @pytest.fixture(scope="module")

@@ -82,31 +82,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         result = _closed_form(mech, nb, W, options, timings, lap)
         tell("done", 1, 1)
         return dataclasses.replace(result, warnings=(*special, *result.warnings)) if special else result
-    orders = candidate_orders(mech)
-    observed = RedrawnObservations(mech, nb, spec)
-    slotted = slot_mechanism(mech)
-    slot_observed = None if slotted is None else (slotted, RedrawnObservations(slotted, nb, spec))
-    best, tried = None, []
-    for k, order in enumerate(orders):
-        def told(n: int, k: int = k) -> None:
-            tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, re-drawn geometry {n}")
-        observed.tell = told
-        tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split")
-        split = nb if k == 0 else split_by(R, nb, order)
-        if split is None or set(split.dependent) in tried:
-            continue  # the same phi2 as a split tried: the same weights
-        tried.append(set(split.dependent))
-        weights, warnings = _symbolic_stage(mech, split, R, observed, options, slot_observed)
-        score = _complexity(weights)
-        if best is None or score < best[0]:
-            best = (score, split, weights, warnings, k)
-        if score[:2] == (0, 0):  # the first split with every weight symbolic stands (classical first)
-            break
-        if k == 0 and (score[0] + score[1] > max(SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE * len(weights))
-                       or len(weights) > SPLIT_RETRY_WEIGHTS or _numeric_through_couplings(mech, split, weights)):
-            break  # that many unresolved weights are beyond the fits, not a matter of the split; or
-            # the mechanism is so large that each other split would cost what the first did; or
-            # what is left are weights through couplings
+    best = _best_split(mech, nb, R, options, tell)
     lap("symbolic")
     assert best is not None  # the classical split is always tried
     _, nb, weights, warnings, chosen = best
@@ -133,6 +109,41 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     tell("done", 1, 1)
     return Result(mech, len(names), nb.rank, tuple(params), tuple(names[k] for k in nb.no_effect), nb, timings,
                   tuple(warnings), settings, options, report, nominal)
+
+
+def _best_split(mech: Mechanism, nb: NumericBase, R: np.ndarray, options: AnalysisOptions, tell: Progress):
+    """(score, split, weights, warnings, index) of the simplest candidate split, the classical
+    one first: the first with every weight symbolic stands, and the others are tried only
+    where the classical one leaves few weights unresolved (see SPLIT_RETRY_*)."""
+    spec = options.observation_spec
+    orders = candidate_orders(mech)
+    observed = RedrawnObservations(mech, nb, spec)
+    slotted = slot_mechanism(mech)
+    slot_observed = None if slotted is None else (slotted, RedrawnObservations(slotted, nb, spec))
+    best, tried = None, []
+    for k, order in enumerate(orders):
+        def told(n: int, k: int = k) -> None:
+            tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split, re-drawn geometry {n}")
+        observed.tell = told
+        tell("symbolic", k, len(orders), f"{SPLIT_NAMES[k]} split")
+        split = nb if k == 0 else split_by(R, nb, order)
+        if split is None or set(split.dependent) in tried:
+            continue  # the same phi2 as a split tried: the same weights
+        if k > 0 and weight_count(split, R) > SPLIT_RETRY_WEIGHTS:
+            continue  # a split of that many weights costs more than the first did and is seldom simpler
+        tried.append(set(split.dependent))
+        weights, warnings = _symbolic_stage(mech, split, R, observed, options, slot_observed)
+        score = _complexity(weights)
+        if best is None or score < best[0]:
+            best = (score, split, weights, warnings, k)
+        if score[:2] == (0, 0):  # the first split with every weight symbolic stands (classical first)
+            break
+        if k == 0 and (score[0] + score[1] > max(SPLIT_RETRY_MOST, SPLIT_RETRY_SHARE * len(weights))
+                       or len(weights) > SPLIT_RETRY_WEIGHTS or _numeric_through_couplings(mech, split, weights)):
+            break  # that many unresolved weights are beyond the fits, not a matter of the split; or
+            # the mechanism is so large that each other split would cost what the first did; or
+            # what is left are weights through couplings
+    return best
 
 
 def tilted_axes_note(mech: Mechanism, params: list[BaseParameter]) -> list[str]:
@@ -230,13 +241,24 @@ def _analyze_tied(mech: Mechanism, groups: list[list[str]], options: AnalysisOpt
     return dataclasses.replace(result, warnings=(note, *result.warnings), timings=timings)
 
 
+def _unit_column_weights(nb: NumericBase, W: np.ndarray) -> np.ndarray:
+    """|beta| of a split in W's unit columns (independent x dependent): a weight above
+    ZERO_WEIGHT is one the symbolic stage writes."""
+    norms = column_norms(W)
+    return np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]
+
+
+def weight_count(nb: NumericBase, W: np.ndarray) -> int:
+    """How many weights the symbolic stage would write for this split of W."""
+    return int(np.count_nonzero(_unit_column_weights(nb, W) > ZERO_WEIGHT))
+
+
 def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions, slot_observed=None):
     """Symbolic weights of one split, checked at the re-drawn geometries. `observed` is the W
     at re-drawn geometries; `slot_observed` the slot mechanism and its own, when the rows have slots."""
-    norms = column_norms(W)
     dims = parameter_dimensions(mech)
     dim = np.array([[weight_dimension(dims[i], dims[j]) for j in nb.dependent] for i in nb.independent], dtype=object)
-    scaled = np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]  # beta of unit columns
+    scaled = _unit_column_weights(nb, W)
     slots = None
     if slot_observed is not None:
         slotted, at_slots = slot_observed

@@ -36,6 +36,30 @@ def test_each_dependent_set_is_analysed_once(monkeypatch):
     assert check_result(result.mechanism, result.to_dict()).ok
 
 
+def test_another_split_of_more_weights_than_the_bound_is_not_analysed(monkeypatch):
+    """The PUMA 560 without sums tries its other splits; with SPLIT_RETRY_WEIGHTS between the
+    smallest and the largest weight count of those, the larger ones are not analysed (each
+    would cost more than the classical one did) and the smaller ones are."""
+    mech = dimsym.load(CASES / "puma560.yaml")
+    nb, _ = pipeline.numeric_stage(mech)
+    W = compressed(observe(mech, None, ObservationSpec(seed=0)))
+    others = [s for s in (pipeline.split_by(W, nb, o) for o in pipeline.candidate_orders(mech)[1:]) if s is not None]
+    counts = {frozenset(s.dependent): pipeline.weight_count(s, W) for s in others}
+    counts.pop(frozenset(nb.dependent), None)
+    assert len(set(counts.values())) > 1
+    bound = min(counts.values())
+    monkeypatch.setattr(pipeline, "SPLIT_RETRY_WEIGHTS", max(bound, pipeline.weight_count(nb, W)))
+    analysed = []
+    stage = pipeline._symbolic_stage
+    monkeypatch.setattr(pipeline, "_symbolic_stage",
+                        lambda mech, split, *args: analysed.append(frozenset(split.dependent)) or
+                        stage(mech, split, *args))
+    dimsym.analyze(mech, sums=False)
+    limit = pipeline.SPLIT_RETRY_WEIGHTS
+    assert analysed[0] == frozenset(nb.dependent)
+    assert set(analysed[1:]) == {d for d, n in counts.items() if n <= limit}
+    assert any(n > limit for n in counts.values())
+
 TILTED = """
 name: a chain with a tilted joint axis
 gravity: [0, 0, -9.81]

@@ -274,29 +274,25 @@ class ClaimedSet:
         """The ranks and the expressions (rows `keep`, default all) outside W's row space at a
         geometry. With the `nominal` geometry's check (at a re-drawn one), a geometry that
         cannot judge the set raises MechanismError (_can_judge)."""
-        return _check_at(self, list(range(len(self.names))) if keep is None else keep, geometry, label, nominal)
-
-
-def _check_at(claimed: ClaimedSet, keep: list[int], geometry: dict[str, float], label: str,
-              nominal: GeometryCheck | None) -> GeometryCheck:
-    from ..numeric.observation import (
-        observe,  # here, not at the top: a bad result file is refused before pinocchio loads
-    )
-    mech, names, coefficients = claimed.mech, claimed.names, claimed.coefficients
-    W = compressed(observe(mech, geometry, claimed.spec))  # the same row space, fewer rows
-    Wn, D = unit_columns(W, zero=no_effect_columns(W, column_scales(mech)))
-    M = coefficients(geometry)[keep] / D  # rows of M in the scaled coordinates
-    if not np.isfinite(M).all():  # a coefficient not real here: this geometry cannot judge the set
-        raise MechanismError("the coefficients of an expression are not finite real numbers at this geometry")
-    M = unit_columns(M.T)[0].T  # unit rows
-    _, s, Vt = np.linalg.svd(Wn, full_matrices=False)
-    r = rank(s)
-    tolerance, uncertainty = RANK_TOL * s[0], row_space_uncertainty(s, r)  # the tolerance as the rank test's
-    if nominal is not None:
-        _can_judge(r, uncertainty, tolerance, nominal)
-    residual = np.linalg.norm(M - (M @ Vt[:r].T) @ Vt[:r], axis=1)
-    outside = [names[k] for k, res in zip(keep, residual) if res > tolerance]
-    return GeometryCheck(label, r, matrix_rank(M), matrix_rank(np.vstack([Wn, M])), outside, len(keep), uncertainty)
+        from ..numeric.observation import (
+            observe,  # here, not at the top: a bad result file is refused before pinocchio loads
+        )
+        keep = list(range(len(self.names))) if keep is None else keep
+        mech, names, coefficients = self.mech, self.names, self.coefficients
+        W = compressed(observe(mech, geometry, self.spec))  # the same row space, fewer rows
+        Wn, D = unit_columns(W, zero=no_effect_columns(W, column_scales(mech)))
+        M = coefficients(geometry)[keep] / D  # rows of M in the scaled coordinates
+        if not np.isfinite(M).all():  # a coefficient not real here: this geometry cannot judge the set
+            raise MechanismError("the coefficients of an expression are not finite real numbers at this geometry")
+        M = unit_columns(M.T)[0].T  # unit rows
+        _, s, Vt = np.linalg.svd(Wn, full_matrices=False)
+        r = rank(s)
+        tolerance, uncertainty = RANK_TOL * s[0], row_space_uncertainty(s, r)  # the tolerance as the rank test's
+        if nominal is not None:
+            _can_judge(r, uncertainty, tolerance, nominal)
+        residual = np.linalg.norm(M - (M @ Vt[:r].T) @ Vt[:r], axis=1)
+        outside = [names[k] for k, res in zip(keep, residual) if res > tolerance]
+        return GeometryCheck(label, r, matrix_rank(M), matrix_rank(np.vstack([Wn, M])), outside, len(keep), uncertainty)
 
 
 def tied_as_the_result(mech: Mechanism, data: dict, path: str) -> Mechanism:

@@ -54,7 +54,7 @@ class Monomial:
         such as a structural pi/12), multiplied factor by factor in the order of the constants:
         sympy distributes a number over a sum of radicals in some orders, not in others, so
         one order gives one form of each expression."""
-        expr = rational(self.coefficient)
+        expr = sympy_coefficient(self.coefficient)
         for sym, n in zip(length_symbols, self.lengths, strict=True):
             if n:
                 expr *= sym**n
@@ -79,7 +79,7 @@ def simplest_first(monomials: Iterable[Monomial]) -> list[Monomial]:
 FILE_NUMBER_DIGITS = 12  # significant digits of a coefficient that is a number of the file
 
 
-def rational(c: Fraction | float) -> sp.Expr:
+def sympy_coefficient(c: Fraction | float) -> sp.Expr:
     """A coefficient in sympy: a Fraction as a Rational, exactly; a float (a number of the
     file, such as cot of a tilted axis' angle) as a Float of FILE_NUMBER_DIGITS digits."""
     if isinstance(c, Fraction):

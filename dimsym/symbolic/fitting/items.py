@@ -12,7 +12,7 @@ import numpy as np
 import sympy as sp
 
 from ...numeric.geometry import Geometry, RedrawnWeights
-from ..algebra import FILE_NUMBER_DIGITS, length_monomial, power_products, rational
+from ..algebra import FILE_NUMBER_DIGITS, length_monomial, power_products, sympy_coefficient
 
 FIT_TOL = 1e-7  # relative residual of an exact fit
 
@@ -64,7 +64,7 @@ class Divisor:
 
     def to_sympy(self, symbols: list[sp.Symbol]) -> sp.Expr:
         """It as a sympy expression in the length symbols."""
-        return sp.Add(*[rational(c) * length_monomial(symbols, e)
+        return sp.Add(*[sympy_coefficient(c) * length_monomial(symbols, e)
                         for e, c in zip(self.exponents, self.coefficients, strict=True)])
 
 
@@ -133,8 +133,7 @@ def file_number(x: float) -> float | None:
     """x as a number of the file (a coefficient that no small rational is, rounded to
     FILE_NUMBER_DIGITS), or None where it lies within NEAR_RATIONAL of a small rational: more
     likely an inexact fit of that rational than a number the file holds."""
-    f = Fraction(x).limit_denominator(12)
-    if abs(float(f) - x) <= NEAR_RATIONAL * max(1.0, abs(x)):
+    if _small_fraction_near(x, NEAR_RATIONAL) is not None:
         return None
     return float(f"{x:.{FILE_NUMBER_DIGITS}g}")
 
@@ -142,5 +141,11 @@ def file_number(x: float) -> float | None:
 def small_rational(x: float) -> Fraction | None:
     """x as a fraction of denominator at most 12, if it is one (to 1e-7, relative above 1);
     None otherwise: the coefficients an exact fit of a weight can have."""
+    return _small_fraction_near(x, 1e-7)
+
+
+def _small_fraction_near(x: float, tolerance: float) -> Fraction | None:
+    """The fraction of denominator at most 12 nearest x, if within `tolerance` of it
+    (relative above 1)."""
     f = Fraction(x).limit_denominator(12)
-    return f if abs(float(f) - x) <= 1e-7 * max(1.0, abs(x)) else None
+    return f if abs(float(f) - x) <= tolerance * max(1.0, abs(x)) else None

@@ -22,6 +22,7 @@ MODELS = {
     "go2": "unitree_go2/go2.xml",  # a quadruped on a free joint
     "berkeley_humanoid": "berkeley_humanoid/berkeley_humanoid.xml",  # a humanoid on a free joint
     "cube": "mujoco_cube/cube_3x3x3.xml",  # MuJoCo's Rubik's cube: 20 cubelets on ball joints, 6 on hinges
+    "robotiq_2f85": "robotiq_2f85/2f85.xml",  # a gripper: two four-bar loops, coupled drivers, a tendon actuator
 }
 # known not to hold yet, each for its stated reason (strict: a fix makes the test fail until this goes)
 NOT_YET = {
@@ -56,9 +57,9 @@ def test_n_base_is_mujocos_rank_and_the_torques_are_mujocos(name):
     assert report.error <= max(1e-9, 5 * report.frames)  # rounding, or what the snapped angles explain
 
 
-@pytest.mark.parametrize("name", [n for n in MODELS if n not in ("panda",)])
+@pytest.mark.parametrize("name", [n for n in MODELS if n not in ("panda", "robotiq_2f85")])
 def test_rank_agrees_with_the_plain_tree_rank(name):
-    """Without equality constraints the tree's rank from tests/mujoco_rank.py (another
+    """Without equality constraints (the Panda's fingers, the gripper's loops) the tree's rank from tests/mujoco_rank.py (another
     implementation, every body's ten columns at once) is the same number."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from mujoco_rank import mujoco_rank

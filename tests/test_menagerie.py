@@ -24,11 +24,6 @@ MODELS = {
     "cube": "mujoco_cube/cube_3x3x3.xml",  # MuJoCo's Rubik's cube: 20 cubelets on ball joints, 6 on hinges
     "robotiq_2f85": "robotiq_2f85/2f85.xml",  # a gripper: two four-bar loops, coupled drivers, a tendon actuator
 }
-# known not to hold yet, each for its stated reason (strict: a fix makes the test fail until this goes)
-NOT_YET = {
-    ("panda", "verified"): "XYRright_finger keeps XYlink7 with the numeric weight 1.2e-16: the rounding of a zero "
-                           "weight of the numeric base is kept as a term, and no monomial fits it",
-}
 _results: dict = {}
 
 
@@ -37,11 +32,6 @@ def result_of(name: str):
     if name not in _results:
         _results[name] = analyze(load(DATA / MODELS[name]))
     return _results[name]
-
-
-def known(name: str, what: str):
-    reason = NOT_YET.get((name, what))
-    return pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=reason)) if reason else name
 
 
 @pytest.mark.parametrize("name", list(MODELS))
@@ -67,7 +57,7 @@ def test_rank_agrees_with_the_plain_tree_rank(name):
     assert rank == result_of(name).n_base
 
 
-@pytest.mark.parametrize("name", [known(n, "verified") for n in MODELS])
+@pytest.mark.parametrize("name", list(MODELS))
 def test_every_weight_is_verified(name):
     counts = result_of(name).status_counts()
     assert counts["numeric"] == 0 and counts["nominal-only"] == 0, counts

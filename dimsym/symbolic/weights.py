@@ -93,9 +93,30 @@ def symbolic_weights(weights: NumericWeights, named: Space, rng: np.random.Gener
         pool = RedrawnWeights(slots.geometry, slots.beta_at, rng, wide=wide_fits)
         if len(pool.take(options.redraws)) == options.redraws:
             terms, warnings = _search(weights, slots, pool, options, wide_fits)
-            return _in_named_constants(terms, weights.beta, slots.substitution, named, rng, options.redraws), warnings
+            terms = _in_named_constants(terms, weights, slots.substitution, named, rng, options.redraws)
+            return terms, warnings + _vanishing_note(terms, weights.nonzero)
     pool = RedrawnWeights(named.geometry, named.beta_at, rng, wide=wide_fits)
-    return _search(weights, named, pool, options, wide_fits)
+    terms, warnings = _search(weights, named, pool, options, wide_fits)
+    return terms, warnings + _vanishing_note(terms, weights.nonzero)
+
+
+def vanishing_at_nominal_only(nonzero: np.ndarray, redrawn: list[tuple[dict, np.ndarray]]) -> np.ndarray:
+    """The mask of the weights zero at the nominal geometry (not `nonzero`) that are not zero
+    at some re-drawn geometry (`redrawn`: (geometry, beta there)): above 1e-6 of the largest
+    weight there, the standard below which a re-drawn weight counts as zero."""
+    size = np.abs(np.array([B for _, B in redrawn])).max(axis=0) if redrawn else np.zeros_like(nonzero, float)
+    return ~nonzero & (size > 1e-6 * size.max(initial=1e-300))
+
+
+def _vanishing_note(terms: dict[tuple[int, int], Term], nonzero: np.ndarray) -> list[str]:
+    """What to say of the weights that vanish at the nominal geometry only (the terms of no
+    `nonzero` weight): nothing where each is verified as an expression (x5**2 - x4**2 of two
+    lengths equal there), else that those stay numeric because the nominal geometry is special."""
+    left = sum(not nonzero[ab] and t.status is not Status.VERIFIED for ab, t in terms.items())
+    if not left:
+        return []
+    return [f"{left} weights that vanish at the nominal geometry do not vanish at a re-drawn one and fit no "
+            "expression: the nominal geometry is special; give the file generic values"]
 
 
 def _search(weights: NumericWeights, space: Space, pool: RedrawnWeights, options: AnalysisOptions, wide_fits: bool
@@ -144,11 +165,7 @@ class _WeightSearch:
                                  "evaluated: " + "; ".join(sorted(set(pool.failures))[:3]))
         redrawn_size = np.abs(np.array([B for _, B in self.checks])).max(axis=0) if self.checks \
             else np.zeros_like(beta)
-        # zero at the nominal geometry only
-        self.moved = ~weights.nonzero & (redrawn_size > 1e-6 * redrawn_size.max(initial=1e-300))
-        if self.moved.any():
-            self.warnings.append("weights that vanish at the nominal geometry do not vanish at a re-drawn one: "
-                                 "the nominal geometry is special; give the file generic values")
+        self.moved = vanishing_at_nominal_only(weights.nonzero, self.checks)
         self.size = np.maximum(np.abs(beta), redrawn_size)  # below it a value counts as zero
         self.status = Status.VERIFIED if self.checks or not geometry.values else Status.NOMINAL_ONLY
         self.terms: dict[tuple[int, int], Term] = {}
@@ -419,17 +436,25 @@ def _fit_rational(left: list[_Unmatched], search: _WeightSearch) -> dict[tuple[i
 
 
 # ---------------------------------------------------------------- back to the named constants
-def _in_named_constants(terms: dict[tuple[int, int], Term], beta: np.ndarray, substitution: dict,
+def _in_named_constants(terms: dict[tuple[int, int], Term], weights: NumericWeights, substitution: dict,
                         named: Space, rng: np.random.Generator, redraws: int) -> dict[tuple[int, int], Term]:
     """Each weight found in the slot geometry, written in the named constants and checked at
-    re-drawn geometries of those (and at the nominal one); one that differs stays numeric."""
+    re-drawn geometries of those (and at the nominal one); one that differs stays numeric.
+    A weight that moved with a slot alone and is 0 in the named constants (a slot angle at
+    a quarter-turn: cos(2*yaw) at yaw = -pi/4), where the weights of the named constants say
+    it is zero at every geometry, is no term, as any weight zero there."""
     pool = RedrawnWeights(named.geometry, named.beta_at, rng, wide=True)
-    checks = [(named.geometry.values, beta)] + pool.take(redraws)
+    checks = [(named.geometry.values, weights.beta)] + pool.take(redraws)
     rewritten: dict[sp.Expr, sp.Expr] = {}  # weights alike share one expression: written and evaluated once
     for t in terms.values():
         if t.status is not Status.NUMERIC and t.weight not in rewritten:
             rewritten[t.weight] = written(t.weight.xreplace(substitution))
     found = {ab: rewritten[t.weight] for ab, t in terms.items() if t.status is not Status.NUMERIC}
+    moved = vanishing_at_nominal_only(weights.nonzero, checks[1:])
+    zero = {ab for ab, e in found.items() if e == 0 and not weights.nonzero[ab] and not moved[ab]}
+    if zero and len(checks) > 1:
+        terms = {ab: t for ab, t in terms.items() if ab not in zero}
+        found = {ab: e for ab, e in found.items() if ab not in zero}
     symbols = [sp.Symbol(n) for n in named.geometry.values]
     keys, distinct = list(found), list(dict.fromkeys(rewritten.values()))
     f = numeric_function(symbols, distinct)

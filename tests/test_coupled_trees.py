@@ -122,6 +122,39 @@ def test_dimsym_check_confirms_the_gripper_set(gripper):
     assert report.ok and report.redraws_done == 3
 
 
+# Its second side as the Talos has it (motor_single, inner_single, fingertip_3): the side's tip
+# regroups over that side's pivots, which the simplest weights of its column (their paths
+# through the master's side) do not hold, so the divisor is found over the lengths found to
+# move those weights alone.
+TWO_SIDED = GRIPPER.replace(
+    "ZF: -0.066}", "ZF: -0.066, YM2: -0.021, ZM2: -0.031, YI2: -0.0061, ZI2: -0.057, YF2: -0.047, ZF2: -0.066}"
+).replace("couplings:", """\
+  - {name: motor2, parent: wrist2, joint: revolute, origin: {xyz: [0, YM2, ZM2]}, axis: [1, 0, 0]}
+  - {name: inner2, parent: wrist2, joint: revolute, origin: {xyz: [0, YI2, ZI2]}, axis: [1, 0, 0]}
+  - {name: tip3, parent: inner2, joint: revolute, origin: {xyz: [0, YF2, ZF2]}, axis: [1, 0, 0]}
+couplings:
+  - {body: motor2, master: motor, ratio: -1}
+  - {body: inner2, master: motor, ratio: -1}
+  - {body: tip3, master: motor, ratio: 1}""")
+
+
+def test_the_second_side_regroups_over_its_own_pivots_every_weight_verified():
+    """Every weight verified (8 stayed numeric when divisors were sought only over the paths),
+    the tip's quotients over the second side's pivots, the set a base set of pinocchio's
+    projected regressor at the nominal and re-drawn geometries, and dimsym check confirms it."""
+    doc = yaml.safe_load(TWO_SIDED)
+    result = dimsym.analyze(parse_mechanism(doc))
+    assert result.status_counts()["numeric"] == 0 and result.status_counts()["nominal-only"] == 0
+    tip3 = [t for p in result.base_parameters for t in p.terms if t.parameter == "MZtip3"]
+    assert any({"ZI2", "ZM2"} <= {str(s) for s in sp.denom(sp.factor(t.weight)).free_symbols} for t in tip3)
+    rng = np.random.default_rng(4)
+    for geometry in (result.mechanism.geometry, _redrawn(result.mechanism, rng), _redrawn(result.mechanism, rng)):
+        W, names = _pinocchio_w(doc, geometry, rng)
+        M = _coefficients(result, names, geometry)
+        assert _rank(W) == result.n_base == _rank(M) == _rank(np.vstack([W, M]))
+    assert check_result(result.mechanism, result.to_dict()).ok
+
+
 GRIPPER_URDF = """<robot name="gripper">
   <link name="base_link"/><link name="wrist"/><link name="palm"/>
   <link name="motor"/><link name="inner"/><link name="tip1"/><link name="tip2"/>
@@ -211,10 +244,12 @@ def test_talos_with_its_grippers_runs_tied_by_default_with_pinocchios_rank():
     """The Talos with its mimic grippers as shipped: by default exactly its coaxial fingertip
     pairs are tied (left 1 with left 2, right 1 with right 2, in y and in z; not the fingertip 3
     that shares their values, nor left with right), n_base is the rank of pinocchio's projected
-    URDF regressor and dimsym check confirms the set; with every equal value merged
-    (--merge-equal) every weight is verified, the grippers' quotients included."""
+    URDF regressor, every weight is verified (the fingertip 3's quotients over its own side's
+    pivots too) and dimsym check confirms the set; with every equal value merged (--merge-equal)
+    every weight is verified, the grippers' quotients included."""
     path = robot_file(TALOS_FULL)
     result = dimsym.analyze(load(path))
+    assert result.status_counts()["numeric"] == 0 and result.status_counts()["nominal-only"] == 0
     pairs = sorted(sorted(g) for g in result.mechanism.tied)
     assert pairs == sorted(sorted(f"L_gripper_{side}_fingertip_{k}_joint_{axis}" for k in (1, 2))
                            for side in ("left", "right") for axis in "yz")

@@ -403,7 +403,11 @@ class _OpenFits:
                 if not again:
                     break
             self.relevant.update(self.relevance.probe(names))
-            self.keep_found(self.fit_anew([self.moving(w) for w in again]))
+            items = [self.moving(w) for w in again]
+            self.keep_found(self.fit_anew(items))
+            if self.space.quotients:
+                self.keep_found(fit_over_divisors([it for it in items if self.out[it.ab][0] is None], self.pools,
+                                                  self.engine))
             again = self.left_open(again)
 
     def over_many_moving_lengths(self, left: list[_Unmatched]) -> None:

@@ -16,19 +16,33 @@ from .separated import fit_separated
 
 MAX_DIVISOR_BASIS = 60  # unknowns of the linearised fit w D = N that finds a divisor
 DIVISOR_SEEDS = 2  # weights of one column a divisor is sought from
+DIVISOR_DEGREES = (1, 2)  # length degrees of the divisors sought, the lower first
 
 
 def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Divisor | None:
-    """A polynomial D of degree 1 in the lengths of the item's path such that the weight
-    times D is a polynomial N of degree d + 1 there: the linearised fit w D - N = 0 over
-    re-drawn lengths, whose solutions must form one line (D is then unique up to a factor),
-    scaled to small rational coefficients. None if there is none (or the path has named angles)."""
+    """A polynomial D in the lengths of the item's path, of degree 1 or else 2, such that the
+    weight times D is a polynomial N of degree d + deg D there (divisor_of_degree). Two
+    joints that turn together on different branches divide by a difference of their pivots
+    (degree 1), three by the area their pivots span (degree 2). None if there is none (or the
+    path has named angles)."""
+    for degree in DIVISOR_DEGREES:
+        found = divisor_of_degree(it, geometry, pool, degree)
+        if found is not None:
+            return found
+    return None
+
+
+def divisor_of_degree(it: Unresolved, geometry: Geometry, pool: RedrawnWeights, degree: int) -> Divisor | None:
+    """The divisor D of that degree: from the linearised fit w D - N = 0 over re-drawn lengths,
+    whose solutions must form one line (D is then unique up to a factor), scaled to small
+    rational coefficients. None if there is none."""
     if it.angles or it.dimension < 0:
         return None
     n_l = len(geometry.lengths)
-    numerator = length_basis(it.dimension + 1, it.lengths, n_l, MAX_DIVISOR_BASIS)
-    denominator = length_basis(1, it.lengths, n_l)
-    if numerator is None or len(denominator) < 2 or len(numerator) + len(denominator) > MAX_DIVISOR_BASIS:
+    numerator = length_basis(it.dimension + degree, it.lengths, n_l, MAX_DIVISOR_BASIS)
+    denominator = length_basis(degree, it.lengths, n_l, MAX_DIVISOR_BASIS)
+    if numerator is None or denominator is None or len(denominator) < 2 \
+            or len(numerator) + len(denominator) > MAX_DIVISOR_BASIS:
         return None
     unknowns = len(numerator) + len(denominator)
     points = pool.take(unknowns + 6)
@@ -47,7 +61,7 @@ def find_divisor(it: Unresolved, geometry: Geometry, pool: RedrawnWeights) -> Di
     keep = np.abs(d) > 1e-9 * np.abs(d).max()
     if keep.sum() < 2:
         return None  # a monomial divisor: the polynomial fit tries those
-    coefficients = [small_rational(x) for x in d[keep] / np.abs(d[keep]).min()]
+    coefficients = [small_rational(x, geometry.ratio_denominator) for x in d[keep] / np.abs(d[keep]).min()]
     if any(c is None for c in coefficients):
         return None
     return Divisor(tuple(e for e, k in zip(denominator, keep, strict=True) if k), tuple(coefficients))

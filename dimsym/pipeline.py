@@ -16,7 +16,7 @@ from .io.parse import load
 from .linalg import column_norms, rank, unit_columns, with_capped_blas_threads
 from .numeric.base import SPLIT_ORDER, NumericBase, beta_qr, compressed, greedy_split, numeric_base, priority_order
 from .numeric.dimensions import column_scales, parameter_dimensions, weight_dimension
-from .numeric.geometry import Geometry, radicals, search_geometry
+from .numeric.geometry import Geometry, radicals, ratio_denominator, search_geometry
 from .numeric.identifiability import identifiability_report
 from .numeric.loops import freed_nominal
 from .numeric.observation import PART_QUANTITY, observe
@@ -262,7 +262,8 @@ def _symbolic_stage(mech, nb: NumericBase, W, observed, options: AnalysisOptions
     slots = None
     if slot_observed is not None:
         slotted, at_slots = slot_observed
-        slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles), radicals=radicals(mech)),
+        slots = Slots(Geometry(dict(slotted.lengths), dict(slotted.angles), radicals=radicals(mech),
+                               ratio_denominator=ratio_denominator(mech)),
                       at_slots.weights_of(nb), _paths(slotted, nb),
                       bool(mech.couplings), {sp.Symbol(s.name): s.expression for s in mech.slots})
     named = Space(search_geometry(mech),

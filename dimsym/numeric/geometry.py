@@ -9,6 +9,7 @@ import functools
 import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 import sympy as sp
@@ -46,6 +47,7 @@ class Geometry:
     angles: dict[str, float]
     structural: tuple[float, ...] = ()
     radicals: tuple[int, ...] = (3, 2)  # k of the factors sqrt(k) a weight may carry (see radicals())
+    ratio_denominator: int = 1  # the weights' rationals may have denominators dividing its square (ratio_denominator())
 
     @property
     def values(self) -> dict[str, float]:
@@ -87,7 +89,7 @@ class Geometry:
     def at(self, values: dict[str, float]) -> Geometry:
         """The same constants with `values` as their nominal values."""
         return Geometry({n: values[n] for n in self.lengths}, {n: values[n] for n in self.angles}, self.structural,
-                        self.radicals)
+                        self.radicals, self.ratio_denominator)
 
     def searchable(self) -> tuple[list[int], list[int]]:
         """Constants the search can use at the nominal geometry: non-zero lengths, angles
@@ -193,7 +195,27 @@ def radicals(mech) -> tuple[int, ...]:
     return tuple(k for k, t in ((3, math.pi / 6), (2, math.pi / 4)) if any(abs(r - t) < 1e-9 for r in reduced))
 
 
+MAX_RATIO_DENOMINATOR = 100  # a coupling ratio of a larger denominator (1.0472 = 1309/1250) is no simple rational
+
+
+def ratio_denominator(mech) -> int:
+    """The least common multiple of the denominators of the mechanism's coupling ratios that
+    are simple rationals as the file writes them (multiplier 1.3 = 13/10: 10; -0.5: 2). A
+    coupled body turns at a sum of ratios relative to another, and its inertia enters with the
+    square of that rate ((1 + 1.3)^2 = 529/100), so the weights' rationals have denominators
+    dividing the square of this one. 1 without such ratios."""
+    out = 1
+    for c in mech.couplings:
+        if isinstance(c.ratio, (int, float, sp.Number)):
+            exact = Fraction(repr(float(c.ratio)))
+            if exact.denominator <= MAX_RATIO_DENOMINATOR:
+                out = math.lcm(out, exact.denominator)
+    return out
+
+
 def search_geometry(mech) -> Geometry:
     """The geometry the search works in for a mechanism: its named constants, the bare angles
-    of its rows that join the search (structural_angles) and the radicals they can make."""
-    return Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles), radicals(mech))
+    of its rows that join the search (structural_angles), the radicals they can make and the
+    denominator of its coupling ratios."""
+    return Geometry(dict(mech.lengths), dict(mech.angles), structural_angles(mech.bare_angles), radicals(mech),
+                    ratio_denominator(mech))

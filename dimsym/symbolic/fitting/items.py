@@ -138,10 +138,20 @@ def file_number(x: float) -> float | None:
     return float(f"{x:.{FILE_NUMBER_DIGITS}g}")
 
 
-def small_rational(x: float) -> Fraction | None:
-    """x as a fraction of denominator at most 12, if it is one (to 1e-7, relative above 1);
-    None otherwise: the coefficients an exact fit of a weight can have."""
-    return _small_fraction_near(x, 1e-7)
+RATIONAL_TOL = 1e-7  # relative (above 1) distance of an exact fit's coefficient from the rational it is
+
+
+def small_rational(x: float, ratio_denominator: int = 1) -> Fraction | None:
+    """x as a fraction of denominator at most 12, or dividing the square of the coupling
+    ratios' `ratio_denominator` (Geometry.ratio_denominator: 529/100 from a multiplier 1.3),
+    if it is one (to RATIONAL_TOL); None otherwise: the coefficients an exact fit of a
+    weight can have."""
+    small = _small_fraction_near(x, RATIONAL_TOL)
+    if small is not None or ratio_denominator == 1:
+        return small
+    most = ratio_denominator ** 2
+    f = Fraction(x).limit_denominator(most)
+    return f if most % f.denominator == 0 and abs(float(f) - x) <= RATIONAL_TOL * max(1.0, abs(x)) else None
 
 
 def _small_fraction_near(x: float, tolerance: float) -> Fraction | None:

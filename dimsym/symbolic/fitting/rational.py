@@ -102,7 +102,7 @@ def fit_sum(weight: RationalWeight, form: SumForm, geometry: Geometry, points: l
     for m, c in zip(basis, coef, strict=True):
         if abs(c) < 1e-8:
             continue
-        r = small_rational(c)
+        r = small_rational(c, geometry.ratio_denominator)
         if r is None:
             return None, f"coefficient {c:.6g} of {sp.sstr(m.to_sympy(*geometry.symbols))} is no small rational"
         terms.append(Monomial(r, m.lengths, m.sines, m.cosines))

@@ -24,7 +24,7 @@ from ...numeric.geometry import Geometry, RedrawnWeights, agrees
 from ..algebra import Monomial, exponent_vector, length_basis, length_monomial, power_products, spread
 from ..monomials import structural_factors
 from ..search import SearchSettings, TableTooLarge, find_monomials
-from .items import FIT_TOL, AngleFailure, FitPools, MovingAngles, Unresolved, shorter_factored
+from .items import FIT_TOL, AngleFailure, FitPools, MovingAngles, Unresolved, shorter_factored, small_rational
 from .trig_sums import fit_trig_sums
 
 ANGLE_SETS = 3  # fixed angle sets of the separated fit: one to search the coefficients at, two to check
@@ -351,9 +351,12 @@ def _angle_function(values: list[float], idx: list[int], search: _CoefficientSea
     A0 = at(search.angle_sets[0])
     if any(abs(math.sin(a)) <= 1e-9 or abs(math.cos(a)) <= 1e-9 for a in A0) or len(idx) > MAX_COEFFICIENT_ANGLES:
         return None, False
-    if not idx:  # a constant: a small rational
-        r = Fraction(values[0]).limit_denominator(12)
-        return (Monomial(r, (), (), ()) if abs(float(r) - values[0]) <= 1e-7 * abs(values[0]) else None), True
+    if not idx:  # a constant: a small rational, or one of the coupling ratios (Geometry.ratio_denominator)
+        r: Fraction | None = Fraction(values[0]).limit_denominator(12)
+        if abs(float(r) - values[0]) > 1e-7 * abs(values[0]):
+            r = small_rational(values[0], search.geometry.ratio_denominator) if search.geometry.ratio_denominator > 1 \
+                else None
+        return (Monomial(r, (), (), ()) if r is not None else None), True
     complete = True
     for factors in TRIG_FACTORS:
         if factors > 4 and len(idx) > {6: 5, 8: 3}[factors]:

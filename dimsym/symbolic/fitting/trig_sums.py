@@ -169,10 +169,10 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     terms = [(v, col) for col, v in zip(cols, coef, strict=True) if abs(v) > negligible]
     if not terms:
         return None
-    ratios = [small_rational(v) for v, _ in terms]
+    ratios = [small_rational(v, geometry.ratio_denominator) for v, _ in terms]
     if None in ratios:
         v = terms[ratios.index(None)][0]
-        over_factor = any(all(small_rational(x / float(f)) is not None for x, _ in terms)
+        over_factor = any(all(small_rational(x / float(f), geometry.ratio_denominator) is not None for x, _ in terms)
                           for f in structural_factors(geometry) if f != 1)
         numbers = [r if r is not None else file_number(x) for r, (x, _) in zip(ratios, terms, strict=True)]
         if over_factor or None in numbers:

@@ -183,6 +183,16 @@ def tree_order(rows_in: list[tuple], root: str, rd: UrdfReader) -> list[tuple]:
     return order
 
 
+def _ending_in(name: str, joints: dict[str, tuple]) -> str:
+    """The joints whose names end in `name` after a separator, as the end of a message: a mimic
+    that names `index_q1` where the joints are `Left_index_q1` and `Right_index_q1` left out a
+    prefix, and which joint it means is the file's to say."""
+    similar = sorted(j for j in joints if j.endswith(name) and j[-len(name) - 1] in "_-./:")
+    if not similar:
+        return ""
+    return f"; {', '.join(similar)} end in that name: a prefix left out? name the joint meant"
+
+
 def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd: UrdfReader) -> list[dict]:
     """`q_B = multiplier * q_A + offset` for each mimic joint B of a moving joint A."""
     out = []
@@ -190,9 +200,8 @@ def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd:
         where = f"joint[{name}].mimic"
         master = rd.attr(mimic, "joint", where)
         if master not in joints:
-            raise rd.error(
-                f"{where}.joint", f"expected the name of a joint of the robot, got {master!r} (no such joint)"
-            )
+            raise rd.error(f"{where}.joint", f"expected the name of a joint of the robot, got {master!r} "
+                                             f"(no such joint{_ending_in(master, joints)})")
         if joints[master][2] == "fixed":
             raise rd.error(f"{where}.joint", f"expected a moving joint, got the fixed joint {master!r}")
         ratio, = rd.numbers(mimic.get("multiplier"), 1, f"{where}.multiplier", (1.0,))

@@ -64,11 +64,13 @@ def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     names = ModelNames(m, mujoco)
     symbols = Symbols(merge_equal)
     root = floating_root(m, names, path, floating_base)
+    if root is not None:
+        _refuse_world_closures(m, mujoco, path, names.body[root])
     needed = needed_bodies(m, keep_fixed) | ({root} if root is not None else set())
     rows, joint_row = body_rows(m, names, symbols, path, needed, root, keep_fixed)
     closures, couplings = _equalities(m, mujoco, path, names, joint_row, symbols)
     _coupled_keyframe(m, mujoco, path, rows, couplings, names, joint_row)
-    g = [float(v) for v in m.opt.gravity]
+    g = _gravity(m, mujoco)
     doc = {"name": _model_name(m, path),
            "gravity": g, "lengths": symbols.lengths, "angles": symbols.angles, "bodies": rows}
     if root is not None:
@@ -79,6 +81,13 @@ def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     if couplings:
         doc["couplings"] = couplings
     return doc
+
+
+def _gravity(m, mujoco) -> list[float]:
+    """The gravity MuJoCo applies: `<option gravity>`, or none where `<flag gravity="disable"/>`."""
+    if int(m.opt.disableflags) & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY):
+        return [0.0, 0.0, 0.0]
+    return [float(v) for v in m.opt.gravity]
 
 
 def _model_name(m, path: str) -> str:
@@ -141,6 +150,28 @@ def floating_root(m, names: ModelNames, path: str, floating_base: bool) -> int |
         raise InputError(path, f"body[{names.body[others[0]]}]", f"a tree fixed to the world beside the floating body "
                          f"{names.body[root]}: a model with a floating base must be one tree")
     return root
+
+
+def _refuse_world_closures(m, mujoco, path: str, root: str) -> None:
+    """A connect or weld to the world (body2 omitted, the world body, or a site of it) on a
+    floating base: the free-flyer's frame is not the world's, and a floating base with loops
+    has no base regressor of its own, so such a model is refused rather than read wrongly."""
+    for e in range(m.neq):
+        if not m.eq_active0[e] or int(m.eq_type[e]) not in (CONNECT, WELD):
+            continue
+        sites = int(m.eq_objtype[e]) == OBJ_SITE
+        bodies = [int(m.site_bodyid[o]) if sites else int(o) for o in (m.eq_obj1id[e], m.eq_obj2id[e])]
+        if 0 in bodies:
+            raise InputError(path, f"equality[{_equality_label(m, mujoco, e)}]",
+                             f"a {'connect' if int(m.eq_type[e]) == CONNECT else 'weld'} to the world on a "
+                             f"floating base (the root body {root} floats) is not supported; fix the base to the "
+                             "world (remove its free joint, no --floating-base), or close the loop between two "
+                             "bodies of the robot")
+
+
+def _equality_label(m, mujoco, e: int) -> str:
+    """An equality's name, or `eq<index>` (its index among the file's equalities) where unnamed."""
+    return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e) or f"eq{e}"
 
 
 def _root_of(m, b: int) -> int:
@@ -288,7 +319,7 @@ def _equalities(
     for e in range(m.neq):
         if not m.eq_active0[e]:
             continue
-        label = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_EQUALITY, e) or f"eq{e}"
+        label = _equality_label(m, mujoco, e)
         where, kind, data = f"equality[{label}]", int(m.eq_type[e]), m.eq_data[e]
         a, b = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
         if kind in (JOINT, TENDON):

@@ -1,0 +1,95 @@
+"""MJCF read as MuJoCo simulates it, or refused: closures to the world on a floating base,
+disabled gravity, allocations a file asks of MuJoCo's compiler, snapped axes and frames."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mujoco", reason="the MJCF reader needs the optional extra dimsym[mjcf]")
+
+from dimsym.checks.physics import check_physics  # noqa: E402
+from dimsym.errors import InputError  # noqa: E402
+from dimsym.io.mjcf import mjcf_document  # noqa: E402
+from dimsym.io.parse import load  # noqa: E402
+from dimsym.pipeline import analyze  # noqa: E402
+
+# a trunk and three links whose tip is held by a connect to the world (body2 omitted)
+CHAIN = """<mujoco model="chain">
+  <worldbody>
+    <body name="trunk" pos="{trunk}">{free}
+      <inertial pos="0.02 0.01 -0.03" mass="5" diaginertia="0.1 0.2 0.15"/>
+      <body name="l1" pos="0.1 0 0">
+        <joint name="a" axis="0 1 0"/>
+        <inertial pos="0.05 0 0" mass="1" diaginertia="0.01 0.02 0.03"/>
+        <body name="l2" pos="0.1 0 0">
+          <joint name="b" axis="0 1 0"/>
+          <inertial pos="0.15 0 0.05" mass="1" diaginertia="0.01 0.02 0.03"/>
+          <body name="l3" pos="0.3 0 0.2">
+            <joint name="c" axis="0 1 0"/>
+            <inertial pos="0.1 0 -0.1" mass="1" diaginertia="0.01 0.02 0.03"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <equality>{equality}</equality>
+  <actuator><motor joint="a"/></actuator>
+</mujoco>"""
+TIP_TO_WORLD = '<connect name="tipfix" body1="l3" anchor="0 0 -0.25"/>'
+
+
+def write(tmp_path: Path, text: str, name: str = "robot.xml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def cli(*args) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "dimsym.cli", *map(str, args)], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("trunk, equality, element, kind", [
+    ("0 0 0", TIP_TO_WORLD, "equality[tipfix]", "connect"),
+    ("0 0 1", TIP_TO_WORLD, "equality[tipfix]", "connect"),
+    ("0 0 1", '<weld body1="trunk"/>', "equality[eq0]", "weld"),
+])
+def test_a_closure_to_the_world_on_a_floating_base_is_refused(tmp_path, trunk, equality, element, kind):
+    """MuJoCo holds the tip to the world; read on the floating base, the world's anchor became a
+    point of the moving trunk (28 base parameters where MuJoCo's rank is 30)."""
+    path = write(tmp_path, CHAIN.format(trunk=trunk, free="<freejoint/>", equality=equality))
+    done = cli("run", path, "--quiet")
+    assert done.returncode == 2 and done.stdout == ""
+    message = done.stderr.strip()
+    assert "\n" not in message and str(path) in message and element in message
+    assert f"a {kind} to the world on a floating base (the root body trunk floats) is not supported" in message
+    assert "remove its free joint" in message
+
+
+def test_the_same_closure_on_a_fixed_base_is_mujocos(tmp_path):
+    """The model the refusal points to (no free joint) reads as MuJoCo simulates it; with
+    --floating-base it is refused as the free joint is."""
+    path = write(tmp_path, CHAIN.format(trunk="0 0 0", free="", equality=TIP_TO_WORLD))
+    mech = load(path)
+    result = analyze(mech, redraws=1)
+    report = check_physics(path, mech, result.to_dict(), "<result>")
+    assert report.ok and report.rank == result.n_base == 8, "\n".join(report.lines())
+    with pytest.raises(InputError, match=r"equality\[tipfix\]: a connect to the world on a floating base"):
+        mjcf_document(path, floating_base=True)
+
+
+def test_disabled_gravity_is_no_gravity(tmp_path):
+    """`<flag gravity="disable"/>`: MuJoCo applies no gravity, so the first moments of a
+    vertical hinge's body have no effect (rank 1, not 3)."""
+    path = write(tmp_path, """<mujoco model="nograv">
+      <option><flag gravity="disable"/></option>
+      <worldbody><body name="a"><joint name="h" axis="0 1 0"/>
+        <inertial pos="0.1 0 0.05" mass="1" diaginertia="0.01 0.02 0.03"/></body></worldbody>
+    </mujoco>""")
+    mech = load(path)
+    assert mech.gravity == (0.0, 0.0, 0.0)
+    result = analyze(mech, redraws=1)
+    report = check_physics(path, mech, result.to_dict(), "<result>")
+    assert report.ok and report.rank == result.n_base == 1, "\n".join(report.lines())
+    enabled = load(write(tmp_path, path.read_text().replace('<flag gravity="disable"/>', ""), "g.xml"))
+    assert enabled.gravity == (0.0, 0.0, -9.81) and analyze(enabled, redraws=1).n_base == 3

@@ -93,3 +93,43 @@ def test_disabled_gravity_is_no_gravity(tmp_path):
     assert report.ok and report.rank == result.n_base == 1, "\n".join(report.lines())
     enabled = load(write(tmp_path, path.read_text().replace('<flag gravity="disable"/>', ""), "g.xml"))
     assert enabled.gravity == (0.0, 0.0, -9.81) and analyze(enabled, redraws=1).n_base == 3
+
+
+ONE_BODY = '<body name="p" pos="0 0 0.5"><joint axis="0 1 0"/><inertial pos="0 0 -0.2" mass="1" diaginertia="1 1 1"/>'
+
+
+def nested_replicates(count: int, levels: int, inner: str = ONE_BODY + "</body>") -> str:
+    opened = "".join(f'<replicate count="{count}" offset="0.5 0 0">' for _ in range(levels))
+    return f"<mujoco><worldbody>{opened}{inner}{'</replicate>' * levels}</worldbody></mujoco>"
+
+
+@pytest.mark.parametrize("text, key, expected", [
+    ('<mujoco><size nkey="200000"/><worldbody/></mujoco>', "size.nkey", "expected at most 1000, got 200000"),
+    ('<mujoco><size nuser_body="100000000"/><worldbody/></mujoco>', "size.nuser_body", "expected at most 64"),
+    ('<mujoco><size nuser_jnt="65"/><worldbody/></mujoco>', "size.nuser_jnt", "expected at most 64, got 65"),
+    ('<mujoco><size nuserdata="100000000"/><worldbody/></mujoco>', "size.nuserdata", "expected at most"),
+    (nested_replicates(100, 3), "replicate.count", "the replicates would add more than 100000 elements"),
+    (nested_replicates(11, 3), "replicate.count", "the model would have more than 1000 bodies"),
+    ('<mujoco><worldbody><flexcomp name="f" type="grid" count="40 40 40" spacing="0.1 0.1 0.1" dim="3" '
+     'mass="1"/></worldbody></mujoco>', "flexcomp.count", "the model would have more than 1000 bodies"),
+])
+def test_what_would_hang_or_exhaust_the_compiler_is_refused_before_it(tmp_path, text, key, expected):
+    """Each of these made MuJoCo's compile take minutes or gigabytes; refused before compiling."""
+    path = write(tmp_path, text)
+    done = cli("import", path, "-o", tmp_path / "out.yaml")
+    assert done.returncode == 2, done.stderr
+    assert f"{path}: {key}: {expected}" in done.stderr
+
+
+def test_replicates_within_the_bounds_are_read_and_an_include_inside_one_counts_as_often(tmp_path):
+    """A thousand bodies (10 x 10 x 10) compile; an include inside a replicate of 11 x 11
+    multiplies the 9 bodies of the included file to 1089."""
+    path = write(tmp_path, nested_replicates(10, 3))
+    assert mjcf_document(path)["bodies"]  # compiled (no analysis of a thousand rows here)
+    unnamed = ONE_BODY.replace(' name="p"', "") + "</body>"
+    write(tmp_path, "<mujoco>" + unnamed * 9 + "</mujoco>", "part.xml")
+    path = write(tmp_path, nested_replicates(11, 2, '<include file="part.xml"/>'), "outer.xml")
+    with pytest.raises(InputError, match=r"outer.xml: replicate.count: the model would have more than 1000"):
+        mjcf_document(path)
+    assert len(mjcf_document(write(tmp_path, nested_replicates(3, 2, '<include file="part.xml"/>'), "small.xml"))
+               ["bodies"]) == 81

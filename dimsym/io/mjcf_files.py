@@ -3,11 +3,13 @@
 An MJCF file is untrusted: before MuJoCo compiles it, every file it names (includes, meshes,
 textures, asset folders) must be a regular file inside the model's folder, the includes at
 most MAX_INCLUDES files nested MAX_INCLUDE_DEPTH deep, and what MuJoCo would allocate on a
-file's word (generated textures, height fields, its arena) bounded; MuJoCo's own errors
-become InputErrors.
+file's word (generated textures, height fields, its arena, keyframes, user numbers, the
+bodies and elements of nested `<replicate>`s multiplied out) bounded, so that no file makes
+the compile hang or exhaust memory; MuJoCo's own errors become InputErrors.
 """
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -49,6 +51,11 @@ MAX_INCLUDES = 64  # files an MJCF may include, its includes' includes counted
 MAX_INCLUDE_DEPTH = 8
 MAX_PIXELS = 2 ** 24  # a generated texture's width x height, a height field's nrow x ncol
 MAX_MEMORY = 2 ** 28  # bytes of MuJoCo's arena a model may ask for (<size memory=...>)
+MAX_KEYS = 1000  # <size nkey>: keyframes MuJoCo allocates (each a whole state; 200000 take minutes)
+MAX_USER = 64  # <size nuser_body, nuser_jnt, ...>: user numbers MuJoCo allocates per element
+MAX_USERDATA = MAX_MEMORY // 8  # <size nuserdata>: numbers of MuJoCo's data, as many bytes as its arena
+MAX_MODEL_BODIES = 1000  # bodies of the model, replicates multiplied out: five times the rows the analysis takes
+MAX_REPLICATED = 100_000  # elements <replicate> may add (nested replicates multiply)
 ASSET_DIRS = ("meshdir", "texturedir", "assetdir")
 
 
@@ -76,31 +83,71 @@ def _check_file_references(path: Path) -> None:
 def _model_elements(path: Path, root: Path, folder: Path) -> list[tuple[Path, ET.Element]]:
     """(file, element) of every element that names a file or folder or sizes an allocation,
     in the main file and every file it includes."""
-    kept, pending, seen, total = [], [(path, 0)], 0, 0
+    kept, pending, seen, total = [], [(path, 0, 1, path)], 0, 0
+    made = {"bodies": 0, "added": 0}  # bodies of the model and elements replicates add, multiplied out
     while pending:
-        current, depth = pending.pop()
+        current, depth, copies, replicating = pending.pop()  # replicating: the file of the replicates around it
         seen += 1
         if seen > MAX_INCLUDES + 1 or depth > MAX_INCLUDE_DEPTH:
             raise InputError(str(current), "include", f"expected at most {MAX_INCLUDES} included files, nested at "
                                                       f"most {MAX_INCLUDE_DEPTH} deep (an include that includes "
                                                       "itself?)")
-        elements, size = _xml_elements(current)
+        root_element, size = _xml_root(current)
         total += size
         if total > MAX_SIZE:
             raise InputError(str(current), "include", f"the model's files hold more than {MAX_SIZE} bytes in all")
-        for element in elements:
+        for element, k in _multiplied(root_element, copies):
+            _count_made(current if k > copies or copies == 1 else replicating, element, k, made)
             if element.tag == "model" and element.get("file") is not None:
                 raise InputError(str(current), "model.file", "asset models (<model file=...>, <attach>) are not "
                                                              "read; write the model's bodies into the file")
             if element.tag == "include" and element.get("file") is not None:
                 pending.append((_inside(folder, [root, current.parent], element.get("file"), str(current),
-                                        "include.file"), depth + 1))
+                                        "include.file"), depth + 1, k, current if k > copies else replicating))
             elif any(a.startswith("file") or a in ASSET_DIRS for a in element.attrib) or element.tag in SIZED:
                 kept.append((current, element))
     return kept
 
 
 SIZED = {"texture": ("width", "height"), "hfield": ("nrow", "ncol"), "size": ()}
+COPIES_CAP = 10 ** 12  # multiplied counts are held below this (beyond every bound, never a huge integer)
+
+
+def _multiplied(root, copies: int):
+    """Each element of a file in document order with the number of copies MuJoCo makes of it:
+    `copies` (the file's own, from replicates around its include) times the counts of the
+    `<replicate>` elements around it."""
+    pending = [(root, copies)]
+    while pending:
+        element, k = pending.pop()
+        yield element, k
+        inner = min(k * _integers(element.get("count"))[0], COPIES_CAP) if element.tag == "replicate" else k
+        pending.extend((child, inner) for child in reversed(element))
+
+
+def _integers(text: str | None) -> list[int]:
+    """The whole numbers of an attribute (1 where absent or unreadable: MuJoCo refuses those itself)."""
+    try:
+        values = [max(0, int(v)) for v in (text or "").split()]
+    except ValueError:
+        return [1]
+    return values or [1]
+
+
+def _count_made(current: Path, element, k: int, made: dict[str, int]) -> None:
+    """Count the bodies (a `<flexcomp>` makes one a point) and replicated elements this element
+    makes, refusing a model that would make more than MuJoCo should compile for an analysis."""
+    made["added"] += k - 1 if k > 1 else 0
+    if made["added"] > MAX_REPLICATED:
+        raise InputError(str(current), "replicate.count", f"the replicates would add more than {MAX_REPLICATED} "
+                                                          "elements (nested counts multiply); expected fewer")
+    points = math.prod(_integers(element.get("count"))) if element.tag == "flexcomp" else 1
+    made["bodies"] += k * points if element.tag in ("body", "flexcomp") else 0
+    if made["bodies"] > MAX_MODEL_BODIES:
+        key = "flexcomp.count" if element.tag == "flexcomp" else "replicate.count" if k > 1 else "body"
+        raise InputError(str(current), key, f"the model would have more than {MAX_MODEL_BODIES} bodies (replicates "
+                                            "multiplied out, a flexcomp's points counted); dimsym analyses a few "
+                                            "hundred at most")
 
 
 def _bounded_allocation(current: Path, element) -> None:
@@ -114,6 +161,8 @@ def _bounded_allocation(current: Path, element) -> None:
         if pixels > MAX_PIXELS:
             raise InputError(str(current), f"{element.tag}.{'/'.join(SIZED[element.tag])}",
                              f"expected at most {MAX_PIXELS} entries, got {a} x {b}")
+    if element.tag == "size":
+        _bounded_size(current, element)
     if element.tag == "size" and element.get("memory") is not None:
         text = element.get("memory").strip()
         scale = {"K": 2 ** 10, "M": 2 ** 20, "G": 2 ** 30, "T": 2 ** 40}.get(text[-1:].upper(), 1)
@@ -125,8 +174,18 @@ def _bounded_allocation(current: Path, element) -> None:
             raise InputError(str(current), "size.memory", f"expected at most {MAX_MEMORY // 2 ** 20}M, got {text}")
 
 
-def _xml_elements(path: Path) -> tuple[list, int]:
-    """The elements of one (untrusted) XML file of the model and its size: bounded, no DTD,
+def _bounded_size(current: Path, element) -> None:
+    """Refuse `<size>` counts that make MuJoCo allocate (and fill) more than an analysis needs:
+    keyframes, user numbers per element, user data."""
+    bounds = {"nkey": MAX_KEYS, "nuserdata": MAX_USERDATA}
+    for attribute, text in element.attrib.items():
+        bound = bounds.get(attribute, MAX_USER if attribute.startswith("nuser_") else None)
+        if bound is not None and _integers(text)[0] > bound:
+            raise InputError(str(current), f"size.{attribute}", f"expected at most {bound}, got {text.strip()}")
+
+
+def _xml_root(path: Path) -> tuple[ET.Element, int]:
+    """The root element of one (untrusted) XML file of the model and its size: bounded, no DTD,
     well-formed."""
     import xml.etree.ElementTree as ET
     with open(path, "rb") as file:
@@ -138,7 +197,7 @@ def _xml_elements(path: Path) -> tuple[list, int]:
     if b"<!DOCTYPE" in text.upper() or b"<!ENTITY" in text.upper():
         raise InputError(str(path), None, "DOCTYPE and ENTITY declarations are refused (untrusted XML)")
     try:
-        return list(ET.fromstring(text).iter()), len(text)
+        return ET.fromstring(text), len(text)
     except ET.ParseError as exc:
         raise InputError(str(path), None, f"not a valid XML file ({exc})") from None
 

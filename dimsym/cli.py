@@ -255,11 +255,15 @@ def cmd_import(args) -> int:
     if target.exists() and not args.force:
         raise InputError(str(target), None, "exists; not overwriting it (give --force to replace it)")
     doc = robot_document(source, **_robot_options(args))
+    notes = doc.pop("notes", [])  # written as comments of the file, and said
     mech = parse_mechanism(doc, str(source))  # refuse before writing anything the loader would refuse
+    doc["notes"] = notes
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(document_text(doc, source.name))
     print(f"{target}: {len(mech.bodies)} bodies, {len(mech.moving_joints)} moving joints, "
           f"{len(mech.lengths)} named lengths, {len(mech.angles)} named angles")
+    for note in notes:
+        print(f"warning: {note}", file=sys.stderr)
     return 0
 
 

@@ -81,12 +81,13 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     if options.method == "mlc1994":  # serial chains: no nominal configuration to choose
         result = _closed_form(mech, nb, W, options, timings, lap)
         tell("done", 1, 1)
-        return dataclasses.replace(result, warnings=(*special, *result.warnings)) if special else result
+        extra = (*mech.notes, *special)
+        return dataclasses.replace(result, warnings=(*extra, *result.warnings)) if extra else result
     best = _best_split(mech, nb, R, options, tell)
     lap("symbolic")
     assert best is not None  # the classical split is always tried
     _, nb, weights, warnings, chosen = best
-    warnings = special + warnings
+    warnings = [*mech.notes, *special, *warnings]  # the importer's first (values of the file it snapped)
     names = mech.parameter_names
     params = _base_parameters(mech, nb, weights)
     warnings += tilted_axes_note(mech, params)

@@ -133,3 +133,59 @@ def test_replicates_within_the_bounds_are_read_and_an_include_inside_one_counts_
         mjcf_document(path)
     assert len(mjcf_document(write(tmp_path, nested_replicates(3, 2, '<include file="part.xml"/>'), "small.xml"))
                ["bodies"]) == 81
+
+
+PARAX = """<mujoco model="parax">
+  <worldbody>
+    <body name="l1" pos="0 0 0.1">
+      <joint name="j1" axis="0 0 1"/>
+      <inertial pos="0.05 0.01 0.02" mass="1" diaginertia="0.01 0.02 0.03"/>
+      <body name="l2" pos="0.3 0 0" euler="{euler} 0 0">
+        <joint name="j2" axis="{axis}"/>
+        <inertial pos="0.1 0.02 0" mass="0.5" diaginertia="0.004 0.005 0.006"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def snap_warnings(result) -> list[str]:
+    return [w for w in result.warnings if w.startswith("the importer snapped values of the file")]
+
+
+def test_a_snapped_axis_is_said_and_the_file_as_written_is_mujocos(tmp_path):
+    """An axis 9e-4 rad off z is snapped to z (docs/FORMAT.md): the snapped model has fewer base
+    parameters than MuJoCo's, and `run` says so, naming the joint and the size; the YAML of
+    `dimsym import` with the file's axis put back has the tilt's parameters again."""
+    path = write(tmp_path, PARAX.format(euler=0, axis="0.0009 0 1"))
+    mech = load(path)
+    result = analyze(mech, redraws=1)
+    report = check_physics(path, mech, result.to_dict(), "<result>")
+    assert not report.ok and result.n_base == 4 < report.rank
+    warning, = snap_warnings(result)
+    assert "joint[j2].axis by 9.0e-04 rad" in warning and "the result is for the snapped model" in warning
+    assert cli("import", path, "-o", tmp_path / "parax.yaml").returncode == 0
+    text = (tmp_path / "parax.yaml").read_text()
+    assert "# Warning: the importer snapped values" in text
+    row = "{name: l2, parent: l1, joint: revolute, origin: {xyz: [L_l2_x, 0, 0], rpy: [0, 0, 0]}"
+    exact = text.replace(row + "}", row + ", axis: [0.0009, 0, 1]}")
+    assert exact != text
+    assert analyze(load(write(tmp_path, exact, "exact.yaml")), redraws=1).n_base > 4  # the tilt's parameters back
+
+
+def test_snapped_rpy_of_mjcf_and_urdf_is_said_and_rounding_is_not(tmp_path):
+    """A body turned 90.05 degrees is snapped to 90 (8.7e-4 rad, said); 90 degrees exactly,
+    compiled by MuJoCo to a quaternion, only rounds (no warning). The URDF reader shares it:
+    rpy 1.5708 is snapped by 3.7e-6 rad, said; pi/2 to 17 digits is not."""
+    turned = load(write(tmp_path, PARAX.format(euler=90.05, axis="0 0 1")))
+    warning, = snap_warnings(analyze(turned, redraws=1))
+    assert "the roll of l2 by 8.7e-04 rad" in warning
+    assert not snap_warnings(analyze(load(write(tmp_path, PARAX.format(euler=90, axis="0 0 1"), "r.xml")), redraws=1))
+    urdf = """<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/>
+      <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="j" type="continuous"><parent link="a"/><child link="b"/><origin rpy="{roll} 0 0"/>
+      <axis xyz="0 0 1"/></joint></robot>"""
+    warning, = snap_warnings(analyze(load(write(tmp_path, urdf.format(roll=1.5708), "a.urdf")), redraws=1))
+    assert "the roll of j by 3.7e-06 rad" in warning
+    exact = load(write(tmp_path, urdf.format(roll=repr(1.5707963267948966)), "b.urdf"))
+    assert not exact.notes and not snap_warnings(analyze(exact, redraws=1))

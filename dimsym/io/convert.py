@@ -22,6 +22,7 @@ import numpy as np
 ZERO_LENGTH = 1e-6  # metres: below a micrometre a translation is 0 (CAD exports write 0 as 7.4e-09, -4.7e-10)
 SNAP_ANGLE = 1e-3  # radians: URDFs write pi/2 as 1.5708, 1.57079632, even 1.57
 MERGE_TOL = 1e-12  # relative: two values are "equal" for merge_equal
+SNAP_NOTICE = 1e-9  # radians: a snap that moves an angle or axis farther than rounding changes the model (said)
 MAX_SIZE = 16 * 1024 * 1024  # bytes: a robot description larger than this is refused
 MAX_VALUE = 1e6  # metres, radians: the mechanism loader's bound on the values of a file
 AXIS_NAMES, RPY_NAMES = ("x", "y", "z"), ("roll", "pitch", "yaw")
@@ -91,6 +92,7 @@ class Symbols:
     merge_equal: bool = False
     lengths: dict[str, float] = field(default_factory=dict)
     angles: dict[str, float] = field(default_factory=dict)
+    snapped: dict[str, float] = field(default_factory=dict)  # what a snap moved -> by how much (radians)
 
     def length(self, name: str, value: float):
         """0, or the named length (an existing one of equal magnitude if merging)."""
@@ -111,6 +113,8 @@ class Symbols:
         """A multiple of pi/12 written with pi, or the named angle (merged when asked)."""
         snapped = pi_multiple(value)
         if snapped is not None:
+            row, which = name.removeprefix("A_").rsplit("_", 1)
+            self._moved(f"the {which} of {row}", abs(value - snapped_angle(value)))
             return 0 if snapped == "0" else snapped
         if self.merge_equal:
             for other, v in self.angles.items():
@@ -119,6 +123,36 @@ class Symbols:
         name = self._fresh(name)
         self.angles[name] = value
         return name
+
+    def axis(self, values, what: str) -> list[float]:
+        """`unit_axis` of the values, the snap's move (the angle between the axes) recorded."""
+        axis = unit_axis(values, what)
+        given = np.asarray(values, dtype=float) / np.linalg.norm(values)
+        self._moved(what, math.atan2(float(np.linalg.norm(np.cross(given, axis))), float(given @ axis)))
+        return axis
+
+    def transform(self, row: str, xyz, rpy) -> np.ndarray:
+        """`origin_transform` of a lumped origin (placed in the rows below it), its snaps recorded."""
+        for which, value in zip(RPY_NAMES, rpy):
+            if pi_multiple(float(value)) is not None:
+                self._moved(f"the {which} of {row}", abs(float(value) - snapped_angle(float(value))))
+        return origin_transform(xyz, rpy)
+
+    def _moved(self, what: str, change: float) -> None:
+        if change > SNAP_NOTICE:
+            self.snapped[what] = max(self.snapped.get(what, 0.0), change)
+
+    def snap_notes(self) -> list[str]:
+        """The warning that snapped values changed the model (none where they only rounded)."""
+        if not self.snapped:
+            return []
+        moved = sorted(self.snapped.items(), key=lambda item: -item[1])
+        shown = ", ".join(f"{what} by {change:.1e} rad" for what, change in moved[:4])
+        more = f" and {len(moved) - 4} more" if len(moved) > 4 else ""
+        return [f"the importer snapped values of the file to a coordinate axis or a multiple of pi/12 "
+                f"(docs/FORMAT.md): {shown}{more}; the result is for the snapped model, which may have fewer "
+                "base parameters than the file's (to analyse the file's own values, write the mechanism out with "
+                "`dimsym import` and put them back in the YAML, which is not snapped)"]
 
     def _fresh(self, name: str) -> str:
         name, k, base = sanitised(name), 2, sanitised(name)
@@ -191,6 +225,7 @@ def document_text(doc: dict, source: str) -> str:
              "# Lengths L_<row>_<x|y|z> are the non-zero translations of the joint origins, angles",
              "# A_<row>_<roll|pitch|yaw> the rotations that are not multiples of pi/12 (those are",
              "# written with pi and are structural). Rename, merge or fix them as you see fit.",
+             *(f"# Warning: {note}" for note in doc.get("notes", ())),
              f"name: {flow(doc['name'])}"]
     for key in ("convention", "base", "gravity"):
         if key in doc:

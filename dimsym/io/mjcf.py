@@ -25,7 +25,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InputError
-from .convert import Symbols, pinocchio_quaternion, unique_names, unit_axis
+from .convert import Symbols, pinocchio_quaternion, unique_names
 from .mjcf_files import compile_model, import_mujoco
 
 if TYPE_CHECKING:
@@ -80,6 +80,8 @@ def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         doc["actuated"] = _actuated(m, mujoco, path, names, joint_row, couplings)
     if couplings:
         doc["couplings"] = couplings
+    if symbols.snapped:
+        doc["notes"] = symbols.snap_notes()
     return doc
 
 
@@ -264,7 +266,7 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
             if previous is None or previous[0] != j:
                 previous = (j, row_name)
             row: dict[str, object] = {"name": row_name, "parent": parent, "joint": kind, "origin": origin}
-            axis = None if axis is None else unit_axis(axis, f"joint[{names.joint[j]}].axis")
+            axis = None if axis is None else symbols.axis(axis, f"joint[{names.joint[j]}].axis")
             if axis is not None and axis != [0.0, 0.0, 1.0]:
                 row["axis"] = axis
             if not last_at_origin:

@@ -7,6 +7,7 @@ names the row of the user's file.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -551,10 +552,12 @@ def load(path: str | Path, **import_options) -> Mechanism:
     suffix = Path(path).suffix.lower()
     if suffix in ROBOT_SUFFIXES:
         doc = robot_document(path, **import_options)
+        notes = tuple(doc.pop("notes", ()))  # the importer's warnings, carried to the result's
         try:
-            return parse_mechanism(doc, str(path))
+            mech = parse_mechanism(doc, str(path))
         except InputError as exc:
             raise _named_in_source(exc, doc) from None
+        return dataclasses.replace(mech, notes=notes) if notes else mech
     data, lines = read_document(path)
     return parse_mechanism(data, str(path), lines)
 

@@ -20,7 +20,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from ..errors import InputError
-from .convert import MAX_SIZE, MAX_VALUE, Symbols, origin_transform, unique_names, unit_axis
+from .convert import MAX_SIZE, MAX_VALUE, Symbols, unique_names
 
 JOINT_KINDS = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
 
@@ -135,12 +135,12 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         rpy = rd.numbers(None if origin is None else origin.get("rpy"), 3, f"{where}.origin.rpy", (0.0, 0.0, 0.0))
         carrier, above, lumped_joint = lumped.get(parent, (body[parent], None, None))
         if kind == "fixed" and not keep_fixed:  # no row: its placement goes into the rows below it
-            own = origin_transform(xyz, rpy)
+            own = symbols.transform(joint_rows[name], xyz, rpy)
             lumped[child] = (carrier, own if above is None else above @ own, joint_rows[name])
             continue
         row = {"name": body[child], "parent": carrier, "joint": kind,
                "origin": symbols.origin(joint_rows[name], xyz, rpy) if above is None else
-               symbols.below(joint_rows[name], lumped_joint, above, origin_transform(xyz, rpy))}
+               symbols.below(joint_rows[name], lumped_joint, above, symbols.transform(joint_rows[name], xyz, rpy))}
         if kind == "fixed":
             row["massless"] = False
         else:
@@ -148,7 +148,7 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
             written = rd.numbers(None if axis_element is None else axis_element.get("xyz"), 3, f"{where}.axis.xyz",
                                  (1.0, 0.0, 0.0))  # the URDF default
             try:
-                axis = unit_axis(written, f"{where}.axis.xyz")
+                axis = symbols.axis(written, f"{where}.axis.xyz")
             except ValueError as exc:
                 raise rd.error(f"{where}.axis.xyz", str(exc).split(": ", 1)[1]) from None
             if axis != [0.0, 0.0, 1.0]:
@@ -164,6 +164,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         doc["base"] = "floating"
     if couplings:
         doc["couplings"] = couplings
+    if symbols.snapped:
+        doc["notes"] = symbols.snap_notes()
     return doc
 
 

@@ -189,3 +189,40 @@ def test_snapped_rpy_of_mjcf_and_urdf_is_said_and_rounding_is_not(tmp_path):
     assert "the roll of j by 3.7e-06 rad" in warning
     exact = load(write(tmp_path, urdf.format(roll=repr(1.5707963267948966)), "b.urdf"))
     assert not exact.notes and not snap_warnings(analyze(exact, redraws=1))
+
+
+TENDON_CHAIN = """<mujoco model="teq">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="l1" pos="0 0 0.1">
+      <joint name="j1" axis="0 0 1" ref="0.3"/>
+      <inertial pos="0.05 0.01 0.02" mass="1" diaginertia="0.01 0.02 0.03"/>
+      <body name="l2" pos="0.3 0 0" euler="1.5707963267948966 0 0">
+        <joint name="j2" axis="0 0 1" ref="-0.5"/>
+        <inertial pos="0.1 0.02 0" mass="0.5" diaginertia="0.004 0.005 0.006"/>
+        <body name="l3" pos="0.25 0 0.05">
+          <joint name="j3" axis="0 0 1" ref="0.7"/>
+          <inertial pos="0.1 0 0" mass="0.3" diaginertia="0.001 0.002 0.003"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <tendon><fixed name="t1">{tendon}</fixed></tendon>
+  <equality>{equalities}</equality>
+</mujoco>"""
+J2, J3 = '<joint joint="j2" coef="2"/>', '<joint joint="j3" coef="-3"/>'
+JOINT_EQ, TENDON_EQ = '<joint name="eqj" joint1="j2" joint2="j1"/>', '<tendon tendon1="t1" polycoef="0.3 0 0 0 0"/>'
+
+
+@pytest.mark.parametrize("tendon", [J2 + J3, J3 + J2], ids=["j2-first", "j3-first"])
+@pytest.mark.parametrize("equalities", [JOINT_EQ + TENDON_EQ, TENDON_EQ + JOINT_EQ], ids=["joint-eq-first", "tendon-eq-first"])
+def test_a_tendon_equality_chains_onto_a_coupled_joint_in_any_order(tmp_path, tendon, equalities):
+    """j2 follows j1 (a joint equality) and the tendon 2 j2 - 3 j3 = c0 holds j3 to j2: the
+    tendon's follower is the joint not yet coupled, whichever the tendon lists first (it said
+    "'l2' is coupled twice" when j2 came first); the torques and rank are MuJoCo's."""
+    path = write(tmp_path, TENDON_CHAIN.format(tendon=tendon, equalities=equalities))
+    mech = load(path)
+    assert sorted((c.body, c.master) for c in mech.couplings) == [("l2", "l1"), ("l3", "l2")]
+    result = analyze(mech, redraws=1)
+    report = check_physics(path, mech, result.to_dict(), "<result>")
+    assert report.ok and report.rank == result.n_base == 13, "\n".join(report.lines())

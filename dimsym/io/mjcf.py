@@ -317,7 +317,7 @@ def _equalities(
     m, mujoco, path: str, names: ModelNames, joint_row: dict[int, str], symbols: Symbols
 ) -> tuple[list, list]:
     """Closures (connect, weld) and couplings (joint, fixed tendon) from the model's active equalities."""
-    closures, couplings = [], []
+    closures, couplings, either_way = [], [], []
     for e in range(m.neq):
         if not m.eq_active0[e]:
             continue
@@ -331,6 +331,8 @@ def _equalities(
             body, master, ratio, offset = (_joint_coupling(path, where, a, b, data) if kind == JOINT else
                                            _tendon_coupling(m, names, path, where, a, b, data))
             couplings.append({"body": joint_row[body], "master": joint_row[master], "ratio": ratio, "offset": offset})
+            if kind == TENDON and b < 0:  # k1 q1 + k2 q2 = c0: either joint may follow the other
+                either_way.append(couplings[-1])
             continue
         if kind not in (CONNECT, WELD):
             raise InputError(path, where, "expected a connect, weld, joint or fixed-tendon equality (flex "
@@ -347,7 +349,19 @@ def _equalities(
             origin = symbols.frame(f"{label}_{side}", T)
             frames.append({"body": names.body[body], **origin})
         closures.append({"joint": "spherical" if kind == CONNECT else "weld", "a": frames[0], "b": frames[1]})
-    return closures, couplings
+    return closures, _oriented(couplings, either_way)
+
+
+def _oriented(couplings: list[dict], either_way: list[dict]) -> list[dict]:
+    """The couplings, each of `either_way` (a tendon over two joints, which says nothing of
+    which follows) turned round where its follower already follows another coupling and its
+    master does not: a joint follows one master, and the tendon's other joint then follows it."""
+    for c in either_way:
+        followers = {o["body"] for o in couplings if o is not c}
+        if c["body"] in followers and c["master"] not in followers:
+            c["body"], c["master"] = c["master"], c["body"]
+            c["ratio"], c["offset"] = 1.0 / c["ratio"], -c["offset"] / c["ratio"]
+    return couplings
 
 
 def _joint_coupling(path: str, where: str, a: int, b: int, data) -> tuple[int, int, float, float]:

@@ -449,6 +449,7 @@ def parser() -> argparse.ArgumentParser:
                      help="named lengths/angles as an argument vector c (default) or baked in as numbers")
     gen.add_argument("--force", action="store_true", help="overwrite existing generated files")
     _analysis_options(gen)
+    _import_options(gen)
     idf = sub.add_parser("identify", help="least-squares base parameters from measured torques (CSV)")
     idf.add_argument("case")
     idf.add_argument("data", help="CSV: t, q_<body>, qd_<body>, qdd_<body>, tau_<body> per actuated body")

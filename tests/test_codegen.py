@@ -269,3 +269,35 @@ def test_cli_writes_and_refuses_to_overwrite(tmp_path, capsys):
     assert "exists" in capsys.readouterr().err and (out / "base_parameters.c").read_text() == before
     assert main(["codegen", str(CASES / "planar3r.yaml"), "--lang", "c", "-o", str(out), "--force"]) == 0
     assert (out / "base_parameters.c").read_text() != before  # now with the constants as arguments
+
+
+def test_codegen_takes_the_import_options_of_the_other_commands(tmp_path):
+    """`codegen free.urdf --floating-base` (as `run` takes it): the generated regressor and
+    parameter map give pinocchio's own free-flyer torques of the URDF's inertials."""
+    pin = pytest.importorskip("pinocchio")
+    from test_physics import FREE_URDF
+
+    from dimsym.cli import main
+    urdf, out = tmp_path / "free.urdf", tmp_path / "gen"
+    urdf.write_text(FREE_URDF)
+    assert main(["codegen", str(urdf), "--lang", "python", "-o", str(out), "--floating-base", "--keep-fixed",
+                 "--merge-equal"]) == 0
+    parameters, regressor = import_file(out / "base_parameters.py"), import_file(out / "base_regressor.py")
+    model = pin.buildModelFromXML(FREE_URDF, pin.JointModelFreeFlyer())
+    data, rng = model.createData(), np.random.default_rng(0)
+    phi = np.concatenate([_standard(model.inertias[j]) for j in range(1, model.njoints)])
+    origins = {"L_ja_x": 0.2, "L_ja_y": 0.1, "L_jb_x": 0.3, "L_jb_z": 0.05}  # FREE_URDF's joint origins
+    phi_b = parameters.base_parameters(phi, [origins[n] for n in parameters.CONSTANTS])
+    for _ in range(3):
+        base = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))[:7]
+        angles, v, a = rng.uniform(-3, 3, 2), *rng.standard_normal((2, 8))
+        unit_circle = np.ravel([[np.cos(t), np.sin(t)] for t in angles])  # pinocchio's continuous joints
+        np.testing.assert_allclose(regressor.base_regressor(np.r_[base, angles], v, a) @ phi_b,
+                                   pin.rnea(model, data, np.r_[base, unit_circle], v, a), rtol=1e-9, atol=1e-9)
+
+
+def _standard(inertia) -> list[float]:
+    """XX XY XZ YY YZ ZZ MX MY MZ M of a pinocchio inertia, about the body origin."""
+    m, c = inertia.mass, inertia.lever
+    I = inertia.inertia + m * (c @ c * np.eye(3) - np.outer(c, c))
+    return [I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2], *(m * c), m]

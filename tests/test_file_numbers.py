@@ -68,10 +68,63 @@ def test_pinocchio_s_own_model_of_the_file_gives_the_same_torques(result, tmp_pa
     assert "physics (pinocchio URDF model" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("x, expected", [(1 / math.tan(math.radians(10)), 5.67128181962),
-                                         (-math.sqrt(2) * 0.3, -0.424264068712),
-                                         (0.9999997607, None),  # an inexact 1, not a number of the file
-                                         (2 / 3 + 4e-7, None), (139.0001623, 139.0001623)])
-def test_a_coefficient_is_a_number_of_the_file_unless_it_is_near_a_small_rational(x, expected):
-    from dimsym.symbolic.fitting.items import file_number
-    assert file_number(x) == expected
+def _nominal_mismatch(result) -> float:
+    """The largest difference between a verified weight's expression at the file's values and
+    the numeric weight of the numeric stage, relative to it (or to 1e-6 of its parameter's
+    largest weight, for weights that vanish there)."""
+    geometry = result.to_dict()["geometry"]
+    values = {sp.Symbol(k): v for k, v in {**geometry["lengths"], **geometry["angles"]}.items()}
+    worst = 0.0
+    for p in result.base_parameters:
+        scale = max(abs(t.value) for t in p.terms)
+        for t in p.terms:
+            if t.status is Status.VERIFIED:
+                v = float(sp.sympify(t.weight).subs(values))
+                worst = max(worst, abs(v - t.value) / max(abs(t.value), 1e-6 * scale))
+    return worst
+
+
+@pytest.mark.parametrize("robot", ["romeo_small", "romeo_laas_small"])
+def test_romeo_every_weight_verified_exactly_and_pinocchio_s_torques(robot, tmp_path, capsys):
+    """example-robot-data's romeo_small.urdf and romeo_laas_small.urdf (read from the installed
+    package): the shoulders' CAD angles (rpy triples) give weights whose angle coefficients need
+    a trig family of degree 2 in each of three angles, 125 monomials a length monomial, and
+    coefficients that are numbers of the file (one 3.2e-7 from 111/5, which verification at
+    1e-6 would not tell from it: the expression must equal the numeric weight at the file's
+    values to 1e-9). Every weight verified, and `check --physics` against pinocchio's own model."""
+    from robot_data import robot_file
+
+    from dimsym.cli import main
+    path = robot_file(f"romeo_description/urdf/{robot}.urdf")
+    result = dimsym.analyze(path)
+    assert result.status_counts()["numeric"] == 0, result.status_counts()
+    assert _nominal_mismatch(result) < 1e-9
+    out = tmp_path / f"{robot}.json"
+    out.write_text(result.to_json())
+    assert main(["check", str(path), str(out), "--physics"]) == 0
+    assert "physics (pinocchio URDF model" in capsys.readouterr().out
+
+
+CAD_AXIS = """<robot name="cad45"><link name="base"/>
+<link name="l1"><inertial><origin xyz="0.1376 -0.0640 0.1372"/><mass value="1.780"/><inertia ixx="0.02838" ixy="-0.00018" ixz="0.00010" iyy="0.04128" iyz="-0.00094" izz="0.03849"/></inertial></link>
+<link name="l2"><inertial><origin xyz="0.0345 -0.0176 0.0971"/><mass value="2.384"/><inertia ixx="0.02892" ixy="-0.00019" ixz="-0.00059" iyy="0.02469" iyz="-0.00048" izz="0.02093"/></inertial></link>
+<link name="l3"><inertial><origin xyz="-0.0299 0.0213 0.1452"/><mass value="2.376"/><inertia ixx="0.05216" ixy="-0.00045" ixz="-0.00068" iyy="0.04165" iyz="0.00094" izz="0.04757"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.25 0 0" rpy="0.3 0 0"/><axis xyz="0 {c} {s}"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+<joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0.4 0 0"/><axis xyz="0 {c} {s}"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+</robot>"""
+
+
+@pytest.mark.parametrize("c, s", [("0.7071068", "0.7071064"),  # 45 degrees as CAD writes it: cot^2 = 1.0000011
+                                  ("0.70710677", "0.70710683"),  # as float32 writes it: cot = 0.99999992
+                                  ("0.8660254", "0.5000003")])  # 30 degrees, 6e-7 off: cot^2 = 2.9999963738
+def test_a_number_of_the_file_near_a_rational_is_not_taken_for_it(c, s, tmp_path):
+    """An arm whose tilted axes are numbers of the file within 1e-6 of a rational's angle (a
+    review's cases): a weight written with the rational passes verification at re-drawn
+    geometries (1e-6) but not the numeric weight at the file's values nor the row-space check;
+    every expression must equal its numeric weight there, and the set be correct."""
+    path = tmp_path / "cad.urdf"
+    path.write_text(CAD_AXIS.format(c=c, s=s))
+    result = dimsym.analyze(path)
+    assert _nominal_mismatch(result) < 1e-8
+    assert check_result(result.mechanism, result.to_dict()).ok

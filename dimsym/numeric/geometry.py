@@ -18,6 +18,7 @@ from ..errors import MechanismError
 from ..io.mechanism import characteristic_length
 
 MATCH_TOL = 1e-6  # relative agreement of a candidate with a re-drawn weight
+POOL_BYTES = 48 * 2**20  # the weights of re-drawn geometries a large fit may hold (RedrawnWeights.affords)
 UNDRAWABLE = (MechanismError, np.linalg.LinAlgError)  # a geometry where W cannot be had: draw another
 COVERED_ANGLES = (0.0, math.pi / 6, math.pi / 4)  # sin, cos are rationals times the structural factors
 
@@ -140,6 +141,11 @@ class RedrawnWeights:
                 break
             self.points.append(point)
         return self.points[:k]
+
+    def affords(self, k: int) -> bool:
+        """Whether k points keep the pool's weights within POOL_BYTES (a fit asking for hundreds
+        of geometries of a large robot would hold gigabytes, and its W for each)."""
+        return k <= len(self.points) or not self.points or k * self.points[0][1].nbytes <= POOL_BYTES
 
     def arrays(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Geometry.arrays of the first k points (of those drawn), stacked: lengths and angles,

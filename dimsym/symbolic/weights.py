@@ -75,6 +75,9 @@ class Slots(Space):
     substitution: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
 
 
+NOMINAL_EXACT = 1e-8  # how well an expression matches its numeric weight at the file's values
+
+
 def _numeric(value: float, dimension, rejected=()) -> Term:
     """The term of a weight that stays a number (12 digits), with the reasons no expression was kept."""
     return Term("", sp.Float(value, 12), float(value), dimension, Status.NUMERIC, list(rejected))
@@ -94,10 +97,38 @@ def symbolic_weights(weights: NumericWeights, named: Space, rng: np.random.Gener
         if len(pool.take(options.redraws)) == options.redraws:
             terms, warnings = _search(weights, slots, pool, options, wide_fits)
             terms = _in_named_constants(terms, weights, slots.substitution, named, rng, options.redraws)
+            terms = exact_at_nominal(terms, weights.beta, named.geometry.values)
             return terms, warnings + _vanishing_note(terms, weights.nonzero)
     pool = RedrawnWeights(named.geometry, named.beta_at, rng, wide=wide_fits)
     terms, warnings = _search(weights, named, pool, options, wide_fits)
+    terms = exact_at_nominal(terms, weights.beta, named.geometry.values)
     return terms, warnings + _vanishing_note(terms, weights.nonzero)
+
+
+def exact_at_nominal(terms: dict[tuple[int, int], Term], beta: np.ndarray, values: dict[str, float]
+                     ) -> dict[tuple[int, int], Term]:
+    """The terms, each expression that misses its numeric weight at the file's values by more
+    than NOMINAL_EXACT made numeric again. Verification at re-drawn geometries holds to
+    MATCH_TOL (1e-6); the numeric weights at the file's values hold to 1e-12, and an expression
+    with a small rational where the file has a number 1e-7 from it (cot^2 of a CAD axis 4e-7
+    off 45 degrees: 1.0000011) passes the first and not the second."""
+    symbolic = [ab for ab, t in terms.items() if t.status is not Status.NUMERIC and t.weight.free_symbols <= set(
+        map(sp.Symbol, values))]
+    if not symbolic:
+        return terms
+    names = list(values)
+    at = numeric_function([sp.Symbol(n) for n in names], [terms[ab].weight for ab in symbolic])
+    found = np.asarray(at(*(values[n] for n in names)), dtype=float).reshape(-1)
+    scale = np.maximum(1.0, np.abs(beta).max(axis=1))
+    out = dict(terms)
+    for ab, v in zip(symbolic, found, strict=True):
+        miss = abs(v - beta[ab]) / max(abs(beta[ab]), 1e-6 * scale[ab[0]])
+        if not miss <= NOMINAL_EXACT:
+            t = terms[ab]
+            out[ab] = _numeric(t.value, t.dimension, list(t.rejected) + [
+                f"{t.weight} misses the weight by {miss:.1e} at the file's values: a number of the file near a "
+                "rational taken for it"])
+    return out
 
 
 def vanishing_at_nominal_only(nonzero: np.ndarray, redrawn: list[tuple[dict, np.ndarray]]) -> np.ndarray:
@@ -315,8 +346,7 @@ class _OpenFits:
     tried as polynomials over a denominator shared by the weights of one parameter
     (fit_over_divisors). A weight whose angle coefficients failed is not fitted again over the
     same angles (the coefficients are the same whatever the lengths fitted over: the same
-    search), nor over fewer where every search was made in full, nor at all once the failure is
-    final (numbers of the file in its coefficients, from tilted joint axes for instance)."""
+    search), nor over fewer where every search was made in full."""
 
     def __init__(self, search: _WeightSearch):
         self.space, self.engine, self.relevance = search.space, search.settings.engine, search.relevance
@@ -375,7 +405,7 @@ class _OpenFits:
 
     def left_open(self, weights: list[_Unmatched]) -> list[_Unmatched]:
         """The weights not fitted yet that some fit may still find."""
-        return [w for w in weights if self.out[w.ab][0] is None and not any(f.final for f in self.failed[w.ab])]
+        return [w for w in weights if self.out[w.ab][0] is None]
 
     def over_end_rows(self, again: list[_Unmatched]) -> list[_Unmatched]:
         """The weights of long paths fitted over the END_ROWS rows at either end; those left."""

@@ -74,19 +74,15 @@ class AngleFailure:
     nothing, over these named angles. The coefficients of a polynomial in the lengths are
     unique, so a fit over other lengths with the same angles (the end-row windows, the
     relevance probe) asks the same question again. `in_full`: every search of these angles
-    was made in full, none stopped at a limit, so fits over fewer of them are within it;
-    `final`: no fit over any angles can answer it (an exact trig sum of it, which any
-    expression the searches write would give, has coefficients that no structural factor
-    makes small rationals)."""
+    was made in full, none stopped at a limit, so fits over fewer of them are within it."""
 
     angles: frozenset[int]
     in_full: bool = False
-    final: bool = False
 
     def answers(self, angles) -> bool:
         """Whether a fit over `angles` would ask again what this failure answered."""
         asked = frozenset(angles)
-        return self.final or asked == self.angles or (self.in_full and asked <= self.angles)
+        return asked == self.angles or (self.in_full and asked <= self.angles)
 
 
 MovingAngles = Callable[[tuple[int, int], list[int]], list[int]]  # the angles (indices) of a list that move a weight
@@ -126,15 +122,8 @@ def shorter_factored(expr: sp.Expr) -> sp.Expr:
     return min((expr, sp.factor(expr)), key=sp.count_ops)
 
 
-NEAR_RATIONAL = 1e-6  # a coefficient this close to a small rational is taken for one fitted inexactly
-
-
-def file_number(x: float) -> float | None:
-    """x as a number of the file (a coefficient that no small rational is, rounded to
-    FILE_NUMBER_DIGITS), or None where it lies within NEAR_RATIONAL of a small rational: more
-    likely an inexact fit of that rational than a number the file holds."""
-    if _small_fraction_near(x, NEAR_RATIONAL) is not None:
-        return None
+def to_file_digits(x: float) -> float:
+    """x rounded to FILE_NUMBER_DIGITS significant digits, as a number of the file is written."""
     return float(f"{x:.{FILE_NUMBER_DIGITS}g}")
 
 

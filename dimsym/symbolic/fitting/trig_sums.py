@@ -10,14 +10,25 @@ from fractions import Fraction
 import numpy as np
 import sympy as sp
 
-from ...numeric.geometry import Geometry, RedrawnWeights, agrees
+from ...numeric.geometry import MATCH_TOL, Geometry, RedrawnWeights
 from ..algebra import Monomial, power_products, spread_exponents, trig_monomials
 from ..monomials import structural_factors
-from .items import FIT_TOL, AngleFailure, MovingAngles, Unresolved, file_number, shorter_factored, small_rational
+from .items import (
+    FIT_TOL,
+    AngleFailure,
+    MovingAngles,
+    Unresolved,
+    shorter_factored,
+    small_rational,
+    to_file_digits,
+)
 
 TRIG_SUM_DEGREES = (2, 4)  # sin/cos degree of an angle coefficient that is a sum
 MAX_JOINT_BASIS = 80  # unknowns of a fit over lengths and angles together
 MAX_EACH_BASIS = 130  # unknowns of the last trig family (degree 4 in each of two angles: 81 a length monomial)
+MAX_EACH_BASIS_AFFORDED = 400  # and where the pool affords them (an rpy triple: 125 a length monomial)
+EXACT_TOL = 1e-9  # how well a sum with rational coefficients matches the checks (exact ones: 1e-13)
+RATIONAL_MARGIN = 2.0  # or no worse than the sum with the numbers themselves, a fit's rounding
 _DESIGNS: weakref.WeakKeyDictionary[RedrawnWeights, dict] = weakref.WeakKeyDictionary()
 
 
@@ -37,23 +48,26 @@ def _stacked_arrays(geometry: Geometry, points: list[dict]) -> tuple[np.ndarray,
             np.array([angles for _, angles in arrays]).reshape(len(points), geometry.n_angles))
 
 
-def _verify_columns(it: Unresolved, geometry: Geometry, cols, weights: np.ndarray, den) -> str | None:
-    """None if sum(weights * cols) / den matches the weight at each of the item's checks."""
+def _mismatch(it: Unresolved, geometry: Geometry, kept: list, den) -> tuple[float, str]:
+    """The largest difference of the sum of `kept` (coefficient, length exponents, sin, cos)
+    over `den` from the weight at the item's checks, relative as `agrees` takes it, and where."""
+    cols, weights = [(e, s, c) for _, e, s, c in kept], np.array([float(r) for r, *_ in kept])
     L, A = _stacked_arrays(geometry, [g for g, _ in it.checks])
     D = _product_columns([(np.zeros(len(geometry.lengths)), *den)], it.angles, L, A)[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         values = (_product_columns(cols, it.angles, L, A) @ weights) / D
-    for k, (v, (_, target)) in enumerate(zip(values, it.checks, strict=True)):
-        if not agrees(v, target, it.scale):
-            return f"the fitted sum differs at check geometry {k + 1}: {v:.6g} vs {target:.6g}"
-    return None
+    targets = np.array([target for _, target in it.checks])
+    errors = np.abs(values - targets) / np.maximum(np.abs(targets), it.scale)
+    k = int(np.argmax(np.nan_to_num(errors, nan=np.inf)))
+    return float(np.nan_to_num(errors[k], nan=np.inf)), \
+        f"the fitted sum differs at check geometry {k + 1}: {values[k]:.6g} vs {targets[k]:.6g}"
 
 
 def _trig_families(n_angles: int) -> list[tuple[int, bool, int]]:
     """(degree, in each angle, most unknowns) of the trig families fit_trig_sums tries, in turn."""
     families = [(degree, False, MAX_JOINT_BASIS) for degree in TRIG_SUM_DEGREES]
     # a rotation per row: degree 4 in an angle of two rows
-    families.append((4 if n_angles <= 2 else 2, True, MAX_EACH_BASIS))
+    families.append((4 if n_angles <= 2 else 2, True, MAX_EACH_BASIS_AFFORDED))
     return families
 
 
@@ -75,12 +89,11 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     (standard DH frames divide by cos^2 of a twist), fitted over re-drawn lengths and angles
     together: trig degree 2, then 4, at most MAX_JOINT_BASIS unknowns, then degree 4 in each
     of up to two angles (2 in each of three; an angle met in two rows of the path enters a
-    product of two rotation entries with degree 4), at most MAX_EACH_BASIS. The denominators
+    product of two rotation entries with degree 4), at most MAX_EACH_BASIS, or
+    MAX_EACH_BASIS_AFFORDED where the pool of re-drawn weights affords that many. The denominators
     are solved for together (one factorisation of the family's columns, one right-hand side
     each); a family whose monomials an earlier one had (one angle or none) is not solved again.
-    A failure comes with its AngleFailure: final when an exact fit's coefficients are no small
-    rationals, nor over any structural factor (they are unique, so no other family,
-    denominator or set of angles can give one: the search ends there); in full when every
+    A failure comes with its AngleFailure: in full when every
     family and denominator was tried, none skipped for its size, and the monomial searches of
     the coefficients before them were made in full (`monomials_in_full`). Before a family of
     more than MAX_JOINT_BASIS unknowns, the angles that do not move the weight are dropped
@@ -92,11 +105,15 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     tried = []
     for degree, each, most in _trig_families(n_a):
         trig = trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
+        if trig is None and moving_angles is not None:
+            fewer = moving_angles(it.ab, list(it.angles))
+            if len(fewer) < n_a:
+                return _over_moving_angles(it, fewer, support, geometry, joint, monomials_in_full)
         if trig is None or trig in tried:
             continue
         tried.append(trig)
         cols = [(e, s, c) for e in support for s, c in trig]
-        if len(cols) > most:
+        if len(cols) > most or (len(cols) > MAX_EACH_BASIS and not joint.affords(len(cols) + 4)):
             continue
         if moving_angles is not None and len(cols) > MAX_JOINT_BASIS:
             fewer = moving_angles(it.ab, list(it.angles))
@@ -112,12 +129,9 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
         for j, den in enumerate(dens):
             if residual[j] > FIT_TOL * size[j]:
                 continue
-            expr, why, unique = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) \
-                or (None, why, False)
+            expr, why = _trig_sum(it, cols, C[:, j], den, 1e-9 * size[j] / norms.max(), geometry) or (None, why)
             if expr is not None:
                 return expr, why, None
-            if unique:
-                return None, why, AngleFailure(frozenset(it.angles), final=True)
     in_full = monomials_in_full and _sums_in_full(n_a, len(support))
     return None, why, AngleFailure(frozenset(it.angles), in_full=in_full)
 
@@ -129,12 +143,12 @@ def _over_moving_angles(it: Unresolved, fewer: list[int], support, geometry: Geo
     the families over fewer angles hold those over more, and need fewer geometries of lengths
     and angles (1 - sin(r)^2 cos(p)^2 on a path of 3 angles: 45 instead of 129). A failure stands for the
     item's own angles, as fitted over all of them (in full as that would be: a fit over other
-    lengths asks again where it was not), final where the fit was exact (its coefficients unique)."""
-    expr, why, failure = fit_trig_sums(replace(it, angles=fewer), support, geometry, joint, monomials_in_full)
+    lengths asks again where it was not)."""
+    expr, why, _ = fit_trig_sums(replace(it, angles=fewer), support, geometry, joint, monomials_in_full)
     if expr is not None:
         return expr, why, None
     in_full = monomials_in_full and _sums_in_full(len(it.angles), len(support))
-    return None, why, AngleFailure(frozenset(it.angles), in_full=in_full, final=failure.final)
+    return None, why, AngleFailure(frozenset(it.angles), in_full=in_full)
 
 
 def _design(joint: RedrawnWeights, angles: list[int], cols, dens, n: int):
@@ -159,38 +173,49 @@ def _design(joint: RedrawnWeights, angles: list[int], cols, dens, n: int):
 
 
 def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, geometry: Geometry
-              ) -> tuple[sp.Expr | None, str, bool] | None:
+              ) -> tuple[sp.Expr | None, str] | None:
     """The exact fit `coef` of fit_trig_sums as an expression over `den`, verified at the item's
-    checks (expression, 'verified', False); (None, why, unique) when the check fails or a
-    coefficient is no small rational but near one (unique: nor over any structural factor);
-    None when every coefficient is negligible (at most `negligible`). The fit's coefficients
-    are unique: where one is no small rational and no structural factor makes it one, it is a
-    number of the file (a tilted axis, an rpy triple), written as such (file_number)."""
+    checks (expression, 'verified'); (None, why) when the check fails or a structural factor
+    makes the coefficients rationals (the monomial searches' work); None when every
+    coefficient is negligible (at most `negligible`). The fit's coefficients are unique. Each
+    is written as the small rational it is, where the sum with those rationals matches the
+    checks to EXACT_TOL (or no worse than the numbers: a fit's own rounding); otherwise as the number it is, to 12
+    digits: a number of the file (a tilted axis, an rpy triple), which may lie within 1e-7 of a
+    rational (cot^2 of a CAD axis 4e-7 off 45 degrees is 1.0000011), verified at MATCH_TOL as
+    every weight is."""
     terms = [(v, col) for col, v in zip(cols, coef, strict=True) if abs(v) > negligible]
     if not terms:
         return None
     ratios = [small_rational(v, geometry.ratio_denominator) for v, _ in terms]
-    if None in ratios:
-        v = terms[ratios.index(None)][0]
-        over_factor = any(all(small_rational(x / float(f), geometry.ratio_denominator) is not None for x, _ in terms)
-                          for f in structural_factors(geometry) if f != 1)
-        numbers = [r if r is not None else file_number(x) for r, (x, _) in zip(ratios, terms, strict=True)]
-        if over_factor or None in numbers:
-            return None, f"a coefficient {v:.10g} is no small rational", not over_factor
-        ratios = numbers
-    kept = [(r, *col) for r, (_, col) in zip(ratios, terms, strict=True)]
-    weights = np.array([float(r) for r, *_ in kept])
-    why = _verify_columns(it, geometry, [(e, s, c) for _, e, s, c in kept], weights, den)
-    if why is not None:
-        return None, why, False
+    if None in ratios and any(all(small_rational(x / float(f), geometry.ratio_denominator) is not None for x, _ in terms)
+                              for f in structural_factors(geometry) if f != 1):
+        return None, f"a coefficient {terms[ratios.index(None)][0]:.10g} is no small rational"
+    numbers = [to_file_digits(x) for x, _ in terms]
+    kept, error, why = _sum_and_mismatch(it, geometry, terms, numbers, den)
+    if any(r is not None for r in ratios):
+        rational = [r if r is not None else n for r, n in zip(ratios, numbers, strict=True)]
+        kept_rational, error_rational, why_rational = _sum_and_mismatch(it, geometry, terms, rational, den)
+        if error_rational <= max(EXACT_TOL, RATIONAL_MARGIN * error):
+            kept, error, why = kept_rational, error_rational, why_rational
+    return (_expression(it, geometry, kept, den), "verified") if error <= MATCH_TOL else (None, why)
+
+
+def _sum_and_mismatch(it: Unresolved, geometry: Geometry, terms, values, den) -> tuple[list, float, str]:
+    """The terms with these coefficients (0s dropped) and their _mismatch."""
+    kept = [(r, *col) for r, (_, col) in zip(values, terms, strict=True) if r != 0]
+    return kept, *_mismatch(it, geometry, kept, den)
+
+
+def _expression(it: Unresolved, geometry: Geometry, kept: list, den) -> sp.Expr:
+    """The sum of `kept` (coefficient, length exponents, sin, cos) over `den`, in the symbols."""
     lsyms, asyms = geometry.symbols
     names = [asyms[k] for k in it.angles]
     numerator = sp.Add(*[Monomial(r, tuple(map(int, e)), tuple(s), tuple(c)).to_sympy(lsyms, names)
                          for r, e, s, c in kept])
     expr = numerator / Monomial(Fraction(1), (), *den).to_sympy((), names) if any(map(any, den)) else numerator
     if any(isinstance(r, float) for r, *_ in kept):  # factoring over floats is slow and finds nothing
-        return sp.factor_terms(expr), "verified", False
-    return shorter_factored(expr), "verified", False
+        return sp.factor_terms(expr)
+    return shorter_factored(expr)
 
 
 def _sums_in_full(n_angles: int, n_support: int) -> bool:
@@ -199,5 +224,5 @@ def _sums_in_full(n_angles: int, n_support: int) -> bool:
     their families are within these)."""
     if n_angles > 2:  # more: no denominators past 3, degree 2 only in each of 3
         return False
-    return all(len(trig_monomials(n_angles, degree, each)) * max(1, n_support) <= most
-               for degree, each, most in _trig_families(n_angles))
+    return all(len(trig_monomials(n_angles, degree, each)) * max(1, n_support) <= min(most, MAX_EACH_BASIS)
+               for degree, each, most in _trig_families(n_angles))  # a pool may not afford more

@@ -92,9 +92,9 @@ def test_romeo_every_weight_verified_exactly_and_pinocchio_s_torques(robot, tmp_
     coefficients that are numbers of the file (one 3.2e-7 from 111/5, which verification at
     1e-6 would not tell from it: the expression must equal the numeric weight at the file's
     values to 1e-9). Every weight verified, and `check --physics` against pinocchio's own model."""
-    from robot_data import robot_file
-
     from dimsym.cli import main
+
+    from robot_data import robot_file
     path = robot_file(f"romeo_description/urdf/{robot}.urdf")
     result = dimsym.analyze(path)
     assert result.status_counts()["numeric"] == 0, result.status_counts()

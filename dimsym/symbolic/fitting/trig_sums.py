@@ -186,8 +186,9 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     terms = [(v, col) for col, v in zip(cols, coef, strict=True) if abs(v) > negligible]
     if not terms:
         return None
-    ratios = [small_rational(v, geometry.ratio_denominator) for v, _ in terms]
-    if None in ratios and any(all(small_rational(x / float(f), geometry.ratio_denominator) is not None for x, _ in terms)
+    denominator = geometry.ratio_denominator
+    ratios = [small_rational(v, denominator) for v, _ in terms]
+    if None in ratios and any(all(small_rational(x / float(f), denominator) is not None for x, _ in terms)
                               for f in structural_factors(geometry) if f != 1):
         return None, f"a coefficient {terms[ratios.index(None)][0]:.10g} is no small rational"
     numbers = [to_file_digits(x) for x, _ in terms]

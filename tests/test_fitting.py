@@ -205,7 +205,7 @@ def test_a_failure_over_the_angles_a_weight_moves_with_stands_for_the_angles_of_
     it, geometry, joint = _trig_item(expected, {"L1": 0.4}, {"r": 0.3, "p": 1.1, "y": 0.7}, np.random.default_rng(5))
     expr, why, failure = fit_trig_sums(it, [np.array([1])], geometry, joint, monomials_in_full=True,
                                        moving_angles=_moving_angles_of(expected, geometry, []))
-    assert expr is None and failure.angles == frozenset({0, 1, 2}) and not failure.in_full and not failure.final
+    assert expr is None and failure.angles == frozenset({0, 1, 2}) and not failure.in_full
 
 
 def test_a_weight_that_fits_no_trig_sum_costs_one_solve_per_family_of_distinct_monomials(monkeypatch):

@@ -29,6 +29,8 @@ MAX_EACH_BASIS = 130  # unknowns of the last trig family (degree 4 in each of tw
 MAX_EACH_BASIS_AFFORDED = 400  # and where the pool affords them (an rpy triple: 125 a length monomial)
 EXACT_TOL = 1e-9  # how well a sum with rational coefficients matches the checks (exact ones: 1e-13)
 RATIONAL_MARGIN = 2.0  # or no worse than the sum with the numbers themselves, a fit's rounding
+FIT_NOISE = 1e-6  # a coefficient this far below the largest is an ill-conditioned fit's noise
+NOISY_TOL = 1e-8  # how well the rationals of such a fit, its other numbers to 12 digits, match the checks
 _DESIGNS: weakref.WeakKeyDictionary[RedrawnWeights, dict] = weakref.WeakKeyDictionary()
 
 
@@ -182,7 +184,8 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
     checks to EXACT_TOL (or no worse than the numbers: a fit's own rounding); otherwise as the number it is, to 12
     digits: a number of the file (a tilted axis, an rpy triple), which may lie within 1e-7 of a
     rational (cot^2 of a CAD axis 4e-7 off 45 degrees is 1.0000011), verified at MATCH_TOL as
-    every weight is."""
+    every weight is; not where one is below FIT_NOISE of the largest (an ill-conditioned
+    family leaves 1e-8 on the 0s, and such sums match the checks to 1e-9 all the same)."""
     terms = [(v, col) for col, v in zip(cols, coef, strict=True) if abs(v) > negligible]
     if not terms:
         return None
@@ -193,10 +196,13 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
         return None, f"a coefficient {terms[ratios.index(None)][0]:.10g} is no small rational"
     numbers = [to_file_digits(x) for x, _ in terms]
     kept, error, why = _sum_and_mismatch(it, geometry, terms, numbers, den)
+    noise = min(terms, key=lambda t: abs(t[0]))[0]
+    if abs(noise) < FIT_NOISE * max(abs(x) for x, _ in terms):  # an ill-conditioned family's: no number of the file
+        error, why = np.inf, f"a coefficient {noise:.3g} is the fit's noise"
     if any(r is not None for r in ratios):
         rational = [r if r is not None else n for r, n in zip(ratios, numbers, strict=True)]
         kept_rational, error_rational, why_rational = _sum_and_mismatch(it, geometry, terms, rational, den)
-        if error_rational <= max(EXACT_TOL, RATIONAL_MARGIN * error):
+        if error_rational <= (NOISY_TOL if error == np.inf else max(EXACT_TOL, RATIONAL_MARGIN * error)):
             kept, error, why = kept_rational, error_rational, why_rational
     return (_expression(it, geometry, kept, den), "verified") if error <= MATCH_TOL else (None, why)
 

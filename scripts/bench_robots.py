@@ -44,6 +44,7 @@ def report(**values):  # one line per finished stage: a robot stopped by the tim
 try:
     t0 = time.perf_counter()
     doc = robot_document(path, merge_equal=sys.argv[2] == "1")
+    doc.pop("notes", None)  # the importer's warnings (values snapped), which dimsym.load carries to the result
     t1 = time.perf_counter()
     mech = parse_mechanism(doc, path)
     report(joints=len(mech.moving_joints), couplings=len(mech.couplings), parse=t1 - t0,

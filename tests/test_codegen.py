@@ -299,5 +299,5 @@ def test_codegen_takes_the_import_options_of_the_other_commands(tmp_path):
 def _standard(inertia) -> list[float]:
     """XX XY XZ YY YZ ZZ MX MY MZ M of a pinocchio inertia, about the body origin."""
     m, c = inertia.mass, inertia.lever
-    I = inertia.inertia + m * (c @ c * np.eye(3) - np.outer(c, c))
-    return [I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2], *(m * c), m]
+    J = inertia.inertia + m * (c @ c * np.eye(3) - np.outer(c, c))
+    return [J[0, 0], J[0, 1], J[0, 2], J[1, 1], J[1, 2], J[2, 2], *(m * c), m]

@@ -302,3 +302,16 @@ def test_floating_base_option_on_a_file_without_a_free_joint(tmp_path):
     result = analyze(mech, redraws=1)
     report = check_physics(path, mech, result.to_dict(), "<result>")
     assert report.ok and report.rank == result.n_base == 24 and report.error < 1e-9, "\n".join(report.lines())
+
+
+def test_check_of_a_floating_result_without_the_flag_says_which_options_to_give(tmp_path):
+    """A result of `run --floating-base` checked without the flag is of another mechanism (20
+    standard parameters against 10): exit 2 naming n_standard and the import options, not a
+    complaint about the number of base parameters; with the flag the set is correct."""
+    urdf = write(tmp_path, "free.urdf", FREE_URDF)
+    out = tmp_path / "free.json"
+    assert cli("run", urdf, "--floating-base", "--quiet", "--json", out).returncode == 0
+    without = cli("check", urdf, out)
+    assert without.returncode == 2 and "n_standard" in without.stderr and "--floating-base" in without.stderr
+    assert len(without.stderr.strip().splitlines()) == 1, without.stderr
+    assert cli("check", urdf, out, "--floating-base").returncode == 0

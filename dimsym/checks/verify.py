@@ -124,6 +124,12 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
     if not isinstance(rows, list) or not rows:
         raise InputError(path, "base_parameters", "expected a non-empty list of base parameters "
                                                   "(an empty one only with n_base: 0)")
+    claimed = data.get("n_standard")
+    if isinstance(claimed, int) and not isinstance(claimed, bool) and claimed != len(params):
+        raise InputError(path, "n_standard", f"expected {len(params)}, the standard parameters of this case, got "
+                                             f"{claimed}: the result is of another mechanism (another file, or "
+                                             "the same with other import options: give check those run had, "
+                                             "--floating-base, --keep-fixed)")
     if len(rows) > len(params):
         raise InputError(path, "base_parameters", f"expected at most {len(params)} base parameters (the "
                                                   f"mechanism has {len(params)} standard ones), got {len(rows)}")

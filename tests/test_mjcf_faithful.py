@@ -13,6 +13,7 @@ from dimsym.errors import InputError  # noqa: E402
 from dimsym.io.mjcf import mjcf_document  # noqa: E402
 from dimsym.io.parse import load  # noqa: E402
 from dimsym.pipeline import analyze  # noqa: E402
+from dimsym.types import Status  # noqa: E402
 
 # a trunk and three links whose tip is held by a connect to the world (body2 omitted)
 CHAIN = """<mujoco model="chain">
@@ -226,3 +227,36 @@ def test_a_tendon_equality_chains_onto_a_coupled_joint_in_any_order(tmp_path, te
     result = analyze(mech, redraws=1)
     report = check_physics(path, mech, result.to_dict(), "<result>")
     assert report.ok and report.rank == result.n_base == 13, "\n".join(report.lines())
+
+
+ANCHORED = """<mujoco model="anch2">
+  <worldbody>
+    <body name="a" pos="0 0 0.1">
+      <joint name="j1" axis="1 0 0"/>
+      <inertial pos="0.05 0.01 0.02" mass="1" diaginertia="0.01 0.02 0.03"/>
+      <body name="b" pos="{pos}" euler="0 0 {yaw}">
+        <joint name="j2" axis="0 1 0" pos="0 0.02 0"/>
+        <inertial pos="0.1 0 0" mass="0.5" diaginertia="0.004 0.005 0.006"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+@pytest.mark.parametrize("pos, yaw, anchor_row, n_base", [
+    ("0.3 0 0", 0, ["L_b_j2_x", "L_b_j2_anchor_y", 0], 10),
+    ("0 0.3 0", 90, ["-L_b_j2_anchor_y", "L_b_j2_y", 0], 6),  # turned: j2 parallel to j1
+])
+def test_a_zero_of_a_body_with_its_joint_off_its_origin_stays_structural(tmp_path, pos, yaw, anchor_row, n_base):
+    """A body at a 0 component with its joint's anchor off the origin: the anchor row takes the
+    anchor's own names there, so the body (back at -anchor) keeps its 0 at re-drawn geometries
+    (named as one composite, the 0 became L - L_anchor and no weight could be verified)."""
+    path = write(tmp_path, ANCHORED.format(pos=pos, yaw=yaw))
+    rows = {r["name"]: r for r in mjcf_document(path)["bodies"]}
+    assert rows["b_j2"]["origin"]["xyz"] == anchor_row and rows["b"]["origin"]["xyz"] == [0, "-L_b_j2_anchor_y", 0]
+    mech = load(path)
+    result = analyze(mech, redraws=2)
+    weights = [t for p in result.base_parameters for t in p.terms[1:]]
+    assert weights and all(t.status is Status.VERIFIED for t in weights) and not result.warnings
+    report = check_physics(path, mech, result.to_dict(), "<result>")
+    assert report.ok and report.rank == result.n_base == n_base, "\n".join(report.lines())

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import copy
 import math
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,7 +26,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InputError
-from .convert import Symbols, pinocchio_quaternion, unique_names
+from .convert import SNAP_ANGLE, ZERO_LENGTH, Symbols, pinocchio_quaternion, unique_names
 from .mjcf_files import compile_model, import_mujoco
 
 if TYPE_CHECKING:
@@ -257,7 +258,7 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
             row_name = body if last_at_origin else unique_names([f"{stem}_{suffix}" if suffix else stem], taken)[0]
             taken.add(row_name)
             if k == 0:
-                origin = symbols.frame(row_name, placed @ pose_matrix(m.jnt_pos[j]))
+                origin = _first_row_origin(symbols, row_name, placed, m.jnt_pos[j], partial(anchor, j, row_name))
             elif previous is not None and previous[0] != j:  # the body's next joint, from the last one's anchor
                 here = anchor(j, row_name)
                 origin = {"xyz": [_text(h - p) for h, p in zip(here, anchor(*previous))], "rpy": [0, 0, 0]}
@@ -283,6 +284,30 @@ def body_rows(m, names: ModelNames, symbols: Symbols, path: str, needed: set[int
                          "origin": {"xyz": [_text(-a) for a in anchor(*previous)], "rpy": [0, 0, 0]}})
         frame_row[b] = body
     return rows, joint_row
+
+
+def _first_row_origin(symbols: Symbols, row: str, placed: np.ndarray, at, anchor) -> dict:
+    """The origin of a body's first row, at its anchor `at` (body frame) of a body placed at
+    `placed`: one composite of the two, except a component where the body's own translation
+    is 0 and its rotation takes the anchor there as signed anchor components (axis-aligned):
+    that one is the anchor's names (`anchor()`), so the body, back at `-anchor`, keeps its
+    0 when the anchor is re-drawn."""
+    T = placed @ pose_matrix(at)
+    structural = [_signed_anchor(placed[i, :3], at, anchor) if abs(placed[i, 3]) < ZERO_LENGTH else None
+                  for i in range(3)]
+    T[:3, 3] = [0.0 if s is not None else v for s, v in zip(structural, T[:3, 3])]
+    origin = symbols.frame(row, T)
+    origin["xyz"] = [v if s is None else _text(s) for v, s in zip(origin["xyz"], structural)]
+    return origin
+
+
+def _signed_anchor(rotation_row: np.ndarray, at, anchor) -> sp.Expr | None:
+    """The row times the anchor's names when the row is 0 or +-1 on each named component, else None."""
+    named = [k for k in range(3) if abs(float(at[k])) >= ZERO_LENGTH]
+    if not named or any(min(abs(rotation_row[k]), abs(abs(rotation_row[k]) - 1)) > SNAP_ANGLE for k in named):
+        return None
+    names = anchor()
+    return sum((round(float(rotation_row[k])) * names[k] for k in named), sp.Integer(0))
 
 
 def _length_expression(value) -> sp.Expr:

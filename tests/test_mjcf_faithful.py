@@ -260,3 +260,42 @@ def test_a_zero_of_a_body_with_its_joint_off_its_origin_stays_structural(tmp_pat
     assert weights and all(t.status is Status.VERIFIED for t in weights) and not result.warnings
     report = check_physics(path, mech, result.to_dict(), "<result>")
     assert report.ok and report.rank == result.n_base == n_base, "\n".join(report.lines())
+
+
+FOURBAR = """<mujoco model="fourbar">
+  <worldbody>
+    <body name="crank">
+      <joint name="a" axis="0 1 0"/>
+      <inertial pos="0.05 0 0" mass="1" diaginertia="0.01 0.02 0.03"/>
+      <body name="coupler" pos="0.1 0 0">
+        <joint name="b" axis="0 1 0"/>
+        <inertial pos="0.15 0 0.05" mass="1" diaginertia="0.01 0.02 0.03"/>
+      </body>
+    </body>
+    <body name="rocker" pos="0.4 0 0">
+      <joint name="c" axis="0 1 0"/>
+      <inertial pos="0 0 0.1" mass="1" diaginertia="0.01 0.02 0.03"/>
+    </body>
+  </worldbody>
+  <equality><connect name="pin" body1="coupler" body2="rocker" anchor="0.3 0 0.25"/></equality>
+  <tendon><fixed name="tt"><joint joint="a" coef="-2"/><joint joint="c" coef="1"/></fixed></tendon>
+  <actuator>{actuator}</actuator>
+</mujoco>"""
+
+
+def test_a_tendon_actuator_across_one_loop_is_refused_for_what_it_is(tmp_path):
+    """A four-bar has one degree of freedom: a tendon over its crank and rocker is one actuated
+    coordinate through a transmission that changes with the configuration (not read). The
+    refusal says so and points to a joint actuator, not to an equality that would over-constrain
+    the loop; the model it points to is MuJoCo's."""
+    path = write(tmp_path, FOURBAR.format(actuator='<motor tendon="tt"/>'))
+    done = cli("run", path, "--quiet")
+    assert done.returncode == 2 and done.stdout == ""
+    assert "its tendon tt runs over joints a and c of the loop closed by equality[pin]" in done.stderr
+    assert "a tendon actuator across the joints of one loop is not supported" in done.stderr
+    assert "a motor on joint a" in done.stderr and "equality, or" not in done.stderr
+    path = write(tmp_path, FOURBAR.format(actuator='<motor joint="a"/>'), "joint.xml")
+    mech = load(path)
+    result = analyze(mech, redraws=1)
+    report = check_physics(path, mech, result.to_dict(), "<result>")
+    assert report.ok and report.rank == result.n_base == 8, "\n".join(report.lines())

@@ -468,6 +468,7 @@ def _actuated(m, mujoco, path: str, names: ModelNames, joint_row: dict[int, str]
         elif kind == TRN_TENDON:
             driven = sorted({coordinate(j) for j, _ in _tendon_joints(m, names, path, target, where)})
             if len(driven) != 1:
+                _refuse_tendon_across_a_loop(m, mujoco, path, names, target, where)
                 raise InputError(path, where, f"its tendon {_tendon_name(m, target)} moves {len(driven)} independent "
                                  f"coordinates ({', '.join(driven)}); one actuator driving several is not supported: "
                                  "couple them with a joint or tendon equality, or give each its own actuator")
@@ -480,6 +481,39 @@ def _actuated(m, mujoco, path: str, names: ModelNames, joint_row: dict[int, str]
                                            "joints with <actuator> elements on joints or fixed tendons")
     actuated = list(dict.fromkeys(actuated))
     return actuated + _spring_coordinates(m, mujoco, joint_row, actuated)
+
+
+def _refuse_tendon_across_a_loop(m, mujoco, path: str, names: ModelNames, t: int, where: str) -> None:
+    """Refuse an actuator on tendon t over two joints of one closed loop: the loop, not an
+    equality, makes them dependent, and the tendon's transmission to the loop's one coordinate
+    changes with the configuration (not read)."""
+    joints = [j for j, _ in _tendon_joints(m, names, path, t, where)]
+    for e in range(m.neq):
+        if not (m.eq_active0[e] and int(m.eq_type[e]) in (CONNECT, WELD)):
+            continue
+        in_loop = [j for j in joints if j in _loop_joints(m, e)]
+        if len(in_loop) > 1:
+            listed, first = " and ".join(names.joint[j] for j in in_loop), names.joint[in_loop[0]]
+            raise InputError(path, where, f"its tendon {_tendon_name(m, t)} runs over joints {listed} of the loop "
+                             f"closed by equality[{_equality_label(m, mujoco, e)}]; a tendon actuator across the "
+                             "joints of one loop is not supported (its transmission changes with the configuration): "
+                             f"actuate one of the loop's joints instead (e.g. a motor on joint {first})")
+
+
+def _loop_joints(m, e: int) -> set[int]:
+    """The joints of the loop closed by connect or weld e: those on the tree path between its two bodies."""
+    def body(obj: int) -> int:
+        return int(m.site_bodyid[obj]) if int(m.eq_objtype[e]) == OBJ_SITE else obj
+
+    def chain(b: int) -> list[int]:
+        bodies: list[int] = []
+        while b != 0:
+            bodies, b = bodies + [b], int(m.body_parentid[b])
+        return bodies
+
+    first, second = chain(body(int(m.eq_obj1id[e]))), chain(body(int(m.eq_obj2id[e])))
+    bodies = set(first) ^ set(second)
+    return {j for b in bodies for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])}
 
 
 def _spring_coordinates(m, mujoco, joint_row: dict[int, str], actuated: list[str]) -> list[str]:

@@ -306,8 +306,11 @@ def _signed_anchor(rotation_row: np.ndarray, at, anchor) -> sp.Expr | None:
     named = [k for k in range(3) if abs(float(at[k])) >= ZERO_LENGTH]
     if not named or any(min(abs(rotation_row[k]), abs(abs(rotation_row[k]) - 1)) > SNAP_ANGLE for k in named):
         return None
-    names = anchor()
-    return sum((round(float(rotation_row[k])) * names[k] for k in named), sp.Integer(0))
+    signs = {k: round(float(rotation_row[k])) for k in named}
+    if not any(signs.values()):
+        return sp.Integer(0)
+    names = anchor()  # named only when used: an earlier new name changes the order lengths are met in
+    return sum((signs[k] * names[k] for k in named), sp.Integer(0))
 
 
 def _length_expression(value) -> sp.Expr:

@@ -112,19 +112,21 @@ def exact_at_nominal(terms: dict[tuple[int, int], Term], beta: np.ndarray, value
     MATCH_TOL (1e-6); the numeric weights at the file's values hold to 1e-12, and an expression
     with a small rational where the file has a number 1e-7 from it (cot^2 of a CAD axis 4e-7
     off 45 degrees: 1.0000011) passes the first and not the second."""
-    symbolic = [ab for ab, t in terms.items() if t.status is not Status.NUMERIC and t.weight.free_symbols <= set(
-        map(sp.Symbol, values))]
-    if not symbolic:
-        return terms
     names = list(values)
-    at = numeric_function([sp.Symbol(n) for n in names], [terms[ab].weight for ab in symbolic])
-    found = np.asarray(at(*(values[n] for n in names)), dtype=float).reshape(-1)
+    symbols = set(map(sp.Symbol, names))
+    distinct = [e for e in dict.fromkeys(t.weight for t in terms.values() if t.status is not Status.NUMERIC)
+                if e.free_symbols <= symbols]  # weights alike share one expression: evaluated once
+    if not distinct:
+        return terms
+    at = numeric_function([sp.Symbol(n) for n in names], distinct)
+    value_of = dict(zip(distinct, np.asarray(at(*(values[n] for n in names)), dtype=float).reshape(-1), strict=True))
     scale = np.maximum(1.0, np.abs(beta).max(axis=1))
     out = dict(terms)
-    for ab, v in zip(symbolic, found, strict=True):
-        miss = abs(v - beta[ab]) / max(abs(beta[ab]), 1e-6 * scale[ab[0]])
+    for ab, t in terms.items():
+        if t.status is Status.NUMERIC or t.weight not in value_of:
+            continue
+        miss = abs(value_of[t.weight] - beta[ab]) / max(abs(beta[ab]), 1e-6 * scale[ab[0]])
         if not miss <= NOMINAL_EXACT:
-            t = terms[ab]
             out[ab] = _numeric(t.value, t.dimension, list(t.rejected) + [
                 f"{t.weight} misses the weight by {miss:.1e} at the file's values: a number of the file near a "
                 "rational taken for it"])

@@ -107,20 +107,18 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
     tried = []
     for degree, each, most in _trig_families(n_a):
         trig = trig_monomials(n_a, degree, each, limit=most // max(1, len(support)))
-        if trig is None and moving_angles is not None:
-            fewer = moving_angles(it.ab, list(it.angles))
-            if len(fewer) < n_a:
-                return _over_moving_angles(it, fewer, support, geometry, joint, monomials_in_full)
+        fewer = _fewer_angles(it, moving_angles) if trig is None else None
+        if fewer is not None:
+            return _over_moving_angles(it, fewer, support, geometry, joint, monomials_in_full)
         if trig is None or trig in tried:
             continue
         tried.append(trig)
         cols = [(e, s, c) for e in support for s, c in trig]
         if len(cols) > most or (len(cols) > MAX_EACH_BASIS and not joint.affords(len(cols) + 4)):
             continue
-        if moving_angles is not None and len(cols) > MAX_JOINT_BASIS:
-            fewer = moving_angles(it.ab, list(it.angles))
-            if len(fewer) < n_a:
-                return _over_moving_angles(it, fewer, support, geometry, joint, monomials_in_full)
+        fewer = _fewer_angles(it, moving_angles) if len(cols) > MAX_JOINT_BASIS else None
+        if fewer is not None:
+            return _over_moving_angles(it, fewer, support, geometry, joint, monomials_in_full)
         points = joint.take(len(cols) + 4)
         if len(points) < len(cols) + 4:
             return None, "lengths and angles could not be re-drawn", AngleFailure(frozenset(it.angles))
@@ -136,6 +134,15 @@ def fit_trig_sums(it: Unresolved, support: list[np.ndarray], geometry: Geometry,
                 return expr, why, None
     in_full = monomials_in_full and _sums_in_full(n_a, len(support))
     return None, why, AngleFailure(frozenset(it.angles), in_full=in_full)
+
+
+def _fewer_angles(it: Unresolved, moving_angles: MovingAngles | None) -> list[int] | None:
+    """The item's angles that move its weight, where some do not (None where all do, or
+    `moving_angles` is not given)."""
+    if moving_angles is None:
+        return None
+    fewer = moving_angles(it.ab, list(it.angles))
+    return fewer if len(fewer) < len(it.angles) else None
 
 
 def _over_moving_angles(it: Unresolved, fewer: list[int], support, geometry: Geometry, joint: RedrawnWeights,
@@ -195,10 +202,11 @@ def _trig_sum(it: Unresolved, cols, coef: np.ndarray, den, negligible: float, ge
                               for f in structural_factors(geometry) if f != 1):
         return None, f"a coefficient {terms[ratios.index(None)][0]:.10g} is no small rational"
     numbers = [to_file_digits(x) for x, _ in terms]
-    kept, error, why = _sum_and_mismatch(it, geometry, terms, numbers, den)
     noise = min(terms, key=lambda t: abs(t[0]))[0]
     if abs(noise) < FIT_NOISE * max(abs(x) for x, _ in terms):  # an ill-conditioned family's: no number of the file
-        error, why = np.inf, f"a coefficient {noise:.3g} is the fit's noise"
+        kept, error, why = [], np.inf, f"a coefficient {noise:.3g} is the fit's noise"
+    else:
+        kept, error, why = _sum_and_mismatch(it, geometry, terms, numbers, den)
     if any(r is not None for r in ratios):
         rational = [r if r is not None else n for r, n in zip(ratios, numbers, strict=True)]
         kept_rational, error_rational, why_rational = _sum_and_mismatch(it, geometry, terms, rational, den)

@@ -162,14 +162,19 @@ def _refuse_world_closures(m, mujoco, path: str, root: str) -> None:
     for e in range(m.neq):
         if not m.eq_active0[e] or int(m.eq_type[e]) not in (CONNECT, WELD):
             continue
-        sites = int(m.eq_objtype[e]) == OBJ_SITE
-        bodies = [int(m.site_bodyid[o]) if sites else int(o) for o in (m.eq_obj1id[e], m.eq_obj2id[e])]
-        if 0 in bodies:
+        if 0 in _equality_bodies(m, e):
             raise InputError(path, f"equality[{_equality_label(m, mujoco, e)}]",
                              f"a {'connect' if int(m.eq_type[e]) == CONNECT else 'weld'} to the world on a "
                              f"floating base (the root body {root} floats) is not supported; fix the base to the "
                              "world (remove its free joint, no --floating-base), or close the loop between two "
                              "bodies of the robot")
+
+
+def _equality_bodies(m, e: int) -> tuple[int, int]:
+    """The two bodies of connect or weld e (those of its sites, where it names sites; 0: the world)."""
+    sites = int(m.eq_objtype[e]) == OBJ_SITE
+    a, b = (int(m.site_bodyid[o]) if sites else int(o) for o in (m.eq_obj1id[e], m.eq_obj2id[e]))
+    return a, b
 
 
 def _equality_label(m, mujoco, e: int) -> str:
@@ -331,8 +336,7 @@ def needed_bodies(m, keep_fixed: bool) -> set[int]:
     needed = set(range(1, m.nbody)) if keep_fixed else set()
     for e in range(m.neq):
         if int(m.eq_type[e]) in (CONNECT, WELD):
-            sites = int(m.eq_objtype[e]) == OBJ_SITE
-            needed |= {int(m.site_bodyid[o]) if sites else int(o) for o in (m.eq_obj1id[e], m.eq_obj2id[e])}
+            needed |= set(_equality_bodies(m, e))
     needed |= {b for b in range(1, m.nbody) if m.body_jntnum[b]}
     for b in sorted(needed, reverse=True):  # and every ancestor
         while b > 0:
@@ -505,16 +509,13 @@ def _refuse_tendon_across_a_loop(m, mujoco, path: str, names: ModelNames, t: int
 
 def _loop_joints(m, e: int) -> set[int]:
     """The joints of the loop closed by connect or weld e: those on the tree path between its two bodies."""
-    def body(obj: int) -> int:
-        return int(m.site_bodyid[obj]) if int(m.eq_objtype[e]) == OBJ_SITE else obj
-
     def chain(b: int) -> list[int]:
         bodies: list[int] = []
         while b != 0:
             bodies, b = bodies + [b], int(m.body_parentid[b])
         return bodies
 
-    first, second = chain(body(int(m.eq_obj1id[e]))), chain(body(int(m.eq_obj2id[e])))
+    first, second = (chain(b) for b in _equality_bodies(m, e))
     bodies = set(first) ^ set(second)
     return {j for b in bodies for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])}
 

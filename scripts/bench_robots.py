@@ -9,6 +9,7 @@ MemoryError is its result: some robots' search would take the machine's memory).
 
     python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection | --only-collection] [--timeout S]
                                    [--memory GB] [--merge-equal] [--note TEXT] [--save FILE]
+    python scripts/bench_robots.py --files tests/data/mjcf/*/*.xml --save scripts/bench_menagerie.txt
 
 `--collection` adds every URDF of the installed example-robot-data (pip install -e '.[robots]'),
 named <package>/<file> (two files are anymal.urdf). A file that cannot be read shows its
@@ -151,6 +152,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="*", help="robots by name or file stem (default: the vendored and the "
                                                     "two Talos files, and the whole collection with --collection)")
+    parser.add_argument("--files", nargs="+", type=Path, default=[],
+                        help="these robot files (URDF, MJCF) instead of the vendored and Talos ones")
     parser.add_argument("--collection", action="store_true", help="every URDF of example-robot-data too")
     parser.add_argument("--only-collection", action="store_true", help="the collection without the vendored files "
                                                                      "(the Talos files keep their stems)")
@@ -160,7 +163,7 @@ def main() -> None:
     parser.add_argument("--note", default="", help="said in the header (e.g. what else ran on the machine)")
     parser.add_argument("--save", help="also write the table to this file")
     args = parser.parse_args()
-    robots = [] if args.only_collection else VENDORED + installed_defaults()
+    robots = args.files or ([] if args.only_collection else VENDORED + installed_defaults())
     if args.collection or args.only_collection:
         robots = list(dict.fromkeys(robots + collection()))  # the defaults once, under their stems
     robots = [p for p in robots if not args.robots or {p.stem, robot_name(p)} & set(args.robots)]

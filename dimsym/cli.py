@@ -75,10 +75,14 @@ def _import_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--keep-fixed", action="store_true",
                    help="links below fixed joints keep their own parameters (default: lumped into the parent)")
     g.add_argument("--floating-base", action="store_true", help="the root link moves on a free-flyer joint")
+    g.add_argument("--name-angles", action="store_true",
+                   help="rotations of the file that are no multiple of pi/12 become named angles A_<joint>_<roll|"
+                        "pitch|yaw>, re-drawn and written in the weights (default: numbers of the file)")
 
 
 def _robot_options(args) -> dict:
-    return {"merge_equal": args.merge_equal, "keep_fixed": args.keep_fixed, "floating_base": args.floating_base}
+    return {"merge_equal": args.merge_equal, "keep_fixed": args.keep_fixed, "floating_base": args.floating_base,
+            "name_angles": args.name_angles}
 
 
 def _observation_options(p: argparse.ArgumentParser) -> None:

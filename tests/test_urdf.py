@@ -136,15 +136,18 @@ def test_symbol_rules(tmp_path):
     assert list(rows) == ["l_1", "_2", "tip"]  # sanitised; the lumped links have no row
     j1 = rows["l_1"]
     assert j1["joint"] == "revolute" and j1["parent"] == "base" and j1["axis"] == [-1.0, 0.0, 0.0]
-    assert j1["origin"] == {"xyz": ["L_j1_x", 0, "L_j1_z"], "rpy": ["pi/2", 0, "A_j1_yaw"]}
+    assert j1["origin"]["xyz"] == ["L_j1_x", 0, "L_j1_z"]
     j2 = rows["_2"]
     assert j2["origin"] == {"xyz": ["L_j_2_x", 0, "L_j_2_z"], "rpy": [0, "pi", "-pi/6"]}
     assert j2["axis"] == pytest.approx([0, 0.6, 0.8])
     assert rows["tip"]["axis"] == [1.0, 0.0, 0.0]  # URDF's default axis
     assert rows["tip"]["parent"] == "_2" and rows["tip"]["origin"] == {"xyz": ["L_weld_x", 0, 0], "rpy": [0, 0, 0]}
     assert doc["lengths"] == {"L_j1_x": 0.1, "L_j1_z": -0.3, "L_j_2_x": 0.3, "L_j_2_z": 0.1, "L_weld_x": 0.2}
-    assert doc["angles"] == {"A_j1_yaw": 0.4}
+    assert doc["angles"] == {}  # 0.4 is a number of the file
+    assert j1["origin"]["rpy"] == ["pi/2", 0, 0.4]
     assert doc["couplings"] == [{"body": "_2", "master": "l_1", "ratio": 2.0, "offset": 0.5}]
+    named = {r["name"]: r for r in small(tmp_path, name_angles=True)["bodies"]}
+    assert named["l_1"]["origin"]["rpy"] == ["pi/2", 0, "A_j1_yaw"]
 
 
 CAD_NOISE = """<robot name="cad"><link name="a"/><link name="b"/><link name="c"/>

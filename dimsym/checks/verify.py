@@ -142,7 +142,8 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
                              f"expected a mapping with an expression string, got {got}")
         expr = expressions.read_expression(
             row["expression"], local, file=path, key=key, max_magnitude=RESULT_MAGNITUDE, at=mech.geometry,
-            unknown_hint="expected the mechanism's parameter names and named lengths/angles")
+            unknown_hint="expected the mechanism's parameter names and named lengths/angles (a result of a "
+                         "URDF or MJCF file run with --name-angles or --merge-equal is checked with them too)")
         coef = _linear_coefficients(expr, params)
         if coef is None:
             raise InputError(path, key, "expected a linear form in the standard parameters")

@@ -5,8 +5,9 @@ Both readers produce rows with numeric origins; this module names their constant
   `L_<row>_<x|y|z>`;
 - a joint axis component within `SNAP_ANGLE` of 0 is 0 (the axis is then re-normalised);
 - an rpy angle within `SNAP_ANGLE` of a multiple of pi/12 is snapped to it and written as
-  an expression of pi (structural, never re-drawn); any other is a named angle
-  `A_<row>_<roll|pitch|yaw>`;
+  an expression of pi (structural, never re-drawn); any other is a number of the file (its
+  sin and cos numbers of the weights), or with `name_angles` a named angle
+  `A_<row>_<roll|pitch|yaw>` (re-drawn: the weights are then written in it);
 - with `merge_equal`, lengths of equal magnitude share one symbol (the first one's name,
   with a minus sign where the value is negative), and so do equal angles.
 """
@@ -90,6 +91,7 @@ class Symbols:
     """Named lengths and angles of a converted robot, in the order they were met."""
 
     merge_equal: bool = False
+    name_angles: bool = False
     lengths: dict[str, float] = field(default_factory=dict)
     angles: dict[str, float] = field(default_factory=dict)
     snapped: dict[str, float] = field(default_factory=dict)  # what a snap moved -> by how much (radians)
@@ -110,12 +112,15 @@ class Symbols:
         return name
 
     def angle(self, name: str, value: float):
-        """A multiple of pi/12 written with pi, or the named angle (merged when asked)."""
+        """A multiple of pi/12 written with pi, else the number itself, or with name_angles
+        the named angle (merged when asked)."""
         snapped = pi_multiple(value)
         if snapped is not None:
             row, which = name.removeprefix("A_").rsplit("_", 1)
             self._moved(f"the {which} of {row}", abs(value - snapped_angle(value)))
             return 0 if snapped == "0" else snapped
+        if not self.name_angles:
+            return value
         if self.merge_equal:
             for other, v in self.angles.items():
                 if abs(value - v) <= MERGE_TOL * max(abs(value), abs(v)):
@@ -222,9 +227,10 @@ def document_text(doc: dict, source: str) -> str:
         return text.removesuffix("...\n").strip()  # a bare scalar is dumped as a document
 
     lines = [f"# Imported by dimsym from {source}.",
-             "# Lengths L_<row>_<x|y|z> are the non-zero translations of the joint origins, angles",
-             "# A_<row>_<roll|pitch|yaw> the rotations that are not multiples of pi/12 (those are",
-             "# written with pi and are structural). Rename, merge or fix them as you see fit.",
+             "# Lengths L_<row>_<x|y|z> are the non-zero translations of the joint origins. Rotations",
+             "# that are multiples of pi/12 are written with pi, the others as the file's numbers (fixed,",
+             "# never re-drawn), or with --name-angles as named angles A_<row>_<roll|pitch|yaw>.",
+             "# Rename, merge or fix them as you see fit.",
              *(f"# Warning: {note}" for note in doc.get("notes", ())),
              f"name: {flow(doc['name'])}"]
     for key in ("convention", "base", "gravity"):

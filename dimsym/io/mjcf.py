@@ -54,7 +54,7 @@ def pose_matrix(pos, quat=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
 
 
 def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,
-                  floating_base: bool = False) -> dict:
+                  floating_base: bool = False, name_angles: bool = False) -> dict:
     """The mechanism document (as the YAML loader gives it) of an MJCF file.
 
     A root body with a free joint is the floating base (`base: floating`), with its own
@@ -63,7 +63,7 @@ def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     mujoco, path = import_mujoco(), str(path)
     m = compile_model(path)
     names = ModelNames(m, mujoco)
-    symbols = Symbols(merge_equal)
+    symbols = Symbols(merge_equal, name_angles)
     root = floating_root(m, names, path, floating_base)
     if root is not None:
         _refuse_world_closures(m, mujoco, path, names.body[root])

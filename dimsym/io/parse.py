@@ -238,7 +238,7 @@ def _body(row, i, ctx, convention, syms, slots: list[Slot]) -> Body:
         rpy = _triple(frame.get("rpy", [0, 0, 0]), ctx, key + ("origin", "rpy"), syms)
         placement, offset = translation(*xyz) * rpy_rotation(*rpy), sp.eye(4)
         free_placement = translation(*(freed(k, v, "length") for k, v in zip("xyz", xyz))) \
-            * rpy_rotation(*(freed(k, v, "angle") for k, v in zip(("roll", "pitch", "yaw"), rpy)))
+            * rpy_rotation(*(freed(k, v, "rpy") for k, v in zip(("roll", "pitch", "yaw"), rpy)))
         free_offset = offset
     else:
         placement, offset, free_placement, free_offset = _dh_body_transform(row, ctx, key, convention, syms, freed)
@@ -293,9 +293,17 @@ def _quaternion(value, ctx, key) -> tuple[float, float, float, float]:
 def _slot_value(value: sp.Expr, kind: str, name: str, slots: list[Slot]) -> sp.Expr:
     """`value` itself when it is a bare named constant (or minus one), or structural (0; an angle
     that is a multiple of pi/2, which decides which axes are parallel, or such a multiple plus
-    or minus a named angle), else the symbol of a new Slot."""
+    or minus a named angle; an rpy entry that is a number of the file and no multiple of
+    pi/12), else the symbol of a new Slot (kind: length, angle, or rpy for an rpy entry).
+    An rpy number made a slot would be re-drawn, and a weight over a few rpy triples is then
+    a trig sum over all their angles, which no fit holds; fixed, its sin and cos are numbers
+    of the weights."""
     if isinstance(value, sp.Symbol) or value == 0 or (-value).is_Symbol:
         return value
+    if kind == "rpy":
+        if not value.free_symbols and not _twelfths(float(value)):
+            return value
+        kind = "angle"
     if kind == "angle" and len(value.free_symbols) <= 1:  # +-th + k pi/2: sin, cos are +-those of th
         (name_symbol,) = value.free_symbols or {None}
         rest = value if name_symbol is None else value - value.coeff(name_symbol) * name_symbol
@@ -514,20 +522,22 @@ ANGLE_SLOTS = ("alpha", "theta", "gamma")
 
 
 def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
-    """Bare angles of a validated document: constant DH angles and rpy entries, and the
-    constant arguments of sin/cos/tan in any expression of the rows and closures (which of
-    them the search uses is the symbolic stage's decision: geometry.structural_angles)."""
+    """Bare angles of a validated document: constant DH angles, rpy entries that are multiples
+    of pi/12, and the constant arguments of sin/cos/tan in any expression of the rows and
+    closures (which of them the search uses is the symbolic stage's decision:
+    geometry.structural_angles). Other rpy entries (0.3: a CAD rotation, of three angles
+    compounded) are no factors of monomials: the weights carry them as coefficients."""
     found: set[float] = set()
     names = {**syms, "q": Q}
 
-    def visit(value, is_angle):
+    def visit(value, is_angle, twelfths_only=False):
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
             return
         text = str(value)
         found.update(float(a) for a in expressions.constant_call_arguments(text, ("sin", "cos", "tan"), names))
         if is_angle:
             expr = expressions.parse(text, names)
-            if not expr.free_symbols:
+            if not expr.free_symbols and (not twelfths_only or _twelfths(float(expr))):
                 found.add(float(expr))
 
     frames = [r.get("origin", {}) for r in data["bodies"]] + \
@@ -539,8 +549,12 @@ def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
         for v in frame.get("xyz", []):
             visit(v, False)
         for v in frame.get("rpy", []):
-            visit(v, True)
+            visit(v, True, twelfths_only=True)
     return tuple(sorted({round(v, 12) for v in found}))
+
+
+def _twelfths(angle: float) -> bool:
+    return abs(math.remainder(angle, math.pi / 12)) < 1e-12
 
 
 ROBOT_SUFFIXES = (".urdf", ".xml")  # robot descriptions, converted on reading (urdf.py, mjcf.py)

@@ -81,7 +81,7 @@ class UrdfReader:
 
 
 def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,  # noqa: C901
-                  floating_base: bool = False) -> dict:
+                  floating_base: bool = False, name_angles: bool = False) -> dict:
     """The mechanism document (as the YAML loader gives it) of a URDF file; `floating_base`
     puts the root link on a free-flyer joint (`base: floating`) instead of the fixed base."""
     path = str(path)
@@ -125,7 +125,7 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
                      "origin": {"xyz": [0, 0, 0], "rpy": [0, 0, 0]}})
     else:
         body[roots[0]] = "base"
-    symbols = Symbols(merge_equal)
+    symbols = Symbols(merge_equal, name_angles)
     joint_rows = dict(zip([r[1] for r in rows_in], unique_names([r[1] for r in rows_in])))
     mimics: list = []
     lumped: dict[str, tuple] = {}  # lumped: link below fixed joints -> (the row carrying it, its frame in that row's)

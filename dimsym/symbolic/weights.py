@@ -111,21 +111,27 @@ def exact_at_nominal(terms: dict[tuple[int, int], Term], beta: np.ndarray, value
     than NOMINAL_EXACT made numeric again. Verification at re-drawn geometries holds to
     MATCH_TOL (1e-6); the numeric weights at the file's values hold to 1e-12, and an expression
     with a small rational where the file has a number 1e-7 from it (cot^2 of a CAD axis 4e-7
-    off 45 degrees: 1.0000011) passes the first and not the second."""
+    off 45 degrees: 1.0000011) passes the first and not the second. The miss is relative to
+    the sum of the sizes of the expression's terms there (a weight that nearly cancels,
+    `L6 - 0.999998731728*L7` of two lengths nearly equal, is as exact as its 12-digit
+    coefficients make its terms), or to 1e-6 of the parameter's largest weight."""
     names = list(values)
     symbols = set(map(sp.Symbol, names))
     distinct = [e for e in dict.fromkeys(t.weight for t in terms.values() if t.status is not Status.NUMERIC)
                 if e.free_symbols <= symbols]  # weights alike share one expression: evaluated once
     if not distinct:
         return terms
-    at = numeric_function([sp.Symbol(n) for n in names], distinct)
-    value_of = dict(zip(distinct, np.asarray(at(*(values[n] for n in names)), dtype=float).reshape(-1), strict=True))
+    parts = list(dict.fromkeys(p for e in distinct for p in sp.Add.make_args(e)))
+    at = numeric_function([sp.Symbol(n) for n in names], parts)
+    part_value = dict(zip(parts, np.asarray(at(*(values[n] for n in names)), dtype=float).reshape(-1), strict=True))
+    value_of = {e: sum(part_value[p] for p in sp.Add.make_args(e)) for e in distinct}
+    size_of = {e: sum(abs(part_value[p]) for p in sp.Add.make_args(e)) for e in distinct}
     scale = np.maximum(1.0, np.abs(beta).max(axis=1))
     out = dict(terms)
     for ab, t in terms.items():
         if t.status is Status.NUMERIC or t.weight not in value_of:
             continue
-        miss = abs(value_of[t.weight] - beta[ab]) / max(abs(beta[ab]), 1e-6 * scale[ab[0]])
+        miss = abs(value_of[t.weight] - beta[ab]) / max(size_of[t.weight], abs(beta[ab]), 1e-6 * scale[ab[0]])
         if not miss <= NOMINAL_EXACT:
             out[ab] = _numeric(t.value, t.dimension, list(t.rejected) + [
                 f"{t.weight} misses the weight by {miss:.1e} at the file's values: a number of the file near a "

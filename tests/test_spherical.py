@@ -56,6 +56,12 @@ def as_three_hinges(doc: dict) -> dict:
     return doc
 
 
+def _same(one: sp.Expr, other: sp.Expr) -> bool:
+    """Equal expressions, up to the last of the 12 digits of a number of the file (the lower
+    arm's 0.2 degree roll makes coefficients such as 0.00698130283044, fitted each time)."""
+    return all(abs(float(c)) < 1e-10 for c in sp.expand(one - other).as_coefficients_dict().values())
+
+
 def test_the_ball_has_the_three_hinges_base_parameters_and_mujocos_rank(balls):
     """Same count, same expressions (each weight verified) as three intersecting hinges, and
     n_base is the rank of MuJoCo's own regressor."""
@@ -65,7 +71,7 @@ def test_the_ball_has_the_three_hinges_base_parameters_and_mujocos_rank(balls):
     hinges = analyze(parse_mechanism(as_three_hinges(doc), str(path)), redraws=1)
     assert (result.n_standard, result.n_base) == (hinges.n_standard, hinges.n_base) == (30, mujoco_rank(path)[0])
     ours, theirs = result.expressions, hinges.expressions
-    assert set(ours) == set(theirs) and all(sp.expand(ours[n] - theirs[n]) == 0 for n in ours)
+    assert set(ours) == set(theirs) and all(_same(ours[n], theirs[n]) for n in ours)
     assert result.status_counts()["verified"] > 10 and not result.unresolved
 
 

@@ -243,10 +243,14 @@ def _analyze_tied(mech: Mechanism, groups: list[list[str]], options: AnalysisOpt
 
 
 def _unit_column_weights(nb: NumericBase, W: np.ndarray) -> np.ndarray:
-    """|beta| of a split in W's unit columns (independent x dependent): a weight above
-    ZERO_WEIGHT is one the symbolic stage writes."""
+    """|beta| of a split in W's unit columns (independent x dependent), each row divided by
+    its largest where that is above 1: a weight above ZERO_WEIGHT is one the symbolic stage
+    writes. A base parameter with weights of thousands (romeo's fingers, coupled about
+    axes 7 degrees apart: 8887) carries rounding of that size times 1e-15 in its other
+    weights, which are zeros (they change with the seed)."""
     norms = column_norms(W)
-    return np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]
+    scaled = np.abs(nb.beta) * norms[nb.independent][:, None] / norms[nb.dependent][None, :]
+    return scaled / np.maximum(1.0, scaled.max(axis=1, initial=0.0))[:, None]
 
 
 def weight_count(nb: NumericBase, W: np.ndarray) -> int:

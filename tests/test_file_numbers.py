@@ -84,24 +84,30 @@ def _nominal_mismatch(result) -> float:
     return worst
 
 
-@pytest.mark.parametrize("robot", ["romeo_small", "romeo_laas_small"])
-def test_romeo_every_weight_verified_exactly_and_pinocchio_s_torques(robot, tmp_path, capsys):
-    """example-robot-data's romeo_small.urdf and romeo_laas_small.urdf (read from the installed
-    package): the shoulders' CAD angles (rpy triples) give weights whose angle coefficients need
-    a trig family of degree 2 in each of three angles, 125 monomials a length monomial, and
+@pytest.mark.parametrize("robot, named, exact", [
+    ("romeo_small", True, 1e-9), ("romeo_laas_small", True, 1e-9), ("romeo_laas_small", False, 1e-9),
+    # romeo's own numeric weights, of thousands, hold to about 1e-8 (they move that much with the seed)
+    pytest.param("romeo", False, 1e-7, marks=pytest.mark.slow)])
+def test_romeo_every_weight_verified_exactly_and_pinocchio_s_torques(robot, named, exact, tmp_path, capsys):
+    """example-robot-data's romeo URDFs (read from the installed package). With --name-angles
+    the shoulders' CAD angles (rpy triples) give weights whose angle coefficients need a trig
+    family of degree 2 in each of three angles, 125 monomials a length monomial, and
     coefficients that are numbers of the file (one 3.2e-7 from 111/5, which verification at
     1e-6 would not tell from it: the expression must equal the numeric weight at the file's
-    values to 1e-9). Every weight verified, and `check --physics` against pinocchio's own model."""
+    values to 1e-9). By default the angles are numbers of the file; romeo's coupled fingers
+    (axes 7 degrees apart) then give weights of thousands, whose rounding is no weight. Every
+    weight verified, and `check --physics` against pinocchio's own model."""
     from dimsym.cli import main
 
     from robot_data import robot_file
     path = robot_file(f"romeo_description/urdf/{robot}.urdf")
-    result = dimsym.analyze(path)
+    result = dimsym.analyze(dimsym.load(path, name_angles=named))
+    assert bool(result.mechanism.angles) == named
     assert result.status_counts()["numeric"] == 0, result.status_counts()
-    assert _nominal_mismatch(result) < 1e-9
+    assert _nominal_mismatch(result) < exact
     out = tmp_path / f"{robot}.json"
     out.write_text(result.to_json())
-    assert main(["check", str(path), str(out), "--physics"]) == 0
+    assert main(["check", str(path), str(out), "--physics"] + (["--name-angles"] if named else [])) == 0
     assert "physics (pinocchio URDF model" in capsys.readouterr().out
 
 

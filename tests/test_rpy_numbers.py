@@ -79,3 +79,11 @@ def test_name_angles_writes_them_as_named_angles():
     assert doc["angles"]["A_j2_roll"] == 0.3
     row = next(r for r in doc["bodies"] if r["name"] == "l2")
     assert row["origin"]["rpy"] == ["A_j2_roll", "A_j2_pitch", "A_j2_yaw"]
+
+
+def test_check_with_name_angles_of_a_result_without_them_says_so(result, tmp_path, capsys):
+    from dimsym.cli import main
+    out = tmp_path / "result.json"
+    out.write_text(result.to_json())
+    assert main(["check", str(ARM), str(out), "--name-angles"]) == 2
+    assert "--name-angles" in capsys.readouterr().err

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -22,6 +23,7 @@ import sympy as sp
 from ..errors import InputError, MechanismError
 from ..io import expressions
 from ..io.mechanism import Mechanism, tie_constants, tied_text
+from ..io.parse import ROBOT_SUFFIXES
 from ..linalg import RANK_TOL, matrix_rank, rank, unit_columns, with_capped_blas_threads
 from ..numeric.base import compressed, no_effect_columns
 from ..numeric.dimensions import column_scales
@@ -130,6 +132,7 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
                                              f"{claimed}: the result is of another mechanism (another file, or "
                                              "the same with other import options: give check those run had, "
                                              "--floating-base, --keep-fixed)")
+    _same_named_angles(mech, data, path)
     if len(rows) > len(params):
         raise InputError(path, "base_parameters", f"expected at most {len(params)} base parameters (the "
                                                   f"mechanism has {len(params)} standard ones), got {len(rows)}")
@@ -154,6 +157,22 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
         marked = _statuses(row)
         symbolic.append(not ({"numeric", "nominal-only"} & marked) if marked else not decimals)
     return names, coefs, symbolic
+
+
+def _same_named_angles(mech: Mechanism, data: dict, path: str) -> None:
+    """Refuse a result of a robot file (URDF, MJCF) whose geometry names none of the
+    mechanism's named angles: the file read without --name-angles (its rotations numbers of
+    the file), whose expressions would hold at the file's values only and read as a wrong
+    set. (A mechanism file's named angles are the user's: a result without them is judged.)"""
+    geometry = data.get("geometry")
+    claimed = geometry.get("angles") if isinstance(geometry, dict) else None
+    robot_file = Path(mech.path or "").suffix.lower() in ROBOT_SUFFIXES
+    if robot_file and mech.angles and isinstance(claimed, dict) and not set(claimed) & set(mech.angles):
+        names = ", ".join(list(mech.angles)[:3]) + (", ..." if len(mech.angles) > 3 else "")
+        raise InputError(path, "geometry.angles", f"expected the mechanism's named angles ({names}), got "
+                                                  f"{len(claimed)} of them: the result is of another mechanism, "
+                                                  "or of this file read with other import options (give check "
+                                                  "those its run had; --name-angles names a robot file's rotations)")
 
 
 def terms_disagreeing(mech: Mechanism, data: dict, path: str, coefs: list[list[sp.Expr]]) -> list[str]:

@@ -206,6 +206,9 @@ def cmd_run(args) -> int:
     if args.plot_spectrum:
         from .report.plot import plot_spectrum
         plot_spectrum(result, Path(args.plot_spectrum), protected=(case,))
+    if args.file_numbers == "trig":
+        from .symbolic.file_angles import with_file_angles
+        result = with_file_angles(result)
     printed = result
     if args.factor:
         from .report.latex import factored_result
@@ -424,6 +427,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--latex", help="write a LaTeX table (booktabs, grouped by body) here")
     run.add_argument("--factor", action="store_true",
                      help="print the weights factored (sympy.factor) in the table, Markdown and LaTeX")
+    run.add_argument("--file-numbers", choices=("decimal", "trig"), default="decimal",
+                     help="coefficients that are numbers of the file: decimals of 12 digits (default), or trig: "
+                          "sin/cos of the file's angles where a monomial of them equals one (sin(0.1745)**2)")
     run.add_argument("--identifiability", action="store_true",
                      help="singular values, condition number and standard deviations of the base regressor")
     run.add_argument("--plot-spectrum", metavar="FILE.png",

@@ -139,6 +139,7 @@ class Mechanism:
         return tuple(c.body for c in self.couplings)
     slots: tuple[Slot, ...] = ()  # row values the symbolic search takes as quantities of their own
     tied: tuple[tuple[str, ...], ...] = ()  # groups of equal named constants written as their first (tie_constants)
+    file_rotations: tuple[float, ...] = ()  # rpy entries that are numbers of the file, no multiple of pi/12
     notes: tuple[str, ...] = ()  # the importer's warnings about the robot file (values snapped), for the result
 
     @property

@@ -17,6 +17,7 @@ import sympy as sp
 
 from ..errors import InputError
 from . import expressions
+from .constant_angles import ANGLE_SLOTS, bare_angles, file_rotations, is_twelfths
 from .mechanism import (
     BASE_KINDS,
     CLOSURE_KINDS,
@@ -301,7 +302,7 @@ def _slot_value(value: sp.Expr, kind: str, name: str, slots: list[Slot]) -> sp.E
     if isinstance(value, sp.Symbol) or value == 0 or (-value).is_Symbol:
         return value
     if kind == "rpy":
-        if not value.free_symbols and not _twelfths(float(value)):
+        if not value.free_symbols and not is_twelfths(float(value)):
             return value
         kind = "angle"
     if kind == "angle" and len(value.free_symbols) <= 1:  # +-th + k pi/2: sin, cos are +-those of th
@@ -449,7 +450,8 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
     options = _options(data, ctx)
     name = data.get("name") or (Path(path).stem if path else "mechanism")
     mech = Mechanism(str(name), convention, gravity, lengths, angles, bodies, tuple(closures),
-                     tuple(actuated), options, path, bare_angles(data, syms), base, couplings, tuple(slots))
+                     tuple(actuated), options, path, bare_angles(data, syms), base, couplings, tuple(slots),
+                     file_rotations=file_rotations(data, syms))
     names = mech.parameter_names
     if not names:
         raise ctx.error(("bodies",), "every body is massless and no joint parameters are enabled: nothing to identify")
@@ -516,45 +518,6 @@ def _couplings(raw, ctx, syms, moving: list[str], spherical: list[str]) -> tuple
             seen.add(m)
             m = masters[m]
     return tuple(out)
-
-
-ANGLE_SLOTS = ("alpha", "theta", "gamma")
-
-
-def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
-    """Bare angles of a validated document: constant DH angles, rpy entries that are multiples
-    of pi/12, and the constant arguments of sin/cos/tan in any expression of the rows and
-    closures (which of them the search uses is the symbolic stage's decision:
-    geometry.structural_angles). Other rpy entries (0.3: a CAD rotation, of three angles
-    compounded) are no factors of monomials: the weights carry them as coefficients."""
-    found: set[float] = set()
-    names = {**syms, "q": Q}
-
-    def visit(value, is_angle, twelfths_only=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            return
-        text = str(value)
-        found.update(float(a) for a in expressions.constant_call_arguments(text, ("sin", "cos", "tan"), names))
-        if is_angle:
-            expr = expressions.parse(text, names)
-            if not expr.free_symbols and (not twelfths_only or _twelfths(float(expr))):
-                found.add(float(expr))
-
-    frames = [r.get("origin", {}) for r in data["bodies"]] + \
-             [c[side] for c in data.get("closures") or [] for side in ("a", "b")]
-    for row in data["bodies"]:
-        for k in ("alpha", "a", "theta", "d", "gamma", "b"):
-            visit(row.get(k), k in ANGLE_SLOTS)
-    for frame in frames:
-        for v in frame.get("xyz", []):
-            visit(v, False)
-        for v in frame.get("rpy", []):
-            visit(v, True, twelfths_only=True)
-    return tuple(sorted({round(v, 12) for v in found}))
-
-
-def _twelfths(angle: float) -> bool:
-    return abs(math.remainder(angle, math.pi / 12)) < 1e-12
 
 
 ROBOT_SUFFIXES = (".urdf", ".xml")  # robot descriptions, converted on reading (urdf.py, mjcf.py)

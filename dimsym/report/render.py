@@ -11,6 +11,7 @@ expressions that failed at re-drawn geometries, and why).
 """
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING
 
 import sympy as sp
@@ -24,8 +25,16 @@ GENERATOR = f"dimsym {__version__}"
 STATUS_MARK = {"verified": "", "nominal-only": "†", "numeric": "*"}
 
 
+@functools.lru_cache(maxsize=1 << 16)
+def sympy_text(expr: sp.Expr) -> str:
+    """sympy.sstr, once for each distinct expression: a weight is written in the JSON's term,
+    grouped by it and written in its base parameter's expression, and weights alike are one
+    expression (sympy's printer takes most of a large robot's writing time)."""
+    return sp.sstr(expr)
+
+
 def _weight_text(t: Term) -> str:
-    return repr(t.value) if t.status == "numeric" else sp.sstr(t.weight)
+    return repr(t.value) if t.status == "numeric" else sympy_text(t.weight)
 
 
 def grouped_terms(p: BaseParameter) -> list[tuple[str, sp.Expr | float, list[str]]]:
@@ -57,7 +66,7 @@ def expression_text(p: BaseParameter) -> str:
     """The linear form as written in papers: the lead first, then the dependent parameters,
     those with the same weight grouped (`D3**2*(M3 + M4)`); numeric weights at full precision.
     Always sympy-parsable."""
-    return _render(p, str, lambda m: repr(m) if isinstance(m, float) else sp.sstr(m), "*", lambda s: f"({s})")
+    return _render(p, str, lambda m: repr(m) if isinstance(m, float) else sympy_text(m), "*", lambda s: f"({s})")
 
 
 def expression_latex(p: BaseParameter) -> str:

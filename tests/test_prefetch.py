@@ -105,7 +105,7 @@ def test_what_was_computed_ahead_with_fewer_rows_is_dropped_when_w_steps_up(coun
     with pytest.raises(MechanismError):  # the W of g0 alone, to have one W: the short W fails
         observed._weights(observed(g0), nb, "rank")
     observed.prefetch([g1, g2], nb)
-    assert len(observed.ahead) == 4
+    assert len(observed.ahead) == 2  # one (W, beta) a geometry
     observed.beta(g1, nb)
     assert not observed.few_rows and not observed.ahead
     one_by_one = RedrawnObservations(mech, nb, options.observation_spec)

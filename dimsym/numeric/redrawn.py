@@ -1,10 +1,10 @@
 """W at re-drawn geometries, computed once for every candidate split, on threads where it gains.
 
 The symbolic stage asks for the weights beta of a split at many re-drawn geometries; each
-needs a W. `RedrawnObservations` keeps them (shared by the splits), observes each with as
-few rows as the known split allows (and more where those do not show it), and prefetches
-them on worker threads where W is large enough (`is_large`) for threads to gain;
-`run_soon` starts one such computation early.
+needs a W. `RedrawnObservations` keeps the first ones (shared by the splits), observes each
+with as few rows as the known split allows (and more where those do not show it), and
+prefetches them on worker threads where W is large enough (`is_large`) for threads to gain,
+a few geometries ahead of those asked (AHEAD); `run_soon` starts one such computation early.
 """
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ import functools
 import itertools
 import os
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,8 @@ KEPT_W_BYTES = 16 * 2**20  # re-drawn W kept for the other candidate splits; pas
 # again (the same samples, the same W): romeo kept 231 W of 2.9 MB that nothing read again
 THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second W is computed on a thread; below,
 # the threads contend for the GIL more than they gain (docs/speed.md)
+AHEAD = 1  # geometries prefetched beyond one a worker: each holds a W and its beta until asked (tiago_dual's
+# whole pool at once held 30 of 4.4 MiB)
 
 
 def is_large(W: np.ndarray) -> bool:
@@ -52,8 +55,8 @@ def run_soon(W: np.ndarray, function: Callable, *args) -> Callable[[], Any]:
 
 
 class RedrawnObservations:
-    """W at re-drawn geometries, computed once and shared by every candidate split, and the
-    weights of a split there (`beta`). The split is known, so W needs rows for its rank only
+    """W at re-drawn geometries, the first ones kept for every candidate split (KEPT_W_BYTES),
+    and the weights of a split there (`beta`). The split is known, so W needs rows for its rank only
     (known_split_sample_count: a W of half the rows or fewer, the cost of a fit's geometry), and
     is used only where its independent columns are WELL_CONDITIONED, and, where a tight subtree
     set its rows, where its weights agree with a full W's at the first geometry. Where that W does not show
@@ -68,7 +71,6 @@ class RedrawnObservations:
     def __init__(self, mech: Mechanism, nb: NumericBase, spec: ObservationSpec):
         self.mech, self.nb, self.spec = mech, nb, spec
         self.cache: dict[tuple, np.ndarray] = {}  # the first W, up to KEPT_W_BYTES
-        self.betas: dict[tuple, np.ndarray] = {}
         self.rows = "rank" if spec.samples is None else "default"  # given samples: those at every level
         model = build_model(mech)
         self.data = model.pin_model.createData()  # one workspace for every geometry's W
@@ -77,7 +79,8 @@ class RedrawnObservations:
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell: Callable[[int], None] = lambda n: None  # progress: told the count of geometries observed
         self.observed = 0  # W computed, those dropped for more samples included (the count told)
-        self.ahead: dict[tuple, object] = {}  # prefetched: (geometry, rows[, split]) -> W, beta or what it raised
+        self.ahead: dict[tuple, Future] = {}  # prefetched: (geometry, split, rows) -> (W, beta), each or what it raised
+        self.planned: Iterator[tuple[tuple, Callable[[], Future]]] = iter(())  # what prefetch computes next
         self.local = threading.local()  # a worker thread's pinocchio workspace
 
     @property
@@ -88,34 +91,40 @@ class RedrawnObservations:
         key = _key(geometry)
         W = self.cache.get(key)
         if W is None:
-            W = self._ahead((key, self.rows))
-            W = self._observed(geometry, self.rows, self.data) if W is None else W
-            if not self.cache or sum(w.nbytes for w in self.cache.values()) + W.nbytes <= KEPT_W_BYTES:
-                self.cache[key] = W
-            self.observed += 1
-            self.tell(self.observed)
+            W = self._observed(geometry, self.rows, self.data)
+            self._count(key, W)
         return W
+
+    def _count(self, key: tuple, W: np.ndarray) -> None:
+        """A W computed: kept while the cache has room, and told."""
+        if not self.cache or sum(w.nbytes for w in self.cache.values()) + W.nbytes <= KEPT_W_BYTES:
+            self.cache[key] = W
+        self.observed += 1
+        self.tell(self.observed)
 
     def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:
         """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes
-        (beta_split_holds: one QR for the weights and that check)."""
-        key = (_key(geometry), tuple(split.independent))
-        if key not in self.betas:
-            W = self(geometry)  # a geometry without W (loops that do not close) fails with any rows
-            try:
-                B = self._ahead((*key, self.rows))
-                B = self._weights(W, split, self.rows) if B is None else B
-                if self.unproven:
-                    self.unproven = False
-                    self._accurate(geometry, split, W, B)
-                self.betas[key] = B
-            except MechanismError:
-                if self.rows == "default":
-                    raise
-                self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
-                self.ahead.clear()
-                return self.beta(geometry, split)
-        return self.betas[key]
+        (beta_split_holds: one QR for the weights and that check). Computed each time asked
+        (the pools keep what they need; nothing asks a geometry twice)."""
+        key = _key(geometry)
+        ahead = self._ahead((key, tuple(split.independent), self.rows))
+        W = self.cache.get(key)
+        if W is None and ahead is not None:  # what a worker computed, exactly as computed here
+            W = _raised(ahead[0])
+            self._count(key, W)
+        W = self(geometry) if W is None else W  # a geometry without W (loops that do not close) fails with any rows
+        try:
+            B = self._weights(W, split, self.rows) if ahead is None else _raised(ahead[1])
+            if self.unproven:
+                self.unproven = False
+                self._accurate(geometry, split, W, B)
+            return B
+        except MechanismError:
+            if self.rows == "default":
+                raise
+            self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
+            self._drop_ahead()
+            return self.beta(geometry, split)
 
     def weights_of(self, split: NumericBase) -> SplitWeights:
         """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
@@ -124,8 +133,9 @@ class RedrawnObservations:
     def prefetch(self, geometries: Iterable[dict[str, float]], split: NumericBase) -> None:
         """W and the weights of `split` at the geometries not known yet, with the rows of now,
         computed on worker_threads() threads (one builds W, whose pinocchio calls hold the GIL,
-        while another's QR runs without it) and kept for
-        __call__ and beta, which use them exactly as what they would have computed. The
+        while another's QR runs without it), at most AHEAD beyond one a thread at a time (each
+        asked starts the next), for __call__ and beta, which use them exactly as what they would
+        have computed. What an earlier call planned and was not asked is dropped. The
         geometries are read only as far as they are used: none on one thread."""
         workers, rows, split_key = worker_threads(), self.rows, tuple(split.independent)
         if workers < 2:
@@ -138,29 +148,48 @@ class RedrawnObservations:
             try:
                 self(first)
             except Exception as exc:  # noqa: BLE001 (raised where it is asked, not computed again)
-                self.ahead[_key(first), rows] = exc
+                self._drop_ahead()
+                self.ahead[_key(first), split_key, rows] = _done((exc, exc))
                 return
             geometries = itertools.chain([first], geometries)
         if not is_large(next(iter(self.cache.values()))):
             return
-        todo = {_key(g): g for g in geometries if (_key(g), split_key) not in self.betas}
-        todo = {k: g for k, g in todo.items() if (k, split_key, rows) not in self.ahead}
-        try:
-            outcomes = _executor(workers).map(lambda kg: self._outcome(kg[1], self.cache.get(kg[0]), split, rows),
-                                              todo.items())
-        except RuntimeError:  # no thread takes work (the interpreter shuts down: a thread outliving the main one)
-            return
-        for k, (W, B) in zip(todo, outcomes):
-            if k not in self.cache:
-                self.ahead[k, rows] = W
-            self.ahead[k, split_key, rows] = B
+        self._drop_ahead()
 
-    def _ahead(self, key: tuple):
-        """What prefetch computed for `key` (None: nothing): returned once, or raised if it raised."""
-        outcome = self.ahead.pop(key, None)
-        if isinstance(outcome, Exception):
-            raise outcome
-        return outcome
+        def start(g: dict[str, float]) -> Callable[[], Future]:
+            W = self.cache.get(_key(g))
+            return lambda: _executor(workers).submit(self._outcome, g, W, split, rows)
+        self.planned = (((_key(g), split_key, rows), start(g)) for g in geometries)
+        self._plan_ahead(workers + AHEAD)
+
+    def _plan_ahead(self, most: int) -> None:
+        """Start what prefetch planned until `most` are pending."""
+        while len(self.ahead) < most:
+            key, start = next(self.planned, (None, None))
+            if start is None:
+                return
+            if key in self.ahead:
+                continue
+            try:
+                self.ahead[key] = start()
+            except RuntimeError:  # no thread takes work (the interpreter shuts down: a thread outliving the main one)
+                self.planned = iter(())
+                return
+
+    def _ahead(self, key: tuple) -> tuple | None:
+        """What prefetch computed for `key`, (W, beta) each maybe what it raised (None: nothing):
+        returned once, and the next planned geometry started."""
+        future = self.ahead.pop(key, None)
+        if future is None:
+            return None
+        self._plan_ahead(len(self.ahead) + 1)
+        return future.result()
+
+    def _drop_ahead(self) -> None:
+        """Forget what prefetch planned or computed (its pending work is cancelled)."""
+        for future in self.ahead.values():
+            future.cancel()
+        self.ahead, self.planned = {}, iter(())
 
     def _outcome(self, geometry: dict[str, float], W: np.ndarray | None, split: NumericBase, rows: str) -> tuple:
         """(W, beta) at a geometry on a worker thread, each replaced by the exception it raised."""
@@ -211,6 +240,20 @@ class RedrawnObservations:
 
 def _key(geometry: dict[str, float]) -> tuple:
     return tuple(sorted(geometry.items()))
+
+
+def _raised(outcome):
+    """A prefetched outcome: raised if it is an exception, else returned."""
+    if isinstance(outcome, Exception):
+        raise outcome
+    return outcome
+
+
+def _done(outcome) -> Future:
+    """A future that has `outcome` already."""
+    future: Future = Future()
+    future.set_result(outcome)
+    return future
 
 
 @dataclasses.dataclass(frozen=True)

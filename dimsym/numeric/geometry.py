@@ -10,6 +10,7 @@ import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -110,17 +111,41 @@ class Geometry:
         return [sp.Symbol(n) for n in self.lengths], [sp.Symbol(n) for n in self.angles] + fixed
 
 
+class KeptWeights:
+    """Some entries of a matrix of weights, read as B[a, b] (a, b one of `entries`): what a
+    pool keeps of each geometry's weights where only those are asked (a large robot's B is
+    megabytes, and the fits keep hundreds of geometries)."""
+
+    def __init__(self, entries: Iterable[tuple[int, int]]):
+        self.position = {ab: k for k, ab in enumerate(dict.fromkeys(entries))}
+        self.rows, self.columns = (np.array([ab[i] for ab in self.position], dtype=int) for i in (0, 1))
+        self.values = np.zeros(0)
+
+    def of(self, B: np.ndarray) -> KeptWeights:
+        """These entries of B."""
+        kept = copy.copy(self)
+        kept.values = B[self.rows, self.columns]
+        return kept
+
+    def __getitem__(self, ab: tuple[int, int]) -> float:
+        return self.values[self.position[ab]]
+
+
 class RedrawnWeights:
     """The weights beta recomputed at re-drawn geometries, drawn on demand and shared by all
     weights of a mechanism. A geometry at which `beta_at` fails (a loop that does not
-    assemble) is replaced by a nearer one. With `angles`, only the lengths are re-drawn."""
+    assemble) is replaced by a nearer one. With `angles`, only the lengths are re-drawn; with
+    `entries`, only those weights are kept of each geometry (KeptWeights)."""
 
     def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
-                 wide: bool = False, angles: dict[str, float] | None = None, signs: bool = False):
+                 wide: bool = False, angles: dict[str, float] | None = None, signs: bool = False,
+                 entries: Iterable[tuple[int, int]] | None = None):
         self.geometry, self.beta_at, self.rng = geometry, beta_at, rng
         self.wide = wide  # draw every geometry wide (see Geometry.redraw)
         self.angles, self.signs = angles, signs
-        self.points: list[tuple[dict[str, float], np.ndarray]] = []
+        self.kept = None if entries is None else KeptWeights(entries)
+        self.points: list[tuple[dict[str, float], Any]] = []  # (geometry, its B or KeptWeights of it)
+        self.weight_bytes = 0  # of one geometry's whole B, where only some entries are kept (affords)
         self.failures: list[str] = []
         self._arrays = (np.zeros((0, len(geometry.lengths))), np.zeros((0, geometry.n_angles)))
 
@@ -128,7 +153,7 @@ class RedrawnWeights:
     def possible(self) -> bool:
         return bool(self.geometry.values)
 
-    def take(self, k: int) -> list[tuple[dict[str, float], np.ndarray]]:
+    def take(self, k: int) -> list[tuple[dict[str, float], Any]]:
         """At least k re-drawn geometries with their weights (fewer only if none can be drawn).
         The geometries the draws will give, when every one can be evaluated, are told to beta_at
         ahead (drawn from a copy of the generator: the draws themselves are unchanged)."""
@@ -143,9 +168,12 @@ class RedrawnWeights:
         return self.points[:k]
 
     def affords(self, k: int) -> bool:
-        """Whether k points keep the pool's weights within POOL_BYTES (a fit asking for hundreds
-        of geometries of a large robot would hold gigabytes, and its W for each)."""
-        return k <= len(self.points) or not self.points or k * self.points[0][1].nbytes <= POOL_BYTES
+        """Whether the weights of k points, as matrices, are within POOL_BYTES (a fit asking
+        for hundreds of geometries of a large robot would compute a W for each)."""
+        if k <= len(self.points) or not self.points:
+            return True
+        each = self.points[0][1].nbytes if self.kept is None else self.weight_bytes
+        return k * each <= POOL_BYTES
 
     def arrays(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Geometry.arrays of the first k points (of those drawn), stacked: lengths and angles,
@@ -164,9 +192,14 @@ class RedrawnWeights:
         for attempt in range(12):
             g = self._redrawn(self.rng, attempt)
             try:
-                return g, self.beta_at(g)
+                B = self.beta_at(g)
             except UNDRAWABLE as exc:
                 self.failures.append(str(exc))
+                continue
+            if self.kept is None:
+                return g, B
+            self.weight_bytes = B.nbytes
+            return g, self.kept.of(B)
         return None
 
 

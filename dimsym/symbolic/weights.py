@@ -361,7 +361,8 @@ class _OpenFits:
         self.dimensions, self.size = search.weights.dimensions, search.size
         geometry = self.space.geometry
         self.angle_names = list(geometry.angles)
-        self.pools = FitPools(geometry, self.space.beta_at, search.pool.rng, self.moving_angles)
+        self.pools = FitPools(geometry, self.space.beta_at, search.pool.rng, self.moving_angles,
+                              [w.ab for w in search.left])
         self.failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
         self.out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
         self.relevant: dict[str, np.ndarray] = {}  # the masks of the constants moved alone so far

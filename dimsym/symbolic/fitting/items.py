@@ -95,15 +95,16 @@ class FitPools:
     move it (fit_trig_sums asks it before its largest family). Each pool draws from a stream of
     its own (Generator.spawn, which leaves `rng` as it is), so what one fit asks of its pool
     moves no other pool's geometries (a weight at the edge of the fits' tolerance would
-    otherwise come and go with the size of another pool)."""
+    otherwise come and go with the size of another pool). `entries`: the weights the fits
+    ask, the only ones the pools keep (None: all)."""
 
     def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
-                 moving_angles: MovingAngles | None = None):
+                 moving_angles: MovingAngles | None = None, entries: list[tuple[int, int]] | None = None):
         self.geometry, self.beta_at, self.rng = geometry, beta_at, rng.spawn(1)[0]
-        self.moving_angles = moving_angles
+        self.moving_angles, self.entries = moving_angles, entries
         self.angle_sets: list[dict[str, float]] = []
         self.pools: list[RedrawnWeights] = []
-        self.joint = RedrawnWeights(geometry, beta_at, self.rng.spawn(1)[0], wide=True)
+        self.joint = RedrawnWeights(geometry, beta_at, self.rng.spawn(1)[0], wide=True, entries=entries)
 
     def sets(self, n: int) -> tuple[list[dict[str, float]], list[RedrawnWeights]]:
         """The first n angle sets and their pools of re-drawn lengths."""
@@ -111,7 +112,7 @@ class FitPools:
             A = {k: v for k, v in self.geometry.redraw(self.rng, wide=True).items() if k in self.geometry.angles}
             self.angle_sets.append(A)
             self.pools.append(RedrawnWeights(self.geometry, self.beta_at, self.rng.spawn(1)[0], wide=True, angles=A,
-                                             signs=True))
+                                             signs=True, entries=self.entries))
         return self.angle_sets[:n], self.pools[:n]
 
 

@@ -225,7 +225,8 @@ def sample_matrix(model: Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, dat
     return _tree_rows(model, Samples(q[None], v[None], a[None]), data)
 
 
-TREE_ROWS_BLOCK = 4096  # rows of pinocchio's regressor mapped at a time: a large W costs little more than itself
+TREE_ROWS_BLOCK = 512  # rows of pinocchio's regressor mapped at a time: a large W costs little more than itself
+# (4096 rows were all of tiago_dual's W, and its block and the map's term as large again)
 
 
 def _tree_rows(model: Model, samples: Samples, data=None) -> np.ndarray:

@@ -70,7 +70,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     spec = options.observation_spec
     W = observe(mech, None, spec)
     redrawn = run_soon(W, redrawn_rank, mech, spec) if options.redraws else None  # beside the numeric base
-    R = compressed(W)  # the splits and weights need W^T W only
+    rows, R = len(W), compressed(W)  # the splits and weights need W^T W only
+    del W  # tiago_dual's is 31 MiB: the reports that read W itself observe it again (seeded: the same W)
     nb = numeric_base(R, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     lap("numeric")
     try:
@@ -79,7 +80,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
         lap("untied")
         return _analyze_tied(mech, tied.groups, options, progress, sum(timings.values()))
     if options.method == "mlc1994":  # serial chains: no nominal configuration to choose
-        result = _closed_form(mech, nb, W, options, timings, lap)
+        result = _closed_form(mech, nb, observe(mech, None, spec), options, timings, lap)
         tell("done", 1, 1)
         extra = (*mech.notes, *special)
         return dataclasses.replace(result, warnings=(*extra, *result.warnings)) if extra else result
@@ -97,7 +98,7 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     if nominal is not None:
         warnings.append(nominal_note(mech, nominal))
     timings["total"] = sum(timings.values())
-    settings = {"rows": len(W), "seed": options.seed, "redraws": options.redraws, "engine": options.engine,
+    settings = {"rows": rows, "seed": options.seed, "redraws": options.redraws, "engine": options.engine,
                 "alpha_factors": options.alpha_factors, "sums": options.sums, "split": SPLIT_NAMES[chosen],
                 "observation": options.observation_used, "part": options.part}
     if nb.rank == 0:
@@ -106,7 +107,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     report = None
     if options.identifiability:
         values = None if options.nominal is None else _nominal_vector(names, options.nominal)
-        report = identifiability_report(W, nb, [p.name for p in params], options.observation_used, values)
+        report = identifiability_report(observe(mech, None, spec), nb, [p.name for p in params],
+                                        options.observation_used, values)
     tell("done", 1, 1)
     return Result(mech, len(names), nb.rank, tuple(params), tuple(names[k] for k in nb.no_effect), nb, timings,
                   tuple(warnings), settings, options, report, nominal)

@@ -19,6 +19,7 @@ from .numeric.dimensions import column_scales, parameter_dimensions, weight_dime
 from .numeric.geometry import Geometry, radicals, ratio_denominator, search_geometry
 from .numeric.identifiability import identifiability_report
 from .numeric.loops import freed_nominal
+from .numeric.model import Workspace
 from .numeric.observation import PART_QUANTITY, observe
 from .numeric.redrawn import RedrawnObservations, run_soon
 from .numeric.special import EqualConstantsTied, redrawn_rank, special_geometry
@@ -120,9 +121,10 @@ def _best_split(mech: Mechanism, nb: NumericBase, R: np.ndarray, options: Analys
     where the classical one leaves few weights unresolved (see SPLIT_RETRY_*)."""
     spec = options.observation_spec
     orders = candidate_orders(mech)
-    observed = RedrawnObservations(mech, nb, spec)
-    slotted = slot_mechanism(mech)
-    slot_observed = None if slotted is None else (slotted, RedrawnObservations(slotted, nb, spec))
+    workspace = Workspace(mech)  # pinocchio's, for every W of the splits
+    observed = RedrawnObservations(mech, nb, spec, workspace)
+    slotted = slot_mechanism(mech)  # the same tree: the same workspace
+    slot_observed = None if slotted is None else (slotted, RedrawnObservations(slotted, nb, spec, workspace))
     best, tried = None, []
     for k, order in enumerate(orders):
         def told(n: int, k: int = k) -> None:

@@ -186,9 +186,9 @@ def test_below_the_threaded_work_prefetch_computes_no_w_more(monkeypatch):
     observed = RedrawnObservations._observed
     computed = []
 
-    def counting(self, geometry, rows, data):
+    def counting(self, geometry, rows):
         computed.append((tuple(sorted(geometry.items())), rows))
-        return observed(self, geometry, rows, data)
+        return observed(self, geometry, rows)
     monkeypatch.setattr(RedrawnObservations, "_observed", counting)
     mech = dimsym.load(CASES / "fivebar.yaml")
     counts = {}

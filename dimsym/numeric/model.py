@@ -8,6 +8,9 @@ the model keeps the linear map `phi_pin = P @ phi_contract`.
 """
 from __future__ import annotations
 
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cache, cached_property, lru_cache
 
@@ -285,6 +288,26 @@ def build_model(mech: Mechanism, geometry: dict[str, float] | None = None) -> Mo
     del joint_id["base"], body_in_joint["base"]
     return Model(mech, geometry, model, joint_id, body_in_joint, P, column_joint)
 
+
+
+class Workspace:
+    """pinocchio's Data for the models of one tree, shared by the W of an analysis, one W at
+    a time: a re-drawn geometry moves placements only, the slot form of a mechanism has its
+    tree, and pinocchio holds the GIL as it builds W (the threads that prefetch W gain by
+    their QRs, which run beside it). A Data holds tensors of nv^3 second derivatives (35 MiB
+    of tiago_dual's): one a thread was three."""
+
+    def __init__(self, mech: Mechanism):
+        self.mech, self.lock = mech, threading.Lock()
+        self._data = None
+
+    @contextmanager
+    def data(self) -> Iterator:
+        """The Data, held by this thread until the block ends (made when first asked)."""
+        with self.lock:
+            if self._data is None:
+                self._data = build_model(self.mech).pin_model.createData()
+            yield self._data
 
 
 @dataclass

@@ -12,7 +12,6 @@ import dataclasses
 import functools
 import itertools
 import os
-import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future
 from typing import Any
@@ -25,7 +24,7 @@ from ..linalg import RANK_TOL, WELL_CONDITIONED, column_norms, worker_threads
 from ..types import ObservationSpec
 from .base import NumericBase, beta_split_holds, compressed, no_effect_columns
 from .dimensions import column_scales
-from .model import build_model
+from .model import Workspace, build_model
 from .observation import observe, tight_subtree_of_split
 
 KEPT_W_BYTES = 16 * 2**20  # re-drawn W kept for the other candidate splits; past it, a W asked again is computed
@@ -68,12 +67,12 @@ class RedrawnObservations:
     ROWS = ("rank", "fewest", "default")  # the samples of W, fewest first (see observe)
     AGREEMENT = 1e-8  # relative, each weight: the short W's beta against the fewest samples' (_accurate)
 
-    def __init__(self, mech: Mechanism, nb: NumericBase, spec: ObservationSpec):
+    def __init__(self, mech: Mechanism, nb: NumericBase, spec: ObservationSpec, workspace: Workspace | None = None):
         self.mech, self.nb, self.spec = mech, nb, spec
         self.cache: dict[tuple, np.ndarray] = {}  # the first W, up to KEPT_W_BYTES
         self.rows = "rank" if spec.samples is None else "default"  # given samples: those at every level
         model = build_model(mech)
-        self.data = model.pin_model.createData()  # one workspace for every geometry's W
+        self.workspace = Workspace(mech) if workspace is None else workspace  # pinocchio's, one W at a time
         tight = tight_subtree_of_split(model, nb.independent, spec.observation, spec.part)
         self.unproven = self.few_rows and tight is not None  # the short W's accuracy: see _accurate
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
@@ -81,7 +80,6 @@ class RedrawnObservations:
         self.observed = 0  # W computed, those dropped for more samples included (the count told)
         self.ahead: dict[tuple, Future] = {}  # prefetched: (geometry, split, rows) -> (W, beta), each or what it raised
         self.planned: Iterator[tuple[tuple, Callable[[], Future]]] = iter(())  # what prefetch computes next
-        self.local = threading.local()  # a worker thread's pinocchio workspace
 
     @property
     def few_rows(self) -> bool:
@@ -91,7 +89,7 @@ class RedrawnObservations:
         key = _key(geometry)
         W = self.cache.get(key)
         if W is None:
-            W = self._observed(geometry, self.rows, self.data)
+            W = self._observed(geometry, self.rows)
             self._count(key, W)
         return W
 
@@ -194,10 +192,8 @@ class RedrawnObservations:
     def _outcome(self, geometry: dict[str, float], W: np.ndarray | None, split: NumericBase, rows: str) -> tuple:
         """(W, beta) at a geometry on a worker thread, each replaced by the exception it raised."""
         if W is None:
-            if not hasattr(self.local, "data"):
-                self.local.data = build_model(self.mech).pin_model.createData()
             try:
-                W = self._observed(geometry, rows, self.local.data)
+                W = self._observed(geometry, rows)
             except Exception as exc:  # noqa: BLE001 (raised again where it is used, as it would have been)
                 return exc, exc
         try:
@@ -205,11 +201,13 @@ class RedrawnObservations:
         except Exception as exc:  # noqa: BLE001
             return W, exc
 
-    def _observed(self, geometry: dict[str, float], rows: str, data) -> np.ndarray:
+    def _observed(self, geometry: dict[str, float], rows: str) -> np.ndarray:
         """W at a geometry with the samples of `rows` (see ROWS); MechanismError where the
         parameters with no effect are others than at the nominal geometry."""
         few = self.nb.independent if rows == "rank" else None
-        Wg = compressed(observe(self.mech, geometry, self.spec, independent=few, fewest=rows != "default", data=data))
+        with self.workspace.data() as data:
+            W = observe(self.mech, geometry, self.spec, independent=few, fewest=rows != "default", data=data)
+        Wg = compressed(W)
         if no_effect_columns(Wg, self.scales) != self.nb.no_effect:
             raise MechanismError("the parameters with no effect change at a re-drawn geometry: the nominal "
                                  "geometry is special (a named length or angle at 0?); give generic values")
@@ -225,7 +223,9 @@ class RedrawnObservations:
         the short W's rows, whose margin is a count (a W two samples short of its subtree's
         count can pass the conditioning test with beta 1e-7 off: the fits' own tolerance). One W more for the
         analysis; the weights that join none of the columns' scale (scaled below 1e-6) are not compared."""
-        full = compressed(observe(self.mech, geometry, self.spec, fewest=True, data=self.data))
+        with self.workspace.data() as data:
+            W_full = observe(self.mech, geometry, self.spec, fewest=True, data=data)
+        full = compressed(W_full)
         try:
             reference = beta_split_holds(full, split.independent, split.dependent, RANK_TOL)
         except MechanismError:

@@ -27,8 +27,8 @@ from .dimensions import column_scales
 from .model import Workspace, build_model
 from .observation import observe, tight_subtree_of_split
 
-KEPT_W_BYTES = 16 * 2**20  # re-drawn W kept for the other candidate splits; past it, a W asked again is computed
-# again (the same samples, the same W): romeo kept 231 W of 2.9 MB that nothing read again
+KEPT_W_BYTES = 4 * 2**20  # re-drawn W kept for the other candidate splits (the first always); past it, a W asked
+# again is computed again (the same samples, the same W): no case or robot of the collection tries a second split
 THREADED_WORK = 1e8  # rows x columns^2 of W (its QR's work) from which a second W is computed on a thread; below,
 # the threads contend for the GIL more than they gain (docs/speed.md)
 AHEAD = 1  # geometries prefetched beyond one a worker: each holds a W and its beta until asked (tiago_dual's

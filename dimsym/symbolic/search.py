@@ -290,7 +290,8 @@ def _confirmed(query: Query, coef_idx: np.ndarray, lam_exp: np.ndarray, fun_exp:
     return Candidates(c[ok], rows[ok, 0], rows[ok, 1:1 + n], rows[ok, 1 + n:], coefs)
 
 
-TABLE_CACHE_BYTES = 32 * 2**20  # half tables kept (60 lengths at d = 2: 26 MB in numpy); past it, built again
+TABLE_CACHE_BYTES = 16 * 2**20  # half tables kept (60 lengths at d = 2: 26 MB in numpy); past it, built again
+# (romeo's searches rebuild none more at 8 MiB, and thrash at 4: 4x the tables, 10 s more)
 
 
 def _bounded_cache(function):

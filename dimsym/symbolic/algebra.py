@@ -164,7 +164,7 @@ def length_basis(degree: int, lengths: list[int], n_lengths: int, limit: int | N
     return list(_length_basis(degree, tuple(lengths), n_lengths))
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=32)  # each exponent tuple spans every length: 256 bases held 13 MiB of tiago_dual's
 def _length_basis(degree: int, lengths: tuple[int, ...], n_lengths: int) -> tuple[tuple[int, ...], ...]:
     return tuple(exponent_vector(combo, n_lengths)
                  for combo in itertools.combinations_with_replacement(lengths, degree))

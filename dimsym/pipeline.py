@@ -70,8 +70,8 @@ def analyze(mechanism: Mechanism | str | Path, options: AnalysisOptions | None =
     tell("numeric", 0, 1)
     spec = options.observation_spec
     W = observe(mech, None, spec)
-    redrawn = run_soon(W, redrawn_rank, mech, spec) if options.redraws else None  # beside the numeric base
     rows, R = len(W), compressed(W)  # the splits and weights need W^T W only
+    redrawn = run_soon(W, redrawn_rank, mech, spec) if options.redraws else None  # beside the numeric base
     del W  # tiago_dual's is 31 MiB: the reports that read W itself observe it again (seeded: the same W)
     nb = numeric_base(R, mech.parameter_names, candidate_orders(mech)[0], column_scales(mech))
     lap("numeric")

@@ -1,6 +1,6 @@
 """The constant angles of a validated mechanism document: those the symbolic search may use
-as fixed sin/cos factors (bare_angles), and the rpy entries that are numbers of the file
-(file_rotations, for `run --file-numbers trig`)."""
+as fixed sin/cos factors (bare angles), and the rpy entries that are numbers of the file
+(file rotations, for `run --file-numbers trig`)."""
 from __future__ import annotations
 
 import math
@@ -13,48 +13,45 @@ from .mechanism import Q
 ANGLE_SLOTS = ("alpha", "theta", "gamma")
 
 
-def bare_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
-    """Bare angles of a validated document: constant DH angles, rpy entries that are multiples
-    of pi/12, and the constant arguments of sin/cos/tan in any expression of the rows and
-    closures (which of them the search uses is the symbolic stage's decision:
-    geometry.structural_angles). Other rpy entries (0.3: a CAD rotation, of three angles
-    compounded) are no factors of monomials: the weights carry them as coefficients."""
-    found: set[float] = set()
+def constant_angles(data: dict, syms: dict[str, sp.Symbol]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(bare angles, file rotations) of a validated document, read in one pass.
+
+    Bare angles: constant DH angles, rpy entries that are multiples of pi/12, and the constant
+    arguments of sin/cos/tan in any expression of the rows and closures (which of them the
+    search uses is the symbolic stage's decision: geometry.structural_angles). File rotations:
+    the other constant rpy entries (0.3: a CAD rotation, of three angles compounded), no
+    factors of monomials but numbers the weights carry as coefficients (and that
+    `run --file-numbers trig` writes them with)."""
+    bare: set[float] = set()
+    rotations: list[float] = []
     names = {**syms, "q": Q}
 
-    def visit(value, is_angle, twelfths_only=False):
+    def constant(value, is_angle) -> float | None:
+        """The value of a constant angle entry (None for others); its constant sin/cos/tan
+        arguments go to the bare angles."""
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            return
+            return None
         text = str(value)
-        found.update(float(a) for a in expressions.constant_call_arguments(text, ("sin", "cos", "tan"), names))
-        if is_angle:
-            expr = expressions.parse(text, names)
-            if not expr.free_symbols and (not twelfths_only or is_twelfths(float(expr))):
-                found.add(float(expr))
+        bare.update(float(a) for a in expressions.constant_call_arguments(text, ("sin", "cos", "tan"), names))
+        if not is_angle:
+            return None
+        expr = expressions.parse(text, names)
+        return None if expr.free_symbols else float(expr)
 
     for row in data["bodies"]:
         for k in ("alpha", "a", "theta", "d", "gamma", "b"):
-            visit(row.get(k), k in ANGLE_SLOTS)
+            if (angle := constant(row.get(k), k in ANGLE_SLOTS)) is not None:
+                bare.add(angle)
     for frame in _frames(data):
         for v in frame.get("xyz", []):
-            visit(v, False)
+            constant(v, False)
         for v in frame.get("rpy", []):
-            visit(v, True, twelfths_only=True)
-    return tuple(sorted({round(v, 12) for v in found}))
-
-
-def file_rotations(data: dict, syms: dict[str, sp.Symbol]) -> tuple[float, ...]:
-    """The rpy entries of a validated document's rows and closures that are numbers of the
-    file, no multiple of pi/12 (fixed rotations, whose sin/cos the weights carry as numbers)."""
-    found = []
-    for frame in _frames(data):
-        for v in frame.get("rpy", []):
-            if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-                continue
-            expr = expressions.parse(str(v), {**syms, "q": Q})
-            if not expr.free_symbols and not is_twelfths(float(expr)):
-                found.append(float(expr))
-    return tuple(dict.fromkeys(found))
+            angle = constant(v, True)
+            if angle is not None and is_twelfths(angle):
+                bare.add(angle)
+            elif angle is not None:
+                rotations.append(angle)
+    return tuple(sorted({round(v, 12) for v in bare})), tuple(dict.fromkeys(rotations))
 
 
 def _frames(data: dict) -> list[dict]:

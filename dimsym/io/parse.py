@@ -17,7 +17,7 @@ import sympy as sp
 
 from ..errors import InputError
 from . import expressions
-from .constant_angles import ANGLE_SLOTS, bare_angles, file_rotations, is_twelfths
+from .constant_angles import ANGLE_SLOTS, constant_angles, is_twelfths
 from .mechanism import (
     BASE_KINDS,
     CLOSURE_KINDS,
@@ -449,9 +449,9 @@ def parse_mechanism(data: Any, path: str | None = None, lines: dict | None = Non
         raise ctx.error(("bodies",), "no body has a moving joint")
     options = _options(data, ctx)
     name = data.get("name") or (Path(path).stem if path else "mechanism")
+    bare, rotations = constant_angles(data, syms)
     mech = Mechanism(str(name), convention, gravity, lengths, angles, bodies, tuple(closures),
-                     tuple(actuated), options, path, bare_angles(data, syms), base, couplings, tuple(slots),
-                     file_rotations=file_rotations(data, syms))
+                     tuple(actuated), options, path, bare, base, couplings, tuple(slots), file_rotations=rotations)
     names = mech.parameter_names
     if not names:
         raise ctx.error(("bodies",), "every body is massless and no joint parameters are enabled: nothing to identify")

@@ -21,6 +21,7 @@ import sympy as sp
 
 from ..io.mechanism import Mechanism
 from ..types import Result, Term
+from .algebra import sympy_coefficient
 from .search import SearchSettings, TableTooLarge, find_monomials
 
 MATCH = 1e-10  # relative agreement of a monomial of the file's angles with a coefficient (12 digits)
@@ -77,10 +78,10 @@ class _Rewriter:
                                        SearchSettings(alpha_factors=factors, rel_tol=MATCH), 1)
             except TableTooLarge:
                 continue
-            if not found or abs(found[0].value(np.zeros(0), self.values) - value) > MATCH * abs(value):
+            if not found:  # a match is within MATCH of the value (the search's own criterion)
                 return None
             m = found[0]
-            expr = sp.Rational(m.coefficient.numerator, m.coefficient.denominator)
+            expr = sympy_coefficient(m.coefficient)
             for (sin, cos), s, c in zip(self.factors, m.sines, m.cosines, strict=True):
                 expr *= sin ** s * cos ** c
             return expr

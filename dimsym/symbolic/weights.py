@@ -121,11 +121,12 @@ def exact_at_nominal(terms: dict[tuple[int, int], Term], beta: np.ndarray, value
                 if e.free_symbols <= symbols]  # weights alike share one expression: evaluated once
     if not distinct:
         return terms
-    parts = list(dict.fromkeys(p for e in distinct for p in sp.Add.make_args(e)))
+    terms_of = {e: sp.Add.make_args(e) for e in distinct}
+    parts = list(dict.fromkeys(p for e in distinct for p in terms_of[e]))
     at = numeric_function([sp.Symbol(n) for n in names], parts)
     part_value = dict(zip(parts, np.asarray(at(*(values[n] for n in names)), dtype=float).reshape(-1), strict=True))
-    value_of = {e: sum(part_value[p] for p in sp.Add.make_args(e)) for e in distinct}
-    size_of = {e: sum(abs(part_value[p]) for p in sp.Add.make_args(e)) for e in distinct}
+    value_of = {e: sum(part_value[p] for p in terms_of[e]) for e in distinct}
+    size_of = {e: sum(abs(part_value[p]) for p in terms_of[e]) for e in distinct}
     scale = np.maximum(1.0, np.abs(beta).max(axis=1))
     out = dict(terms)
     for ab, t in terms.items():

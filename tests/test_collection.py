@@ -1,14 +1,14 @@
 """Every URDF of example-robot-data through dimsym (marked robots: run with --robots after
-pip install -e '.[robots]'). The reading tests take about 20 s each for the 69 files; the
-whole analysis takes tens of minutes and some robots exhaust time or memory in the symbolic
-stage, so run it with limits: --robot-seconds 60 --robot-memory 4 (see scripts/bench_robots.txt).
+pip install -e '.[robots]'). The reading tests take about 20 s each for the 69 files, the
+whole analysis about 2 minutes; --robot-seconds S and --robot-memory GB make a robot over
+them fail instead of holding up the others (see scripts/bench_robots.txt).
 
 For each file the test decides by itself, from the XML, whether the
 robot can be analysed on a fixed base (`unreadable`): a file with no link, no moving joint
 or a mimic naming no joint must give one clear InputError line naming the file; any other
 must give a result whose count is pinocchio's rank of its own regressor
 (`buildModelFromUrdf`: fixed base, fixed joints lumped, gravity -z), whose expressions pass
-the row-space check, and whose numeric weights each say why no expression was found."""
+the row-space check, and whose every weight has its expression (none numeric)."""
 from __future__ import annotations
 
 import math
@@ -279,8 +279,8 @@ def test_every_robot_of_the_collection(path, request):
         return
     assert result.n_base == nominal
     data = result.to_dict()
-    for p in result.base_parameters:  # a numeric weight says which candidates failed and why
+    for p in result.base_parameters:  # every weight of the collection has its expression (docs/robots.md)
         for t in p.terms:
-            assert t.status != "numeric" or t.rejected, f"{p.name}: {t.parameter} numeric with no reason"
+            assert t.status != "numeric", f"{p.name}: {t.parameter} numeric: {t.rejected[-1:] or 'no reason'}"
     report = check_result(mech, data, str(path), redraws=1)
     assert report.ok, "\n".join(report.lines())

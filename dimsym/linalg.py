@@ -40,6 +40,62 @@ def solve_upper(R: np.ndarray, B: np.ndarray, block: int = 128) -> np.ndarray:
     return X
 
 
+STAIRCASE_WORK = 3e8  # rows x columns^2 of a matrix from which leading_qr works a block of columns at a time
+# (scipy's LAPACK, whose import, about 0.2 s, a large robot's re-drawn W repay within a few geometries)
+STAIRCASE_BLOCK = 64  # columns of such a block (32 and 128 are slower on the 96-joint chain and tiago_dual)
+
+
+def leading_qr(A: np.ndarray, leading: int) -> tuple[np.ndarray, np.ndarray]:
+    """(R1, residual) of A = QR: R1 the rows of R of the first `leading` columns, (min(rows,
+    leading), columns), and the norms of the residual of each later column after projection
+    on those (the column norms of R22). A large A (STAIRCASE_WORK) is reduced by
+    _staircase_qr, the same R1 up to the signs of its rows."""
+    if A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and A.shape[0] >= leading:
+        found = _staircase_qr(A, leading)
+        if found is not None:
+            return found
+    R = np.linalg.qr(A, mode="r")
+    return R[:leading], np.linalg.norm(R[leading:, leading:], axis=0)
+
+
+def _staircase_qr(A: np.ndarray, leading: int, block: int = STAIRCASE_BLOCK) -> tuple[np.ndarray, np.ndarray] | None:
+    """leading_qr by Householder reflections a block of the leading columns at a time, each on
+    the rows that reach the block only: the rows left over by the blocks before, and those
+    whose first non-zero entry is in it. A row of a tree's W is zero left of the columns of the
+    first body its joint moves (columns in priority order, base out), so most rows join late:
+    the 96-joint chain's W is half zeros, tiago_dual's 92 % (2.5 times faster than a dense QR
+    of either). None where fewer rows reach a block than it has columns (the leading columns
+    lack rank: a dense QR tells how much)."""
+    from scipy.linalg import lapack
+
+    columns = A.shape[1]
+    nonzero = A[:, :leading] != 0
+    first = np.where(nonzero.any(axis=1), nonzero.argmax(axis=1), leading)
+    order = np.argsort(first, kind="stable")
+    first = first[order]
+    R = np.zeros((leading, columns))
+    left = np.zeros((0, columns))  # rows reduced by the blocks before, zero in their columns
+    joined = 0  # rows of A (in `order`) taken so far
+    for start in range(0, leading, block):
+        end, width = min(leading, start + block), min(block, leading - start)
+        reach = int(np.searchsorted(first, end))
+        active = np.asfortranarray(np.vstack([left[:, start:], A[order[joined:reach], start:]]))
+        joined = reach
+        if len(active) < width:
+            return None
+        reflectors, tau, _, info = lapack.dgeqrf(active[:, :width], overwrite_a=1)
+        rest, _, info_rest = lapack.dormqr("L", "T", reflectors, tau, active[:, width:],
+                                           lwork=max(1, block * (columns - end)), overwrite_c=1)
+        if info or info_rest:
+            return None
+        R[start:end, start:end] = np.triu(reflectors[:width])
+        R[start:end, end:] = rest[:width]
+        left = np.zeros((len(active) - width, columns))
+        left[:, end:] = rest[width:]
+    remaining = np.vstack([left, A[order[joined:]]])
+    return R, np.linalg.norm(remaining[:, leading:], axis=0)
+
+
 def matrix_rank(A: np.ndarray) -> int:
     """The numerical rank of A by `rank`."""
     return rank(np.linalg.svd(A, compute_uv=False)) if A.size else 0

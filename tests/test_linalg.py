@@ -118,3 +118,42 @@ def test_a_dependent_columns_rounding_does_not_hide_a_later_independent_one():
     W = np.column_stack([a, 2 * a + 1e-12 * e, b, c])
     assert greedy_split(W, [0, 1, 2, 3]) == _residuals_against_earlier_independent(W, [0, 1, 2, 3]) \
         == ([0, 2, 3], [1])
+
+
+def _staircase(rows: int, leading: int, dependent: int, seed: int = 0) -> np.ndarray:
+    """A matrix shaped like a tree's W: each row zero left of its first column (more rows than
+    columns reach every column, so the leading ones have full rank), rows shuffled; `dependent`
+    later columns are combinations of the leading ones plus a little of their own."""
+    rng = np.random.default_rng(seed)
+    A1 = rng.standard_normal((rows, leading))
+    first = np.maximum(0, (np.arange(rows) * 0.8 * leading / rows).astype(int) - rng.integers(0, 3, rows))
+    A1[np.arange(leading)[None, :] < first[:, None]] = 0.0
+    A2 = A1 @ rng.standard_normal((leading, dependent)) * (rng.random((leading, dependent)) < 0.1).any(0)
+    A2 += 1e-3 * rng.standard_normal(A2.shape)
+    return rng.permutation(np.hstack([A1, A2]))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_leading_qr_of_a_large_staircase_equals_a_dense_qr(seed):
+    from dimsym.linalg import STAIRCASE_WORK, leading_qr
+    A = _staircase(760, 620, 60, seed)
+    assert A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and (A == 0).mean() > 0.3  # the blocked path runs
+    R1, residual = leading_qr(A, 620)
+    R = np.linalg.qr(A, mode="r")
+    signs = np.sign(np.diag(R1[:, :620])) * np.sign(np.diag(R[:620, :620]))
+    assert np.allclose(R1 * signs[:, None], R[:620], atol=1e-10 * np.abs(R).max())
+    assert np.allclose(residual, np.linalg.norm(R[620:, 620:], axis=0), rtol=1e-9)
+    assert residual.min() > 1e-4  # the later columns' own part, seen
+
+
+@pytest.mark.parametrize("lacking", ["a zero column", "few rows reach the first block"])
+def test_leading_qr_shows_where_the_leading_columns_lack_rank(lacking):
+    from dimsym.linalg import leading_qr
+    A = _staircase(760, 620, 60)
+    if lacking == "a zero column":
+        A[:, 100] = 0.0
+    else:  # 30 rows reach the first 64 columns: beta_split_holds' check, on a dense QR
+        A[np.flatnonzero(A[:, :64].any(axis=1))[30:], :64] = 0.0
+    R1, _ = leading_qr(A, 620)
+    d = np.abs(np.diag(R1[:, :620]))
+    assert d.min() <= 1e-12 * d.max()  # beta_split_holds refuses the split there

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MechanismError
-from ..linalg import RANK_TOL, rank, solve_upper, unit_columns
+from ..linalg import RANK_TOL, leading_qr, rank, solve_upper, unit_columns
 
 ZERO_COLUMN_TOL = 1e-10  # column norm / largest column norm
 SPLIT_TOL = 1e-7  # residual of a unit-norm column after projection on the independent ones
@@ -131,12 +131,12 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     in W (one QR for both): the independent columns keep full rank (no |R_ii| at rank_tol of
     the largest) and every dependent one lies in their span (residual at most SPLIT_TOL, unit
     columns); otherwise the rank changed there (or W has too few rows to show it): MechanismError.
-    R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22."""
+    R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22
+    (leading_qr)."""
     U, norms = unit_columns(W[:, independent + dependent])
-    R = np.linalg.qr(U, mode="r")
     r = len(independent)
-    d = np.abs(np.diag(R[:r, :r]))
-    residual = np.linalg.norm(R[r:, r:], axis=0)
+    R, residual = leading_qr(U, r)
+    d = np.abs(np.diag(R[:, :r]))
     if len(R) < r or (d.size and d.min() <= rank_tol * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
         raise MechanismError("the split of the nominal geometry does not hold at a re-drawn geometry (the rank "
                              "of W changes there): the nominal geometry is special (a named length or angle at 0?); "

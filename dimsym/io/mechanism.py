@@ -208,17 +208,23 @@ class Mechanism:
     def _tree_path(self, a: str, b: str) -> list[str]:
         """The bodies on the tree path from a to b, both included (not their common ancestor
         unless it is one of them)."""
-        def chain(n):
-            out = []
-            while n != "base":
-                out.append(n)
-                n = self.body(n).parent
-            return out
-
-        ca, cb = chain(a), chain(b)
+        ca, cb = self._ancestry[a], self._ancestry[b]
         common = set(ca) & set(cb)
         rows = [n for n in ca if n not in common or n == a] + [n for n in reversed(cb) if n not in common or n == b]
         return list(dict.fromkeys(rows))
+
+    @functools.cached_property
+    def _ancestry(self) -> dict[str, tuple[str, ...]]:
+        """Each body and its ancestors up to the base, body first (a long chain's weights ask
+        thousands of paths)."""
+        out: dict[str, tuple[str, ...]] = {"base": ()}
+        for b in self.bodies:
+            walk = [b.name]
+            while walk[-1] not in out:
+                walk.append(self.body(walk[-1]).parent)
+            for n in reversed(walk[:-1]):
+                out[n] = (n,) + out[self.body(n).parent]
+        return out
 
     @property
     def moving_joints(self) -> tuple[str, ...]:

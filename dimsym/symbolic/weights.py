@@ -298,9 +298,11 @@ def group_alike(pairs: Iterable[tuple[int, int]], beta: np.ndarray, dimensions: 
     any check. On a chain the masses beyond a body regroup with one weight: most weights of a
     long chain are alike. Returns lead -> the others of its group."""
     groups: dict[tuple, list[tuple]] = defaultdict(list)
-    for a, b in pairs:
-        values = [beta[a, b]] + [B[a, b] for _, B in checks]
-        groups[(dimensions[a, b],) + tuple(float(f"{v:.10g}") for v in values)].append((a, b))
+    pairs = list(pairs)
+    a, b = (np.array(k, dtype=np.int64) for k in zip(*pairs, strict=True)) if pairs else (np.zeros(0, int),) * 2
+    values = np.column_stack([beta[a, b]] + [B[a, b] for _, B in checks]).tolist()  # a row a weight, as floats
+    for ab, dimension, row in zip(pairs, dimensions[a, b].tolist(), values, strict=True):
+        groups[(dimension,) + tuple(float(f"{v:.10g}") for v in row)].append(ab)
     out = {}
     for members in groups.values():
         lead = min(members, key=lambda ab: len(path(*ab))) if path is not None else members[0]

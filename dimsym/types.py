@@ -47,8 +47,10 @@ class Term:
     rejected: tuple[str, ...] = ()  # candidates that failed, and why
 
     def __post_init__(self):
-        object.__setattr__(self, "status", Status(self.status))
-        object.__setattr__(self, "rejected", tuple(self.rejected))
+        if type(self.status) is not Status:  # a long chain makes tens of thousands of Terms
+            object.__setattr__(self, "status", Status(self.status))
+        if type(self.rejected) is not tuple:
+            object.__setattr__(self, "rejected", tuple(self.rejected))
 
 
 @dataclass(frozen=True)

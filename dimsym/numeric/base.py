@@ -86,7 +86,7 @@ def greedy_split(W: np.ndarray, order: list[int], rank: int | None = None) -> tu
     if not order:
         return [], []
     U, _ = unit_columns(W[:, order])
-    R = np.linalg.qr(U, mode="r")
+    R = leading_qr(U, len(order))[0]
     residual = np.zeros(len(order))
     residual[:min(R.shape)] = np.abs(np.diag(R))
     independent = [p for p, r in enumerate(residual) if r > SPLIT_TOL]  # positions in order
@@ -116,12 +116,12 @@ def _first_off_span(U: np.ndarray, independent: list[int]) -> int | None:
 
 
 def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.ndarray:
-    """beta with W2 = W1 beta, by least squares (QR) on unit-norm columns."""
+    """beta with W2 = W1 beta, by least squares (QR: R11 beta = R12) on unit-norm columns."""
     if not dependent:
         return np.zeros((len(independent), 0))
     U, norms = unit_columns(W)
-    Q, R = np.linalg.qr(U[:, independent])
-    b = np.linalg.solve(R, Q.T @ U[:, dependent])
+    R = leading_qr(U[:, independent + dependent], len(independent))[0]
+    b = solve_upper(R[:, :len(independent)], R[:, len(independent):])
     return b / norms[independent][:, None] * norms[dependent][None, :]
 
 

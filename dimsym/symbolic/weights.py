@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from decimal import Decimal, localcontext
 
 import numpy as np
@@ -285,7 +285,7 @@ def alike_term(lead: Term, value: float) -> Term:
     """The lead's term for a weight alike it, with its own value (its own number, if numeric)."""
     if lead.status is Status.NUMERIC:
         return _numeric(value, lead.dimension, lead.rejected)
-    return replace(lead, value=value)
+    return Term(lead.parameter, lead.weight, value, lead.dimension, lead.status, lead.rejected)  # not replace(): slower
 
 
 def group_alike(pairs: Iterable[tuple[int, int]], beta: np.ndarray, dimensions: np.ndarray,

@@ -41,8 +41,7 @@ def solve_upper(R: np.ndarray, B: np.ndarray, block: int = 128) -> np.ndarray:
 
 
 STAIRCASE_WORK = 3e8  # rows x columns^2 of a matrix from which leading_qr works a block of columns at a time
-# (scipy's LAPACK, whose import, about 0.2 s, a large robot's re-drawn W repay within a few geometries)
-STAIRCASE_BLOCK = 64  # columns of such a block (32 and 128 are slower on the 96-joint chain and tiago_dual)
+STAIRCASE_BLOCK = 64  # columns of such a block (32 and 128 are no faster on the 96-joint chain and tiago_dual)
 
 
 def leading_qr(A: np.ndarray, leading: int) -> tuple[np.ndarray, np.ndarray]:
@@ -63,37 +62,46 @@ def _staircase_qr(A: np.ndarray, leading: int, block: int = STAIRCASE_BLOCK) -> 
     the rows that reach the block only: the rows left over by the blocks before, and those
     whose first non-zero entry is in it. A row of a tree's W is zero left of the columns of the
     first body its joint moves (columns in priority order, base out), so most rows join late:
-    the 96-joint chain's W is half zeros, tiago_dual's 92 % (2.5 times faster than a dense QR
-    of either). None where fewer rows reach a block than it has columns (the leading columns
+    the 96-joint chain's W is half zeros, tiago_dual's 92 % (about twice as fast as a dense QR of
+    either). None where fewer rows reach a block than it has columns (the leading columns
     lack rank: a dense QR tells how much)."""
-    from scipy.linalg import lapack
-
     columns = A.shape[1]
     nonzero = A[:, :leading] != 0
     first = np.where(nonzero.any(axis=1), nonzero.argmax(axis=1), leading)
     order = np.argsort(first, kind="stable")
     first = first[order]
     R = np.zeros((leading, columns))
-    left = np.zeros((0, columns))  # rows reduced by the blocks before, zero in their columns
+    left = np.zeros((0, columns))  # rows reduced by the blocks before: their columns from `start` on (zero before)
     joined = 0  # rows of A (in `order`) taken so far
     for start in range(0, leading, block):
         end, width = min(leading, start + block), min(block, leading - start)
         reach = int(np.searchsorted(first, end))
-        active = np.asfortranarray(np.vstack([left[:, start:], A[order[joined:reach], start:]]))
+        active = np.vstack([left, A[order[joined:reach], start:]])
         joined = reach
         if len(active) < width:
             return None
-        reflectors, tau, _, info = lapack.dgeqrf(active[:, :width], overwrite_a=1)
-        rest, _, info_rest = lapack.dormqr("L", "T", reflectors, tau, active[:, width:],
-                                           lwork=max(1, block * (columns - end)), overwrite_c=1)
-        if info or info_rest:
-            return None
-        R[start:end, start:end] = np.triu(reflectors[:width])
-        R[start:end, end:] = rest[:width]
-        left = np.zeros((len(active) - width, columns))
-        left[:, end:] = rest[width:]
-    remaining = np.vstack([left, A[order[joined:]]])
-    return R, np.linalg.norm(remaining[:, leading:], axis=0)
+        R[start:end, start:], left = _householder(active, width)
+    remaining = np.vstack([left, A[order[joined:], leading:]])
+    return R, np.linalg.norm(remaining, axis=0)
+
+
+def _householder(M: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Q^T M for the Q of M's first `width` columns (rows >= width): its first `width` rows
+    (R's, upper triangular on those columns) and the rest's later columns. numpy's QR gives
+    the reflectors (mode "raw", LAPACK's geqrf); they are applied to the later columns at once
+    as Q = I - V T^-1 V^T, T = diag(1/tau) + the strict upper part of V^T V (the UT transform
+    of Joffrain et al., 2006): a small inverse and three products, no Q formed."""
+    raw, tau = np.linalg.qr(M[:, :width], mode="raw")
+    factored = raw.T  # R on and above the diagonal, the reflectors' vectors below
+    V = np.tril(factored, -1)
+    V[np.arange(width), np.arange(width)] = 1.0
+    identity = tau == 0  # a column already reduced: no reflection
+    V[:, identity] = 0.0
+    T = np.triu(V.T @ V, 1)
+    T[np.diag_indices(width)] = 1.0 / np.where(identity, 1.0, tau)
+    later = M[:, width:]
+    reduced = later - V @ (np.linalg.inv(T).T @ (V.T @ later))  # T^-1 is LAPACK's T of the compact WY form
+    return np.hstack([np.triu(factored[:width]), reduced[:width]]), reduced[width:]
 
 
 def matrix_rank(A: np.ndarray) -> int:

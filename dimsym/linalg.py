@@ -41,15 +41,20 @@ def solve_upper(R: np.ndarray, B: np.ndarray, block: int = 128) -> np.ndarray:
 
 
 STAIRCASE_WORK = 3e8  # rows x columns^2 of a matrix from which leading_qr works a block of columns at a time
+STAIRCASE_ZEROS = 0.4  # ... where at least this share of its leading columns' entries is zero (a dense one of
+# that size is 1.3-1.8x slower so; the re-drawn W of the large robots are 50-91 % zeros)
 STAIRCASE_BLOCK = 64  # columns of such a block (32 and 128 are no faster on the 96-joint chain and tiago_dual)
 
 
 def leading_qr(A: np.ndarray, leading: int) -> tuple[np.ndarray, np.ndarray]:
     """(R1, residual) of A = QR: R1 the rows of R of the first `leading` columns, (min(rows,
     leading), columns), and the norms of the residual of each later column after projection
-    on those (the column norms of R22). A large A (STAIRCASE_WORK) is reduced by
-    _staircase_qr, the same R1 up to the signs of its rows."""
-    if A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and A.shape[0] >= leading:
+    on those (the column norms of R22; the distance to their span where they have full
+    rank, which the caller checks on R1's diagonal). A large A with many zeros
+    (STAIRCASE_WORK, STAIRCASE_ZEROS) is reduced by _staircase_qr: where the leading columns
+    have full rank, the same R1 up to the signs of its rows."""
+    if 0 < leading <= A.shape[0] and A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and \
+            np.count_nonzero(A[:, :leading]) <= (1 - STAIRCASE_ZEROS) * A.shape[0] * leading:
         found = _staircase_qr(A, leading)
         if found is not None:
             return found
@@ -62,7 +67,7 @@ def _staircase_qr(A: np.ndarray, leading: int, block: int = STAIRCASE_BLOCK) -> 
     the rows that reach the block only: the rows left over by the blocks before, and those
     whose first non-zero entry is in it. A row of a tree's W is zero left of the columns of the
     first body its joint moves (columns in priority order, base out), so most rows join late:
-    the 96-joint chain's W is half zeros, tiago_dual's 92 % (about twice as fast as a dense QR of
+    the 96-joint chain's W is half zeros, tiago_dual's 91 % (about twice as fast as a dense QR of
     either). None where fewer rows reach a block than it has columns (the leading columns
     lack rank: a dense QR tells how much)."""
     columns = A.shape[1]

@@ -126,7 +126,7 @@ def _staircase(rows: int, leading: int, dependent: int, seed: int = 0) -> np.nda
     later columns are combinations of the leading ones plus a little of their own."""
     rng = np.random.default_rng(seed)
     A1 = rng.standard_normal((rows, leading))
-    first = np.maximum(0, (np.arange(rows) * 0.8 * leading / rows).astype(int) - rng.integers(0, 3, rows))
+    first = np.maximum(0, (np.arange(rows) * 0.95 * leading / rows).astype(int) - rng.integers(0, 3, rows))
     A1[np.arange(leading)[None, :] < first[:, None]] = 0.0
     A2 = A1 @ rng.standard_normal((leading, dependent)) * (rng.random((leading, dependent)) < 0.1).any(0)
     A2 += 1e-3 * rng.standard_normal(A2.shape)
@@ -135,9 +135,9 @@ def _staircase(rows: int, leading: int, dependent: int, seed: int = 0) -> np.nda
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_leading_qr_of_a_large_staircase_equals_a_dense_qr(seed):
-    from dimsym.linalg import STAIRCASE_WORK, leading_qr
+    from dimsym.linalg import STAIRCASE_WORK, STAIRCASE_ZEROS, leading_qr
     A = _staircase(760, 620, 60, seed)
-    assert A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and (A == 0).mean() > 0.3  # the blocked path runs
+    assert A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and (A[:, :620] == 0).mean() >= STAIRCASE_ZEROS  # blocked
     R1, residual = leading_qr(A, 620)
     R = np.linalg.qr(A, mode="r")
     signs = np.sign(np.diag(R1[:, :620])) * np.sign(np.diag(R[:620, :620]))
@@ -157,3 +157,13 @@ def test_leading_qr_shows_where_the_leading_columns_lack_rank(lacking):
     R1, _ = leading_qr(A, 620)
     d = np.abs(np.diag(R1[:, :620]))
     assert d.min() <= 1e-12 * d.max()  # beta_split_holds refuses the split there
+
+
+def test_leading_qr_of_a_large_dense_matrix_or_of_no_leading_columns_is_numpys():
+    from dimsym.linalg import leading_qr
+    A = np.random.default_rng(3).standard_normal((760, 680))  # no zeros: blocks would be slower
+    R1, residual = leading_qr(A, 620)
+    R = np.linalg.qr(A, mode="r")
+    assert np.array_equal(R1, R[:620]) and np.array_equal(residual, np.linalg.norm(R[620:, 620:], axis=0))
+    R0, residual0 = leading_qr(_staircase(760, 620, 60), 0)
+    assert R0.shape == (0, 680) and residual0.shape == (680,)

@@ -86,7 +86,7 @@ def greedy_split(W: np.ndarray, order: list[int], rank: int | None = None) -> tu
     if not order:
         return [], []
     U, _ = unit_columns(W[:, order])
-    R = leading_qr(U, len(order))[0]
+    R = np.linalg.qr(U, mode="r")  # not leading_qr: W lacks rank here, where a QR's later R rows are not unique
     residual = np.zeros(len(order))
     residual[:min(R.shape)] = np.abs(np.diag(R))
     independent = [p for p, r in enumerate(residual) if r > SPLIT_TOL]  # positions in order

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import MechanismError
-from ..linalg import RANK_TOL, leading_qr, rank, solve_upper, unit_columns
+from ..linalg import RANK_TOL, column_norms, leading_qr, rank, solve_upper, unit_columns
 
 ZERO_COLUMN_TOL = 1e-10  # column norm / largest column norm
 SPLIT_TOL = 1e-7  # residual of a unit-norm column after projection on the independent ones
@@ -133,7 +133,9 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     columns); otherwise the rank changed there (or W has too few rows to show it): MechanismError.
     R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22
     (leading_qr)."""
-    U, norms = unit_columns(W[:, independent + dependent])
+    U = W[:, independent + dependent]  # a copy, scaled in place: one W less at tiago_dual's peak
+    norms = column_norms(U)
+    U /= norms
     r = len(independent)
     R, residual = leading_qr(U, r)
     d = np.abs(np.diag(R[:, :r]))

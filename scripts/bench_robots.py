@@ -10,11 +10,14 @@ MemoryError is its result: some robots' search would take the machine's memory).
     python scripts/bench_robots.py [--robots ur5_robot panda ...] [--collection | --only-collection] [--timeout S]
                                    [--memory GB] [--merge-equal] [--note TEXT] [--save FILE]
     python scripts/bench_robots.py --files tests/data/mjcf/*/*.xml --save scripts/bench_menagerie.txt
+    python scripts/bench_robots.py --only-collection --batch [--save scripts/bench_batch.txt]
 
 `--collection` adds every URDF of the installed example-robot-data (pip install -e '.[robots]'),
 named <package>/<file> (two files are anymal.urdf). A file that cannot be read shows its
-one-line InputError. All numbers come from one run on this machine (2 cores shared with
-other work, said with --note): compare ratios, not seconds.
+one-line InputError. `--batch` runs the robots as a user analyses a folder of them instead:
+one `dimsym batch FOLDER --jobs 1` process on one core (the files linked into a temporary
+folder under their names), timed as a whole, imports once. All numbers come from one run on
+this machine (2 cores shared with other work, said with --note): compare ratios, not seconds.
 """
 from __future__ import annotations
 
@@ -148,6 +151,25 @@ def summary(results: dict[str, dict], seconds: float) -> list[str]:
     return lines
 
 
+def batch(robots: list[Path], table: benchlib.Table, timeout: float) -> None:
+    """The robots through one `dimsym batch --jobs 1` process, one core: its wall seconds and
+    peak memory, and its verdict line."""
+    with tempfile.TemporaryDirectory() as folder:
+        cases, out = Path(folder) / "cases", Path(folder) / "out"
+        cases.mkdir()
+        for path in robots:
+            (cases / (robot_name(path).replace("/", "__") + path.suffix)).symlink_to(path)
+        env = benchlib.child_env(1, pythonpath=ROOT, DIMSYM_WORKERS="1")
+        done = benchlib.run_process([sys.executable, "-c", "import sys; from dimsym.cli import entry; sys.argv[0] = 'dimsym'; "
+                                     "sys.exit(entry())", "batch", cases, "--out", out, "--jobs", "1"], env, timeout=timeout)
+    if done["wall"] is None:
+        table.emit(f"over {timeout:.0f} s: stopped")
+        return
+    verdict = (done["stderr"].strip().splitlines() or done["stdout"].strip().splitlines() or [""])[-1]
+    table.emit(f"{len(robots)} files in one `dimsym batch --jobs 1` process, one core: {done['wall']:.1f} s wall, "
+               f"peak {done['peak_mib']:.0f} MiB, exit status {done['returncode']}", verdict)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="*", help="robots by name or file stem (default: the vendored and the "
@@ -160,6 +182,7 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=300, help="seconds per robot before giving up")
     parser.add_argument("--memory", type=float, default=6.0, help="GB of address space per robot (default 6)")
     parser.add_argument("--merge-equal", action="store_true", help="import with one symbol for equal lengths")
+    parser.add_argument("--batch", action="store_true", help="the robots through one `dimsym batch --jobs 1` process")
     parser.add_argument("--note", default="", help="said in the header (e.g. what else ran on the machine)")
     parser.add_argument("--save", help="also write the table to this file")
     args = parser.parse_args()
@@ -167,10 +190,15 @@ def main() -> None:
     if args.collection or args.only_collection:
         robots = list(dict.fromkeys(robots + collection()))  # the defaults once, under their stems
     robots = [p for p in robots if not args.robots or {p.stem, robot_name(p)} & set(args.robots)]
-    table = benchlib.Table(f"bench_robots: seconds of one run, fresh process each (imports excluded), at most "
+    table = benchlib.Table("bench_robots --batch: one process for all the robots (imports included)" if args.batch else
+                           f"bench_robots: seconds of one run, fresh process each (imports excluded), at most "
                            f"{args.timeout:.0f} s and {args.memory:g} GB per robot"
                            + (", --merge-equal" if args.merge_equal else "") + (f"; {args.note}" if args.note else ""),
                            child_blas=1)
+    if args.batch:
+        batch(robots, table, args.timeout * len(robots))
+        table.save(args.save)
+        return
     table.emit("", HEADER, "|" + "---|" * 15)
     with tempfile.TemporaryDirectory() as bytecode:  # compiled by the first robot, as an installation's
         env = benchlib.with_bytecode(benchlib.child_env(1), bytecode)

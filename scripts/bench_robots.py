@@ -36,6 +36,7 @@ VENDORED = [ROOT / "cases" / "urdf" / f"{n}.urdf" for n in ("ur5_robot", "panda"
 # them out of the repository): path below the distribution's robots/ folder.
 INSTALLED = ["talos_data/robots/talos_reduced.urdf", "talos_data/robots/talos_full_v2.urdf"]
 SLOW = 3.0  # seconds: the target for every robot of the collection
+DIMSYM = "import sys; from dimsym.cli import entry; sys.argv[0] = 'dimsym'; sys.exit(entry())"  # the console script
 CHILD = benchlib.PEAK_MIB + """
 import json, sys, time
 from dimsym.errors import InputError, MechanismError
@@ -160,8 +161,8 @@ def batch(robots: list[Path], table: benchlib.Table, timeout: float) -> None:
         for path in robots:
             (cases / (robot_name(path).replace("/", "__") + path.suffix)).symlink_to(path)
         env = benchlib.child_env(1, pythonpath=ROOT, DIMSYM_WORKERS="1")
-        done = benchlib.run_process([sys.executable, "-c", "import sys; from dimsym.cli import entry; sys.argv[0] = 'dimsym'; "
-                                     "sys.exit(entry())", "batch", cases, "--out", out, "--jobs", "1"], env, timeout=timeout)
+        command = [sys.executable, "-c", DIMSYM, "batch", cases, "--out", out, "--jobs", "1"]
+        done = benchlib.run_process(command, env, timeout=timeout)
     if done["wall"] is None:
         table.emit(f"over {timeout:.0f} s: stopped")
         return

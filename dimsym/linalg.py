@@ -53,25 +53,26 @@ def leading_qr(A: np.ndarray, leading: int) -> tuple[np.ndarray, np.ndarray]:
     rank, which the caller checks on R1's diagonal). A large A with many zeros
     (STAIRCASE_WORK, STAIRCASE_ZEROS) is reduced by _staircase_qr: where the leading columns
     have full rank, the same R1 up to the signs of its rows."""
-    if 0 < leading <= A.shape[0] and A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and \
-            np.count_nonzero(A[:, :leading]) <= (1 - STAIRCASE_ZEROS) * A.shape[0] * leading:
-        found = _staircase_qr(A, leading)
-        if found is not None:
-            return found
+    if 0 < leading <= A.shape[0] and A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK:
+        nonzero = A[:, :leading] != 0
+        if np.count_nonzero(nonzero) <= (1 - STAIRCASE_ZEROS) * nonzero.size:
+            found = _staircase_qr(A, nonzero)
+            if found is not None:
+                return found
     R = np.linalg.qr(A, mode="r")
     return R[:leading], np.linalg.norm(R[leading:, leading:], axis=0)
 
 
-def _staircase_qr(A: np.ndarray, leading: int, block: int = STAIRCASE_BLOCK) -> tuple[np.ndarray, np.ndarray] | None:
+def _staircase_qr(A: np.ndarray, nonzero: np.ndarray, block: int = STAIRCASE_BLOCK
+                  ) -> tuple[np.ndarray, np.ndarray] | None:
     """leading_qr by Householder reflections a block of the leading columns at a time, each on
     the rows that reach the block only: the rows left over by the blocks before, and those
     whose first non-zero entry is in it. A row of a tree's W is zero left of the columns of the
     first body its joint moves (columns in priority order, base out), so most rows join late:
     the 96-joint chain's W is half zeros, tiago_dual's 91 % (about twice as fast as a dense QR of
     either). None where fewer rows reach a block than it has columns (the leading columns
-    lack rank: a dense QR tells how much)."""
-    columns = A.shape[1]
-    nonzero = A[:, :leading] != 0
+    lack rank: a dense QR tells how much). `nonzero`: A's non-zero entries in the leading columns."""
+    columns, leading = A.shape[1], nonzero.shape[1]
     first = np.where(nonzero.any(axis=1), nonzero.argmax(axis=1), leading)
     order = np.argsort(first, kind="stable")
     first = first[order]

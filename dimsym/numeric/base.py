@@ -119,10 +119,8 @@ def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.n
     """beta with W2 = W1 beta, by least squares (QR: R11 beta = R12) on unit-norm columns."""
     if not dependent:
         return np.zeros((len(independent), 0))
-    U, norms = unit_columns(W)
-    R = leading_qr(U[:, independent + dependent], len(independent))[0]
-    b = solve_upper(R[:, :len(independent)], R[:, len(independent):])
-    return b / norms[independent][:, None] * norms[dependent][None, :]
+    R, _, norms = _split_qr(W, independent, dependent)
+    return _weights(R, len(independent), norms)
 
 
 def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int], rank_tol: float = RANK_TOL
@@ -133,11 +131,8 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     columns); otherwise the rank changed there (or W has too few rows to show it): MechanismError.
     R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22
     (leading_qr)."""
-    U = W[:, independent + dependent]  # a copy, scaled in place: one W less at tiago_dual's peak
-    norms = column_norms(U)
-    U /= norms
+    R, residual, norms = _split_qr(W, independent, dependent)
     r = len(independent)
-    R, residual = leading_qr(U, r)
     d = np.abs(np.diag(R[:, :r]))
     if len(R) < r or (d.size and d.min() <= rank_tol * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
         raise MechanismError("the split of the nominal geometry does not hold at a re-drawn geometry (the rank "
@@ -145,6 +140,20 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
                              "give generic values")
     if not dependent:
         return np.zeros((r, 0))
+    return _weights(R, r, norms)
+
+
+def _split_qr(W: np.ndarray, independent: list[int], dependent: list[int]
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """leading_qr of [W1 W2] with unit-norm columns, and those columns' norms."""
+    U = W[:, independent + dependent]  # a copy, scaled in place: one W less at tiago_dual's peak
+    norms = column_norms(U)
+    U /= norms
+    return (*leading_qr(U, len(independent)), norms)
+
+
+def _weights(R: np.ndarray, r: int, norms: np.ndarray) -> np.ndarray:
+    """beta from R of [W1 W2] (R11 beta = R12), back in the parameters' units."""
     return solve_upper(R[:r, :r], R[:r, r:]) / norms[:r][:, None] * norms[r:][None, :]
 
 

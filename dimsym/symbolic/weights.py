@@ -299,7 +299,7 @@ def group_alike(pairs: Iterable[tuple[int, int]], beta: np.ndarray, dimensions: 
     long chain are alike. Returns lead -> the others of its group."""
     groups: dict[tuple, list[tuple]] = defaultdict(list)
     pairs = list(pairs)
-    a, b = (np.array(k, dtype=np.int64) for k in zip(*pairs, strict=True)) if pairs else (np.zeros(0, int),) * 2
+    a, b = np.array(pairs, dtype=np.int64).reshape(-1, 2).T
     values = np.column_stack([beta[a, b]] + [B[a, b] for _, B in checks]).tolist()  # a row a weight, as floats
     for ab, dimension, row in zip(pairs, dimensions[a, b].tolist(), values, strict=True):
         groups[(dimension,) + tuple(float(f"{v:.10g}") for v in row)].append(ab)

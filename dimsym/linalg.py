@@ -43,7 +43,7 @@ def solve_upper(R: np.ndarray, B: np.ndarray, block: int = 128) -> np.ndarray:
 STAIRCASE_WORK = 3e8  # rows x columns^2 of a matrix from which leading_qr works a block of columns at a time
 STAIRCASE_ZEROS = 0.4  # ... where at least this share of its leading columns' entries is zero (a dense one of
 # that size is 1.3-1.8x slower so; the re-drawn W of the large robots are 50-91 % zeros)
-STAIRCASE_BLOCK = 64  # columns of such a block (32 and 128 are no faster on the 96-joint chain and tiago_dual)
+STAIRCASE_BLOCK = 64  # columns of such a block (32: faster on the 96-joint chain, slower on tiago_dual; 128: slower)
 
 
 def leading_qr(A: np.ndarray, leading: int) -> tuple[np.ndarray, np.ndarray]:

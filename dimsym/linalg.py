@@ -52,7 +52,8 @@ def leading_qr(A: np.ndarray, leading: int) -> tuple[np.ndarray, np.ndarray]:
     on those (the column norms of R22; the distance to their span where they have full
     rank, which the caller checks on R1's diagonal). A large A with many zeros
     (STAIRCASE_WORK, STAIRCASE_ZEROS) is reduced by _staircase_qr: where the leading columns
-    have full rank, the same R1 up to the signs of its rows."""
+    have full rank, the same R1 up to the signs of its rows; with every column leading, an R
+    of the same R^T R = A^T A whatever the rank (it is an orthogonal reduction)."""
     if 0 < leading <= A.shape[0] and A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK:
         nonzero = A[:, :leading] != 0
         if np.count_nonzero(nonzero) <= (1 - STAIRCASE_ZEROS) * nonzero.size:

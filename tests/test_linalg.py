@@ -167,3 +167,21 @@ def test_leading_qr_of_a_large_dense_matrix_or_of_no_leading_columns_is_numpys()
     assert np.array_equal(R1, R[:620]) and np.array_equal(residual, np.linalg.norm(R[620:, 620:], axis=0))
     R0, residual0 = leading_qr(_staircase(760, 620, 60), 0)
     assert R0.shape == (0, 680) and residual0.shape == (680,)
+
+
+def test_compressed_keeps_the_gram_matrix_of_a_tall_staircase_that_lacks_rank():
+    """compressed reduces a tall tree-shaped W in blocks (leading_qr with every column leading):
+    its R need not be numpy's where W lacks rank, but R^T R = W^T W, and so the singular values."""
+    from dimsym.linalg import STAIRCASE_WORK, STAIRCASE_ZEROS
+    from dimsym.numeric.base import compressed
+    staircase = _staircase(760, 620, 60)
+    A = np.vstack([staircase, np.random.default_rng(4).permutation(staircase) * 0.5])  # more rows, the same span
+    A = np.vstack([A, A[::-1] * 0.25])  # 3040 rows, 4.5 times the columns: compressed
+    A[:, 50] = A[:, 49] - A[:, 10]  # a leading column that depends on earlier ones: rank 679
+    assert A.shape[0] * A.shape[1] ** 2 >= STAIRCASE_WORK and (A == 0).mean() >= STAIRCASE_ZEROS  # blocked
+    assert np.linalg.matrix_rank(A) == 679
+    R = compressed(A)
+    assert R.shape == (680, 680) and np.allclose(np.tril(R, -1), 0.0)
+    assert np.allclose(R.T @ R, A.T @ A, atol=1e-12 * np.abs(A.T @ A).max())
+    s, s_dense = np.linalg.svd(R, compute_uv=False), np.linalg.svd(A, compute_uv=False)
+    assert np.allclose(s, s_dense, atol=1e-12 * s_dense[0]) and np.sum(s > 1e-9 * s[0]) == 679

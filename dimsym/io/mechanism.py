@@ -31,6 +31,7 @@ RESERVED = {*expressions.RESERVED_NAMES, "base", "E", "I", "S", "N", "O", "Q",
 NAME_RE = re.compile(r"[A-Za-z0-9_]+")  # body names (the contract's cases use "1", "2"); always fullmatch
 SYMBOL_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # lengths and angles; always fullmatch
 Q = sp.Symbol("q")
+ZERO, ONE = sp.S.Zero, sp.S.One
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class Frame:
     rpy: tuple[sp.Expr, sp.Expr, sp.Expr]
 
     def transform(self) -> sp.Matrix:
-        return translation(*self.xyz) * rpy_rotation(*self.rpy)
+        return origin_transform(self.xyz, self.rpy)
 
 
 @dataclass(frozen=True)
@@ -274,28 +275,56 @@ def characteristic_length(lengths) -> float:
 
 
 # ---------------------------------------------------------------- transforms
-def rot_x(t):
+# 4x4 homogeneous transforms of sympy entries, as nested lists, multiplied by `chain`.
+def _rx(t) -> list[list]:
     c, s = sp.cos(t), sp.sin(t)
-    return sp.Matrix([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
+    return [[ONE, ZERO, ZERO, ZERO], [ZERO, c, -s, ZERO], [ZERO, s, c, ZERO], [ZERO, ZERO, ZERO, ONE]]
 
 
-def rot_y(t):
+def _ry(t) -> list[list]:
     c, s = sp.cos(t), sp.sin(t)
-    return sp.Matrix([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]])
+    return [[c, ZERO, s, ZERO], [ZERO, ONE, ZERO, ZERO], [-s, ZERO, c, ZERO], [ZERO, ZERO, ZERO, ONE]]
 
 
-def rot_z(t):
+def _rz(t) -> list[list]:
     c, s = sp.cos(t), sp.sin(t)
-    return sp.Matrix([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    return [[c, -s, ZERO, ZERO], [s, c, ZERO, ZERO], [ZERO, ZERO, ONE, ZERO], [ZERO, ZERO, ZERO, ONE]]
 
 
-def translation(x, y, z):
-    return sp.Matrix([[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]])
+def _translation(x, y, z) -> list[list]:
+    return [[ONE, ZERO, ZERO, x], [ZERO, ONE, ZERO, y], [ZERO, ZERO, ONE, z], [ZERO, ZERO, ZERO, ONE]]
 
 
-def rpy_rotation(roll, pitch, yaw):
-    """URDF order: fixed-axis roll about x, then pitch about y, then yaw about z."""
-    return rot_z(yaw) * rot_y(pitch) * rot_x(roll)
+def _product(A: list[list], B: list[list]) -> list[list]:
+    """A B with the terms sympy's own matrix product forms (its non-zero products, summed by
+    one Add in the order of k), so the same expressions, floats rounded alike; no Matrix is
+    built on the way (a 96-row file's parse was half matrix construction)."""
+    return [[sp.Add(*[a * B[k][j] for k, a in enumerate(row) if a != 0 and B[k][j] != 0])
+             for j in range(4)] for row in A]
+
+
+def chain(*factors: list[list]) -> sp.ImmutableMatrix:
+    """The product of transforms (`_rx`, `_translation`, ...), left to right."""
+    out = factors[0]
+    for f in factors[1:]:
+        out = _product(out, f)
+    return sp.ImmutableMatrix(out)
+
+
+def origin_transform(xyz, rpy) -> sp.ImmutableMatrix:
+    """translation(*xyz) * rpy_rotation(*rpy), in one chain."""
+    return chain(_translation(*xyz), _rz(rpy[2]), _ry(rpy[1]), _rx(rpy[0]))
+
+
+def mdh_transform(gamma, b, alpha, a, theta, d) -> sp.ImmutableMatrix:
+    """Khalil's modified DH row: Rz(gamma) Tz(b) Rx(alpha) Tx(a) Rz(theta) Tz(d)."""
+    return chain(_rz(gamma), _translation(ZERO, ZERO, b), _rx(alpha), _translation(a, ZERO, ZERO), _rz(theta),
+                 _translation(ZERO, ZERO, d))
+
+
+def dh_transform(theta, d, a, alpha) -> sp.ImmutableMatrix:
+    """A standard DH row: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    return chain(_rz(theta), _translation(ZERO, ZERO, d), _translation(a, ZERO, ZERO), _rx(alpha))
 
 
 # ---------------------------------------------------------------- parsing

@@ -36,12 +36,13 @@ from .mechanism import (
     Options,
     Q,
     Slot,
-    rot_x,
-    rot_z,
-    rpy_rotation,
-    translation,
+    dh_transform,
+    mdh_transform,
+    origin_transform,
 )
 from .reading import key_text, read_document
+
+IDENTITY = sp.ImmutableMatrix(sp.eye(4))
 
 
 class _Ctx:
@@ -160,7 +161,7 @@ def _q_slot(expr: sp.Expr, ctx, key) -> sp.Expr:
     return offset
 
 
-def _dh_body_transform(row, ctx, key, convention, syms, freed) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+def _dh_body_transform(row, ctx, key, convention, syms, freed) -> tuple[sp.ImmutableMatrix, ...]:
     """Placement and offset of a DH row, and the same with each slot value as `slot` gives it."""
     keys = {"alpha", "a", "theta", "d"} | ({"gamma", "b"} if convention == "mdh" else set())
     allowed = {**syms, "q": Q}
@@ -186,13 +187,11 @@ def _dh_body_transform(row, ctx, key, convention, syms, freed) -> tuple[sp.Matri
         {k: freed(k, v, "angle" if k in ANGLE_SLOTS else "length") for k, v in vals.items()}, convention))
 
 
-def _dh_transforms(vals: dict[str, sp.Expr], convention: str) -> tuple[sp.Matrix, sp.Matrix]:
+def _dh_transforms(vals: dict[str, sp.Expr], convention: str) -> tuple[sp.ImmutableMatrix, sp.ImmutableMatrix]:
     al, a, th, d = vals["alpha"], vals["a"], vals["theta"], vals["d"]
     if convention == "mdh":
-        placement = rot_z(vals["gamma"]) * translation(0, 0, vals["b"]) * rot_x(al) * translation(a, 0, 0) \
-            * rot_z(th) * translation(0, 0, d)
-        return placement, sp.eye(4)
-    return sp.eye(4), rot_z(th) * translation(0, 0, d) * translation(a, 0, 0) * rot_x(al)
+        return mdh_transform(vals["gamma"], vals["b"], al, a, th, d), IDENTITY
+    return IDENTITY, dh_transform(th, d, a, al)
 
 
 def _frame(value, ctx, key, syms, body_names) -> Frame:
@@ -237,9 +236,9 @@ def _body(row, i, ctx, convention, syms, slots: list[Slot]) -> Body:
         frame = _mapping(row.get("origin", {}), ctx, key + ("origin",), {"xyz", "rpy"})
         xyz = _triple(frame.get("xyz", [0, 0, 0]), ctx, key + ("origin", "xyz"), syms)
         rpy = _triple(frame.get("rpy", [0, 0, 0]), ctx, key + ("origin", "rpy"), syms)
-        placement, offset = translation(*xyz) * rpy_rotation(*rpy), sp.eye(4)
-        free_placement = translation(*(freed(k, v, "length") for k, v in zip("xyz", xyz))) \
-            * rpy_rotation(*(freed(k, v, "rpy") for k, v in zip(("roll", "pitch", "yaw"), rpy)))
+        placement, offset = origin_transform(xyz, rpy), IDENTITY
+        free_placement = origin_transform([freed(k, v, "length") for k, v in zip("xyz", xyz)],
+                                          [freed(k, v, "rpy") for k, v in zip(("roll", "pitch", "yaw"), rpy)])
         free_offset = offset
     else:
         placement, offset, free_placement, free_offset = _dh_body_transform(row, ctx, key, convention, syms, freed)
@@ -251,8 +250,7 @@ def _body(row, i, ctx, convention, syms, slots: list[Slot]) -> Body:
     if joint == "fixed" and "q0" in row:
         raise ctx.error(key + ("q0",), "a fixed joint has no variable to set")
     axis = _axis(row, joint, ctx, key)
-    return Body(name, parent, joint, sp.ImmutableMatrix(placement), sp.ImmutableMatrix(offset), massless, q0,
-                "q0" in row, axis, sp.ImmutableMatrix(free_placement), sp.ImmutableMatrix(free_offset))
+    return Body(name, parent, joint, placement, offset, massless, q0, "q0" in row, axis, free_placement, free_offset)
 
 
 def _axis(row, joint, ctx, key) -> tuple[float, float, float]:

@@ -98,11 +98,12 @@ def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> flo
 
 def tidy(expr: sp.Expr) -> sp.Expr:
     """Radicals from structural angles (sin(pi/12) = (sqrt(6) - sqrt(2))/4) collected into
-    one simplified constant."""
+    one simplified constant; a rational one is left as it is (radsimp was a tenth of a long
+    chain's monomial search)."""
     if not expr.free_symbols:
-        return sp.radsimp(sp.expand(expr))
+        return expr if expr.is_Rational else sp.radsimp(sp.expand(expr))
     constant, rest = expr.as_independent(*expr.free_symbols, as_Add=False)
-    return sp.radsimp(sp.expand(constant)) * rest
+    return expr if constant.is_Rational else sp.radsimp(sp.expand(constant)) * rest
 
 
 def _monomial_weight(m: Monomial, geometry: Geometry, inverted: bool, factor: sp.Expr) -> sp.Expr:

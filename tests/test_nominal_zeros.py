@@ -1,7 +1,7 @@
 """A weight that is zero at the file's geometry because of a number of the file: a hand
 turned by -pi/4 about z (the MuJoCo Panda's hand in miniature; tests/test_menagerie.py runs the
 shipped one) on a two-joint arm, a finger sliding in the hand. The finger's inertia regroups
-into link 2 as R I R^T with R = rot_z(yaw), so the weight of XYfinger in XYRl2 is cos(2 yaw),
+into link 2 as R I R^T with R the rotation about z by yaw, so the weight of XYfinger in XYRl2 is cos(2 yaw),
 0 at yaw = -pi/4 (1e-16 in floating point). The yaw is a slot of the search (re-drawn, so
 that weight moves there); written in the file's constants it is 0, which is no term, and every
 other weight is verified. The expected coefficients are computed here from the file's rpy."""

@@ -42,7 +42,7 @@ class Frame:
     xyz: tuple[sp.Expr, sp.Expr, sp.Expr]
     rpy: tuple[sp.Expr, sp.Expr, sp.Expr]
 
-    def transform(self) -> sp.Matrix:
+    def transform(self) -> sp.ImmutableMatrix:
         return origin_transform(self.xyz, self.rpy)
 
 

@@ -98,8 +98,8 @@ def safe_value(m: Monomial, geometry: Geometry, values: dict[str, float]) -> flo
 
 def tidy(expr: sp.Expr) -> sp.Expr:
     """Radicals from structural angles (sin(pi/12) = (sqrt(6) - sqrt(2))/4) collected into
-    one simplified constant; a rational one is left as it is (radsimp was a tenth of a long
-    chain's monomial search)."""
+    one simplified constant; in an evaluated expression, a rational one is left as it is
+    (radsimp was a tenth of a long chain's monomial search)."""
     if not expr.free_symbols:
         return expr if expr.is_Rational else sp.radsimp(sp.expand(expr))
     constant, rest = expr.as_independent(*expr.free_symbols, as_Add=False)

@@ -124,14 +124,15 @@ def beta_qr(W: np.ndarray, independent: list[int], dependent: list[int]) -> np.n
     return _weights(R, len(independent), norms)
 
 
-def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int], rank_tol: float = RANK_TOL
-                      ) -> np.ndarray:
+def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int], rank_tol: float = RANK_TOL,
+                     columns: list[int] | None = None) -> np.ndarray:
     """beta_qr of a split taken at another geometry, with the check that the split still holds
     in W (one QR for both): the independent columns keep full rank (no |R_ii| at rank_tol of
     the largest) and every dependent one lies in their span (residual at most SPLIT_TOL, unit
     columns); otherwise the rank changed there (or W has too few rows to show it): MechanismError.
     R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22
-    (leading_qr)."""
+    (leading_qr). `columns`, when given: only those columns of beta are solved, the others
+    are NaN (the check is made on every one)."""
     R, residual, norms = _split_qr(W, independent, dependent)
     r = len(independent)
     d = np.abs(np.diag(R[:, :r]))
@@ -141,7 +142,11 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
                              "give generic values")
     if not dependent:
         return np.zeros((r, 0))
-    return _weights(R, r, norms)
+    if columns is None:
+        return _weights(R, r, norms)
+    B = np.full((r, len(dependent)), np.nan)
+    B[:, columns] = _weights(R, r, norms, columns)
+    return B
 
 
 def _split_qr(W: np.ndarray, independent: list[int], dependent: list[int]
@@ -153,9 +158,11 @@ def _split_qr(W: np.ndarray, independent: list[int], dependent: list[int]
     return (*leading_qr(U, len(independent)), norms)
 
 
-def _weights(R: np.ndarray, r: int, norms: np.ndarray) -> np.ndarray:
-    """beta from R of [W1 W2] (R11 beta = R12), back in the parameters' units."""
-    return solve_upper(R[:r, :r], R[:r, r:]) / norms[:r][:, None] * norms[r:][None, :]
+def _weights(R: np.ndarray, r: int, norms: np.ndarray, columns: list[int] | None = None) -> np.ndarray:
+    """beta from R of [W1 W2] (R11 beta = R12), back in the parameters' units; only the
+    `columns` of beta, where given."""
+    later = slice(r, None) if columns is None else r + np.asarray(columns, dtype=np.int64)
+    return solve_upper(R[:r, :r], R[:r, later]) / norms[:r][:, None] * norms[later][None, :]
 
 
 def numeric_base(W: np.ndarray, names: list[str], order: list[int], scales: np.ndarray | None = None) -> NumericBase:

@@ -135,7 +135,8 @@ class RedrawnWeights:
     """The weights beta recomputed at re-drawn geometries, drawn on demand and shared by all
     weights of a mechanism. A geometry at which `beta_at` fails (a loop that does not
     assemble) is replaced by a nearer one. With `angles`, only the lengths are re-drawn; with
-    `entries`, only those weights are kept of each geometry (KeptWeights)."""
+    `entries`, only those weights are kept of each geometry (KeptWeights), and only their
+    columns computed where `beta_at` can (an `of_columns` method: SplitWeights)."""
 
     def __init__(self, geometry: Geometry, beta_at: Callable[[dict], np.ndarray], rng: np.random.Generator,
                  wide: bool = False, angles: dict[str, float] | None = None, signs: bool = False,
@@ -144,6 +145,9 @@ class RedrawnWeights:
         self.wide = wide  # draw every geometry wide (see Geometry.redraw)
         self.angles, self.signs = angles, signs
         self.kept = None if entries is None else KeptWeights(entries)
+        of_columns = getattr(beta_at, "of_columns", None)  # the columns of the kept entries only, where it can
+        if self.kept is not None and of_columns is not None:
+            self.beta_at = of_columns(sorted(set(self.kept.columns.tolist())))
         self.points: list[tuple[dict[str, float], Any]] = []  # (geometry, its B or KeptWeights of it)
         self.weight_bytes = 0  # of one geometry's whole B, where only some entries are kept (affords)
         self.failures: list[str] = []

@@ -100,10 +100,11 @@ class RedrawnObservations:
         self.observed += 1
         self.tell(self.observed)
 
-    def beta(self, geometry: dict[str, float], split: NumericBase) -> np.ndarray:
+    def beta(self, geometry: dict[str, float], split: NumericBase, columns: list[int] | None = None) -> np.ndarray:
         """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes
         (beta_split_holds: one QR for the weights and that check). Computed each time asked
-        (the pools keep what they need; nothing asks a geometry twice)."""
+        (the pools keep what they need; nothing asks a geometry twice). `columns`: only those
+        columns of beta are needed (the others may be NaN; all where a worker computed them)."""
         key = _key(geometry)
         ahead = self._ahead((key, tuple(split.independent), self.rows))
         W = self.cache.get(key)
@@ -112,7 +113,8 @@ class RedrawnObservations:
             self._count(key, W)
         W = self(geometry) if W is None else W  # a geometry without W (loops that do not close) fails with any rows
         try:
-            B = self._weights(W, split, self.rows) if ahead is None else _raised(ahead[1])
+            B = self._weights(W, split, self.rows, None if self.unproven else columns) if ahead is None \
+                else _raised(ahead[1])
             if self.unproven:
                 self.unproven = False
                 self._accurate(geometry, split, W, B)
@@ -122,7 +124,7 @@ class RedrawnObservations:
                 raise
             self.rows, self.cache = self.ROWS[self.ROWS.index(self.rows) + 1], {}  # more samples, for good
             self._drop_ahead()
-            return self.beta(geometry, split)
+            return self.beta(geometry, split, columns)
 
     def weights_of(self, split: NumericBase) -> SplitWeights:
         """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
@@ -214,8 +216,9 @@ class RedrawnObservations:
         return Wg
 
     @staticmethod
-    def _weights(W: np.ndarray, split: NumericBase, rows: str) -> np.ndarray:
-        return beta_split_holds(W, split.independent, split.dependent, WELL_CONDITIONED if rows == "rank" else RANK_TOL)
+    def _weights(W: np.ndarray, split: NumericBase, rows: str, columns: list[int] | None = None) -> np.ndarray:
+        return beta_split_holds(W, split.independent, split.dependent, WELL_CONDITIONED if rows == "rank" else RANK_TOL,
+                                columns)
 
     def _accurate(self, geometry: dict[str, float], split: NumericBase, W: np.ndarray, B: np.ndarray) -> None:
         """MechanismError unless beta from the short W agrees with beta from the fewest samples of a
@@ -259,13 +262,20 @@ def _done(outcome) -> Future:
 @dataclasses.dataclass(frozen=True)
 class SplitWeights:
     """The weights of one split at re-drawn geometries (a `beta_at` of the symbolic stage), with
-    prefetch (geometry.prefetch)."""
+    prefetch (geometry.prefetch); `columns`: only those columns of beta are solved, the others
+    NaN (of_columns)."""
 
     observed: RedrawnObservations
     split: NumericBase
+    columns: list[int] | None = None
 
     def __call__(self, geometry: dict[str, float]) -> np.ndarray:
-        return self.observed.beta(geometry, self.split)
+        return self.observed.beta(geometry, self.split, self.columns)
+
+    def of_columns(self, columns: list[int]) -> SplitWeights:
+        """These weights with only `columns` of beta solved: what a pool that keeps a few
+        weights asks (the solve of every column is a fifth of a large robot's geometry)."""
+        return dataclasses.replace(self, columns=columns)
 
     def prefetch(self, geometries: Iterable[dict[str, float]]) -> None:
         self.observed.prefetch(geometries, self.split)

@@ -141,8 +141,18 @@ def _fit_group(group: list[Unresolved], set_pools: list[RedrawnWeights], search:
     `failures` (not for an item over a divisor: it asks another question than the same weight
     without it)."""
     out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
-    pending = list(group)
-    for basis, den in length_bases(group[0], len(search.geometry.lengths), most):
+
+    def written(it: Unresolved, fit: LengthFit) -> None:
+        expr, why, failure = _from_length_fit(it, fit, search)
+        if expr is None and failures is not None and it.divisor is None:
+            failures[it.ab] = failure
+        out[it.ab] = expr, why
+
+    tiers = length_bases(group[0], len(search.geometry.lengths), most)
+    few, pending = _few_terms(group, tiers, set_pools, search.geometry)
+    for it, fit in few:
+        written(it, fit)
+    for basis, den in tiers if pending else ():
         coefficients = _solve_at_sets(basis, den, pending, set_pools)
         if coefficients is None:
             break
@@ -151,11 +161,8 @@ def _fit_group(group: list[Unresolved], set_pools: list[RedrawnWeights], search:
             per_set = [c[j] for c in coefficients]
             if any(c is None for c in per_set):
                 still.append(it)
-                continue
-            expr, why, failure = _from_length_fit(it, LengthFit(basis, den, per_set), search)
-            if expr is None and failures is not None and it.divisor is None:
-                failures[it.ab] = failure
-            out[it.ab] = expr, why
+            else:
+                written(it, LengthFit(basis, den, per_set))
         pending = still
         if not pending:
             break
@@ -166,6 +173,75 @@ def _fit_group(group: list[Unresolved], set_pools: list[RedrawnWeights], search:
                             f"{most} monomials, over at most one length of its end rows), "
                             "or its lengths could not be re-drawn alone")
     return out
+
+
+def _few_terms(group: list[Unresolved], tiers: list[tuple[list[tuple[int, ...]], tuple[int, ...]]],
+               set_pools: list[RedrawnWeights], geometry: Geometry
+               ) -> tuple[list[tuple[Unresolved, LengthFit]], list[Unresolved]]:
+    """The weights of a group fitted without the geometries their solves would add to the
+    first angle set: where the largest numerator-only basis needs more than are drawn, the
+    few monomials that reproduce each weight exactly at those drawn (_forward), solved again
+    at every angle set, as the fit over the first basis that holds them (a polynomial's
+    coefficients are unique: the solves would find these). The fits, and the weights left
+    to the solves."""
+    plain = [basis for basis, den in tiers if not any(den)]
+    n = len(set_pools[0].points)
+    if not plain or n < 8 or n >= len(plain[-1]) + 3:
+        return [], list(group)
+    lengths = set_pools[0].arrays(n)[0]
+    X = power_products(lengths, plain[-1])
+    none = (0,) * len(geometry.lengths)
+    fits, left = [], []
+    for it in group:
+        y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(lengths, set_pools[0].points, strict=True)])
+        terms = {plain[-1][k] for k in _forward(X, y, n - 4)}
+        basis = next((b for b in plain if terms <= set(b)), []) if terms else []
+        at = [k for k, e in enumerate(basis) if e in terms]
+        per_set = _on_support([basis[k] for k in at], it, set_pools) if at else None
+        if per_set is None:
+            left.append(it)
+        else:
+            fits.append((it, LengthFit(basis, none, [spread(c, at, len(basis)) for c in per_set])))
+    return fits, left
+
+
+def _forward(X: np.ndarray, y: np.ndarray, max_terms: int) -> list[int]:
+    """The columns of X that reproduce y exactly, chosen one at a time, each the one whose part
+    orthogonal to those chosen best reduces the residual (orthogonal least squares: the squares
+    of a basis are alike, where matching pursuit's choices go astray), less those of negligible
+    coefficient (as _solve_at_sets' support); none if max_terms do not."""
+    norms = np.linalg.norm(X, axis=0)
+    X = X / norms
+    chosen: list[int] = []
+    r, Q = y.copy(), np.zeros((len(y), 0))
+    while len(chosen) < max_terms and np.linalg.norm(r) > FIT_TOL * np.linalg.norm(y):
+        P = X - Q @ (Q.T @ X)
+        left = np.linalg.norm(P, axis=0)
+        left[chosen] = 0.0
+        k = int(np.argmax(np.abs(P.T @ r) / np.where(left > 1e-10, left, np.inf)))
+        if left[k] <= 1e-10:
+            return []
+        chosen.append(k)
+        q = P[:, k] / left[k]
+        Q, r = np.column_stack([Q, q]), r - q * (q @ r)
+    if np.linalg.norm(r) > FIT_TOL * np.linalg.norm(y):
+        return []
+    c = np.linalg.lstsq(X[:, chosen], y, rcond=None)[0] / norms[chosen]
+    return [k for k, ck in zip(chosen, c, strict=True) if abs(ck) > 1e-9 * np.abs(c).max()]
+
+
+def _on_support(basis: list[tuple[int, ...]], it: Unresolved, set_pools: list[RedrawnWeights]
+                ) -> list[np.ndarray] | None:
+    """The item's coefficients of the monomials `basis` at each angle set, or None where one
+    set does not reproduce it exactly (or its geometries cannot be drawn)."""
+    per_set = []
+    for pool in set_pools:
+        points, lengths = _points_and_lengths(pool, len(basis) + 3)
+        c = _solve(basis, (0,) * lengths.shape[1], [it], points, lengths)[0] if len(points) == len(basis) + 3 else None
+        if c is None:
+            return None
+        per_set.append(c)
+    return per_set
 
 
 def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: _CoefficientSearch
@@ -187,12 +263,11 @@ def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: 
             still.append(it)
             continue
         basis = [full[k] for k in support]
-        den = (0,) * n_l
-        per_set = [_solve(basis, den, [it], *_points_and_lengths(p, len(basis) + 3))[0] for p in set_pools]
-        if any(c is None for c in per_set):
+        per_set = _on_support(basis, it, set_pools)
+        if per_set is None:
             still.append(it)
         else:
-            out[it.ab] = _from_length_fit(it, LengthFit(basis, den, per_set), search)[:2]
+            out[it.ab] = _from_length_fit(it, LengthFit(basis, (0,) * n_l, per_set), search)[:2]
     return out, still
 
 def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) -> list[int] | None:

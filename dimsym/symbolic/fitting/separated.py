@@ -7,8 +7,10 @@ At a few fixed angle sets the lengths alone are re-drawn and one least-squares s
 (dimension, path) group gives the coefficient of every length monomial of every weight of
 the group; each coefficient is then matched by the monomial search over the angles at the
 first set and checked at the others (or fitted as a trig sum, trig_sums.py); the assembled
-sum is verified at the fresh geometries of the monomial checks. The work is bounded (basis
-sizes, angle factors) so that a weight that fits nothing costs a few solves.
+sum is verified at the fresh geometries of the monomial checks. Where a solve would draw more
+geometries than are drawn, each weight's few monomials are first chosen at those (_few_terms).
+The work is bounded (basis sizes, angle factors) so that a weight that fits nothing costs a
+few solves.
 """
 from __future__ import annotations
 

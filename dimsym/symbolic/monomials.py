@@ -37,6 +37,7 @@ from .search import (
 REJECTS_LISTED = 8  # rejected candidates of a weight listed by name; the others are counted
 REJECTS_COUNTED = 20_000  # up to this many (many equal lengths give millions a weight)
 STRUCTURAL_FACTORS = (sp.Integer(1), sp.sqrt(3), sp.sqrt(2))  # tried in this order
+FACTOR_VALUES = {f: float(f) for f in STRUCTURAL_FACTORS}  # their floats, taken once (a radical's costs 40 us)
 PATH_LENGTHS = 16  # a weight's path is searched first when it has at most this many lengths
 PATH_TABLE_ENTRIES = 200_000  # and its tables (built anew for each path) at most this many entries
 FEW_LENGTHS = 8  # up to this many named lengths, a failed search is repeated with two more length factors
@@ -276,8 +277,9 @@ def _first_surviving(weight: WeightToMatch, geometry: Geometry, searched: Indice
     lengths, angles = geometry.arrays(geometry.values)
     li, ai = searched
     inverted, targets = weight.inverted, weight.targets
-    found = find_candidates(weight.searched / float(factor), abs(weight.dimension), lengths[li], angles[ai], settings)
-    first_bad, values = _first_disagreement(found, weight, geometry, searched, float(factor))
+    found = find_candidates(weight.searched / FACTOR_VALUES[factor], abs(weight.dimension), lengths[li], angles[ai],
+                            settings)
+    first_bad, values = _first_disagreement(found, weight, geometry, searched, FACTOR_VALUES[factor])
 
     def full(i: int) -> Monomial:
         return found.monomial(i).widened(li, ai, len(lengths), len(angles))

@@ -24,7 +24,7 @@ import sympy as sp
 
 from ...numeric.geometry import Geometry, RedrawnWeights, agrees
 from ..algebra import Monomial, exponent_vector, length_basis, length_monomial, power_products, spread
-from ..monomials import structural_factors
+from ..monomials import FACTOR_VALUES, structural_factors
 from ..search import SearchSettings, TableTooLarge, find_monomials
 from .items import FIT_TOL, AngleFailure, FitPools, MovingAngles, Unresolved, shorter_factored, small_rational
 from .trig_sums import fit_trig_sums
@@ -260,7 +260,7 @@ def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: 
         if full is None or len(full) <= MAX_LENGTH_BASIS or n < 8:
             still.append(it)
             continue
-        support = _pursuit(full, it, geometry, set_pools[0].points, max_terms=n - 4)
+        support = _pursuit(full, it, set_pools[0].points, set_pools[0].arrays(n)[0], max_terms=n - 4)
         if support is None:
             still.append(it)
             continue
@@ -272,9 +272,9 @@ def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: 
             out[it.ab] = _from_length_fit(it, LengthFit(basis, (0,) * n_l, per_set), search)[:2]
     return out, still
 
-def _pursuit(basis, it: Unresolved, geometry: Geometry, points, max_terms: int) -> list[int] | None:
-    """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None."""
-    L = np.array([geometry.arrays(g)[0] for g, _ in points])
+def _pursuit(basis, it: Unresolved, points, L: np.ndarray, max_terms: int) -> list[int] | None:
+    """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None;
+    `L`: their lengths, one point a row."""
     X = power_products(L, basis)
     y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(L, points, strict=True)])
     X = X / np.linalg.norm(X, axis=0)
@@ -356,7 +356,7 @@ def _from_length_fit(it: Unresolved, fit: LengthFit, search: _CoefficientSearch
         `factor`; None if one is no such monomial."""
         terms = []
         for k, e in support:
-            trig, complete = _angle_function([c[k] / float(factor) for c in fit.per_set], idx, search)
+            trig, complete = _angle_function([c[k] / FACTOR_VALUES[factor] for c in fit.per_set], idx, search)
             if trig is None:
                 limited.append(not complete)
                 return None
@@ -388,7 +388,7 @@ def _verified_sum(it: Unresolved, factor: sp.Expr, angle_part: list[tuple[Monomi
     """factor * sum of (angle monomial over the angles idx) * (length exponents) (over the
     item's divisor), verified at the item's checks, as an expression."""
     divisor = it.divisor.value if it.divisor else (lambda lengths: 1.0)
-    why = _verify(it, geometry, lambda lengths, angles: float(factor) * sum(
+    why = _verify(it, geometry, lambda lengths, angles: FACTOR_VALUES[factor] * sum(
         m.value(np.zeros(0), angles[idx]) * float(power_products(lengths, [e])[0]) for m, e in angle_part)
         / divisor(lengths))
     if why:

@@ -93,12 +93,26 @@ class Geometry:
         return Geometry({n: values[n] for n in self.lengths}, {n: values[n] for n in self.angles}, self.structural,
                         self.radicals, self.ratio_denominator)
 
+    @functools.cached_property
+    def nominal(self) -> tuple[np.ndarray, np.ndarray]:
+        """arrays at the nominal values, read-only (built once: the search asks them thousands of
+        times, and a Geometry is not changed after it is made)."""
+        arrays = self.arrays(self.values)
+        for a in arrays:
+            a.setflags(write=False)
+        return arrays
+
     def searchable(self) -> tuple[list[int], list[int]]:
         """Constants the search can use at the nominal geometry: non-zero lengths, angles
         with non-zero sine and cosine (a weight cannot show a factor that is zero there)."""
-        lengths, angles = self.arrays(self.values)
-        return ([k for k, v in enumerate(lengths) if v != 0],
-                [k for k, a in enumerate(angles) if abs(np.sin(a)) > 1e-12 and abs(np.cos(a)) > 1e-12])
+        lengths, angles = self._searchable
+        return list(lengths), list(angles)
+
+    @functools.cached_property
+    def _searchable(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        lengths, angles = self.nominal
+        return (tuple(k for k, v in enumerate(lengths) if v != 0),
+                tuple(k for k, a in enumerate(angles) if abs(np.sin(a)) > 1e-12 and abs(np.cos(a)) > 1e-12))
 
     @functools.cached_property
     def symbols(self) -> tuple[list[sp.Symbol], list[sp.Expr]]:

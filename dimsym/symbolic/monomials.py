@@ -274,7 +274,7 @@ def _first_surviving(weight: WeightToMatch, geometry: Geometry, searched: Indice
     """The simplest nominal match (of weight / factor, over the constants `searched`) that
     also matches at every re-drawn geometry. Every nominal match is tested there at once, as
     arrays; objects are built only for the survivors and for the rejects that get listed."""
-    lengths, angles = geometry.arrays(geometry.values)
+    lengths, angles = geometry.nominal
     li, ai = searched
     inverted, targets = weight.inverted, weight.targets
     found = find_candidates(weight.searched / FACTOR_VALUES[factor], abs(weight.dimension), lengths[li], angles[ai],

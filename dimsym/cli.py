@@ -292,7 +292,7 @@ def cmd_check(args) -> int:
     if args.physics and args.part != "full":
         raise InputError(None, "--physics", "expected --part full: the engine's torques are those of the full model")
     from .io.reading import read_document
-    data, _ = read_document(args.result)
+    data, _ = read_document(args.result, result=True)
     if not isinstance(data, dict):
         raise InputError(args.result, None, "expected a result file (a mapping with base_parameters)")
     mech = load_case(args.case, args)

@@ -89,6 +89,18 @@ def test_check_accepts_a_correct_file_and_rejects_a_wrong_one(tmp_path, capsys, 
     assert ("NOT a correct" in text) == bool(tamper)
 
 
+def test_check_reads_a_result_file_larger_than_a_mechanism_file_may_be(tmp_path, capsys):
+    """A result file is dimsym's own output (tiago_dual's is 2.1 MiB): `check` reads it back
+    with the result bounds, not the 2 MiB of a mechanism file (JSON's whitespace pads it here)."""
+    from dimsym.io.reading import MAX_FILE_BYTES
+    out = tmp_path / "r.json"
+    main(["run", str(CASES / "planar2r.yaml"), "--json", str(out)])
+    out.write_text(out.read_text() + " " * (MAX_FILE_BYTES + 1))
+    capsys.readouterr()
+    assert main(["check", str(CASES / "planar2r.yaml"), str(out)]) == 0
+    assert "NOT a correct" not in capsys.readouterr().out
+
+
 def test_check_names_a_term_whose_weight_is_not_its_expressions(tmp_path, capsys):
     """planar2r: ZZR1 = ZZ1 + L1**2*M2; a file whose terms say L1*M2 contradicts itself."""
     out = tmp_path / "r.json"

@@ -62,6 +62,29 @@ def test_files_that_are_not_utf8_text_or_too_large(tmp_path):
         read_document(big)
 
 
+def test_a_result_file_has_bounds_of_its_own(tmp_path):
+    """dimsym's results are larger than any mechanism file (a 96-joint chain's: 13 MiB, 200 000
+    values), and still bounded: MAX_RESULT_BYTES, MAX_RESULT_VALUES."""
+    many = tmp_path / "many.json"
+    many.write_text("[" + ",".join(["0"] * (reading.MAX_VALUES + 1)) + "]")
+    with pytest.raises(InputError, match=f"at most {reading.MAX_VALUES} values"):
+        read_document(many)
+    assert len(read_document(many, result=True)[0]) == reading.MAX_VALUES + 1
+    listed = tmp_path / "many.yaml"
+    listed.write_text("".join("- 0\n" for _ in range(reading.MAX_VALUES + 1)))
+    with pytest.raises(InputError, match=f"at most {reading.MAX_VALUES} values"):
+        read_document(listed)
+    assert len(read_document(listed, result=True)[0]) == reading.MAX_VALUES + 1
+    too_many = tmp_path / "too_many.json"
+    too_many.write_text("[" + ",".join(["0"] * (reading.MAX_RESULT_VALUES + 1)) + "]")
+    with pytest.raises(InputError, match=f"at most {reading.MAX_RESULT_VALUES} values"):
+        read_document(too_many, result=True)
+    big = tmp_path / "big.json"
+    big.write_bytes(b" " * (reading.MAX_RESULT_BYTES + 1))
+    with pytest.raises(InputError, match="at most 64 MiB"):
+        read_document(big, result=True)
+
+
 def test_folders_and_missing_files(tmp_path):
     (tmp_path / "dir.yaml").mkdir()
     with pytest.raises(InputError, match=r"cannot read the file \(it is a folder\)"):

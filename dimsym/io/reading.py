@@ -2,7 +2,8 @@
 
 Files are untrusted: the reader refuses what could exhaust time or memory before the
 data reaches the loader. A file must be a regular file of at most MAX_FILE_BYTES, UTF-8
-text, nested at most MAX_DEPTH deep, and expand to at most MAX_VALUES values. YAML is
+text, nested at most MAX_DEPTH deep, and expand to at most MAX_VALUES values (a result
+file of dimsym's, read back: MAX_RESULT_BYTES and MAX_RESULT_VALUES). YAML is
 read with the safe loader; an alias (`*name`) may only repeat an earlier value a few
 times (MAX_ALIASES, and the expanded document is still bounded), never itself. JSON keys
 given twice are refused, as YAML ones are. Only the standard library and PyYAML are
@@ -23,23 +24,28 @@ from ..errors import InputError
 MAX_FILE_BYTES = 2 * 1024 * 1024
 MAX_DEPTH = 32  # nested mappings/lists
 MAX_VALUES = 50_000  # values of the document (YAML: events; aliases expanded)
+# A result file is dimsym's own output, read back by `check` and `equiv`: tiago_dual's is 2.1 MiB
+# and 38 000 values, a 96-joint chain's about 6 times as many; a chain of MAX_BODIES about 4.5
+# times more again. Parsed, 64 MiB of JSON takes a few hundred MiB: still bounded.
+MAX_RESULT_BYTES = 64 * 1024 * 1024
+MAX_RESULT_VALUES = 2_000_000
 MAX_ALIASES = 100
 SUFFIXES = (".yaml", ".yml", ".json", ".toml")
 
 
-def read_text(path: str | Path) -> str:
-    """The text of a regular file of bounded size, decoded as UTF-8 (a BOM is allowed)."""
+def read_text(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The text of a regular file of at most `max_bytes`, decoded as UTF-8 (a BOM is allowed)."""
     path = Path(path)
     try:
         if not path.is_file():
             what = "it is a folder" if path.is_dir() else "not a regular file" if path.exists() else "no such file"
             raise InputError(str(path), None, f"cannot read the file ({what})")
         with path.open("rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)
+            raw = f.read(max_bytes + 1)
     except OSError as exc:
         raise InputError(str(path), None, f"cannot read the file ({exc.strerror or exc})") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise InputError(str(path), None, f"expected a file of at most {MAX_FILE_BYTES // 2**20} MiB")
+    if len(raw) > max_bytes:
+        raise InputError(str(path), None, f"expected a file of at most {max_bytes // 2**20} MiB")
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -57,13 +63,16 @@ def _toml():
     return tomllib
 
 
-def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
-    """Parse a YAML/JSON/TOML file; returns the data and the line of each key (YAML)."""
+def read_document(path: str | Path, result: bool = False) -> tuple[Any, dict[tuple, int]]:
+    """Parse a YAML/JSON/TOML file; returns the data and the line of each key (YAML). A
+    `result` file (dimsym's output read back) may be larger: MAX_RESULT_BYTES and
+    MAX_RESULT_VALUES instead of MAX_FILE_BYTES and MAX_VALUES."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in SUFFIXES:
         raise InputError(str(path), None, "expected a .yaml, .yml, .json or .toml file")
-    text = read_text(path)
+    most = MAX_RESULT_VALUES if result else MAX_VALUES
+    text = read_text(path, MAX_RESULT_BYTES if result else MAX_FILE_BYTES)
     name = suffix[1:].upper().replace("YML", "YAML")
     try:
         if suffix == ".json":
@@ -72,7 +81,7 @@ def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
         elif suffix == ".toml":
             data, lines = _toml().loads(text), {}
         else:
-            data, lines = _yaml_with_lines(text, str(path))
+            data, lines = _yaml_with_lines(text, str(path), most)
     except RecursionError:
         raise InputError(str(path), None, f"expected data nested at most {MAX_DEPTH} deep") from None
     except (yaml.YAMLError, json.JSONDecodeError, ValueError) as exc:
@@ -80,7 +89,7 @@ def read_document(path: str | Path) -> tuple[Any, dict[tuple, int]]:
         line = mark.line + 1 if mark is not None else getattr(exc, "lineno", None)
         message = " ".join(str(exc).split())
         raise InputError(str(path), None, f"not a valid {name} file ({_shorten(message, 200)})", line) from None
-    _check_size(data, str(path))
+    _check_size(data, str(path), most)
     return data, lines
 
 
@@ -113,15 +122,15 @@ def _no_duplicates(path: str):
     return hook
 
 
-def _check_size(data: Any, path: str) -> None:
-    """Depth and number of values of parsed data, walked without recursion (shared parts
-    counted each time they appear)."""
+def _check_size(data: Any, path: str, most: int = MAX_VALUES) -> None:
+    """Depth and number of values (at most `most`) of parsed data, walked without recursion
+    (shared parts counted each time they appear)."""
     count, stack = 0, [(data, 1)]
     while stack:
         value, depth = stack.pop()
         count += 1
-        if count > MAX_VALUES:
-            raise InputError(path, None, f"expected at most {MAX_VALUES} values in the file")
+        if count > most:
+            raise InputError(path, None, f"expected at most {most} values in the file")
         if depth > MAX_DEPTH:
             raise InputError(path, None, f"expected data nested at most {MAX_DEPTH} deep")
         if isinstance(value, dict):
@@ -136,15 +145,15 @@ def _check_size(data: Any, path: str) -> None:
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml where it is installed: ten times faster
 
 
-def _check_events(text: str, path: str) -> None:
+def _check_events(text: str, path: str, most: int = MAX_VALUES) -> None:
     """One streaming pass over the YAML events (no recursion, nothing built): refuses a
-    document of more than MAX_VALUES events, nested deeper than MAX_DEPTH or with more
+    document of more than `most` events, nested deeper than MAX_DEPTH or with more
     than MAX_ALIASES aliases, before anything recursive reads it."""
     depth = aliases = 0
     for count, event in enumerate(yaml.parse(text, Loader=_Loader)):
         line = event.start_mark.line + 1
-        if count > MAX_VALUES:
-            raise InputError(path, None, f"expected at most {MAX_VALUES} values in the file (a mechanism has at "
+        if count > most:
+            raise InputError(path, None, f"expected at most {most} values in the file (a mechanism has at "
                                          "most a few hundred body rows)", line)
         if isinstance(event, yaml.AliasEvent):
             aliases += 1
@@ -158,18 +167,19 @@ def _check_events(text: str, path: str) -> None:
             depth -= 1
 
 
-def _yaml_with_lines(text: str, path: str) -> tuple[Any, dict[tuple, int]]:
-    _check_events(text, path)
+def _yaml_with_lines(text: str, path: str, most: int = MAX_VALUES) -> tuple[Any, dict[tuple, int]]:
+    _check_events(text, path, most)
     node = yaml.compose(text, Loader=_Loader)
     if node is None:
         return None, {}
-    lines = _key_lines(node, path)
+    lines = _key_lines(node, path, most)
     return yaml.SafeLoader("").construct_document(node), lines
 
 
-def _expanded_size(root: yaml.Node, path: str) -> int:
-    """How many values the node graph expands to (an alias counts as a copy), computed once
-    per node without recursion; an alias inside the value it names is refused."""
+def _expanded_size(root: yaml.Node, path: str, most: int = MAX_VALUES) -> int:
+    """How many values the node graph expands to (an alias counts as a copy; past `most`,
+    most + 1), computed once per node without recursion; an alias inside the value it names
+    is refused."""
     size: dict[int, int] = {}
     on_path: set[int] = set()
     stack: list[tuple[Any, bool, tuple]] = [(root, False, ())]
@@ -183,7 +193,7 @@ def _expanded_size(root: yaml.Node, path: str) -> int:
             )
         if children_done:
             on_path.discard(id(node))
-            size[id(node)] = min(1 + sum(size[id(c)] for _, c in children), MAX_VALUES + 1)
+            size[id(node)] = min(1 + sum(size[id(c)] for _, c in children), most + 1)
             continue
         if id(node) in size:
             continue
@@ -198,11 +208,11 @@ def _expanded_size(root: yaml.Node, path: str) -> int:
     return size[id(root)]
 
 
-def _key_lines(root: yaml.Node, path: str) -> dict[tuple, int]:
+def _key_lines(root: yaml.Node, path: str, most: int = MAX_VALUES) -> dict[tuple, int]:
     """The line of every key, walked without recursion; a key given twice, a key that is not
-    a plain value, an alias inside itself or an expansion past MAX_VALUES is refused."""
-    if _expanded_size(root, path) > MAX_VALUES:
-        raise InputError(path, None, f"expected at most {MAX_VALUES} values in the file "
+    a plain value, an alias inside itself or an expansion past `most` values is refused."""
+    if _expanded_size(root, path, most) > most:
+        raise InputError(path, None, f"expected at most {most} values in the file "
                                      "(YAML aliases expand to copies)")
     lines: dict[tuple, int] = {}
     stack: list[tuple[Any, tuple]] = [(root, ())]

@@ -163,7 +163,7 @@ class _Set:
 def _as_data(result) -> tuple[dict, str]:
     """A result file's mapping from a dict, a path, or a Result (to_dict, or the older to_json)."""
     if isinstance(result, (str, Path)):
-        data, _ = read_document(result)
+        data, _ = read_document(result, result=True)
         if not isinstance(data, dict):
             raise InputError(str(result), None, "expected a result file (a mapping with base_parameters)")
         return data, str(result)

@@ -235,7 +235,10 @@ def _forward(X: np.ndarray, y: np.ndarray, max_terms: int) -> list[int]:
 def _on_support(basis: list[tuple[int, ...]], it: Unresolved, set_pools: list[RedrawnWeights]
                 ) -> list[np.ndarray] | None:
     """The item's coefficients of the monomials `basis` at each angle set, or None where one
-    set does not reproduce it exactly (or its geometries cannot be drawn)."""
+    set does not reproduce it exactly (or its geometries cannot be drawn), each on
+    len(basis) + 3 of the set's geometries. On the first set those are among the ones the
+    support was chosen at (_few_terms): the evidence is the other sets' and the item's own
+    checks, as for a full solve's three spare geometries."""
     per_set = []
     for pool in set_pools:
         points, lengths = _points_and_lengths(pool, len(basis) + 3)

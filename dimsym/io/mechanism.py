@@ -312,7 +312,8 @@ def chain(*factors: list[list]) -> sp.ImmutableMatrix:
 
 
 def origin_transform(xyz, rpy) -> sp.ImmutableMatrix:
-    """translation(*xyz) * rpy_rotation(*rpy), in one chain."""
+    """The translation xyz, then the URDF rotation rpy: fixed-axis roll about x, then pitch
+    about y, then yaw about z (Rz(yaw) Ry(pitch) Rx(roll))."""
     return chain(_translation(*xyz), _rz(rpy[2]), _ry(rpy[1]), _rx(rpy[0]))
 
 

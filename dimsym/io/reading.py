@@ -122,7 +122,7 @@ def _no_duplicates(path: str):
     return hook
 
 
-def _check_size(data: Any, path: str, most: int = MAX_VALUES) -> None:
+def _check_size(data: Any, path: str, most: int) -> None:
     """Depth and number of values (at most `most`) of parsed data, walked without recursion
     (shared parts counted each time they appear)."""
     count, stack = 0, [(data, 1)]
@@ -145,7 +145,7 @@ def _check_size(data: Any, path: str, most: int = MAX_VALUES) -> None:
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml where it is installed: ten times faster
 
 
-def _check_events(text: str, path: str, most: int = MAX_VALUES) -> None:
+def _check_events(text: str, path: str, most: int) -> None:
     """One streaming pass over the YAML events (no recursion, nothing built): refuses a
     document of more than `most` events, nested deeper than MAX_DEPTH or with more
     than MAX_ALIASES aliases, before anything recursive reads it."""
@@ -167,7 +167,7 @@ def _check_events(text: str, path: str, most: int = MAX_VALUES) -> None:
             depth -= 1
 
 
-def _yaml_with_lines(text: str, path: str, most: int = MAX_VALUES) -> tuple[Any, dict[tuple, int]]:
+def _yaml_with_lines(text: str, path: str, most: int) -> tuple[Any, dict[tuple, int]]:
     _check_events(text, path, most)
     node = yaml.compose(text, Loader=_Loader)
     if node is None:
@@ -176,7 +176,7 @@ def _yaml_with_lines(text: str, path: str, most: int = MAX_VALUES) -> tuple[Any,
     return yaml.SafeLoader("").construct_document(node), lines
 
 
-def _expanded_size(root: yaml.Node, path: str, most: int = MAX_VALUES) -> int:
+def _expanded_size(root: yaml.Node, path: str, most: int) -> int:
     """How many values the node graph expands to (an alias counts as a copy; past `most`,
     most + 1), computed once per node without recursion; an alias inside the value it names
     is refused."""
@@ -208,7 +208,7 @@ def _expanded_size(root: yaml.Node, path: str, most: int = MAX_VALUES) -> int:
     return size[id(root)]
 
 
-def _key_lines(root: yaml.Node, path: str, most: int = MAX_VALUES) -> dict[tuple, int]:
+def _key_lines(root: yaml.Node, path: str, most: int) -> dict[tuple, int]:
     """The line of every key, walked without recursion; a key given twice, a key that is not
     a plain value, an alias inside itself or an expansion past `most` values is refused."""
     if _expanded_size(root, path, most) > most:

@@ -195,7 +195,7 @@ def _few_terms(group: list[Unresolved], tiers: list[tuple[list[tuple[int, ...]],
     none = (0,) * len(geometry.lengths)
     fits, left = [], []
     for it in group:
-        y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(lengths, set_pools[0].points, strict=True)])
+        y = _targets([it], set_pools[0].points, lengths)[:, 0]
         terms = {plain[-1][k] for k in _forward(X, y, n - 4)}
         basis = next((b for b in plain if terms <= set(b)), []) if terms else []
         at = [k for k, e in enumerate(basis) if e in terms]
@@ -275,11 +275,12 @@ def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: 
             out[it.ab] = _from_length_fit(it, LengthFit(basis, (0,) * n_l, per_set), search)[:2]
     return out, still
 
+
 def _pursuit(basis, it: Unresolved, points, L: np.ndarray, max_terms: int) -> list[int] | None:
     """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None;
     `L`: their lengths, one point a row."""
     X = power_products(L, basis)
-    y = np.array([it.target(x, B[it.ab]) for x, (_, B) in zip(L, points, strict=True)])
+    y = _targets([it], points, L)[:, 0]
     X = X / np.linalg.norm(X, axis=0)
     chosen: list[int] = []
     r = y.copy()
@@ -324,13 +325,18 @@ def _points_and_lengths(pool: RedrawnWeights, k: int) -> tuple[list, np.ndarray]
     return points, pool.arrays(len(points))[0]
 
 
+def _targets(group: list[Unresolved], points, lengths: np.ndarray) -> np.ndarray:
+    """Each weight's target at each point (a row a point, a column a weight); `lengths`: the
+    points', one a row."""
+    return np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points, strict=True)])
+
+
 def _solve(basis, den, group: list[Unresolved], points, lengths: np.ndarray) -> list[np.ndarray | None]:
     """Coefficients of the length monomials of each weight of the group times the denominator,
     at one angle set (None for a weight the fit does not reproduce exactly); `lengths`: those of
     the points, one a row (RedrawnWeights.arrays: the fits ask for the same points thousands of times)."""
     X = power_products(lengths, basis)
-    Y = np.array([[it.target(x, B[it.ab]) for it in group] for x, (_, B) in zip(lengths, points, strict=True)]) * \
-        power_products(lengths, [den])
+    Y = _targets(group, points, lengths) * power_products(lengths, [den])
     norms = np.linalg.norm(X, axis=0)
     C, *_ = np.linalg.lstsq(X / norms, Y, rcond=None)
     C = C / norms[:, None]

@@ -185,3 +185,25 @@ def test_compressed_keeps_the_gram_matrix_of_a_tall_staircase_that_lacks_rank():
     assert np.allclose(R.T @ R, A.T @ A, atol=1e-12 * np.abs(A.T @ A).max())
     s, s_dense = np.linalg.svd(R, compute_uv=False), np.linalg.svd(A, compute_uv=False)
     assert np.allclose(s, s_dense, atol=1e-12 * s_dense[0]) and np.sum(s > 1e-9 * s[0]) == 679
+
+
+def test_beta_of_some_columns_is_that_column_of_the_whole_beta_and_checked_alone():
+    """beta_split_holds with `columns` solves and checks those columns of beta only (the
+    others NaN): each is the whole solve's to rounding; a kept column out of the span of the
+    independent ones is refused, one that is not kept is not read (redrawn_rank shows W's rank)."""
+    from dimsym.errors import MechanismError
+    from dimsym.numeric.base import beta_split_holds
+    rng = np.random.default_rng(5)
+    W1 = rng.standard_normal((40, 12))
+    W = np.hstack([W1, W1 @ rng.standard_normal((12, 6))])
+    independent, dependent = list(range(12)), list(range(12, 18))
+    whole = beta_split_holds(W, independent, dependent)
+    some = beta_split_holds(W, independent, dependent, columns=[1, 4])
+    assert np.allclose(some[:, [1, 4]], whole[:, [1, 4]], rtol=1e-12, atol=1e-12)
+    assert np.isnan(np.delete(some, [1, 4], axis=1)).all()
+    W[:, 12 + 2] += rng.standard_normal(40)  # dependent column 2 leaves the span
+    with pytest.raises(MechanismError):
+        beta_split_holds(W, independent, dependent)
+    with pytest.raises(MechanismError):
+        beta_split_holds(W, independent, dependent, columns=[2, 4])
+    assert np.allclose(beta_split_holds(W, independent, dependent, columns=[1, 4])[:, [1, 4]], whole[:, [1, 4]])

@@ -131,9 +131,12 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     the largest) and every dependent one lies in their span (residual at most SPLIT_TOL, unit
     columns); otherwise the rank changed there (or W has too few rows to show it): MechanismError.
     R of [W1 W2] holds it all: R11 beta = R12, and the residuals are the column norms of R22
-    (leading_qr). `columns`, when given: only those columns of beta are solved, the others
-    are NaN (the check is made on every one)."""
-    R, residual, norms = _split_qr(W, independent, dependent)
+    (leading_qr). `columns`, when given: only those columns of beta are solved and checked, the
+    others are NaN. That the other columns lie in the span too says only that W's rank is no
+    higher at this geometry than at the nominal one: redrawn_rank shows it of the mechanism
+    (a random geometry has the generic rank), and the first geometry of a split is solved whole."""
+    kept = dependent if columns is None else [dependent[c] for c in columns]
+    R, residual, norms = _split_qr(W, independent, kept)
     r = len(independent)
     d = np.abs(np.diag(R[:, :r]))
     if len(R) < r or (d.size and d.min() <= rank_tol * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
@@ -145,7 +148,7 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     if columns is None:
         return _weights(R, r, norms)
     B = np.full((r, len(dependent)), np.nan)
-    B[:, columns] = _weights(R, r, norms, columns)
+    B[:, columns] = _weights(R, r, norms)
     return B
 
 
@@ -158,11 +161,9 @@ def _split_qr(W: np.ndarray, independent: list[int], dependent: list[int]
     return (*leading_qr(U, len(independent)), norms)
 
 
-def _weights(R: np.ndarray, r: int, norms: np.ndarray, columns: list[int] | None = None) -> np.ndarray:
-    """beta from R of [W1 W2] (R11 beta = R12), back in the parameters' units; only the
-    `columns` of beta, where given."""
-    later = slice(r, None) if columns is None else r + np.asarray(columns, dtype=np.int64)
-    return solve_upper(R[:r, :r], R[:r, later]) / norms[:r][:, None] * norms[later][None, :]
+def _weights(R: np.ndarray, r: int, norms: np.ndarray) -> np.ndarray:
+    """beta from R of [W1 W2] (R11 beta = R12), back in the parameters' units."""
+    return solve_upper(R[:r, :r], R[:r, r:]) / norms[:r][:, None] * norms[r:][None, :]
 
 
 def numeric_base(W: np.ndarray, names: list[str], order: list[int], scales: np.ndarray | None = None) -> NumericBase:

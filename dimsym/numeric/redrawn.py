@@ -78,7 +78,7 @@ class RedrawnObservations:
         self.scales = column_scales(mech)  # of the no-effect check, the same at every geometry
         self.tell: Callable[[int], None] = lambda n: None  # progress: told the count of geometries observed
         self.observed = 0  # W computed, those dropped for more samples included (the count told)
-        self.ahead: dict[tuple, Future] = {}  # prefetched: (geometry, split, rows) -> (W, beta), each or what it raised
+        self.ahead: dict[tuple, Future] = {}  # prefetched: _ahead_key -> (W, beta), each or what it raised
         self.planned: Iterator[tuple[tuple, Callable[[], Future]]] = iter(())  # what prefetch computes next
 
     @property
@@ -104,17 +104,18 @@ class RedrawnObservations:
         """The weights of `split` at a re-drawn geometry; MechanismError where its rank changes
         (beta_split_holds: one QR for the weights and that check). Computed each time asked
         (the pools keep what they need; nothing asks a geometry twice). `columns`: only those
-        columns of beta are needed (the others may be NaN; all where a worker computed them)."""
+        columns of beta are solved (the others NaN), as a worker computed them (prefetch); the
+        first geometry of a short W of unproven accuracy is solved whole (_accurate)."""
         key = _key(geometry)
-        ahead = self._ahead((key, tuple(split.independent), self.rows))
+        ahead = self._ahead(_ahead_key(geometry, split, self.rows, columns))
         W = self.cache.get(key)
         if W is None and ahead is not None:  # what a worker computed, exactly as computed here
             W = _raised(ahead[0])
             self._count(key, W)
         W = self(geometry) if W is None else W  # a geometry without W (loops that do not close) fails with any rows
         try:
-            B = self._weights(W, split, self.rows, None if self.unproven else columns) if ahead is None \
-                else _raised(ahead[1])
+            B = _raised(ahead[1]) if ahead is not None and not self.unproven else \
+                self._weights(W, split, self.rows, None if self.unproven else columns)
             if self.unproven:
                 self.unproven = False
                 self._accurate(geometry, split, W, B)
@@ -130,14 +131,16 @@ class RedrawnObservations:
         """beta(., split) as the symbolic stage asks it: one geometry at a time, or many ahead."""
         return SplitWeights(self, split)
 
-    def prefetch(self, geometries: Iterable[dict[str, float]], split: NumericBase) -> None:
-        """W and the weights of `split` at the geometries not known yet, with the rows of now,
+    def prefetch(self, geometries: Iterable[dict[str, float]], split: NumericBase,
+                 columns: list[int] | None = None) -> None:
+        """W and the weights of `split` (its `columns` of beta, where given: see beta) at the
+        geometries not known yet, with the rows of now,
         computed on worker_threads() threads (one builds W, whose pinocchio calls hold the GIL,
         while another's QR runs without it), at most AHEAD beyond one a thread at a time (each
         asked starts the next), for __call__ and beta, which use them exactly as what they would
         have computed. What an earlier call planned and was not asked is dropped. The
         geometries are read only as far as they are used: none on one thread."""
-        workers, rows, split_key = worker_threads(), self.rows, tuple(split.independent)
+        workers, rows = worker_threads(), self.rows
         if workers < 2:
             return
         geometries = iter(geometries)
@@ -149,7 +152,7 @@ class RedrawnObservations:
                 self(first)
             except Exception as exc:  # noqa: BLE001 (raised where it is asked, not computed again)
                 self._drop_ahead()
-                self.ahead[_key(first), split_key, rows] = _done((exc, exc))
+                self.ahead[_ahead_key(first, split, rows, columns)] = _done((exc, exc))
                 return
             geometries = itertools.chain([first], geometries)
         if not is_large(next(iter(self.cache.values()))):
@@ -158,8 +161,8 @@ class RedrawnObservations:
 
         def start(g: dict[str, float]) -> Callable[[], Future]:
             W = self.cache.get(_key(g))
-            return lambda: _executor(workers).submit(self._outcome, g, W, split, rows)
-        self.planned = (((_key(g), split_key, rows), start(g)) for g in geometries)
+            return lambda: _executor(workers).submit(self._outcome, g, W, split, rows, columns)
+        self.planned = ((_ahead_key(g, split, rows, columns), start(g)) for g in geometries)
         self._plan_ahead(workers + AHEAD)
 
     def _plan_ahead(self, most: int) -> None:
@@ -191,7 +194,8 @@ class RedrawnObservations:
             future.cancel()
         self.ahead, self.planned = {}, iter(())
 
-    def _outcome(self, geometry: dict[str, float], W: np.ndarray | None, split: NumericBase, rows: str) -> tuple:
+    def _outcome(self, geometry: dict[str, float], W: np.ndarray | None, split: NumericBase, rows: str,
+                 columns: list[int] | None) -> tuple:
         """(W, beta) at a geometry on a worker thread, each replaced by the exception it raised."""
         if W is None:
             try:
@@ -199,7 +203,7 @@ class RedrawnObservations:
             except Exception as exc:  # noqa: BLE001 (raised again where it is used, as it would have been)
                 return exc, exc
         try:
-            return W, self._weights(W, split, rows)
+            return W, self._weights(W, split, rows, columns)
         except Exception as exc:  # noqa: BLE001
             return W, exc
 
@@ -245,6 +249,11 @@ def _key(geometry: dict[str, float]) -> tuple:
     return tuple(sorted(geometry.items()))
 
 
+def _ahead_key(geometry: dict[str, float], split: NumericBase, rows: str, columns: list[int] | None) -> tuple:
+    """What prefetch computes is found by: the geometry, the split, the rows of W, the columns of beta."""
+    return _key(geometry), tuple(split.independent), rows, None if columns is None else tuple(columns)
+
+
 def _raised(outcome):
     """A prefetched outcome: raised if it is an exception, else returned."""
     if isinstance(outcome, Exception):
@@ -278,7 +287,7 @@ class SplitWeights:
         return dataclasses.replace(self, columns=columns)
 
     def prefetch(self, geometries: Iterable[dict[str, float]]) -> None:
-        self.observed.prefetch(geometries, self.split)
+        self.observed.prefetch(geometries, self.split, self.columns)
 
 
 @functools.cache

@@ -306,3 +306,40 @@ def test_the_redrawn_rank_computed_beside_the_numeric_base_says_what_it_says_aft
         outcomes.append((dimsym.analyze(zero).warnings, str(refused.value)))
     assert outcomes[0] == outcomes[1] and any("holds at the nominal geometry only" in w for w in outcomes[0][0])
     assert threads == [False, False, True, True]
+
+
+def test_relevance_of_some_columns_is_the_whole_relevance_there_and_probed_again_for_others():
+    """Relevance asked for some columns of beta solves only those at each moved geometry: its
+    masks there are those of a probe of every column; asked later for another column, it moves
+    the constants again, and the mask there is then the whole probe's too. (Compared at the
+    weights that are not zero: a zero weight's mask is its rounding's, and no fit asks it.)"""
+    from dimsym.symbolic.weights import Relevance
+    mech = dimsym.load(CASES / "puma560.yaml")
+    nb, options = _nominal_split(mech), AnalysisOptions()
+    geometry = search_geometry(mech)
+
+    def relevance():
+        observed = RedrawnObservations(mech, nb, options.observation_spec)
+        pool = RedrawnWeights(geometry, observed.weights_of(nb), np.random.default_rng(2), wide=True)
+        pool.take(1)
+        return Relevance(geometry, pool, observed.weights_of(nb)), observed, pool.points[0][1]
+
+    names = set(geometry.values)
+    whole = relevance()[0].probe(names)
+    some, observed, B1 = relevance()
+    solved, beta = [], observed.beta
+    observed.beta = lambda g, split, columns=None: solved.append(columns) or beta(g, split, columns)
+    weights = np.abs(B1) > 1e-9 * np.abs(B1).max()
+    asked = [0, 3]
+    masks = some.probe(names, asked)
+    assert any(masks[n][:, asked][weights[:, asked]].any() for n in names)  # some weight moves with some constant
+    for n in names:
+        np.testing.assert_array_equal(masks[n][:, asked][weights[:, asked]], whole[n][:, asked][weights[:, asked]])
+    assert solved == [asked] * len(names)
+    some.probe(names, asked)  # known there: not moved again
+    assert len(solved) == len(names)
+    later = some.probe(names, [5])
+    assert solved[len(names):] == [[5]] * len(names)
+    both = asked + [5]
+    for n in names:
+        np.testing.assert_array_equal(later[n][:, both][weights[:, both]], whole[n][:, both][weights[:, both]])

@@ -313,25 +313,36 @@ def group_alike(pairs: Iterable[tuple[int, int]], beta: np.ndarray, dimensions: 
 class Relevance:
     """The constants each weight changes with, found by moving each constant alone around the
     first re-drawn geometry (relevant_constants: no length is tiny there), each constant once
-    for a whole search, when first asked (one re-drawn W each)."""
+    for a whole search, when first asked (one re-drawn W each). Asked for some `columns` of
+    beta (the weights the fits left), only those are solved at each moved geometry; a mask is
+    read only at the columns it was found for (`covered`), and found again for others."""
 
     def __init__(self, geometry: Geometry, pool: RedrawnWeights, beta_at: Callable[[dict], np.ndarray]):
         self.geometry, self.pool, self.beta_at = geometry, pool, beta_at
         self.known: dict[str, np.ndarray] = {}
+        self.covered: dict[str, set[int] | None] = {}  # the columns of each known mask (None: all)
 
-    def probe(self, names: set[str]) -> dict[str, np.ndarray]:
-        """For each constant of `names`, the mask of the weights it moves (those not probed yet
-        are moved now; none without a re-drawn geometry: the checks' geometries, none drawn for this)."""
-        missing = set(names) - set(self.known)
+    def probe(self, names: set[str], columns: list[int] | None = None) -> dict[str, np.ndarray]:
+        """For each constant of `names`, the mask of the weights it moves, exact at `columns`
+        (default all; those not probed yet, or not at those columns, are moved now; none
+        without a re-drawn geometry: the checks' geometries, none drawn for this)."""
+        missing = {n for n in names if not self._covers(n, columns)}
         if missing and self.pool.points:
             g1, B1 = self.pool.points[0]
-            self.known.update(relevant_constants(self.geometry.at(g1), B1, self.beta_at, missing))
+            found = relevant_constants(self.geometry.at(g1), B1, self._beta_at(columns), missing)
+            for n, mask in found.items():
+                if columns is None or n not in self.known:
+                    self.known[n], self.covered[n] = mask, None if columns is None else set(columns)
+                else:
+                    self.known[n][:, columns] = mask[:, columns]
+                    self.covered[n] = None if self.covered[n] is None else self.covered[n] | set(columns)
         return {n: self.known[n] for n in names if n in self.known}
 
-    def moved_together(self, names: set[str]) -> np.ndarray:
-        """The mask of the weights that moving the constants `names` together moves (one W)."""
+    def moved_together(self, names: set[str], columns: list[int] | None = None) -> np.ndarray:
+        """The mask of the weights that moving the constants `names` together moves (one W),
+        exact at `columns` (default all)."""
         g1, B1 = self.pool.points[0]
-        return moved_by(self.geometry.at(g1), B1, self.beta_at, names)
+        return moved_by(self.geometry.at(g1), B1, self._beta_at(columns), names)
 
     def of(self, ab: tuple[int, int]) -> Callable[[], set[str] | None]:
         """For one weight, what resolve_monomial asks: the names of the constants it changes with
@@ -342,6 +353,17 @@ class Relevance:
                 return None
             return {n for n, mask in self.probe(every).items() if mask[ab]}
         return names
+
+    def _covers(self, name: str, columns: list[int] | None) -> bool:
+        if name not in self.known:
+            return False
+        covered = self.covered[name]
+        return covered is None or (columns is not None and set(columns) <= covered)
+
+    def _beta_at(self, columns: list[int] | None) -> Callable[[dict], np.ndarray]:
+        """beta_at, solving only `columns` where it can (SplitWeights.of_columns)."""
+        of_columns = getattr(self.beta_at, "of_columns", None)
+        return self.beta_at if columns is None or of_columns is None else of_columns(columns)
 
 
 class _OpenFits:
@@ -369,6 +391,7 @@ class _OpenFits:
         self.failed: dict[tuple[int, int], list[AngleFailure]] = defaultdict(list)
         self.out: dict[tuple[int, int], tuple[sp.Expr | None, str]] = {}
         self.relevant: dict[str, np.ndarray] = {}  # the masks of the constants moved alone so far
+        self.columns = sorted({w.ab[1] for w in search.left})  # of beta: those of the weights fitted here
 
     def fitted(self, left: list[_Unmatched]) -> dict[tuple[int, int], tuple[sp.Expr | None, str]]:
         """(expression, 'verified') or (None, why) for each weight of `left`."""
@@ -385,7 +408,7 @@ class _OpenFits:
 
     def moving_angles(self, ab: tuple[int, int], angles: list[int]) -> list[int]:
         """The angles of the list (into geometry.angles) that move the weight (relevance probe)."""
-        masks = self.relevance.probe({self.angle_names[k] for k in angles})
+        masks = self.relevance.probe({self.angle_names[k] for k in angles}, self.columns)
         return [k for k in angles if self.angle_names[k] not in masks or masks[self.angle_names[k]][ab]]
 
     def item(self, w: _Unmatched, rows: list[set[str]]) -> Unresolved:
@@ -439,12 +462,12 @@ class _OpenFits:
                 continue
             if not again or len(self.relevant) + len(names) > RELEVANCE_BUDGET:
                 break
-            if self.relevant and not names <= set(self.relevance.known):  # beyond the paths: only for the weights
-                beyond = self.relevance.moved_together(names)  # that those constants, moved together, move
+            if self.relevant and not names <= set(self.relevance.known):  # beyond the paths: only for the
+                beyond = self.relevance.moved_together(names, self.columns)  # weights those, moved together, move
                 again = [w for w in again if beyond[w.ab]]
                 if not again:
                     break
-            self.relevant.update(self.relevance.probe(names))
+            self.relevant.update(self.relevance.probe(names, self.columns))
             items = [self.moving(w) for w in again]
             self.keep_found(self.fit_anew(items))
             if self.space.quotients:

@@ -337,6 +337,8 @@ def test_relevance_of_some_columns_is_the_whole_relevance_there_and_probed_again
         np.testing.assert_array_equal(masks[n][:, asked][weights[:, asked]], whole[n][:, asked][weights[:, asked]])
     assert solved == [asked] * len(names)
     some.probe(names, asked)  # known there: not moved again
+    row = int(np.flatnonzero(weights[:, 3])[0])
+    assert some.of((row, 3))() == {n for n in names if whole[n][row, 3]}  # the monomial search's ask, held
     assert len(solved) == len(names)
     later = some.probe(names, [5])
     assert solved[len(names):] == [[5]] * len(names)

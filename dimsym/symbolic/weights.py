@@ -346,12 +346,15 @@ class Relevance:
 
     def of(self, ab: tuple[int, int]) -> Callable[[], set[str] | None]:
         """For one weight, what resolve_monomial asks: the names of the constants it changes with
-        (None: not known, when there are more than RELEVANCE_BUDGET constants or no re-drawn geometry)."""
+        (None: not known, when there are more than RELEVANCE_BUDGET constants or no re-drawn geometry;
+        probed at every column unless the fits' probes hold the weight's column already)."""
         def names() -> set[str] | None:
             every = set(self.geometry.values)
             if len(every) > RELEVANCE_BUDGET or not self.pool.points:
                 return None
-            return {n for n, mask in self.probe(every).items() if mask[ab]}
+            column = [ab[1]]
+            held = all(self._covers(n, column) for n in every)
+            return {n for n, mask in self.probe(every, column if held else None).items() if mask[ab]}
         return names
 
     def _covers(self, name: str, columns: list[int] | None) -> bool:

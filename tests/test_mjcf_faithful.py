@@ -151,7 +151,7 @@ PARAX = """<mujoco model="parax">
 
 
 def snap_warnings(result) -> list[str]:
-    return [w for w in result.warnings if w.startswith("the importer snapped values of the file")]
+    return [w for w in result.warnings if w.startswith("the importer ")]
 
 
 def test_a_snapped_axis_is_said_and_the_file_as_written_is_mujocos(tmp_path):
@@ -190,6 +190,24 @@ def test_snapped_rpy_of_mjcf_and_urdf_is_said_and_rounding_is_not(tmp_path):
     assert "the roll of j by 3.7e-06 rad" in warning
     exact = load(write(tmp_path, urdf.format(roll=repr(1.5707963267948966)), "b.urdf"))
     assert not exact.notes and not snap_warnings(analyze(exact, redraws=1))
+
+
+def test_a_translation_zeroed_is_said_and_a_cad_rounding_of_zero_is_not(tmp_path):
+    """Translations below 1e-6 m are 0 (docs/FORMAT.md): one of 4e-7 m is said, with its row,
+    axis and size, as snapped angles are; a CAD export's 7.4e-9 for 0 only rounds (no warning).
+    The MJCF reader shares it."""
+    urdf = """<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/>
+      <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="j" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0.2 0 {z}"/>
+      <axis xyz="1 0 0"/></joint></robot>"""
+    warning, = snap_warnings(analyze(load(write(tmp_path, urdf.format(z=4e-7), "a.urdf")), redraws=1))
+    assert warning.startswith("the importer set the file's translations below 1e-06 m to 0 (docs/FORMAT.md): "
+                              "the z of j (4.0e-07 m); the result is for the snapped model")
+    rounded = load(write(tmp_path, urdf.format(z=7.4e-9), "b.urdf"))
+    assert not rounded.notes and not snap_warnings(analyze(rounded, redraws=1))
+    mjcf = load(write(tmp_path, PARAX.format(euler=0, axis="0 0 1").replace('pos="0.3 0 0"', 'pos="0.3 0 4e-7"'),
+                      "c.xml"))
+    assert any("(4.0e-07 m)" in note for note in mjcf.notes)
 
 
 TENDON_CHAIN = """<mujoco model="teq">

@@ -24,6 +24,7 @@ ZERO_LENGTH = 1e-6  # metres: below a micrometre a translation is 0 (CAD exports
 SNAP_ANGLE = 1e-3  # radians: URDFs write pi/2 as 1.5708, 1.57079632, even 1.57
 MERGE_TOL = 1e-12  # relative: two values are "equal" for merge_equal
 SNAP_NOTICE = 1e-9  # radians: a snap that moves an angle or axis farther than rounding changes the model (said)
+ZERO_NOTICE = 1e-7  # metres: a translation zeroed that is larger than a CAD export's rounding of 0 (said)
 MAX_SIZE = 16 * 1024 * 1024  # bytes: a robot description larger than this is refused
 MAX_VALUE = 1e6  # metres, radians: the mechanism loader's bound on the values of a file
 AXIS_NAMES, RPY_NAMES = ("x", "y", "z"), ("roll", "pitch", "yaw")
@@ -95,10 +96,15 @@ class Symbols:
     lengths: dict[str, float] = field(default_factory=dict)
     angles: dict[str, float] = field(default_factory=dict)
     snapped: dict[str, float] = field(default_factory=dict)  # what a snap moved -> by how much (radians)
+    zeroed: dict[str, float] = field(default_factory=dict)  # the translations set to 0 -> their magnitude (metres)
 
     def length(self, name: str, value: float):
         """0, or the named length (an existing one of equal magnitude if merging)."""
         if abs(value) < ZERO_LENGTH:
+            if abs(value) > ZERO_NOTICE:
+                row, which = name.removeprefix("L_").rsplit("_", 1)
+                what = f"the {which} of {row}"
+                self.zeroed[what] = max(self.zeroed.get(what, 0.0), abs(value))
             return 0
         if self.merge_equal:
             for other, v in self.lengths.items():
@@ -148,16 +154,22 @@ class Symbols:
             self.snapped[what] = max(self.snapped.get(what, 0.0), change)
 
     def snap_notes(self) -> list[str]:
-        """The warning that snapped values changed the model (none where they only rounded)."""
-        if not self.snapped:
+        """The warning that snapped values changed the model (none where they only rounded):
+        angles and axes moved to a coordinate axis or a multiple of pi/12, translations below
+        ZERO_LENGTH set to 0."""
+        if not self.snapped and not self.zeroed:
             return []
-        moved = sorted(self.snapped.items(), key=lambda item: -item[1])
-        shown = ", ".join(f"{what} by {change:.1e} rad" for what, change in moved[:4])
+        moved = [f"{what} by {change:.1e} rad" for what, change in sorted(self.snapped.items(), key=lambda i: -i[1])]
+        moved += [f"{what} ({size:.1e} m)" for what, size in sorted(self.zeroed.items(), key=lambda i: -i[1])]
+        shown = ", ".join(moved[:4])
         more = f" and {len(moved) - 4} more" if len(moved) > 4 else ""
-        return [f"the importer snapped values of the file to a coordinate axis or a multiple of pi/12 "
-                f"(docs/FORMAT.md): {shown}{more}; the result is for the snapped model, which may have fewer "
-                "base parameters than the file's (to analyse the file's own values, write the mechanism out with "
-                "`dimsym import` and put them back in the YAML, which is not snapped)"]
+        zeroed = f"translations below {ZERO_LENGTH:g} m to 0"
+        what = (f"snapped values of the file to a coordinate axis or a multiple of pi/12"
+                f"{' and set ' + zeroed if self.zeroed else ''}" if self.snapped else f"set the file's {zeroed}")
+        return [f"the importer {what} (docs/FORMAT.md): {shown}{more}; "
+                "the result is for the snapped model, which may have fewer base parameters than the file's (to "
+                "analyse the file's own values, write the mechanism out with `dimsym import` and put them back in "
+                "the YAML, which is not snapped)"]
 
     def _fresh(self, name: str) -> str:
         name, k, base = sanitised(name), 2, sanitised(name)

@@ -81,7 +81,7 @@ def mjcf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         doc["actuated"] = _actuated(m, mujoco, path, names, joint_row, couplings)
     if couplings:
         doc["couplings"] = couplings
-    if symbols.snapped:
+    if symbols.snapped or symbols.zeroed:
         doc["notes"] = symbols.snap_notes()
     return doc
 

@@ -164,7 +164,7 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
         doc["base"] = "floating"
     if couplings:
         doc["couplings"] = couplings
-    if symbols.snapped:
+    if symbols.snapped or symbols.zeroed:
         doc["notes"] = symbols.snap_notes()
     return doc
 

@@ -35,6 +35,13 @@ def prefetch(beta_at: Callable[[dict], np.ndarray], geometries: Iterable[dict[st
         ahead(geometries)
 
 
+def of_columns(beta_at: Callable[[dict], np.ndarray], columns: list[int] | None) -> Callable[[dict], np.ndarray]:
+    """`beta_at` solving only those columns of beta where it can (an `of_columns` method:
+    SplitWeights; the other columns are then NaN), else `beta_at` itself (every column)."""
+    restricted = getattr(beta_at, "of_columns", None)
+    return beta_at if columns is None or restricted is None else restricted(columns)
+
+
 def agrees(a: float, b: float, scale: float) -> bool:
     """a and b agree to MATCH_TOL, relative to |b| or to `scale` (below which a value is zero)."""
     return abs(a - b) <= MATCH_TOL * max(abs(b), scale)
@@ -159,9 +166,8 @@ class RedrawnWeights:
         self.wide = wide  # draw every geometry wide (see Geometry.redraw)
         self.angles, self.signs = angles, signs
         self.kept = None if entries is None else KeptWeights(entries)
-        of_columns = getattr(beta_at, "of_columns", None)  # the columns of the kept entries only, where it can
-        if self.kept is not None and of_columns is not None:
-            self.beta_at = of_columns(sorted(set(self.kept.columns.tolist())))
+        if self.kept is not None:  # the columns of the kept entries only, where it can
+            self.beta_at = of_columns(beta_at, sorted(set(self.kept.columns.tolist())))
         self.points: list[tuple[dict[str, float], Any]] = []  # (geometry, its B or KeptWeights of it)
         self.weight_bytes = 0  # of one geometry's whole B, where only some entries are kept (affords)
         self.failures: list[str] = []

@@ -20,7 +20,7 @@ import numpy as np
 import sympy as sp
 
 from ..io.expressions import numeric_function
-from ..numeric.geometry import Geometry, RedrawnWeights, agrees
+from ..numeric.geometry import Geometry, RedrawnWeights, agrees, of_columns
 from ..types import AnalysisOptions, Status, Term
 from .fitting import (
     MAX_LENGTH_BASIS,
@@ -329,7 +329,7 @@ class Relevance:
         missing = {n for n in names if not self._covers(n, columns)}
         if missing and self.pool.points:
             g1, B1 = self.pool.points[0]
-            found = relevant_constants(self.geometry.at(g1), B1, self._beta_at(columns), missing)
+            found = relevant_constants(self.geometry.at(g1), B1, of_columns(self.beta_at, columns), missing)
             for n, mask in found.items():
                 if columns is None or n not in self.known:
                     self.known[n], self.covered[n] = mask, None if columns is None else set(columns)
@@ -342,7 +342,7 @@ class Relevance:
         """The mask of the weights that moving the constants `names` together moves (one W),
         exact at `columns` (default all)."""
         g1, B1 = self.pool.points[0]
-        return moved_by(self.geometry.at(g1), B1, self._beta_at(columns), names)
+        return moved_by(self.geometry.at(g1), B1, of_columns(self.beta_at, columns), names)
 
     def of(self, ab: tuple[int, int]) -> Callable[[], set[str] | None]:
         """For one weight, what resolve_monomial asks: the names of the constants it changes with
@@ -362,11 +362,6 @@ class Relevance:
             return False
         covered = self.covered[name]
         return covered is None or (columns is not None and set(columns) <= covered)
-
-    def _beta_at(self, columns: list[int] | None) -> Callable[[dict], np.ndarray]:
-        """beta_at, solving only `columns` where it can (SplitWeights.of_columns)."""
-        of_columns = getattr(self.beta_at, "of_columns", None)
-        return self.beta_at if columns is None or of_columns is None else of_columns(columns)
 
 
 class _OpenFits:

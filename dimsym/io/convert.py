@@ -164,8 +164,11 @@ class Symbols:
         shown = ", ".join(moved[:4])
         more = f" and {len(moved) - 4} more" if len(moved) > 4 else ""
         zeroed = f"translations below {ZERO_LENGTH:g} m to 0"
-        what = (f"snapped values of the file to a coordinate axis or a multiple of pi/12"
-                f"{' and set ' + zeroed if self.zeroed else ''}" if self.snapped else f"set the file's {zeroed}")
+        if not self.snapped:
+            what = f"set the file's {zeroed}"
+        else:
+            what = "snapped values of the file to a coordinate axis or a multiple of pi/12"
+            what += f" and set {zeroed}" if self.zeroed else ""
         return [f"the importer {what} (docs/FORMAT.md): {shown}{more}; "
                 "the result is for the snapped model, which may have fewer base parameters than the file's (to "
                 "analyse the file's own values, write the mechanism out with `dimsym import` and put them back in "

@@ -179,6 +179,25 @@ def test_bad_csv_files_are_one_line_input_errors(tmp_path, capsys, text, words):
     assert err.count("\n") == 1 and "Traceback" not in err
 
 
+def test_the_cells_are_read_as_float_reads_each_and_a_late_bad_one_is_named(tmp_path):
+    """Every cell is float() of its text (signs, exponents, spaces, digit groups), and a bad
+    cell on the last of many rows is named with its line, as on the first."""
+    from dimsym.identification.logs import read_log
+    rng = np.random.default_rng(3)
+    forms = [" 0.25", "+1e-3", "-7", "1_000.5", "3.", ".5E+2", repr(float(rng.standard_normal()))]
+    rows = [[str(t)] + [forms[(t + k) % len(forms)] for k in range(12)] for t in range(400)]
+    path = tmp_path / "forms.csv"
+    path.write_text(GOOD_HEADER + "\n" + "\n".join(",".join(r) for r in rows) + "\n")
+    log = read_log(path, ("1", "2", "3"))
+    header = GOOD_HEADER.split(",")
+    assert all(np.array_equal(log.columns[c], [float(r[k]) for r in rows]) for k, c in enumerate(header))
+    for bad, words in (("0x1p3", "expected a number, got '0x1p3'"), ("-inf", "expected a finite number")):
+        rows[-1][5] = bad
+        path.write_text(GOOD_HEADER + "\n" + "\n".join(",".join(r) for r in rows) + "\n")
+        with pytest.raises(InputError, match=f":{len(rows) + 1}: column {header[5]}: {words}"):
+            read_log(path, ("1", "2", "3"))
+
+
 def test_binary_and_oversized_files_are_refused(tmp_path, monkeypatch):
     import dimsym.identification.logs as ident  # the reader's limits
     junk = tmp_path / "junk.csv"

@@ -6,7 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from dimsym.linalg import RANK_TOL, blas_thread_cap, matrix_rank, rank, solve_upper, unit_columns
+from dimsym.linalg import (RANK_TOL, TALL_BLOCK_ROWS, blas_thread_cap, matrix_rank, rank, reduced_system, solve_upper,
+                           unit_columns)
 from dimsym.numeric.base import greedy_split
 
 
@@ -207,3 +208,23 @@ def test_beta_of_some_columns_is_that_column_of_the_whole_beta_and_checked_alone
     with pytest.raises(MechanismError):
         beta_split_holds(W, independent, dependent, columns=[2, 4])
     assert np.allclose(beta_split_holds(W, independent, dependent, columns=[1, 4])[:, [1, 4]], whole[:, [1, 4]])
+
+
+@pytest.mark.parametrize("rows", [5, 40, TALL_BLOCK_ROWS, 3 * TALL_BLOCK_ROWS + 17])
+def test_reduced_system_has_the_least_squares_and_singular_values_of_w(rows):
+    """R and Q^T y by blocks of rows: the least-squares solution and residual of numpy's lstsq,
+    W's singular values, and R^T R = W^T W (fewer rows than columns: the rows there are)."""
+    rng = np.random.default_rng(rows)
+    W = rng.standard_normal((rows, 9)) * np.logspace(0, 3, 9)
+    y = W @ rng.standard_normal(9) + rng.standard_normal(rows)
+    R, c = reduced_system(W, y)
+    assert R.shape == (min(rows, 9), 9) and np.allclose(np.tril(R, -1), 0)
+    assert np.allclose(R.T @ R, W.T @ W, rtol=1e-12, atol=1e-9 * np.abs(W.T @ W).max())
+    assert np.allclose(R.T @ c, W.T @ y, rtol=1e-12, atol=1e-9 * np.abs(W.T @ y).max())
+    assert np.allclose(np.linalg.svd(R, compute_uv=False), np.linalg.svd(W, compute_uv=False), rtol=1e-10)
+    if rows >= 9:
+        x = np.linalg.solve(R, c)
+        expected, residual = np.linalg.lstsq(W, y, rcond=None)[:2]
+        assert np.allclose(x, expected, rtol=1e-9, atol=1e-12)
+        if rows > 9:
+            assert np.isclose(np.sum((W @ x - y) ** 2), residual[0], rtol=1e-9)

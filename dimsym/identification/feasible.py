@@ -47,7 +47,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InputError
-from ..linalg import with_capped_blas_threads
+from ..linalg import reduced_system, with_capped_blas_threads
 
 if TYPE_CHECKING:
     from ..io.mechanism import Mechanism
@@ -203,12 +203,6 @@ class _Problem:
         return self.R @ self.K * self.s
 
 
-def _reduced(W: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """R and Q^T y of the thin QR of W: |W x - y|^2 = |R x - Q^T y|^2 + |y|^2 - |Q^T y|^2."""
-    Q, R = np.linalg.qr(W)
-    return R, Q.T @ y
-
-
 def _constraints(cp, prob: _Problem, phi) -> list:
     """Every body's pseudo-inertia (with its margin) PSD and its mass above the floor; the
     nonnegative joint parameters >= 0."""
@@ -299,7 +293,7 @@ def problem(result: Result, W: np.ndarray, y: np.ndarray) -> _Problem:
 
     mech = result.mechanism
     length = characteristic_length(mech.lengths.values())
-    R, c = _reduced(W, y)
+    R, c = reduced_system(W, y)
     mass_ref = max(float(np.sqrt(np.mean(y**2))) / (G0 * length), 1e-300)
     return _Problem(mech, coefficient_matrix(result), scales(mech, length), R, c, length, mass_ref)
 

@@ -126,10 +126,11 @@ class Identification:
         return self.weighted if self.chosen == "WLS" else self.ordinary
 
 
-def _least_squares(W: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """phi and the inverse normal matrix (W^T W)^-1, through the SVD (rank checked by the caller)."""
-    U, s, Vt = np.linalg.svd(W, full_matrices=False)
-    phi = Vt.T @ ((U.T @ y) / s)
+def _least_squares(R: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """phi and the inverse normal matrix (W^T W)^-1 = (R^T R)^-1 from W's R and Q^T y
+    (linalg.reduced_system), through the SVD of R (rank checked by the caller)."""
+    U, s, Vt = np.linalg.svd(R)
+    phi = Vt.T @ ((U.T @ c) / s)
     return phi, (Vt.T / s ** 2) @ Vt
 
 
@@ -180,26 +181,27 @@ def estimate(result: Result, data: Trajectory, weighted: bool = False, source: s
     blocks, y2, given, unknown = _with_gains(blocks, y_raw, data, drives or Drives(), source)
     n_col = blocks.shape[2]
     W, y = blocks.reshape(N * n_act, n_col), y2.reshape(N * n_act)
-    s = np.linalg.svd(W, compute_uv=False)
+    R, c = linalg.reduced_system(W, y)
+    s = np.linalg.svd(R, compute_uv=False)  # W's
     rank = linalg.rank(s, tol=max(W.shape) * np.finfo(float).eps * 10)  # measured data: numpy's own threshold
     if rank < n_col or N * n_act <= n_col:
         what = f"the {n_base} base parameters" + (f" and {len(unknown)} drive gains" if unknown else "")
         raise InputError(source, None, f"the samples excite {rank} of {what} ({N * n_act} equations): "
                                        "expected a richer trajectory")
-    phi, inv = _least_squares(W, y)
+    phi, inv = _least_squares(R, c)
     r = (y - W @ phi).reshape(N, n_act)
     dof = N * n_act - n_col
     ordinary = _split(Estimate("OLS", phi, np.sqrt(np.diag(inv) * (r ** 2).sum() / dof)), n_base)
     noise = joint_noise(blocks, y2)
     scale = np.tile(1.0 / noise, N)
-    phi_w, inv_w = _least_squares(W * scale[:, None], y * scale)
+    phi_w, inv_w = _least_squares(*linalg.reduced_system(W * scale[:, None], y * scale))
     weighted_est = _split(Estimate("WLS", phi_w, np.sqrt(np.diag(inv_w))), n_base)
     chosen = weighted_est if weighted else ordinary
     Wb_rows = blocks[:, :, :n_base].reshape(N * n_act, n_base)
     measured = _torques(y_raw, given, unknown, chosen, data)
     predicted = (Wb_rows @ chosen.values).reshape(N, n_act)
     rms = np.sqrt(((measured - predicted) ** 2).mean(axis=0))
-    cond = np.linalg.svd(Wb_rows, compute_uv=False)
+    cond = np.linalg.svd(R[:n_base, :n_base], compute_uv=False)  # W_b's: the leading block of W's R
     gains = dict(given)
     gains.update({data.equations[j]: float(k) for j, k in zip(unknown, chosen.gains if unknown else [])})
     mech = result.mechanism

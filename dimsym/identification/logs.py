@@ -28,6 +28,7 @@ equations, named `<b>_mx`, `<b>_my`, `<b>_mz`.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -191,6 +192,22 @@ def _checked_spherical(name: str, header: list[str], b: str) -> None:
 
 
 def _numbers(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
+    """The cells as numbers, each parsed by float(), at once (a tenth of the time of a loop over
+    the cells); where one fails, `_cell_by_cell` finds and names it."""
+    width, cells = len(header), itertools.chain.from_iterable
+    if all(len(row) == width for row in rows) and max(map(len, cells(rows)), default=0) <= MAX_CELL:
+        try:
+            values = np.fromiter(map(float, cells(rows)), float, len(rows) * width).reshape(len(rows), width)
+        except ValueError:
+            return _cell_by_cell(name, header, rows)
+        if np.isfinite(values).all():
+            return values
+    return _cell_by_cell(name, header, rows)
+
+
+def _cell_by_cell(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
+    """The cells as numbers, cell by cell, raising at the first that is not one (or a row of
+    another width): what `_numbers` does where a cell fails, to say which."""
     values = np.empty((len(rows), len(header)))
     for i, row in enumerate(rows):
         line = i + 2

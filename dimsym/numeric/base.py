@@ -134,9 +134,13 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     (leading_qr). `columns`, when given: only those columns of beta are solved and checked, the
     others are NaN. That the other columns lie in the span too says only that W's rank is no
     higher at this geometry than at the nominal one: redrawn_rank shows it of the mechanism
-    (a random geometry has the generic rank), and the first geometry of a split is solved whole."""
+    (a random geometry has the generic rank), and the first geometry of a split is solved whole.
+    A NaN or inf of W in the columns solved is a MechanismError too: no weight comes from it."""
     kept = dependent if columns is None else [dependent[c] for c in columns]
     R, residual, norms = _split_qr(W, independent, kept)
+    if not (np.isfinite(R).all() and np.isfinite(residual).all()):  # a NaN or inf of W reaches R or the residual
+        raise MechanismError("W is not finite at a re-drawn geometry: an expression of the file is infinite or "
+                             "undefined there")
     r = len(independent)
     d = np.abs(np.diag(R[:, :r]))
     if len(R) < r or (d.size and d.min() <= rank_tol * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
@@ -157,7 +161,8 @@ def _split_qr(W: np.ndarray, independent: list[int], dependent: list[int]
     """leading_qr of [W1 W2] with unit-norm columns, and those columns' norms."""
     U = W[:, independent + dependent]  # a copy, scaled in place: one W less at tiago_dual's peak
     norms = column_norms(U)
-    U /= norms
+    with np.errstate(invalid="ignore"):  # inf / inf: NaN, refused by the caller
+        U /= norms
     return (*leading_qr(U, len(independent)), norms)
 
 

@@ -16,3 +16,8 @@ class InputError(Exception):
 
 class MechanismError(Exception):
     """A well-formed mechanism that cannot be analysed (loops do not close, motion undetermined)."""
+
+
+class NonFiniteW(MechanismError):
+    """W is not finite at a re-drawn geometry (an expression of the file is infinite or undefined
+    there): more samples would not change it."""

@@ -210,25 +210,28 @@ def test_beta_of_some_columns_is_that_column_of_the_whole_beta_and_checked_alone
     assert np.allclose(beta_split_holds(W, independent, dependent, columns=[1, 4])[:, [1, 4]], whole[:, [1, 4]])
 
 
-@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, "overflow"])
 @pytest.mark.parametrize("column", [3, 12 + 2])
 def test_a_nan_or_inf_of_a_redrawn_w_gives_no_weight(bad, column):
-    """A W with a NaN or inf in an independent or a solved dependent column is refused (it gave
-    NaN weights as a split that holds), silently (no RuntimeWarning); in a column not solved
-    (`columns`) it is not read."""
+    """A W with a NaN or inf in an independent or a solved dependent column, or one whose norm
+    overflows (entries of 1e160), is refused (it gave NaN weights as a split that holds),
+    silently (no RuntimeWarning); in a column not solved (`columns`) it is not read."""
     import warnings
 
-    from dimsym.errors import MechanismError
+    from dimsym.errors import NonFiniteW
     from dimsym.numeric.base import beta_split_holds
     rng = np.random.default_rng(6)
     W1 = rng.standard_normal((40, 12))
     W = np.hstack([W1, W1 @ rng.standard_normal((12, 6))])
     independent, dependent = list(range(12)), list(range(12, 18))
     whole = beta_split_holds(W, independent, dependent)
-    W[7, column] = bad
+    if bad == "overflow":
+        W[:, column] *= 1e160
+    else:
+        W[7, column] = bad
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        with pytest.raises(MechanismError, match="not finite"):
+        with pytest.raises(NonFiniteW, match="not finite"):
             beta_split_holds(W, independent, dependent)
         if column >= 12:
             kept = beta_split_holds(W, independent, dependent, columns=[0, 5])

@@ -121,6 +121,43 @@ def test_a_loop_that_does_not_close_at_a_redrawn_geometry_leaves_rows_for_the_ra
     assert observed.few_rows and len(observed(g)) < len(mech.parameter_names)
 
 
+SQRT_SLOT = yaml.safe_load("""
+name: floating 2-link with an offset sqrt(L1 - L2), undefined where L2 > L1
+convention: mdh
+base: floating
+lengths: {L1: 0.5, L2: 0.4}
+bodies:
+  - {name: "1", parent: base, joint: revolute, alpha: 0, a: 0.1, theta: q, d: 0}
+  - {name: "2", parent: "1", joint: revolute, alpha: -pi/2, a: L1, theta: q, d: sqrt(L1 - L2)}
+actuated: ["1", "2"]
+""")
+
+
+def test_a_geometry_where_w_is_not_finite_is_refused_and_leaves_rows_for_the_rank():
+    """A re-drawn geometry where an expression of the file is undefined (its W NaN) gives no
+    weight (NonFiniteW, not NaN weights as a split that holds), and is no sign that few rows do
+    not serve: the pool keeps rows for the rank, and the analysis verifies every weight."""
+    import warnings
+
+    from dimsym.errors import NonFiniteW
+    mech = parse_mechanism(SQRT_SLOT)
+    options = AnalysisOptions()
+    nb = numeric_base(compressed(observe(mech, None, ObservationSpec(seed=options.seed))), mech.parameter_names,
+                      candidate_orders(mech)[0], column_scales(mech))
+    observed = RedrawnObservations(mech, nb, options.observation_spec)
+    with pytest.raises(NonFiniteW):
+        observed.beta(dict(mech.geometry, L1=0.3, L2=0.6), nb)
+    assert observed.rows == "rank"
+    g = dict(mech.geometry, L1=0.7, L2=0.2)
+    full = beta_qr(observe(mech, g, ObservationSpec(seed=options.seed + 11)), nb.independent, nb.dependent)
+    np.testing.assert_allclose(observed.beta(g, nb), full, atol=1e-9 * np.abs(full).max())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the NaN of sqrt(L1 - L2) says nothing (it printed a RuntimeWarning)
+        result = dimsym.analyze(mech)
+    assert result.n_base == 17 and result.status_counts()["numeric"] == 0
+    assert result.status_counts()["nominal-only"] == 0
+
+
 def test_the_progress_count_of_geometries_goes_on_after_a_fall_back():
     """The W dropped for more samples count too: progress told 1, 2, 1, 2 across a fall back."""
     import dimsym.numeric.observation as observation

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import MechanismError
+from ..errors import MechanismError, NonFiniteW
 from ..linalg import RANK_TOL, column_norms, leading_qr, rank, solve_upper, unit_columns
 
 ZERO_COLUMN_TOL = 1e-10  # column norm / largest column norm
@@ -135,12 +135,13 @@ def beta_split_holds(W: np.ndarray, independent: list[int], dependent: list[int]
     others are NaN. That the other columns lie in the span too says only that W's rank is no
     higher at this geometry than at the nominal one: redrawn_rank shows it of the mechanism
     (a random geometry has the generic rank), and the first geometry of a split is solved whole.
-    A NaN or inf of W in the columns solved is a MechanismError too: no weight comes from it."""
+    A NaN or inf of W in the columns solved, or a norm of one that overflows, is NonFiniteW (a
+    MechanismError): no weight comes from it."""
     kept = dependent if columns is None else [dependent[c] for c in columns]
     R, residual, norms = _split_qr(W, independent, kept)
-    if not (np.isfinite(R).all() and np.isfinite(residual).all()):  # a NaN or inf of W reaches R or the residual
-        raise MechanismError("W is not finite at a re-drawn geometry: an expression of the file is infinite or "
-                             "undefined there")
+    if not (np.isfinite(R).all() and np.isfinite(residual).all() and np.isfinite(norms).all()):
+        raise NonFiniteW("W is not finite at a re-drawn geometry: an expression of the file is infinite or "
+                         "undefined there")  # a NaN or inf of W reaches R or the residual; a norm overflows
     r = len(independent)
     d = np.abs(np.diag(R[:, :r]))
     if len(R) < r or (d.size and d.min() <= rank_tol * d.max()) or (residual.size and residual.max() > SPLIT_TOL):
@@ -160,8 +161,8 @@ def _split_qr(W: np.ndarray, independent: list[int], dependent: list[int]
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """leading_qr of [W1 W2] with unit-norm columns, and those columns' norms."""
     U = W[:, independent + dependent]  # a copy, scaled in place: one W less at tiago_dual's peak
-    norms = column_norms(U)
-    with np.errstate(invalid="ignore"):  # inf / inf: NaN, refused by the caller
+    with np.errstate(over="ignore", invalid="ignore"):  # a NaN or inf, or a norm that overflows: refused by the caller
+        norms = column_norms(U)
         U /= norms
     return (*leading_qr(U, len(independent)), norms)
 

@@ -259,11 +259,14 @@ def _lambdified_rows(matrices: tuple[sp.ImmutableMatrix, ...], names: tuple[str,
 def row_transforms(mech: Mechanism, geometry: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
     """(placement, offset) of every body at a geometry, from one generated function (a model is
     built at every re-drawn geometry: evaluating 2 matrices a body one by one cost more than
-    the rest of the model)."""
+    the rest of the model). Where an expression is undefined there, its entries are NaN, without
+    a warning: the W of that geometry is refused (base.beta_split_holds, or the parameters
+    with no effect change)."""
     names = tuple(geometry)
     matrices = tuple(m for b in mech.bodies for m in (b.placement, b.offset))
     function, index = _lambdified_rows(matrices, names)
-    values = np.array(function(*(geometry[n] for n in names)), dtype=float)[index]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):  # sqrt(L1 - L2) where L2 > L1: NaN, and
+        values = np.array(function(*(geometry[n] for n in names)), dtype=float)[index]  # the geometry is refused
     arrays = values.reshape(len(matrices), 4, 4)  # homogeneous transforms, each
     return list(zip(arrays[0::2], arrays[1::2], strict=True))
 

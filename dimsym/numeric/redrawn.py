@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import MechanismError
+from ..errors import MechanismError, NonFiniteW
 from ..io.mechanism import Mechanism
 from ..linalg import RANK_TOL, WELL_CONDITIONED, column_norms, worker_threads
 from ..types import ObservationSpec
@@ -120,6 +120,8 @@ class RedrawnObservations:
                 self.unproven = False
                 self._accurate(geometry, split, W, B)
             return B
+        except NonFiniteW:
+            raise  # the same at any sample count
         except MechanismError:
             if self.rows == "default":
                 raise

@@ -6,8 +6,16 @@ import sys
 import numpy as np
 import pytest
 
-from dimsym.linalg import (RANK_TOL, TALL_BLOCK_ROWS, blas_thread_cap, matrix_rank, rank, reduced_system, solve_upper,
-                           unit_columns)
+from dimsym.linalg import (
+    RANK_TOL,
+    TALL_BLOCK_ROWS,
+    blas_thread_cap,
+    matrix_rank,
+    rank,
+    reduced_system,
+    solve_upper,
+    unit_columns,
+)
 from dimsym.numeric.base import greedy_split
 
 

@@ -166,6 +166,8 @@ GOOD_ROW = "0," + ",".join(["0.1"] * 12)
         (GOOD_HEADER + ",q_1\n", "given twice"),
         (GOOD_HEADER + "\n" + "\n".join(f"{t}," + ",".join(["0.1"] * 12) for t in (0, 1, 1)) + "\n", "increasing"),
         (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "9" * 100, 1) + "\n", "expected a number"),
+        (GOOD_HEADER + "\n" + GOOD_ROW + "\x0c\n" + GOOD_ROW + "\u2028\n" + GOOD_ROW.replace("0.1", "abc", 1) + "\n",
+         ":4: column q_1: expected a number"),  # a form feed or line separator ends no line
     ],
 )
 def test_bad_csv_files_are_one_line_input_errors(tmp_path, capsys, text, words):
@@ -196,6 +198,23 @@ def test_the_cells_are_read_as_float_reads_each_and_a_late_bad_one_is_named(tmp_
         path.write_text(GOOD_HEADER + "\n" + "\n".join(",".join(r) for r in rows) + "\n")
         with pytest.raises(InputError, match=f":{len(rows) + 1}: column {header[5]}: {words}"):
             read_log(path, ("1", "2", "3"))
+
+
+def test_a_value_too_large_for_the_dynamics_is_one_line_input_error(tmp_path, capsys):
+    """A finite cell too large for the dynamics (qd = 1e200: W_b overflows) is named by its time,
+    exit 2 and one line, for the fit and for --feasible (it ended in numpy's LinAlgError)."""
+    lines = (DATA / "planar3r_synthetic.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    row = lines[50].split(",")
+    row[header.index("qd_2")] = "1e200"
+    lines[50] = ",".join(row)
+    path = tmp_path / "huge.csv"
+    path.write_text("\n".join(lines) + "\n")
+    for extra in ([], ["--feasible"]):
+        assert main(["identify", str(CASES / "planar3r.yaml"), str(path), *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err
+        assert f"{path}: the base regressor or the torques are not finite at t = {float(row[0]):g} s" in err
 
 
 def test_binary_and_oversized_files_are_refused(tmp_path, monkeypatch):

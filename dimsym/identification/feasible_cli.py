@@ -123,7 +123,7 @@ def _rows(result, log, options):
     from .preprocess import prepare, stacked_rows
 
     trajectory = prepare(log, None if options is None else options.processing)
-    return stacked_rows(base_regressor(result), trajectory)[0]
+    return stacked_rows(base_regressor(result), trajectory, log.source)[0]
 
 
 def _logs(result, data: Path, options):

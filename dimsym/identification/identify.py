@@ -176,7 +176,7 @@ def estimate(result: Result, data: Trajectory, weighted: bool = False, source: s
     measured trajectory."""
     from ..numeric.regressor import base_regressor
     Wb = base_regressor(result)
-    blocks, y_raw, t = stacked_rows(Wb, data)
+    blocks, y_raw, t = stacked_rows(Wb, data, source)
     N, n_act, n_base = blocks.shape
     blocks, y2, given, unknown = _with_gains(blocks, y_raw, data, drives or Drives(), source)
     n_col = blocks.shape[2]

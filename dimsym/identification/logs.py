@@ -129,7 +129,10 @@ def _read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(name, None, f"cannot read the data file as UTF-8 text ({exc})") from None
     csv.field_size_limit(MAX_CELL * 4)
-    reader = csv.reader(text.splitlines())
+    lines = text.split("\n")  # read_text ends every line with \n; str.splitlines splits at \v, \f, \x85, \u2028 too,
+    if lines[-1] == "":  # which moved every later line's number on
+        lines.pop()
+    reader = csv.reader(lines)
     try:
         header = next(reader, None)
         if not header:

@@ -137,17 +137,25 @@ def _trajectory(log: Log, t, columns: dict[str, np.ndarray], missing: list[str],
                       applied if applied != Applied() else None, log.spherical)
 
 
-def stacked_rows(Wb, data: Trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def stacked_rows(Wb, data: Trajectory, source: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(blocks (N, n_eq, n_base), y (N, n_eq), t (N,) or None) of a trajectory: W_b at every
     sample and the measured column (torque or current), decimated as data.applied says, less
-    the samples at rest (dimsym.identification.signals)."""
-    from . import signals
-    blocks, y = Wb(data.q, data.qd, data.qdd), np.array(data.tau, dtype=float)
-    applied, t, qd = data.applied, data.t, data.qd
-    if applied is not None and applied.decimation > 1:
-        blocks, y = signals.decimate(applied.rate, applied.decimation, blocks, y, order=applied.order)
-        t, qd = (None if t is None else t[::applied.decimation]), qd[::applied.decimation]
-    if applied is not None and applied.rest_speed:
-        moving = signals.moving(qd[:, 6:] if data.floating else qd, applied.rest_speed)
-        blocks, y, t = blocks[moving], y[moving], (None if t is None else t[moving])
+    the samples at rest (dimsym.identification.signals). An InputError naming `source` where
+    they are not finite: finite cells can be too large for the dynamics (qd = 1e200)."""
+    with np.errstate(over="ignore", invalid="ignore"):  # a value too large for the dynamics: inf or NaN, said below
+        blocks, y = Wb(data.q, data.qd, data.qdd), np.array(data.tau, dtype=float)
+        applied, t, qd = data.applied, data.t, data.qd
+        if applied is not None and applied.decimation > 1:
+            blocks, y = signals.decimate(applied.rate, applied.decimation, blocks, y, order=applied.order)
+            t, qd = (None if t is None else t[::applied.decimation]), qd[::applied.decimation]
+        if applied is not None and applied.rest_speed:
+            moving = signals.moving(qd[:, 6:] if data.floating else qd, applied.rest_speed)
+            blocks, y, t = blocks[moving], y[moving], (None if t is None else t[moving])
+        finite = np.isfinite(blocks).all(axis=(1, 2)) & np.isfinite(y).all(axis=1)
+    if not finite.all():
+        k = int(np.argmin(finite))
+        at = f"t = {t[k]:g} s" if t is not None else f"sample {k + 1} (of those used)"
+        raise InputError(source, None, f"the base regressor or the torques are not finite at {at}: a value too large "
+                                       "for the dynamics; expected q, qd, qdd in rad, rad/s, rad/s^2 (or m, m/s, "
+                                       "m/s^2) and torques in N m (N)")
     return blocks, y, t

@@ -52,7 +52,7 @@ def check(result: Result, ident: Identification, data: Trajectory, source: str |
     """The chosen estimate's torques on a validation trajectory, processed as the fit's."""
     from ..numeric.regressor import base_regressor
     from .preprocess import stacked_rows
-    blocks, y, t = stacked_rows(base_regressor(result), data)
+    blocks, y, t = stacked_rows(base_regressor(result), data, source)
     measured = np.array(y, dtype=float)
     for j in data.current:
         measured[:, j] *= (ident.gains or {}).get(data.equations[j], 1.0)

@@ -278,7 +278,10 @@ def _sparse(pending: list[Unresolved], set_pools: list[RedrawnWeights], search: 
 
 def _pursuit(basis, it: Unresolved, points, L: np.ndarray, max_terms: int) -> list[int] | None:
     """Indices of a few columns that reproduce the weight exactly at `points` (greedy), or None;
-    `L`: their lengths, one point a row."""
+    `L`: their lengths, one point a row. Matching pursuit, not _forward's orthogonal least
+    squares: _forward here finds supports for more weights that later searches resolve anyway,
+    and solving them at every angle set cost more (the 48-joint origin-row tree of
+    scripts/bench_scale.py 1.2-1.3x slower in three paired runs, its result the same)."""
     X = power_products(L, basis)
     y = _targets([it], points, L)[:, 0]
     X = X / np.linalg.norm(X, axis=0)

@@ -465,7 +465,8 @@ def parser() -> argparse.ArgumentParser:
     idf.add_argument("data", help="CSV: t, q_<body>, qd_<body>, qdd_<body>, tau_<body> per actuated body")
     idf.add_argument("--json", help="write the estimate (base_parameters with value, std, relative_std_percent)")
     idf.add_argument("--markdown", help="write a Markdown table here")
-    idf.add_argument("--weighted", action="store_true", help="weighted least squares (per-joint noise, Gautier)")
+    idf.add_argument("--weighted", action="store_true", help="weighted least squares (per-joint noise, Gautier); "
+                     "--feasible fits with the same weights")
     idf.add_argument("--plot", help="PNG of measured vs predicted torques, on the validation data if any "
                                     "(needs matplotlib: extra 'plot')")
     held = idf.add_mutually_exclusive_group()

@@ -233,6 +233,35 @@ def test_feasible_fit_of_a_spatial_urdf_arm_and_its_export(tmp_path, capsys):
     assert "wrote" in cap.out and robot.read_text().startswith("<?xml")
 
 
+def test_weighted_feasible_fit_weights_the_rows_as_wls(tmp_path, capsys):
+    """With --weighted the feasible fit weights each joint's rows by 1 / its noise, as WLS: with
+    noise levels 200x apart, the feasible base values are WLS's to a small part of their
+    distance from OLS's (it fitted OLS's rows), and the exported robot reproduces them."""
+    urdf, data = urdf_data(tmp_path, SPATIAL, n=600)
+    rng = np.random.default_rng(11)
+    rows = list(csv.reader(data.open()))
+    for j, sigma in enumerate((0.5, 0.01, 0.0025)):
+        k = rows[0].index(f"tau_{SPATIAL[j][0]}")
+        for row in rows[1:]:
+            row[k] = repr(float(row[k]) + sigma * rng.standard_normal())
+    with data.open("w", newline="") as f:
+        csv.writer(f).writerows(rows)
+    out, robot = tmp_path / "fit.json", tmp_path / "identified.urdf"
+    code, cap = run(["identify", urdf, data, "--weighted", "--feasible", "--json", out, "--export", robot], capsys)
+    assert code == 0, cap.err
+    doc = json.loads(out.read_text())
+    values = {key: np.array([p["value"] for p in doc[key]]) for key in ("ordinary_least_squares",
+                                                                          "weighted_least_squares")}
+    ols, wls = values["ordinary_least_squares"], values["weighted_least_squares"]
+    found = np.array([p["value"] for p in doc["feasible"]["base_parameters"]])
+    assert doc["method"] == "WLS" and np.linalg.norm(found - wls) < 0.05 * np.linalg.norm(wls - ols)
+    result = dimsym.analyze(urdf)
+    model, rng = pin.buildModelFromUrdf(str(robot)), np.random.default_rng(5)
+    q, qd, qdd = rng.uniform(-2, 2, (3, model.nq))
+    np.testing.assert_allclose(pin.rnea(model, model.createData(), q, qd, qdd), predicted(result, found, q, qd, qdd),
+                               rtol=1e-9, atol=1e-9)
+
+
 def test_feasible_where_least_squares_is_not_physical(tmp_path):
     """The planar 3R whose last body is nearly a point on its axis, excited little and measured
     with noise: the least-squares base values are realised by no consistent standard vector

@@ -285,31 +285,34 @@ def realise(prob: _Problem, phi_b: np.ndarray, options: FeasibleOptions) -> np.n
 
 # ---------------------------------------------------------------- the fit
 @with_capped_blas_threads
-def problem(result: Result, W: np.ndarray, y: np.ndarray) -> _Problem:
+def problem(result: Result, W: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None) -> _Problem:
     """The problem of a stacked base regressor W (rows: equations, columns: result's base
-    parameters) and the measured torques y."""
+    parameters) and the measured torques y; `weights`, one a row: the fit's (identify
+    --weighted: 1 / the joint's noise), the mass floor's scale from y itself."""
     from ..io.mechanism import characteristic_length
     from ..numeric.regressor import coefficient_matrix
 
     mech = result.mechanism
     length = characteristic_length(mech.lengths.values())
-    R, c = reduced_system(W, y)
+    R, c = reduced_system(W, y) if weights is None else reduced_system(W * weights[:, None], y * weights)
     mass_ref = max(float(np.sqrt(np.mean(y**2))) / (G0 * length), 1e-300)
     return _Problem(mech, coefficient_matrix(result), scales(mech, length), R, c, length, mass_ref)
 
 
 @with_capped_blas_threads
-def fit(result: Result, W: np.ndarray, y: np.ndarray, options: FeasibleOptions = FeasibleOptions()) -> FeasibleFit:
-    """The feasible identification of a stacked regressor (N*n_eq x n_base) and torques."""
+def fit(result: Result, W: np.ndarray, y: np.ndarray, options: FeasibleOptions = FeasibleOptions(),
+        weights: np.ndarray | None = None) -> FeasibleFit:
+    """The feasible identification of a stacked regressor (N*n_eq x n_base) and torques, each
+    row weighted by `weights` where given (identify --weighted); the torque errors are of the
+    torques as measured, the unconstrained one of the least squares of the same weights."""
     start = time.perf_counter()
-    prob = problem(result, W, y)
+    prob = problem(result, W, y, weights)
     phi, status = solve_fit(prob, options)
     mech, K = result.mechanism, prob.K
     phi_b = K @ phi
     ols = np.linalg.lstsq(prob.R, prob.c, rcond=None)[0]  # the least-squares phi_b, from the QR
     norm = max(np.linalg.norm(y), 1e-300)
-    outside = max(norm**2 - np.linalg.norm(prob.c) ** 2, 0.0)  # |y|^2 off W's column space
-    ols_error = math.sqrt(outside + np.linalg.norm(prob.R @ ols - prob.c) ** 2)
+    ols_error = float(np.linalg.norm(y - W @ ols))
     consistent_ols = realise(prob, ols, options) is not None
     bodies = [body_parameters(name, phi[k : k + BODY]) for name, k in body_blocks(mech)]
     joints = {n: float(phi[k]) for n, k, _, _ in joint_entries(mech)}

@@ -152,6 +152,17 @@ def fit_rows(result, data: Path, ident, options=None):
     return blocks.reshape(N * n_eq, n_base), np.asarray(ident.measured, dtype=float).reshape(N * n_eq)
 
 
+def row_weights(ident, rows: int):
+    """The weights of fit_rows' rows where identify chose WLS (--weighted): 1 / each joint's
+    noise (ident.noise_std), a sample's equations in turn; None for OLS."""
+    import numpy as np
+
+    if ident.chosen != "WLS":
+        return None
+    noise = np.array([ident.noise_std[e] for e in ident.coordinates])
+    return np.tile(1.0 / noise, rows // len(noise))
+
+
 def validation_errors(result, data: Path, ident, options, phi_b) -> dict | None:
     """The relative torque error |tau - W_b phi_b| / |tau| of the feasible phi_b on identify's
     validation data (its measured torques), beside the unconstrained estimate's there."""
@@ -185,7 +196,7 @@ def run(args, result, case: Path, data: Path, ident, options=None) -> Outcome | 
     fit_options = feasible_options(args, case, mech)
     out = Outcome({}, "")
     if args.feasible:
-        fit = feasible.fit(result, W, y, fit_options)
+        fit = feasible.fit(result, W, y, fit_options, row_weights(ident, len(W)))
         out.json.update(feasible.to_dict(fit))
         out.json["physical_consistency"] = (
             "feasible: standard parameters with positive masses and PSD "

@@ -78,11 +78,24 @@ def _import_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--name-angles", action="store_true",
                    help="rotations of the file that are no multiple of pi/12 become named angles A_<joint>_<roll|"
                         "pitch|yaw>, re-drawn and written in the weights (default: numbers of the file)")
+    g.add_argument("--friction", type=_friction_kinds, default=(), metavar="KINDS",
+                   help="friction parameters of each actuated joint: a comma list of viscous (FV), coulomb (FC) "
+                        "and offset (FO), as a mechanism file's options.friction")
+    g.add_argument("--armature", action="store_true",
+                   help="a rotor inertia parameter IA of each actuated joint, as a mechanism file's options.armature")
+
+
+def _friction_kinds(text: str) -> tuple[str, ...]:
+    from .io.mechanism import FRICTION_KINDS
+    kinds = tuple(k.strip() for k in text.split(","))
+    if not kinds or any(k not in FRICTION_KINDS for k in kinds) or len(set(kinds)) < len(kinds):
+        raise argparse.ArgumentTypeError(f"expected a comma list of {', '.join(FRICTION_KINDS)}, got {text!r}")
+    return kinds
 
 
 def _robot_options(args) -> dict:
     return {"merge_equal": args.merge_equal, "keep_fixed": args.keep_fixed, "floating_base": args.floating_base,
-            "name_angles": args.name_angles}
+            "name_angles": args.name_angles, "friction": args.friction, "armature": args.armature}
 
 
 def _observation_options(p: argparse.ArgumentParser) -> None:
@@ -174,6 +187,9 @@ def load_case(path: str | Path, args=None):
     before sympy is imported; other kinds (URDF, MJCF) go through io.parse.load, with the
     command's import options."""
     if Path(path).suffix.lower() in CASE_SUFFIXES:
+        if getattr(args, "friction", ()) or getattr(args, "armature", False):
+            raise InputError(str(path), "--friction/--armature", "a mechanism file gives its joint parameters "
+                                                                  "itself: options.friction, options.armature")
         from .io.reading import read_document
         data, lines = read_document(path)
         from .io.parse import parse_mechanism
@@ -355,6 +371,7 @@ def cmd_identify(args) -> int:
     from .identification import feasible_cli
     feasible_cli.check_before(args, case, data)
     result = _analyze(case, args)
+    _joint_terms_note(args, case, result.mechanism)
     estimate = ident.identify(result, data, options=options)
     name = result.mechanism.name
     extra = feasible_cli.run(args, result, case, data, estimate, options)  # --feasible, --export
@@ -369,6 +386,27 @@ def cmd_identify(args) -> int:
         ident.plot(estimate, args.plot)
     print(ident.to_text(estimate, name) + (f"\n\n{extra.text.strip()}" if extra else ""))
     return 0
+
+
+def _joint_terms_note(args, case: Path, mech) -> None:
+    """The joint damping, friction and armature of a URDF or MJCF that the fit leaves out
+    (no --friction or --armature for them), on stderr: the estimate absorbs what it can of
+    their torques."""
+    if getattr(args, "quiet", False) or case.suffix.lower() not in (".urdf", ".xml"):
+        return
+    from .identification.export import file_joint_terms
+    from .io.mechanism import FRICTION_PARAMETER
+    kinds = set(mech.joint_parameter_kinds)
+    left = [(text, attr, kind) for text, attr, kind in file_joint_terms(case) if kind not in kinds]
+    if not left:
+        return
+    missing = {kind for _, _, kind in left}
+    friction = [k for k, v in FRICTION_PARAMETER.items() if v in missing]
+    flags = ([f"--friction {','.join(friction)}"] if friction else []) + (["--armature"] if "IA" in missing else [])
+    shown = ", ".join(text for text, _, _ in left[:6]) + (f", and {len(left) - 6} more" if len(left) > 6 else "")
+    print(f"dimsym: note: {case}: the file's joints have terms the fit leaves out (no inertial parameters): "
+          f"{shown}; the estimate absorbs what it can of their torques ({' and '.join(flags)} identify them)",
+          file=sys.stderr)
 
 
 def _gain(text: str) -> tuple[str, float]:

@@ -460,7 +460,7 @@ def test_floating_base_urdf_feasible_and_exported(tmp_path):
     fit = feasible.fit(result, W, y, feasible.FeasibleOptions(prior=prior, prior_source="file"))
     assert all(b.mass > 0 and triangle(b.principal_moments) for b in fit.bodies) and len(fit.bodies) == 4
     robot = tmp_path / "floating.urdf"
-    robot.write_text(export_text(urdf, mech, fit.standard, floating_base=True))
+    robot.write_text(export_text(urdf, mech, fit.standard, floating_base=True)[0])
     exported = pin.buildModelFromUrdf(str(robot), pin.JointModelFreeFlyer())
     for k in range(3):
         np.testing.assert_allclose(
@@ -574,7 +574,7 @@ def test_mjcf_friction_written_to_the_joints(tmp_path):
     fit = feasible.fit(result, W, y)
     assert all(v >= 0 for v in fit.joints.values())
     robot = tmp_path / "out.xml"
-    robot.write_text(export_text(source, mech, fit.standard))
+    robot.write_text(export_text(source, mech, fit.standard)[0])
     e = mujoco.MjModel.from_xml_path(str(robot))
     rows = list(mech.actuated)  # the joints' rows in MuJoCo's joint order (all hinges and the slide)
     for attr, kind in (("dof_damping", "FV"), ("dof_frictionloss", "FC"), ("dof_armature", "IA")):
@@ -591,6 +591,83 @@ def test_mjcf_friction_written_to_the_joints(tmp_path):
         np.testing.assert_allclose(
             expected, base_regressor(result)(ed.qpos, ed.qvel, ed.qacc) @ fit.base, rtol=1e-7, atol=1e-7
         )
+
+
+def test_mjcf_joint_terms_through_the_command_line(tmp_path, capsys):
+    """An MJCF whose hinges have damping and armature, torques from MuJoCo's inverse dynamics
+    of it. Without --friction/--armature the fit leaves them out: a note says so, and the
+    export sets them to 0 (it kept the file's, on top of inertials that had absorbed part of
+    them: its torques were not the identified W_b phi_b). With --friction viscous --armature
+    they are identified (the torque error falls to the noise) and written, the file's damping
+    found again; either export's MuJoCo inverse dynamics is W_b phi_b of its fit."""
+    mujoco = pytest.importorskip("mujoco")
+    source = tmp_path / "arm.xml"
+    source.write_text(
+        (CASES / "mjcf" / "arm.xml").read_text().replace('type="hinge"', 'type="hinge" damping="0.3" armature="0.05"')
+    )
+    m = mujoco.MjModel.from_xml_path(str(source))
+    d = mujoco.MjData(m)
+    moving = [b.name for b in dimsym.load(source).bodies if b.joint != "fixed"]
+    rng = np.random.default_rng(13)
+    t, q, qd, qdd = fourier(m.nv, 500, rng)
+    tau = np.empty_like(q)
+    for k in range(len(t)):
+        d.qpos[:], d.qvel[:], d.qacc[:] = q[k], qd[k], qdd[k]
+        mujoco.mj_inverse(m, d)
+        tau[k] = d.qfrc_inverse
+    data = write_csv(tmp_path / "arm.csv", moving, t, q, qd, qdd, tau + 0.002 * rng.standard_normal(tau.shape))
+    errors = {}
+    for label, flags in (("left out", []), ("identified", ["--friction", "viscous", "--armature"])):
+        robot, out = tmp_path / f"{label[0]}.xml", tmp_path / f"{label[0]}.json"
+        code, cap = run(["identify", source, data, *flags, "--feasible", "--export", robot, "--json", out], capsys)
+        assert code == 0, cap.err
+        fit = json.loads(out.read_text())["feasible"]
+        errors[label] = fit["relative_error"]
+        e = mujoco.MjModel.from_xml_path(str(robot))
+        hinges = [j for j in range(e.njnt) if int(e.jnt_type[j]) == 3]
+        if label == "left out":
+            assert "the fit leaves out" in cap.err and "damping 0.3" in cap.err and "armature 0.05" in cap.err
+            assert "set to 0" in cap.out and not e.dof_damping.any() and not e.dof_armature.any()
+        else:
+            assert "leaves out" not in cap.err
+            np.testing.assert_allclose(e.dof_damping[[int(e.jnt_dofadr[j]) for j in hinges]], 0.3, rtol=0.05)
+        mech = dimsym.load(source, friction=("viscous",) if flags else (), armature=bool(flags))
+        result, phi_b = dimsym.analyze(mech), np.array([p["value"] for p in fit["base_parameters"]])
+        ed = mujoco.MjData(e)
+        for _ in range(3):
+            ed.qpos[:], ed.qvel[:], ed.qacc[:] = rng.uniform(-1, 1, (3, e.nv))
+            mujoco.mj_inverse(e, ed)
+            np.testing.assert_allclose(ed.qfrc_inverse, base_regressor(result)(ed.qpos, ed.qvel, ed.qacc) @ phi_b,
+                                       rtol=1e-7, atol=1e-7)
+    assert errors["identified"] < 0.2 * errors["left out"]
+
+
+def test_urdf_dynamics_the_fit_leaves_out_are_written_as_0(tmp_path, capsys):
+    """A URDF joint's <dynamics damping friction> that the fit does not identify: said by a note,
+    and 0 in the export (the file's values kept would add torques the identified model does not
+    have); with --friction viscous the damping is the identified FV and the friction 0."""
+    urdf, data = urdf_data(tmp_path, SPATIAL, noise=0.01)
+    text = urdf.read_text().replace('<child link="l2"/>', '<child link="l2"/><dynamics damping="0.7" friction="0.2"/>')
+    urdf.write_text(text)
+    for flags in ([], ["--friction", "viscous"]):
+        robot = tmp_path / f"out{len(flags)}.urdf"
+        code, cap = run(["identify", urdf, data, *flags, "--feasible", "--export", robot], capsys)
+        assert code == 0, cap.err
+        dynamics = ET.parse(robot).getroot().find("joint[@name='j_l2']/dynamics")
+        assert dynamics.get("friction") == "0" and "j_l2 friction 0.2" in cap.err + cap.out
+        if flags:
+            assert float(dynamics.get("damping")) >= 0 and "j_l2 damping" not in cap.err
+        else:
+            assert dynamics.get("damping") == "0" and "j_l2 damping 0.7" in cap.err and "set to 0" in cap.out
+
+
+def test_friction_flags_on_a_mechanism_file_are_refused(capsys):
+    """A mechanism file gives its joint parameters in its options: the flags are refused there."""
+    code, cap = run(["run", CASES / "puma560.yaml", "--friction", "viscous"], capsys)
+    assert code == 2 and "options.friction" in cap.err and cap.err.count("\n") == 1
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(CASES / "mjcf" / "arm.xml"), "--friction", "viscous,dry"])
+    assert info.value.code == 2 and "expected a comma list of viscous, coulomb, offset" in capsys.readouterr().err
 
 
 def test_prior_distance_bounds_the_estimate_and_prior_none_ignores_the_file(tmp_path):
@@ -663,7 +740,7 @@ def test_an_mjcf_closed_loop_is_written_back(tmp_path):
     W, y = feasible.stacked(result, Trajectory(tuple(mech.actuated), s.q[:, act], s.v[:, act], s.a[:, act], tau))
     fit = feasible.fit(result, W, y)
     robot = tmp_path / "out.xml"
-    robot.write_text(export_text(source, mech, fit.standard))
+    robot.write_text(export_text(source, mech, fit.standard)[0])
     written = file_prior(robot, mech)
     np.testing.assert_allclose(coefficient_matrix(result) @ np.nan_to_num(written), fit.base, rtol=1e-9, atol=1e-12)
     assert dimsym.load(robot).closures == mech.closures

@@ -183,6 +183,29 @@ def test_cli_physics_passes_in_one_line_on_a_urdf_arm(tmp_path):
     assert "pinocchio URDF model" in physics[0] and "rank 13, n_base 13" in physics[0]
 
 
+@pytest.mark.parametrize("robot", ["urdf", "mjcf"])
+def test_physics_with_joint_parameters_counts_them_beside_the_engines_regressor(tmp_path, robot):
+    """--friction and --armature add joint parameters that regroup with inertial ones (IA with
+    a first joint's ZZ): the engine's regressor (its joint terms off) with their columns has the
+    rank of the result (it said MISMATCH, 25 against 35, on the MJCF arm); without the flags
+    check says which options run had."""
+    if robot == "mjcf":
+        pytest.importorskip("mujoco")
+        source = ROOT / "cases" / "mjcf" / "arm.xml"
+    else:
+        source = write(tmp_path, "arm.urdf", ARM_URDF.format(roll="1.5707963267948966"))
+    flags = ["--friction", "viscous,coulomb,offset", "--armature"]
+    out = tmp_path / "arm.json"
+    assert cli("run", source, "--json", out, "--quiet", *flags).returncode == 0
+    done = cli("check", source, out, "--physics", *flags)
+    physics = [line for line in done.stdout.splitlines() if line.startswith("physics")]
+    assert done.returncode == 0 and len(physics) == 1 and physics[0].endswith(": ok"), done.stdout + done.stderr
+    n_base = json.loads(out.read_text())["n_base"]
+    assert f"rank {n_base}, n_base {n_base}" in physics[0]
+    done = cli("check", source, out)
+    assert done.returncode == 2 and "--friction, --armature" in done.stderr
+
+
 def test_snapped_angles_are_measured_not_hidden(tmp_path):
     """The importer writes rpy 1.5708 as pi/2 (3.7e-6 rad off): the torques then differ from the
     engine's by about that, which the check explains by the frames' difference and says so."""

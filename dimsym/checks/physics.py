@@ -9,7 +9,8 @@ importer's dynamics: it compares
 with the torques of the file's own engine at random states, where phi_b = K phi are the base
 values (`regressor.base_values`) of the standard parameters phi read from the file's own
 inertials, and it compares the rank of the engine's own regressor with the number of base
-parameters of the result.
+parameters of the result (beside the columns of the joint parameters where the result has
+them, `joint_columns`: those are no inertial parameters, switched off in the engine).
 
 Engines:
 - MJCF: MuJoCo's `mj_inverse` (`qfrc_inverse`) on a copy of the compiled model with joint
@@ -164,7 +165,29 @@ def relative_error(tau_d: np.ndarray, tau_e: np.ndarray, labels: list[str]) -> t
     return (float(err[k]), labels[k]) if err.size else (0.0, "-")
 
 
-def regressor_rank(Y: np.ndarray) -> int:
+def joint_columns(mech: Mechanism, states: list) -> np.ndarray | None:
+    """The columns of the joint parameters (IA qdd, FV qd, FC sign(qd), FO at each joint's own
+    coordinate) at the states, stacked as the engine's regressor rows; None without any. They
+    are no inertial parameters: the engine's copy has them switched off, and these are their
+    definition, not the engine's."""
+    parameters = [(kind, body) for kind, body in mech.parameters if kind in ("IA", "FV", "FC", "FO")]
+    if not parameters:
+        return None
+    bodies = [mech.body(b) for b in mech.actuated]
+    start = np.cumsum([6 if mech.floating else 0] + [b.dof for b in bodies])
+    row = {b.name: int(start[k]) for k, b in enumerate(bodies)}
+    n_rows = int(start[-1])
+    blocks = []
+    for s in states:
+        J = np.zeros((n_rows, len(parameters)))
+        for c, (kind, body) in enumerate(parameters):
+            k = row[body]
+            J[k, c] = {"IA": s.qdd[k], "FV": s.qd[k], "FC": np.sign(s.qd[k]), "FO": 1.0}[kind]
+        blocks.append(J)
+    return np.vstack(blocks)
+
+
+def regressor_rank(Y: np.ndarray, joints: np.ndarray | None = None) -> int:
     """The rank of an engine regressor with ten columns per body ([XX..ZZ, MX..MZ, M] of each),
     as dimsym decides ranks (unit columns, linalg.RANK_TOL), after zeroing the columns whose norm
     is below NOISE of the largest of their kind (inertia, first moment, mass: one unit each),
@@ -172,14 +195,14 @@ def regressor_rank(Y: np.ndarray) -> int:
     NOISE of the largest such torque (where a whole kind has no effect, as the masses of bodies
     turning about their own origins: its largest column is rounding too): a column of no effect
     computed from differences of torques is rounding, which unit columns would make as large as
-    any other."""
+    any other. `joints`: the joint parameters' columns (joint_columns), with the others."""
     norms = np.linalg.norm(Y, axis=0).reshape(-1, 10)
     kinds = [slice(0, 6), slice(6, 9), slice(9, 10)]
     torques = norms * np.repeat([BODY_SIZE ** 2, BODY_SIZE, 1.0], [6, 3, 1])
     keep = torques > NOISE * torques.max(initial=0.0)
     for k in kinds:
         keep[:, k] &= norms[:, k] > NOISE * norms[:, k].max(initial=0.0)
-    Yn, _ = unit_columns(Y[:, keep.ravel()])
+    Yn, _ = unit_columns(Y[:, keep.ravel()] if joints is None else np.hstack([Y[:, keep.ravel()], joints]))
     return rank(np.linalg.svd(Yn, compute_uv=False)) if Yn.size else 0
 
 
@@ -220,8 +243,8 @@ def compare(engine, result, seed: int = SEED) -> PhysicsReport:
     error, where = relative_error(tau_d, tau_e, engine.labels)
     Y = engine.regressor(engine_states, rng)
     frames, frames_where = frame_difference(mech, engine.reference_frames())
-    return PhysicsReport(engine.name, n, len(result.base_parameters), regressor_rank(Y), error, where,
-                         frames, frames_where)
+    return PhysicsReport(engine.name, n, len(result.base_parameters), regressor_rank(Y, joint_columns(mech, states)),
+                         error, where, frames, frames_where)
 
 
 def frame_difference(mech: Mechanism, engine_frames: dict[str, np.ndarray]) -> tuple[float, str]:

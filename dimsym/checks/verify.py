@@ -131,7 +131,7 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
         raise InputError(path, "n_standard", f"expected {len(params)}, the standard parameters of this case, got "
                                              f"{claimed}: the result is of another mechanism (another file, or "
                                              "the same with other import options: give check those run had, "
-                                             "--floating-base, --keep-fixed)")
+                                             "--floating-base, --keep-fixed, --friction, --armature)")
     _same_named_angles(mech, data, path)
     if len(rows) > len(params):
         raise InputError(path, "base_parameters", f"expected at most {len(params)} base parameters (the "

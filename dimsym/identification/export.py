@@ -112,8 +112,9 @@ def _text(root: ET.Element) -> str:
 
 
 # ---------------------------------------------------------------- URDF source
-def urdf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:
-    """The source URDF with the identified inertials and friction (module doc)."""
+def urdf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> tuple[str, list[str]]:
+    """The source URDF with the identified inertials and friction (module doc), and the joint
+    terms it set to 0."""
     from ..io.urdf import read_xml
     from .inertials import urdf_links
 
@@ -126,22 +127,73 @@ def urdf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) 
             _replace(link, "inertial", _inertial_urdf(bodies[c.row]))
         elif c.row != "base" and c.row in bodies:
             _replace(link, "inertial", None)
+    zeroed: list[str] = []
     for joint in root.findall("joint"):
         child = joint.find("child").get("link")
         values = joints.get(carried[child].row, {}) if carried[child].own else {}
-        _set_dynamics(joint, values)
-    return _text(root)
+        zeroed += _set_dynamics(joint, values)
+    return _text(root), zeroed
 
 
-def _set_dynamics(joint: ET.Element, values: dict[str, float]) -> None:
-    """damping = FV, friction = FC on a joint's <dynamics> (created when needed)."""
-    attrs = {k: _num(values[v]) for k, v in (("damping", "FV"), ("friction", "FC")) if v in values}
-    if not attrs:
-        return
+URDF_JOINT_TERMS = (("damping", "FV"), ("friction", "FC"))  # <dynamics> attribute, dimsym's kind
+MJCF_JOINT_TERMS = (("damping", "FV", "dof_damping"), ("frictionloss", "FC", "dof_frictionloss"),
+                    ("armature", "IA", "dof_armature"))  # joint attribute, kind, MuJoCo's compiled field
+
+
+def _set_dynamics(joint: ET.Element, values: dict[str, float]) -> list[str]:
+    """damping = FV, friction = FC on a joint's <dynamics> (created when needed), and 0 for
+    those the file gives and the fit did not identify: the written robot's torques are then
+    the identified model's (W_b phi_b), not those plus the file's. The ones set to 0, said."""
     dynamics = joint.find("dynamics")
-    if dynamics is None:
-        dynamics = ET.SubElement(joint, "dynamics")
-    dynamics.attrib.update(attrs)
+    attrs = {k: _num(values[v]) for k, v in URDF_JOINT_TERMS if v in values}
+    unknown = [k for k, v in URDF_JOINT_TERMS if v not in values and dynamics is not None and _nonzero(dynamics.get(k))]
+    zeroed = [f"{joint.get('name')} {k} {dynamics.get(k)}" for k in unknown]
+    attrs.update({k: "0" for k in unknown})
+    if attrs:
+        if dynamics is None:
+            dynamics = ET.SubElement(joint, "dynamics")
+        dynamics.attrib.update(attrs)
+    return zeroed
+
+
+def _nonzero(text: str | None) -> bool:
+    """An attribute that is there and not a number 0 (one that is no number counts)."""
+    if text is None:
+        return False
+    try:
+        return float(text) != 0
+    except ValueError:
+        return True
+
+
+def file_joint_terms(source: Path) -> list[tuple[str, str, str]]:
+    """The joint damping, friction and armature a URDF or MJCF gives (MJCF's as compiled,
+    defaults included), each as ('joint attribute value', attribute, dimsym's kind): what
+    identify leaves out unless --friction and --armature ask for them."""
+    from ..io.urdf import read_xml
+
+    if source.suffix.lower() == ".urdf":
+        return [(f"{j.get('name')} {k} {d.get(k)}", k, kind) for j in read_xml(source).findall("joint")
+                for d in [j.find("dynamics")] if d is not None for k, kind in URDF_JOINT_TERMS if _nonzero(d.get(k))]
+    from ..io.mjcf_files import compile_model
+
+    model = compile_model(source)
+    return [(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}", attr, kind)
+            for j in range(model.njnt) for attr, kind, field in MJCF_JOINT_TERMS
+            for values in [_dof_values(model, j, field)] if values.any()]
+
+
+def _dof_values(model, j: int, field: str) -> np.ndarray:
+    """A compiled per-dof field (dof_damping, ...) of joint j's degrees of freedom."""
+    n = {0: 6, 1: 3}.get(int(model.jnt_type[j]), 1)  # free, ball, slide / hinge
+    start = int(model.jnt_dofadr[j])
+    return np.asarray(getattr(model, field)[start:start + n])
+
+
+def _mjcf_joint_name(model, j: int) -> str:
+    import mujoco
+
+    return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint {j}"
 
 
 # ---------------------------------------------------------------- MJCF source
@@ -167,8 +219,9 @@ def _xml_joints(bodies: list[ET.Element]) -> list[ET.Element]:
     return [j for b in bodies for j in b if j.tag in ("joint", "freejoint")]
 
 
-def mjcf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:
-    """The source MJCF with the identified inertials and joint friction (module doc)."""
+def mjcf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> tuple[str, list[str]]:
+    """The source MJCF with the identified inertials and joint friction (module doc), and the
+    joint terms it set to 0."""
     from ..io.mjcf_files import compile_model
     from ..io.urdf import read_xml
     from .inertials import mjcf_bodies, mjcf_joint_rows
@@ -204,22 +257,32 @@ def mjcf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) 
             )
         elif c.row != "base" and c.row in bodies:
             _replace(element, "inertial", ET.Element("inertial", pos="0 0 0", mass="0", diaginertia="0 0 0"))
-    _mjcf_friction(_xml_joints(elements), mjcf_joint_rows(source, model, keep_fixed, floating), joint_values(mech, phi))
+    zeroed = _mjcf_friction(_xml_joints(elements), model, mjcf_joint_rows(source, model, keep_fixed, floating),
+                            joint_values(mech, phi))
     for compiler in root.findall("compiler"):
         for attr in COMPILER_DROPPED:
             compiler.attrib.pop(attr, None)
         if compiler.get("inertiafromgeom") == "true":
             compiler.set("inertiafromgeom", "auto")
-    return _text(root)
+    return _text(root), zeroed
 
 
-def _mjcf_friction(elements: list[ET.Element], joint_rows: dict[int, str], joints: dict[str, dict]) -> None:
+def _mjcf_friction(elements: list[ET.Element], model, joint_rows: dict[int, str], joints: dict[str, dict]
+                   ) -> list[str]:
     """damping = FV, frictionloss = FC, armature = IA on each hinge and slide joint (a ball's
-    three rows have no one scalar to go to)."""
-    for j, row in joint_rows.items():
-        for attr, kind in (("damping", "FV"), ("frictionloss", "FC"), ("armature", "IA")):
-            if kind in joints.get(row, {}):
-                elements[j].set(attr, _num(joints[row][kind]))
+    three rows have no one scalar to go to), and 0 on every joint (but a <freejoint>) for
+    those the compiled file gives and the fit did not identify, as _set_dynamics. The ones
+    set to 0, said."""
+    zeroed = []
+    for j, element in enumerate(elements):
+        identified = joints.get(joint_rows[j], {}) if j in joint_rows else {}
+        for attr, kind, field in MJCF_JOINT_TERMS:
+            if kind in identified:
+                element.set(attr, _num(identified[kind]))
+            elif element.tag == "joint" and (values := _dof_values(model, j, field)).any():
+                element.set(attr, "0")
+                zeroed.append(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}")
+    return zeroed
 
 
 # ---------------------------------------------------------------- mechanism file
@@ -296,12 +359,13 @@ def check_mechanism(source: Path, target: Path, mech: Mechanism) -> None:
                                                   "from that file")
 
 
-def export_text(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> str:
-    """The exported file's text for identified standard parameters phi (consistent)."""
+def export_text(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) -> tuple[str, list[str]]:
+    """The exported file's text for identified standard parameters phi (consistent), and the
+    joint terms of the source it set to 0 ('joint attribute value', _set_dynamics)."""
     check_principal(bodies_of(mech, phi))
     kind = source.suffix.lower()
     if kind == ".urdf":
         return urdf_copy(source, mech, phi, **import_options)
     if kind == ".xml":
         return mjcf_copy(source, mech, phi, **import_options)
-    return table_urdf(mech, phi)
+    return table_urdf(mech, phi), []

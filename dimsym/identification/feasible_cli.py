@@ -152,6 +152,12 @@ def fit_rows(result, data: Path, ident, options=None):
     return blocks.reshape(N * n_eq, n_base), np.asarray(ident.measured, dtype=float).reshape(N * n_eq)
 
 
+def _listed(items: list[str], most: int = 6) -> str:
+    """The first `most` items, and how many more."""
+    more = f", and {len(items) - most} more" if len(items) > most else ""
+    return ", ".join(items[:most]) + more
+
+
 def row_weights(ident, rows: int):
     """The weights of fit_rows' rows where identify chose WLS (--weighted): 1 / each joint's
     noise (ident.noise_std), a sample's equations in turn; None for OLS."""
@@ -232,11 +238,8 @@ def export(args, result, case: Path, phi) -> str:
     from . import export as writer
 
     target = Path(args.export)
-    write_output(
-        target,
-        writer.export_text(case, result.mechanism, phi, **_import(args)),
-        _inputs(args, Path(args.case), Path(args.data)),
-    )
+    text, zeroed = writer.export_text(case, result.mechanism, phi, **_import(args))
+    write_output(target, text, _inputs(args, Path(args.case), Path(args.data)))
     kinds = set(result.mechanism.joint_parameter_kinds)
     what = "the identified inertials" + (" and friction" if kinds & {"FV", "FC"} else "")
     notes = (
@@ -246,4 +249,7 @@ def export(args, result, case: Path, phi) -> str:
     )
     if "IA" in kinds and target.suffix.lower() == ".urdf":
         notes.append("armature has no place in URDF: not written")
+    if zeroed:
+        notes.append(f"the file's joint terms the fit did not identify set to 0, so that the robot written "
+                     f"has the identified torques (--friction, --armature identify them): {_listed(zeroed)}")
     return f"wrote {target}: {what}" + "".join(f"; {n}" for n in notes)

@@ -523,7 +523,8 @@ ROBOT_SUFFIXES = (".urdf", ".xml")  # robot descriptions, converted on reading (
 
 def load(path: str | Path, **import_options) -> Mechanism:
     """Read and validate a mechanism file, or a URDF (.urdf) or MJCF (.xml) robot converted on
-    the way; `import_options` (merge_equal, keep_fixed, floating_base) apply to those."""
+    the way; `import_options` (merge_equal, keep_fixed, floating_base, name_angles, friction,
+    armature: robot_document) apply to those."""
     suffix = Path(path).suffix.lower()
     if suffix in ROBOT_SUFFIXES:
         doc = robot_document(path, **import_options)
@@ -551,10 +552,17 @@ def _named_in_source(exc: InputError, doc: dict) -> InputError:
                       "import` writes out)", exc.line)
 
 
-def robot_document(path: str | Path, **import_options) -> dict:
-    """The mechanism document of a URDF or MJCF file (the dict a YAML file would give)."""
+def robot_document(path: str | Path, friction: tuple[str, ...] = (), armature: bool = False,
+                   **import_options) -> dict:
+    """The mechanism document of a URDF or MJCF file (the dict a YAML file would give);
+    `friction` and `armature` become its options (a mechanism file's options.friction and
+    options.armature: the joint parameters identify estimates)."""
     if Path(path).suffix.lower() == ".urdf":
         from .urdf import urdf_document
-        return urdf_document(path, **import_options)
-    from .mjcf import mjcf_document
-    return mjcf_document(path, **import_options)
+        doc = urdf_document(path, **import_options)
+    else:
+        from .mjcf import mjcf_document
+        doc = mjcf_document(path, **import_options)
+    if friction or armature:
+        doc["options"] = {**(doc.get("options") or {}), "friction": list(friction), "armature": armature}
+    return doc

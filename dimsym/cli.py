@@ -371,7 +371,11 @@ def cmd_identify(args) -> int:
     from .identification import feasible_cli
     feasible_cli.check_before(args, case, data)
     result = _analyze(case, args)
-    _joint_terms_note(args, case, result.mechanism)
+    if not getattr(args, "quiet", False):
+        from .identification.export import joint_terms_note
+        note = joint_terms_note(case, result.mechanism)
+        if note:
+            print(f"dimsym: note: {note}", file=sys.stderr)
     estimate = ident.identify(result, data, options=options)
     name = result.mechanism.name
     extra = feasible_cli.run(args, result, case, data, estimate, options)  # --feasible, --export
@@ -386,27 +390,6 @@ def cmd_identify(args) -> int:
         ident.plot(estimate, args.plot)
     print(ident.to_text(estimate, name) + (f"\n\n{extra.text.strip()}" if extra else ""))
     return 0
-
-
-def _joint_terms_note(args, case: Path, mech) -> None:
-    """The joint damping, friction and armature of a URDF or MJCF that the fit leaves out
-    (no --friction or --armature for them), on stderr: the estimate absorbs what it can of
-    their torques."""
-    if getattr(args, "quiet", False) or case.suffix.lower() not in (".urdf", ".xml"):
-        return
-    from .identification.export import file_joint_terms
-    from .io.mechanism import FRICTION_PARAMETER
-    kinds = set(mech.joint_parameter_kinds)
-    left = [(text, attr, kind) for text, attr, kind in file_joint_terms(case) if kind not in kinds]
-    if not left:
-        return
-    missing = {kind for _, _, kind in left}
-    friction = [k for k, v in FRICTION_PARAMETER.items() if v in missing]
-    flags = ([f"--friction {','.join(friction)}"] if friction else []) + (["--armature"] if "IA" in missing else [])
-    shown = ", ".join(text for text, _, _ in left[:6]) + (f", and {len(left) - 6} more" if len(left) > 6 else "")
-    print(f"dimsym: note: {case}: the file's joints have terms the fit leaves out (no inertial parameters): "
-          f"{shown}; the estimate absorbs what it can of their torques ({' and '.join(flags)} identify them)",
-          file=sys.stderr)
 
 
 def _gain(text: str) -> tuple[str, float]:

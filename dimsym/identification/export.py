@@ -183,6 +183,32 @@ def file_joint_terms(source: Path) -> list[tuple[str, str, str]]:
             for values in [_dof_values(model, j, field)] if values.any()]
 
 
+def listed(items: list[str], most: int = 6) -> str:
+    """The first `most` items, and how many more."""
+    more = f", and {len(items) - most} more" if len(items) > most else ""
+    return ", ".join(items[:most]) + more
+
+
+def joint_terms_note(source: Path, mech: Mechanism) -> str | None:
+    """The joint damping, friction and armature of a URDF or MJCF that the fit leaves out (not
+    asked by --friction or --armature), said: the estimate absorbs what it can of their
+    torques. None where there are none, or the source is a mechanism file."""
+    from ..io.mechanism import FRICTION_PARAMETER
+
+    if source.suffix.lower() not in SUFFIXES:
+        return None
+    kinds = set(mech.joint_parameter_kinds)
+    left = [(text, kind) for text, _, kind in file_joint_terms(source) if kind not in kinds]
+    if not left:
+        return None
+    missing = {kind for _, kind in left}
+    friction = [k for k, v in FRICTION_PARAMETER.items() if v in missing]
+    flags = ([f"--friction {','.join(friction)}"] if friction else []) + (["--armature"] if "IA" in missing else [])
+    return (f"{source}: the file's joints have terms the fit leaves out (no inertial parameters): "
+            f"{listed([text for text, _ in left])}; the "
+            f"estimate absorbs what it can of their torques ({' and '.join(flags)} identify them)")
+
+
 def _dof_values(model, j: int, field: str) -> np.ndarray:
     """A compiled per-dof field (dof_damping, ...) of joint j's degrees of freedom."""
     n = {0: 6, 1: 3}.get(int(model.jnt_type[j]), 1)  # free, ball, slide / hinge

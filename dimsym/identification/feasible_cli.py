@@ -152,12 +152,6 @@ def fit_rows(result, data: Path, ident, options=None):
     return blocks.reshape(N * n_eq, n_base), np.asarray(ident.measured, dtype=float).reshape(N * n_eq)
 
 
-def _listed(items: list[str], most: int = 6) -> str:
-    """The first `most` items, and how many more."""
-    more = f", and {len(items) - most} more" if len(items) > most else ""
-    return ", ".join(items[:most]) + more
-
-
 def row_weights(ident, rows: int):
     """The weights of fit_rows' rows where identify chose WLS (--weighted): 1 / each joint's
     noise (ident.noise_std), a sample's equations in turn; None for OLS."""
@@ -251,5 +245,5 @@ def export(args, result, case: Path, phi) -> str:
         notes.append("armature has no place in URDF: not written")
     if zeroed:
         notes.append(f"the file's joint terms the fit did not identify set to 0, so that the robot written "
-                     f"has the identified torques (--friction, --armature identify them): {_listed(zeroed)}")
+                     f"has the identified torques (--friction, --armature identify them): {writer.listed(zeroed)}")
     return f"wrote {target}: {what}" + "".join(f"; {n}" for n in notes)

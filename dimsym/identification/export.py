@@ -136,6 +136,7 @@ def urdf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) 
 
 
 URDF_JOINT_TERMS = (("damping", "FV"), ("friction", "FC"))  # <dynamics> attribute, dimsym's kind
+URDF_MOVING = ("revolute", "continuous", "prismatic")  # the joint types whose <dynamics> act
 MJCF_JOINT_TERMS = (("damping", "FV", "dof_damping"), ("frictionloss", "FC", "dof_frictionloss"),
                     ("armature", "IA", "dof_armature"))  # joint attribute, kind, MuJoCo's compiled field
 
@@ -144,9 +145,10 @@ def _set_dynamics(joint: ET.Element, values: dict[str, float]) -> list[str]:
     """damping = FV, friction = FC on a joint's <dynamics> (created when needed), and 0 for
     those the file gives and the fit did not identify: the written robot's torques are then
     the identified model's (W_b phi_b), not those plus the file's. The ones set to 0, said."""
-    dynamics = joint.find("dynamics")
+    dynamics, moving = joint.find("dynamics"), joint.get("type") in URDF_MOVING
     attrs = {k: _num(values[v]) for k, v in URDF_JOINT_TERMS if v in values}
-    unknown = [k for k, v in URDF_JOINT_TERMS if v not in values and dynamics is not None and _nonzero(dynamics.get(k))]
+    unknown = [k for k, v in URDF_JOINT_TERMS
+               if moving and v not in values and dynamics is not None and _nonzero(dynamics.get(k))]
     zeroed = [f"{joint.get('name')} {k} {dynamics.get(k)}" for k in unknown]
     attrs.update({k: "0" for k in unknown})
     if attrs:
@@ -174,7 +176,8 @@ def file_joint_terms(source: Path) -> list[tuple[str, str, str]]:
 
     if source.suffix.lower() == ".urdf":
         return [(f"{j.get('name')} {k} {d.get(k)}", k, kind) for j in read_xml(source).findall("joint")
-                for d in [j.find("dynamics")] if d is not None for k, kind in URDF_JOINT_TERMS if _nonzero(d.get(k))]
+                if j.get("type") in URDF_MOVING for d in [j.find("dynamics")] if d is not None
+                for k, kind in URDF_JOINT_TERMS if _nonzero(d.get(k))]
     from ..io.mjcf_files import compile_model
 
     model = compile_model(source)

@@ -236,7 +236,8 @@ def test_feasible_fit_of_a_spatial_urdf_arm_and_its_export(tmp_path, capsys):
 def test_weighted_feasible_fit_weights_the_rows_as_wls(tmp_path, capsys):
     """With --weighted the feasible fit weights each joint's rows by 1 / its noise, as WLS: with
     noise levels 200x apart, the feasible base values are WLS's to a small part of their
-    distance from OLS's (it fitted OLS's rows), and the exported robot reproduces them."""
+    distance from OLS's (it fitted OLS's rows), and the exported robot reproduces them.
+    Without --weighted, a note says that OLS's std assume one noise level."""
     urdf, data = urdf_data(tmp_path, SPATIAL, n=600)
     rng = np.random.default_rng(11)
     rows = list(csv.reader(data.open()))
@@ -246,9 +247,11 @@ def test_weighted_feasible_fit_weights_the_rows_as_wls(tmp_path, capsys):
             row[k] = repr(float(row[k]) + sigma * rng.standard_normal())
     with data.open("w", newline="") as f:
         csv.writer(f).writerows(rows)
+    code, cap = run(["identify", urdf, data], capsys)  # OLS: a note says its std assume one noise level
+    assert code == 0 and "noise levels differ" in cap.out and "--weighted gives WLS" in cap.out
     out, robot = tmp_path / "fit.json", tmp_path / "identified.urdf"
     code, cap = run(["identify", urdf, data, "--weighted", "--feasible", "--json", out, "--export", robot], capsys)
-    assert code == 0, cap.err
+    assert code == 0 and "noise levels differ" not in cap.out, cap.err
     doc = json.loads(out.read_text())
     values = {key: np.array([p["value"] for p in doc[key]]) for key in ("ordinary_least_squares",
                                                                           "weighted_least_squares")}

@@ -126,6 +126,9 @@ class Identification:
         return self.weighted if self.chosen == "WLS" else self.ordinary
 
 
+NOISE_SPREAD = 10.0  # the joints' noise levels differ more than this: identify suggests --weighted
+
+
 def _least_squares(R: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """phi and the inverse normal matrix (W^T W)^-1 = (R^T R)^-1 from W's R and Q^T y
     (linalg.reduced_system), through the SVD of R (rank checked by the caller)."""
@@ -354,6 +357,11 @@ def to_text(ident: Identification, mechanism_name: str) -> str:
     for b, g in (d["drive_gains"] or {}).items():
         lines.append(f"drive gain {b}: {g['gain']:.6g}" + (f" ± {g['std']:.3g} (identified)" if g["identified"]
                                                            else " (given)"))
+    noise = [v for v in ident.noise_std.values() if v > 0]
+    if ident.chosen == "OLS" and noise and max(noise) > NOISE_SPREAD * min(noise):
+        lines.append(f"note: the joints' noise levels differ {max(noise) / min(noise):.0f}x (noise_std): OLS's std "
+                     "assume one level, and OLS weighs the noisy joints as much as the precise ones; --weighted "
+                     "gives WLS, whose std hold")
     return "\n".join(lines)
 
 

@@ -18,6 +18,7 @@ states and G = dq_tree/dq_actuated (closing loops is dimsym's job, not the gener
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -92,9 +93,18 @@ def _renamed(expr: sp.Expr, f: _Forms) -> sp.Expr:
     return expr.xreplace({s: sp.Symbol(n) for s, n in f.inputs.items() if n != str(s)})
 
 
+def comment_text(text: str) -> str:
+    """Text of the file (a mechanism's name) as a generated file's comment or docstring holds it:
+    one line, each character that could end a comment or string in a target language or start
+    an escape (quotes, backslash, *, /, #, %, =, {, }) written as _. A name with a docstring's
+    closing quotes ran as Python code when the module was imported."""
+    return re.sub(r"[^\w .,:;()+\-\[\]<>@!?]", "_", " ".join(text.split()))
+
+
 def _header_lines(result: Result, f: _Forms, constants: str) -> list[str]:
     mech = result.mechanism
-    lines = [f"written by dimsym {__version__} from {mech.name}", f"standard parameters (phi): {' '.join(f.standard)}",
+    lines = [f"written by dimsym {__version__} from {comment_text(mech.name)}",
+             f"standard parameters (phi): {' '.join(f.standard)}",
              f"base parameters (phi_b): {' '.join(f.base)}"]
     if constants == "args":
         lines.append(f"CONSTANTS (c): {' '.join(f.constants)}")
@@ -288,7 +298,8 @@ def regressor_python(result: Result) -> str:
                  for body, master, ratio, offset in reg.model.resolved_couplings] if not reg.closed else []
     coupling = reg.coupling.tolist() if couplings else None
     lines = [
-        f'"""Base regressor of {result.mechanism.name}, written by dimsym {__version__}: tau = W_b @ phi_b.',
+        f'"""Base regressor of {comment_text(result.mechanism.name)}, written by dimsym {__version__}: '
+        'tau = W_b @ phi_b.',
         "",
         f"phi_b order (BASE): {' '.join(reg.names)}",
         "Geometry baked in: " + " ".join(f"{n}={v!r}" for n, v in result.mechanism.geometry.items()),

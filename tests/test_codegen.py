@@ -196,6 +196,33 @@ bodies:
     assert "end_ = c(" in generate(result, "matlab", "args")["base_parameters.m"]
 
 
+HOSTILE_NAME = ('x """ + str(open(__file__ + ".ran", "w")) + """ */ int pwned = 1; /* \\input{x} % # =# '
+                "\\n next line")
+
+
+def test_a_mechanism_name_cannot_end_a_comment_of_the_generated_code(write_case, tmp_path):
+    """The mechanism's name (free text of the file) goes into each generated file's header: one
+    that closed the Python docstring ran its code at import, and one with */ put code into the
+    C files. Now the Python module imports without running it, and in every language the name
+    is one line holding none of the characters that end a comment or string."""
+    import yaml
+    result = dimsym.analyze(write_case(yaml.safe_dump({
+        "name": HOSTILE_NAME, "convention": "mdh", "lengths": {"L1": 0.3},
+        "bodies": [{"name": "1", "parent": "base", "joint": "revolute", "alpha": 0, "a": 0, "theta": "q", "d": 0},
+                   {"name": "2", "parent": "1", "joint": "revolute", "alpha": 0, "a": "L1", "theta": "q", "d": 0}]})))
+    for language in ("python", "c", "matlab", "julia"):
+        files = generate(result, language, "args")
+        for text in files.values():
+            line = next((x for x in text.splitlines() if "from x" in x or "regressor of x" in x), None)
+            name = re.split(r"(?:from|regressor of) x", line, maxsplit=1)[-1] if line else ""
+            assert not re.search(r'"|\*/|/\*|\\|#|%|=', name.split(", written by")[0]), line
+        if language == "python":
+            write(files, tmp_path)
+            for name in files:
+                import_file(tmp_path / name)
+            assert not list(tmp_path.glob("*.ran"))
+
+
 @pytest.mark.parametrize("case", ["puma560_friction.yaml", "torso_two_arms.yaml", "urdf/ur5_robot.urdf", "gripper"])
 def test_generated_base_regressor_matches_dimsyms(tmp_path, case, write_case):
     """Also a URDF (joint axes along y and unaligned ones kept as they are) and a tree with

@@ -104,3 +104,13 @@ def test_the_table_compiles_with_pdflatex(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout[-2000:]
     assert (tmp_path / "paper.pdf").exists()
+
+
+def test_a_backslash_or_line_break_of_the_name_is_printed_not_run():
+    """The mechanism's name is free text: a backslash in it reached the table as a command
+    (\\input{...} ran in the document); now it is \\textbackslash{}, and the name one line."""
+    result = analysed("planar2r.yaml")
+    named = replace(result, mechanism=replace(result.mechanism, name="arm \\input{secret} \\end{table}\n% x"))
+    caption = next(line for line in to_latex_table(named).splitlines() if r"\caption" in line)
+    assert r"\textbackslash{}input\{secret\} \textbackslash{}end\{table\} \% x" in caption
+    assert r"\input" not in caption and r"\end{table}" not in caption

@@ -84,7 +84,11 @@ def grouped_by_body(result: Result) -> list[tuple[str, list[BaseParameter]]]:
 
 
 def _escape(text: str) -> str:
-    return re.sub(r"([&%$#_{}])", r"\\\1", text).replace("~", r"\textasciitilde{}").replace("^", r"\^{}")
+    """Text of the file (a mechanism's name) as LaTeX prints it: no character of it a command
+    (a backslash was copied as it is: \\input{...} in a name ran in the document), and one line."""
+    text = " ".join(text.split()).replace("\\", "\0")
+    text = re.sub(r"([&%$#_{}])", r"\\\1", text).replace("~", r"\textasciitilde{}").replace("^", r"\^{}")
+    return text.replace("\0", r"\textbackslash{}")
 
 
 def to_latex_table(result: Result, factor: bool = False) -> str:

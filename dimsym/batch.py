@@ -52,9 +52,20 @@ def cases_in(folder: Path) -> list[Path]:
 
 
 def output_stems(cases: list[Path]) -> dict[Path, str]:
-    """One output name per case: the stem, or the whole file name where stems collide."""
+    """One output name per case, distinct (letter case aside: a file system may not tell them
+    apart): the stem, or the whole file name where stems collide, with _2, _3, ... where that
+    is taken too (p.yaml and p.yml beside p_yaml.yaml wrote one p_yaml result for two cases)."""
     stems = [c.stem for c in cases]
-    return {c: c.stem if stems.count(c.stem) == 1 else c.name.replace(".", "_") for c in cases}
+    out: dict[Path, str] = {}
+    used: set[str] = set()
+    for c in cases:
+        name = c.stem if stems.count(c.stem) == 1 else c.name.replace(".", "_")
+        unique, k = name, 2
+        while unique.lower() in used:
+            unique, k = f"{name}_{k}", k + 1
+        used.add(unique.lower())
+        out[c] = unique
+    return out
 
 
 def outputs(out: Path, stem: str) -> tuple[Path, Path]:

@@ -10,6 +10,7 @@ import sys
 
 import pytest
 
+import dimsym
 from dimsym.batch import BatchRun, run_batch
 from dimsym.cli import main
 from dimsym.io.files import atomic_write
@@ -124,3 +125,18 @@ def test_atomic_write_keeps_the_old_file_when_the_write_fails(tmp_path, monkeypa
 def test_jobs_must_be_positive(folder, tmp_path, capsys):
     assert main(["batch", str(folder), "--out", str(tmp_path / "o"), "--jobs", "0"]) == 2
     assert "--jobs" in capsys.readouterr().err
+
+
+def test_cases_whose_output_names_would_collide_each_keep_their_result(tmp_path):
+    """p.yaml and p.yml share a stem and are named by the whole file name, p_yaml and p_yml;
+    p_yaml.yaml's stem is that first name too (it and p.yaml wrote one p_yaml.result.json, a
+    result lost while the report said all were done). Each case now has its own files."""
+    folder, out = tmp_path / "in", tmp_path / "out"
+    folder.mkdir()
+    for name, case in (("p.yaml", "planar2r.yaml"), ("p.yml", "planar3r.yaml"), ("p_yaml.yaml", "scara.yaml")):
+        shutil.copy(CASES / case, folder / name)
+    code, _, files = run(folder, out)
+    results = {name: json.loads(text) for name, text in files.items() if name.endswith(".result.json")}
+    assert code == 0 and len(results) == 3
+    assert sorted(r["mechanism"] for r in results.values()) == sorted(
+        dimsym.load(CASES / c).name for c in ("planar2r.yaml", "planar3r.yaml", "scara.yaml"))

@@ -345,8 +345,11 @@ def split_by(W: np.ndarray, nb: NumericBase, order: list[int]) -> NumericBase | 
 
 
 def _base_parameters(mech: Mechanism, nb: NumericBase, weights: dict) -> list[BaseParameter]:
-    """Base parameters in the order of the standard ones, each lead first."""
+    """Base parameters in the order of the standard ones, each lead first; a regrouped one is
+    named as Khalil's, ZZR1, unless that is a standard parameter's name (of a body R1) or a base
+    parameter's already: then ZZR_1 (ZZR__1, ...), each name once."""
     names, params = mech.parameter_names, []
+    taken = set(names)
     for a, i in sorted(enumerate(nb.independent), key=lambda x: x[1]):
         terms = [Term(names[i], sp.Integer(1), 1.0, 0, Status.VERIFIED)]
         for b, j in sorted(enumerate(nb.dependent), key=lambda x: x[1]):
@@ -354,5 +357,9 @@ def _base_parameters(mech: Mechanism, nb: NumericBase, weights: dict) -> list[Ba
                 t = weights[a, b]
                 terms.append(Term(names[j], t.weight, float(t.value), t.dimension, t.status, t.rejected))
         kind, body = mech.parameters[i]
-        params.append(BaseParameter(kind + ("R" if len(terms) > 1 else "") + body, names[i], tuple(terms)))
+        name, joint = names[i], "R"
+        while len(terms) > 1 and (name == names[i] or name in taken):
+            name, joint = kind + joint + body, joint + "_"
+        taken.add(name)
+        params.append(BaseParameter(name, names[i], tuple(terms)))
     return params

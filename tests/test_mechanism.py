@@ -102,6 +102,25 @@ def test_clashing_parameter_names_are_refused(write_case):
     assert "MX1" in err.expected
 
 
+def test_a_regrouped_name_taken_by_a_body_s_own_parameter_is_made_distinct(write_case):
+    """A body named R1 owns ZZR1; the regrouped ZZ of body 1 (Khalil's ZZR1) was given that name
+    too: two base parameters of one name. The regrouped one is now ZZR_1, every name once, and
+    each base parameter's expression is that of its lead."""
+    result = dimsym.analyze(write_case("""\
+name: planar 2R with a body R1
+convention: mdh
+gravity: [0, -9.81, 0]
+lengths: {L1: 0.5}
+bodies:
+  - {name: "1", parent: base, joint: revolute, alpha: 0, a: 0, theta: q, d: 0}
+  - {name: R1, parent: "1", joint: revolute, alpha: 0, a: L1, theta: q, d: 0}
+"""))
+    names = [p.name for p in result.base_parameters]
+    assert len(set(names)) == len(names) and "ZZR_1" in names and "ZZR1" in names
+    lead = {p.name: p.lead for p in result.base_parameters}
+    assert lead["ZZR_1"] == "ZZ1" and lead["ZZR1"] == "ZZR1"
+
+
 def test_a_file_with_nothing_to_identify_is_refused(write_case):
     err = error_of(write_case, TWO_R.replace("d: 0}", "d: 0, massless: true}"))
     assert err.key == "bodies" and "nothing to identify" in err.expected

@@ -535,3 +535,26 @@ def test_joints_of_a_body_at_one_point_share_its_anchor(tmp_path):
     assert rows["thigh"]["origin"]["xyz"][:2] == [0, 0] and rows["thigh"]["origin"]["xyz"][2].endswith("_anchor_z")
     result = analyze(load(path), redraws=2)
     assert result.n_base == mujoco_rank(path)[0] and not result.mechanism.tied and not result.warnings
+
+
+ARM_XML = Path(__file__).resolve().parents[1] / "cases" / "mjcf" / "arm.xml"
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ('pos="0.4 0 0"', 'pos="0.4 0 nan"', "body[fore]: its pos is not finite"),
+    ('axis="0 0 1" pos="-0.02', 'axis="nan 0 1" pos="-0.02', "joint[elbow]: its axis is not finite"),
+    ('euler="0 0 20"', 'euler="inf 0 20"', "body[fore]: its orientation is not finite"),
+    ('mass="1.5"', 'mass="nan"', ":13: a number: a NaN, which MuJoCo would replace"),
+])
+def test_a_nan_or_inf_of_an_mjcf_is_one_input_error(tmp_path, capsys, old, new, words):
+    """A NaN or inf in an MJCF ended in a traceback (convert's pi_multiple), or, in a geom's mass,
+    was replaced by MuJoCo from the density without a word; MuJoCo's warning was printed beside.
+    Now: one line naming the element (or the line), exit 2."""
+    from dimsym.cli import main
+    text = ARM_XML.read_text()
+    assert old in text
+    path = tmp_path / "arm.xml"
+    path.write_text(text.replace(old, new, 1))
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err and "Traceback" not in err and "WARNING" not in err

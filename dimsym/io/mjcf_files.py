@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import math
 import os
+import re
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from ..errors import InputError
 from .convert import MAX_SIZE
@@ -41,10 +45,52 @@ def compile_model(path: str | Path):
     if size > MAX_SIZE:
         raise InputError(str(path), None, f"the file is {size} bytes; expected at most {MAX_SIZE}")
     _check_file_references(path)
+    warnings: list[str] = []
+    before = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(warnings.append)  # said in dimsym's message, not printed by MuJoCo
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:
         raise InputError(str(path), None, f"MuJoCo cannot compile it: {str(exc).strip()}".replace("\n", " ")) from None
+    finally:
+        mujoco.set_mju_user_warning(before)
+    _check_finite(model, str(path), warnings)
+    for text in warnings:
+        print(f"dimsym: note: {path}: MuJoCo: {text}", file=sys.stderr)
+    return model
+
+
+FINITE_FIELDS = (("body", "body_pos", "pos"), ("body", "body_quat", "orientation"),
+                 ("body", "body_ipos", "inertial pos"), ("body", "body_iquat", "inertial orientation"),
+                 ("body", "body_mass", "mass"),
+                 ("body", "body_inertia", "inertia"), ("joint", "jnt_pos", "pos"), ("joint", "jnt_axis", "axis"),
+                 ("joint", "qpos0", "ref"), ("site", "site_pos", "pos"), ("site", "site_quat", "orientation"),
+                 ("equality", "eq_data", "data"))  # the compiled numbers the reading uses, by element
+
+
+def _check_finite(model, path: str, warnings: list[str]) -> None:
+    """A NaN or inf among the compiled numbers the reading uses (a `pos="0 0 nan"`) is an input
+    error naming the element, and so is a NaN MuJoCo warned of and replaced (its line named)."""
+    import mujoco
+
+    kinds = {"body": mujoco.mjtObj.mjOBJ_BODY, "joint": mujoco.mjtObj.mjOBJ_JOINT, "site": mujoco.mjtObj.mjOBJ_SITE,
+             "equality": mujoco.mjtObj.mjOBJ_EQUALITY}
+    for element, field, what in FINITE_FIELDS:
+        values = np.asarray(getattr(model, field), dtype=float)
+        if field == "qpos0":
+            bad = [int(j) for j in range(model.njnt)
+                   if not np.isfinite(values[model.jnt_qposadr[j]:model.jnt_qposadr[j] + 1]).all()]
+        else:
+            bad = np.flatnonzero(~np.isfinite(values.reshape(len(values), -1)).all(axis=1)).tolist() if values.size \
+                else []
+        if bad:
+            name = mujoco.mj_id2name(model, kinds[element], bad[0]) or f"number {bad[0]}"
+            raise InputError(path, f"{element}[{name}]", f"its {what} is not finite; expected finite numbers")
+    if any("NaN" in text for text in warnings):  # MuJoCo compiles some (a geom's mass="nan": from its density)
+        line = next((k for k, text in enumerate(Path(path).read_text(errors="replace").splitlines(), 1)
+                     if re.search(r'=\s*"[^"]*\bnan\b', text, re.IGNORECASE)), None)
+        raise InputError(path, "a number", "a NaN, which MuJoCo would replace (it warns: it contains a 'NaN'); "
+                                           "expected finite numbers", line=line)
 
 
 MAX_INCLUDES = 64  # files an MJCF may include, its includes' includes counted

@@ -160,6 +160,8 @@ GOOD_ROW = "0," + ",".join(["0.1"] * 12)
         (GOOD_HEADER + "\n" + GOOD_ROW + "\n0,1\n", ":3: 2 cells; expected 13"),
         (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "nan", 1) + "\n", "column q_1: expected a finite number"),
         (GOOD_HEADER + "\n" + GOOD_ROW.replace("0.1", "1e999", 1) + "\n", "finite"),
+        (GOOD_HEADER + "\n" + GOOD_ROW + "\n" + GOOD_ROW[:-3] + "1e300\n",
+         ":3: column tau_3: expected a measurement below 1e+12 in size"),  # it gave std inf, JSON Infinity
         (GOOD_HEADER.replace("tau_3", "torque_3") + "\n", "column 'torque_3': unknown"),
         (GOOD_HEADER.replace(",tau_3", "") + "\n", "column tau_3: missing"),
         (GOOD_HEADER.replace("t,", "").replace(",qd_2", "") + "\n", "no t column"),
@@ -201,8 +203,11 @@ def test_the_cells_are_read_as_float_reads_each_and_a_late_bad_one_is_named(tmp_
 
 
 def test_a_value_too_large_for_the_dynamics_is_one_line_input_error(tmp_path, capsys):
-    """A finite cell too large for the dynamics (qd = 1e200: W_b overflows) is named by its time,
-    exit 2 and one line, for the fit and for --feasible (it ended in numpy's LinAlgError)."""
+    """A finite cell too large for the dynamics (qd = 1e200: W_b overflowed, and identify ended
+    in numpy's LinAlgError) is named by its line and column, exit 2 and one line, for the fit
+    and for --feasible; and where W_b or the torques are not finite all the same, the first
+    such sample is named by its time."""
+    from dimsym.identification.preprocess import stacked_rows
     lines = (DATA / "planar3r_synthetic.csv").read_text().splitlines()
     header = lines[0].split(",")
     row = lines[50].split(",")
@@ -214,7 +219,15 @@ def test_a_value_too_large_for_the_dynamics_is_one_line_input_error(tmp_path, ca
         assert main(["identify", str(CASES / "planar3r.yaml"), str(path), *extra]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "Traceback" not in err and "Warning" not in err
-        assert f"{path}: the base regressor or the torques are not finite at t = {float(row[0]):g} s" in err
+        assert f"{path}:51: column qd_2: expected a measurement below 1e+12 in size" in err
+    data = read_trajectory(DATA / "planar3r_synthetic.csv", ("1", "2", "3"))
+
+    def overflowing(q, qd, qdd):
+        W = np.ones((len(q), 3, 2))
+        W[10] = np.inf
+        return W
+    with pytest.raises(InputError, match=f"not finite at t = {data.t[10]:g} s"):
+        stacked_rows(overflowing, data, "log.csv")
 
 
 def test_binary_and_oversized_files_are_refused(tmp_path, monkeypatch):

@@ -45,6 +45,7 @@ MAX_BYTES = 64 * 2 ** 20
 MAX_ROWS = 200_000
 MAX_COLUMNS = 1_000
 MAX_CELL = 64  # characters in one cell
+MAX_VALUE = 1e12  # in size, a measurement (all but t): 1e300 overflowed the least squares to inf and NaN
 SIGNALS = ("q", "qd", "qdd", "tau")
 CURRENT = "i"  # the prefix of a motor current column, instead of tau
 TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
@@ -203,7 +204,8 @@ def _numbers(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
             values = np.fromiter(map(float, cells(rows)), float, len(rows) * width).reshape(len(rows), width)
         except ValueError:
             return _cell_by_cell(name, header, rows)
-        if np.isfinite(values).all():
+        measured = [k for k, c in enumerate(header) if c != "t"]
+        if np.isfinite(values).all() and not (np.abs(values[:, measured]) > MAX_VALUE).any():
             return values
     return _cell_by_cell(name, header, rows)
 
@@ -226,6 +228,9 @@ def _cell_by_cell(name: str, header: list[str], rows: list[list[str]]) -> np.nda
                                  line=line) from None
             if not math.isfinite(value):
                 raise InputError(name, f"column {header[j]}", f"expected a finite number, got {cell!r}", line=line)
+            if abs(value) > MAX_VALUE and header[j] != "t":
+                raise InputError(name, f"column {header[j]}", f"expected a measurement below {MAX_VALUE:g} in size "
+                                                             f"(SI units), got {cell!r}", line=line)
             values[i, j] = value
     return values
 

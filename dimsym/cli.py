@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .choices import ENGINES, METHODS, OBSERVATIONS, PARTS
 from .errors import InputError, MechanismError
-from .io.files import check_folder, check_output, write_output
+from .io.files import atomic_write, check_folder, check_output, write_output
 
 # Only the standard library and the light modules are imported here: `--help`, `--version`
 # and a file that does not parse are answered before sympy, pinocchio and numba are
@@ -275,14 +275,19 @@ def cmd_import(args) -> int:
         raise InputError(str(target), None, "expected a .yaml or .yml file to write")
     if target.resolve() == source.resolve():
         raise InputError(str(target), None, "is the input file")
+    if target.is_dir():
+        raise InputError(str(target), None, "is a folder; expected a .yaml file name to write")
     if target.exists() and not args.force:
         raise InputError(str(target), None, "exists; not overwriting it (give --force to replace it)")
+    check_folder(target.parent, str(target))
     doc = robot_document(source, **_robot_options(args))
     notes = doc.pop("notes", [])  # written as comments of the file, and said
     mech = parse_mechanism(doc, str(source))  # refuse before writing anything the loader would refuse
     doc["notes"] = notes
-    target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text(document_text(doc, source.name))
+    try:
+        atomic_write(target, document_text(doc, source.name))
+    except OSError as exc:
+        raise InputError(str(target), None, f"cannot be written ({exc.strerror or exc})") from None
     print(f"{target}: {len(mech.bodies)} bodies, {len(mech.moving_joints)} moving joints, "
           f"{len(mech.lengths)} named lengths, {len(mech.angles)} named angles")
     for note in notes:

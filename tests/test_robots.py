@@ -175,6 +175,13 @@ def test_import_then_run_is_running_the_urdf(tmp_path, capsys):
     assert main(["import", str(source), "-o", str(target)]) == 2  # never over an existing file silently
     assert "--force" in capsys.readouterr().err
     assert main(["import", str(source), "-o", str(target), "--force", "--merge-equal"]) == 0
+    capsys.readouterr()
+    folder = tmp_path / "folder.yaml"
+    folder.mkdir()
+    for bad, words in ((folder, "is a folder"), (Path("/proc/ur5.yaml"), "cannot be written")):
+        assert main(["import", str(source), "-o", str(bad), "--force"]) == 2  # were tracebacks
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err
 
 
 def test_import_options_and_refusals(tmp_path, capsys):

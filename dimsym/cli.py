@@ -210,7 +210,7 @@ def cmd_run(args) -> int:
     if args.nominal and not args.identifiability:
         raise InputError(None, "--nominal", "expected --identifiability with it")
     mech = load_case(case, args)
-    for target in (args.json, args.markdown, args.latex):
+    for target in (args.json, args.markdown, args.latex, args.plot_spectrum):
         if target:
             check_output(Path(target), protected=(case,))
     nominal = _nominal_values(args.nominal, mech.parameter_names) if args.nominal else None
@@ -221,7 +221,7 @@ def cmd_run(args) -> int:
     _note(args, result)
     if args.plot_spectrum:
         from .report.plot import plot_spectrum
-        plot_spectrum(result, Path(args.plot_spectrum), protected=(case,))
+        plot_spectrum(result, Path(args.plot_spectrum))
     if args.file_numbers == "trig":
         from .symbolic.file_angles import with_file_angles
         result = with_file_angles(result)
@@ -365,13 +365,9 @@ def cmd_identify(args) -> int:
     if len(set(targets)) < len(targets):
         raise InputError(None, "--json/--markdown/--plot", "expected a different file for each output")
     inputs = (case, data) + ((Path(args.validate),) if args.validate else ())
-    for target in (args.json, args.markdown):
+    for target in (args.json, args.markdown, args.plot):
         if target:
             check_output(Path(target), protected=inputs)
-    if args.plot:
-        if Path(args.plot).is_dir():
-            raise InputError(args.plot, None, "is a folder; expected a file name for the plot")
-        check_folder(Path(args.plot).parent, args.plot)
     options = _identify_options(args)
     from .identification import feasible_cli
     feasible_cli.check_before(args, case, data)
@@ -390,8 +386,6 @@ def cmd_identify(args) -> int:
     if args.markdown:
         write_output(Path(args.markdown), ident.to_markdown(estimate, name), inputs)
     if args.plot:
-        if Path(args.plot).resolve() in {p.resolve() for p in inputs}:
-            raise InputError(args.plot, None, "refusing to write a plot over an input file")
         ident.plot(estimate, args.plot)
     print(ident.to_text(estimate, name) + (f"\n\n{extra.text.strip()}" if extra else ""))
     return 0

@@ -2,6 +2,7 @@
 expressions: W = W_b M for the coefficient matrix M of the base set, so W_b = W M^+ and the
 covariance under unit noise is inv(W_b^T W_b)."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,6 +98,33 @@ def test_spectrum_plot(tmp_path):
     assert main(["run", str(CASES / "planar2r.yaml"), "--identifiability", "--plot-spectrum", str(png),
                  "--redraws", "1"]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_plot_never_replaces_a_png_dimsym_did_not_write(tmp_path, capsys):
+    """An existing PNG of the user's was replaced by --plot-spectrum (and identify --plot), and a
+    folder or an unwritable path ended in matplotlib's traceback: now a PNG is replaced only when
+    dimsym wrote it (its Software text), and the others are one-line input errors, exit 2."""
+    pytest.importorskip("matplotlib")
+    import matplotlib.pyplot as plt
+    args = ["run", str(CASES / "planar2r.yaml"), "--identifiability", "--redraws", "1", "--plot-spectrum"]
+    photo = tmp_path / "photo.png"
+    fig = plt.figure()
+    fig.savefig(photo)
+    plt.close(fig)
+    before = photo.read_bytes()
+    folder = tmp_path / "folder.png"
+    folder.mkdir()
+    for target, words in ((photo, "was not written by dimsym"), (folder, "is a folder"),
+                          (Path("/proc/s.png"), "cannot be written")):
+        assert main([*args, str(target)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err
+    assert photo.read_bytes() == before
+    ours = tmp_path / "ours.png"
+    assert main([*args, str(ours)]) == 0 and main([*args, str(ours)]) == 0  # dimsym's own: replaced
+    log = CASES / "data" / "planar3r_synthetic.csv"
+    assert main(["identify", str(CASES / "planar3r.yaml"), str(log), "--plot", str(photo)]) == 2
+    assert photo.read_bytes() == before
 
 
 def test_nominal_values_from_a_file(tmp_path, capsys):

@@ -6,15 +6,20 @@ import tempfile
 from pathlib import Path
 
 from ..errors import InputError
+from ..report.plot import SOFTWARE
 
 MARKERS = ('"generator": "dimsym', "<!-- written by dimsym -->", "% written by dimsym")
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_MARKER = b"tEXtSoftware\x00" + SOFTWARE.encode()  # the text chunk of report.plot.save_figure (before the image)
 
 
 def written_by_dimsym(path: Path) -> bool:
-    """True when the file starts like one of dimsym's reports."""
+    """True when the file starts like one of dimsym's reports, or is a PNG of report.plot.save_figure."""
     with path.open("rb") as f:  # the head only: the file may be large
-        head = f.read(400).decode("utf-8", errors="replace")
-    return any(m in head for m in MARKERS)
+        head = f.read(4096)
+    if head.startswith(PNG_SIGNATURE):
+        return PNG_MARKER in head
+    return any(m in head[:400].decode("utf-8", errors="replace") for m in MARKERS)
 
 
 def atomic_write(path: Path, text: str) -> None:

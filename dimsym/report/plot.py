@@ -2,6 +2,8 @@
 the `plot` extra; imported only when a plot is asked for)."""
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -10,14 +12,32 @@ from ..errors import InputError
 if TYPE_CHECKING:
     from ..types import Result
 
+SOFTWARE = "dimsym"  # the PNG's Software text: io.files.written_by_dimsym knows dimsym's plots by it
 
-def plot_spectrum(result: Result, path: Path, protected: tuple[Path, ...] = ()) -> None:
+
+def save_figure(fig, path: Path) -> None:
+    """A matplotlib figure as a PNG marked as dimsym's (Software text), written atomically (a
+    temporary file beside it, then renamed). The command line checks the path first
+    (io.files.check_output: not over an input, a folder, or a file dimsym did not write)."""
+    from ..version import __version__
+
+    fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(temp, format="png", metadata={"Software": f"{SOFTWARE} {__version__}"})
+        os.replace(temp, path)
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot write the plot ({exc.strerror or exc})") from None
+    finally:
+        if os.path.exists(temp):
+            os.unlink(temp)
+
+
+def plot_spectrum(result: Result, path: Path) -> None:
     """Both spectra (unscaled and with unit-norm columns) on a log scale, one point per singular value."""
     idf = result.identifiability
     if idf is None:
         raise InputError(str(path), None, "no identifiability numbers to plot (analyze with identifiability=True)")
-    if any(path.resolve() == p.resolve() for p in protected) or (path.exists() and path.suffix.lower() != ".png"):
-        raise InputError(str(path), None, "refusing to write a plot over a file that is not a PNG")
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -33,6 +53,8 @@ def plot_spectrum(result: Result, path: Path, protected: tuple[Path, ...] = ()) 
     ax.set_title(f"{result.mechanism.name}: base regressor, {idf.rows} rows ({idf.observation})")
     ax.legend()
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    fig.set_dpi(120)
+    try:
+        save_figure(fig, path)
+    finally:
+        plt.close(fig)

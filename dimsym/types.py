@@ -75,11 +75,16 @@ class OptionError(ValueError):
         super().__init__(f"{option} must be {expected}, got {got!r}")
 
 
-def _whole(name: str, value, minimum: int, optional: bool = False) -> None:
+def _whole(name: str, value, minimum: int, optional: bool = False, maximum: int | None = None) -> None:
     if optional and value is None:
         return
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise OptionError(name, f"a whole number >= {minimum}" + (" or None" if optional else ""), value)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum or \
+            (maximum is not None and value > maximum):
+        most = f" and <= {maximum}" if maximum is not None else ""
+        raise OptionError(name, f"a whole number >= {minimum}{most}" + (" or None" if optional else ""), value)
+
+
+MAX_REDRAWS = 100  # re-drawn geometries a weight is checked at (3 is the default): 10^9 ran for hours
 
 
 @dataclass(frozen=True)
@@ -124,7 +129,7 @@ class AnalysisOptions:
         if not isinstance(self.sums, bool):
             raise OptionError("sums", "True or False", self.sums)
         _whole("alpha_factors", self.alpha_factors, 0)
-        _whole("redraws", self.redraws, 0)
+        _whole("redraws", self.redraws, 0, maximum=MAX_REDRAWS)
         _whole("samples", self.samples, 0, optional=True)
         _whole("seed", self.seed, 0)
         if self.part not in PARTS:

@@ -87,3 +87,20 @@ def test_cli_json_output_is_to_json(tmp_path):
     assert main(["run", str(CASES / "planar2r.yaml"), "--json", str(out)]) == 0
     assert json.loads(out.read_text()) == {**dimsym.analyze(CASES / "planar2r.yaml").to_dict(),
                                            "timings": json.loads(out.read_text())["timings"]}
+
+
+def test_options_that_would_hang_or_exhaust_memory_are_bounded(capsys):
+    """--redraws 10^9 ran for hours, excite --grid 10^8 and rank --samples 700000 (2 GiB of W,
+    its reduction more) ran out of memory: each is refused at once, one line, exit 2."""
+    from dimsym.identification.excite import MAX_GRID, ExciteOptions
+    from dimsym.types import MAX_REDRAWS
+    AnalysisOptions(redraws=MAX_REDRAWS)
+    with pytest.raises(OptionError):
+        AnalysisOptions(redraws=MAX_REDRAWS + 1)
+    with pytest.raises(OptionError):
+        ExciteOptions(grid=MAX_GRID + 1)
+    for args in (["run", str(CASES / "puma560.yaml"), "--redraws", "1000000000"],
+                 ["rank", str(CASES / "puma560.yaml"), "--samples", "700000"]):
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and ("--redraws" in err or "samples" in err)

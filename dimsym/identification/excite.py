@@ -57,6 +57,7 @@ OPTIMIZERS = ("slsqp", "trust-constr")
 STEP = 1e-6  # of the central differences of W_b in q and qd
 CHUNK_STATES = 4000  # states whose W_b a gradient holds at once
 MAX_SAMPLES = 200_000  # rows of the CSV (dimsym identify reads at most as many)
+MAX_GRID = 10_000  # times of the criterion's grid (the default is 100; the limits are imposed at 4 grid + 1)
 REST_TOL = 1e-9  # rank tolerance of the rest equations, relative
 FEASIBLE = 1e-6  # an iterate passing a limit by more (relative) is not kept as the best
 FLOOR = 1e-14  # singular values below this fraction of the largest count as this
@@ -93,6 +94,8 @@ class ExciteOptions:
                 raise OptionError(name, f"a whole number >= {low}", value)
         if self.harmonics > 50:
             raise OptionError("harmonics", "at most 50", self.harmonics)
+        if self.grid > MAX_GRID:  # 10^8 ran out of memory after 12 s
+            raise OptionError("grid", f"at most {MAX_GRID}", self.grid)
         for name in ("base_frequency", "sample_rate", "duration", "position_limit", "velocity_limit",
                      "acceleration_limit"):
             value = getattr(self, name)

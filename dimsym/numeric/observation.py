@@ -355,7 +355,8 @@ def _base_poses(n: int, scale: float, rng: np.random.Generator) -> np.ndarray:
     return np.hstack([rng.uniform(-scale, scale, (n, 3)), quaternion])
 
 
-MAX_W_BYTES = 2 * 2**30  # the observation matrix a sample count may ask for
+MAX_W_BYTES = 2**29  # the observation matrix a sample count may ask for: its reduction takes about three
+# copies more (2 GiB of W, rank --samples 700000 on the PUMA, ran out of memory there); the 96-joint hg W is 365 MB
 
 
 def maximum_sample_count(model: Model, observation: str = "dynamic") -> int:

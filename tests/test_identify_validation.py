@@ -206,3 +206,7 @@ def test_cli_gains_and_processing_options(tmp_path, capsys):
         else:
             assert code == 2
         assert words in capsys.readouterr().err
+    for gain, words in (("9=1", "9=...: no such joint"), ("1=5", "its log is a torque (tau_1)")):  # were ignored
+        assert main(["identify", _case(tmp_path), str(log), "--gain", gain]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err

@@ -152,6 +152,12 @@ def _with_gains(blocks: np.ndarray, y: np.ndarray, data: Trajectory, drives: Dri
                 source: str | None) -> tuple[np.ndarray, np.ndarray, dict[str, float], list[int]]:
     """The current columns turned into torques: times a given gain, or (unknown gain) moved to
     the left as a column -i_j of its own, so that k_j joins the parameters: W phi - k_j i_j = 0."""
+    currents = {data.equations[j] for j in data.current}
+    for b, _ in drives.gains:  # a gain nothing reads was ignored without a word
+        if b not in currents:
+            what = (f"its log is a torque (tau_{b}), and a gain applies to a motor current i_{b}" if b in data.equations
+                    else f"no such joint (the joints: {', '.join(data.equations)})")
+            raise InputError(source, "--gain", f"{b}=...: {what}")
     y, given, unknown = y.copy(), {}, []
     for j in data.current:
         k = drives.of(data.equations[j])

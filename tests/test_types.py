@@ -104,3 +104,24 @@ def test_options_that_would_hang_or_exhaust_memory_are_bounded(capsys):
         assert main(args) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and ("--redraws" in err or "samples" in err)
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda d: d.update(n_base="nine"), "n_base"), (lambda d: d.update(n_base=1e300), "n_base"),
+    (lambda d: d.update(n_base=True), "n_base"), (lambda d: d.update(n_standard=-1), "n_standard"),
+    (lambda d: d["base_parameters"][1].update(name=d["base_parameters"][0]["name"]), "base_parameters[1].name"),
+    (lambda d: d["base_parameters"][0].update(name="ZZ\x1b[2J"), "base_parameters[0].name"),
+    (lambda d: d["base_parameters"][0].update(name=7), "base_parameters[0].name"),
+])
+def test_a_hand_edited_result_of_the_wrong_type_is_refused(tmp_path, capsys, edit, key):
+    """check ignored an n_base or n_standard of another type (and passed) and took a duplicate,
+    numeric or escape-code name (printed as it is by check and equiv): each is one input error."""
+    out = tmp_path / "r.json"
+    assert main(["run", str(CASES / "planar2r.yaml"), "--json", str(out), "--redraws", "1"]) == 0
+    data = json.loads(out.read_text())
+    edit(data)
+    out.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["check", str(CASES / "planar2r.yaml"), str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f": {key}: expected" in err

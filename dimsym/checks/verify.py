@@ -120,6 +120,10 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
     expression is symbolic (no decimal weights), from a result file's base_parameters."""
     params = {n: sp.Symbol(n) for n in mech.parameter_names}
     local = {**{n: sp.Symbol(n) for n in mech.geometry}, **params}
+    for count in ("n_base", "n_standard"):  # a claim of another type was ignored ("nine", 1e300, true, -1)
+        value = data.get(count)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+            raise InputError(path, count, f"expected a whole number >= 0, got {str(value)[:40]!r}")
     rows = data.get("base_parameters")
     if rows == [] and data.get("n_base") == 0:  # an empty set (a part nothing affects) is claimed explicitly
         return [], [], []
@@ -150,7 +154,12 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
         coef = _linear_coefficients(expr, params)
         if coef is None:
             raise InputError(path, key, "expected a linear form in the standard parameters")
-        names.append(str(row.get("name", f"#{i + 1}")))
+        name = row.get("name")
+        if name is not None and (not isinstance(name, str) or not name.isprintable() or not 0 < len(name) <= 64
+                                 or name in names):
+            raise InputError(path, f"base_parameters[{i}].name", "expected a name of printable characters (at most "
+                                                                 f"64), once in the file, got {str(name)[:40]!r}")
+        names.append(f"#{i + 1}" if name is None else name)  # printed by check and equiv
         coef = [_exact_decimals(c) for c in coef]
         coefs.append(coef)
         decimals = any(isinstance(a, sp.Float) for c in coef for a in c.atoms(sp.Number))

@@ -140,3 +140,19 @@ def test_cases_whose_output_names_would_collide_each_keep_their_result(tmp_path)
     assert code == 0 and len(results) == 3
     assert sorted(r["mechanism"] for r in results.values()) == sorted(
         dimsym.load(CASES / c).name for c in ("planar2r.yaml", "planar3r.yaml", "scara.yaml"))
+
+
+def test_a_report_has_the_umask_s_permissions_and_a_link_stays_a_link(tmp_path):
+    """Every report was written 0600 (the temporary file's mode) whatever the umask, and a report
+    path that is a symbolic link was replaced by a file: now the umask decides, and the file the
+    link names is written."""
+    old = os.umask(0o022)
+    try:
+        target, link = tmp_path / "a.json", tmp_path / "link.json"
+        atomic_write(target, "one\n")
+        link.symlink_to(target.name)
+        atomic_write(link, "two\n")
+        assert link.is_symlink() and target.read_text() == "two\n"
+        assert (target.stat().st_mode & 0o777) == 0o644
+    finally:
+        os.umask(old)

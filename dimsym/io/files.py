@@ -23,16 +23,27 @@ def written_by_dimsym(path: Path) -> bool:
 
 
 def atomic_write(path: Path, text: str) -> None:
-    """Write text so that a reader (or a killed process) sees the old file or the new, never half."""
+    """Write text so that a reader (or a killed process) sees the old file or the new, never half;
+    through a symbolic link, the file it names (the link stays), and with the permissions the
+    umask gives a new file (the temporary file's own 0600 made every report private)."""
+    path = Path(os.path.realpath(path)) if path.is_symlink() else path
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text)
+        os.chmod(temp, 0o666 & ~_umask())
         os.replace(temp, path)
     except BaseException:
         os.unlink(temp)
         raise
+
+
+def _umask() -> int:
+    """The process's umask (read by setting it, then set back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def check_output(path: Path, protected: tuple[Path, ...] = ()) -> None:

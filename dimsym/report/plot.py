@@ -25,6 +25,9 @@ def save_figure(fig, path: Path) -> None:
     os.close(fd)
     try:
         fig.savefig(temp, format="png", metadata={"Software": f"{SOFTWARE} {__version__}"})
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.chmod(temp, 0o666 & ~mask)  # as a new file gets (the temporary file's own is 0600)
         os.replace(temp, path)
     except OSError as exc:
         raise InputError(str(path), None, f"cannot write the plot ({exc.strerror or exc})") from None

@@ -254,6 +254,15 @@ def test_pi_multiples():
     ("<robot name='r'><link name='a'/></robot>", "joint: expected at least one revolute"),  # a lone quadrotor body
     ("<robot><link name='a'/><link name='b'/><joint name='f' type='fixed'><parent link='a'/><child link='b'/>"
      "</joint></robot>", "rigidly joined links on a fixed base have no dynamics (--floating-base"),
+    # were accepted, or named another element (a review's finds):
+    ("<robot><link name='a'/><link name='b'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
+     "<child link='b'/></joint></robot>", "link[b]: given twice"),
+    ("<robot><link name='a'/><link name='b'/><link name='c'/><joint name='j' type='revolute'><parent link='a'/>"
+     "<child link='b'/></joint><joint name='j' type='revolute'><parent link='b'/><child link='c'/></joint></robot>",
+     "joint[j]: given twice"),
+    ("<robot><link name='a'/><link name='b'/><link name='c'/><joint name='j' type='revolute'><parent link='a'/>"
+     "<child link='b'/></joint><joint name='k' type='revolute'><parent link='b'/><child link='c'/>"
+     "<mimic joint='j' multiplier='0'/></joint></robot>", "joint[k].mimic.multiplier: expected a non-zero"),
 ])
 def test_bad_urdf(tmp_path, text, expected):
     path = tmp_path / "bad.urdf"

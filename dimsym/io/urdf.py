@@ -91,12 +91,19 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
     if not links:
         raise rd.error("robot", "expected at least one <link> (the file describes no robot)")
+    twice = next((n for n in links if links.count(n) > 1), None)
+    if twice is not None:  # urdfdom refuses it too; the error named a joint's link as unknown
+        raise rd.error(f"link[{twice}]", "given twice; expected each link once")
     joints = root.findall("joint")
     child_of: dict[str, str] = {}
     rows_in: list[tuple] = []
+    seen: set[str] = set()
     for element in joints:
         name = rd.attr(element, "name", "joint")
         where = f"joint[{name}]"
+        if name in seen:
+            raise rd.error(where, "given twice; expected each joint once (a mimic or a closure names it)")
+        seen.add(name)
         kind = rd.attr(element, "type", where)
         if kind not in JOINT_KINDS:
             raise rd.error(f"{where}.type", f"expected revolute, continuous, prismatic or fixed, got {kind!r} "
@@ -207,6 +214,9 @@ def _couplings(mimics: list, joints: dict[str, tuple], body: dict[str, str], rd:
         if joints[master][2] == "fixed":
             raise rd.error(f"{where}.joint", f"expected a moving joint, got the fixed joint {master!r}")
         ratio, = rd.numbers(mimic.get("multiplier"), 1, f"{where}.multiplier", (1.0,))
+        if ratio == 0:  # as a mechanism file's coupling ratio
+            raise rd.error(f"{where}.multiplier", "expected a non-zero multiplier (a joint that never moves is a "
+                                                  "fixed joint: write it so)")
         offset, = rd.numbers(mimic.get("offset"), 1, f"{where}.offset", (0.0,))
         out.append({"body": child_body, "master": body[joints[master][4]], "ratio": ratio, "offset": offset})
     return out

@@ -21,3 +21,8 @@ class MechanismError(Exception):
 class NonFiniteW(MechanismError):
     """W is not finite at a re-drawn geometry (an expression of the file is infinite or undefined
     there): more samples would not change it."""
+
+
+class LoopsUnreachable(MechanismError):
+    """The closed loops cannot be followed to an actuated position (a singularity on the way,
+    or a position they cannot reach)."""

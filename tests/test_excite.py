@@ -357,3 +357,17 @@ def test_a_closed_loop_is_excited_at_its_actuated_coordinate(tmp_path):
     assert_within(x, d["limits"], ("1",))
     assert np.all(np.abs(x["qd"][[0, -1]]) < REST) and np.all(np.abs(x["qdd"][[0, -1]]) < REST)
     assert stacked_condition(dimsym.load(CASES / "fourbar.yaml"), x) == pytest.approx(d["condition_number"], rel=1e-9)
+
+
+def test_a_trajectory_the_loops_cannot_follow_and_the_input_as_output_say_so(tmp_path):
+    """The shipped hexapod with the default position limits (q0 +- 0.5 m for its legs): the design's
+    start moves farther than the loops reach, and the message gave a log's advice (samples in time
+    order); -o naming the case with --force said the file exists and to give --force."""
+    done = excite(CASES / "gough_stewart.yaml", "-o", tmp_path / "gs.csv", check=False)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert "farther than the loops reach" in done.stderr and "smaller --position-limit" in done.stderr
+    case = tmp_path / "planar2r.yaml"
+    case.write_text((CASES / "planar2r.yaml").read_text())
+    done = excite(case, "-o", case, "--force", check=False)
+    assert done.returncode == 2 and "is the input file" in done.stderr
+    assert case.read_text() == (CASES / "planar2r.yaml").read_text()

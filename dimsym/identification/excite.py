@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import linalg
-from ..errors import InputError, MechanismError
+from ..errors import InputError, LoopsUnreachable, MechanismError
 from ..types import OptionError
 from .limits import JointLimits
 
@@ -448,7 +448,9 @@ def command(args, load: Callable, progress_context: Callable) -> int:
     case, csv_path = Path(args.case), Path(args.output)
     if args.json and Path(args.json).resolve() == csv_path.resolve():
         raise InputError(None, "-o/--json", "expected a different file for each output")
-    if csv_path.resolve() == case.resolve() or (csv_path.exists() and not args.force):
+    if csv_path.resolve() == case.resolve():
+        raise InputError(str(csv_path), None, "is the input file; expected another name for the trajectory")
+    if csv_path.exists() and not args.force:
         raise InputError(str(csv_path), None, "exists; not overwriting it (give --force to replace it)")
     check_folder(csv_path.parent, args.output)
     if args.json:
@@ -459,7 +461,12 @@ def command(args, load: Callable, progress_context: Callable) -> int:
         raise InputError(None, "--" + exc.option.replace("_", "-"), str(exc)) from None
     mech = load()
     with progress_context(args, case.name) as progress:
-        ex = excite(case, mech, options, progress)
+        try:
+            ex = excite(case, mech, options, progress)
+        except LoopsUnreachable as exc:  # its advice is a log's (samples in time order), not the design's
+            raise InputError(str(case), "--position-limit", "the trajectory moves the actuated joints farther than "
+                             "the loops reach; expected limits in the file (limits:) or a smaller --position-limit "
+                             f"(dimsym: {exc.args[0].split(': ', 1)[-1].split(' (')[0]})") from None
     write_csv(csv_path, ex)
     if args.json:
         write_output(Path(args.json), json.dumps(to_dict(ex, mech.name), indent=1) + "\n", (case, csv_path))

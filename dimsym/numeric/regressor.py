@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 import sympy as sp
 
-from ..errors import MechanismError
+from ..errors import LoopsUnreachable, MechanismError
 from .model import build_model
 
 QUATERNION_TOL = 1e-6  # how far from 1 the length of a quaternion of q may be
@@ -203,7 +203,7 @@ class BaseRegressor:
         if qt is None:  # the first call, or a jump from the previous sample: from the nominal configuration
             qt = continue_to(loops, self._q_nominal, target, self._floor)
         if qt is None:
-            raise MechanismError(f"{self.mechanism.name}: the loops cannot be followed to the actuated position "
+            raise LoopsUnreachable(f"{self.mechanism.name}: the loops cannot be followed to the actuated position "
                                  f"{np.round(q_a, 6).tolist()} (a singularity on the way, or a jump from the "
                                  "previous sample; give samples in time order)")
         self._q_last = qt

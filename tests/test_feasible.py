@@ -125,6 +125,23 @@ def write_csv(path, names, t, q, qd, qdd, tau):
     return path
 
 
+def mujoco_data(source, csv_path, moving, n, seed, noise):
+    """A CSV of the MJCF's joint torques from MuJoCo's inverse dynamics of it at a Fourier
+    trajectory, with noise; and the random generator, for the checks that follow."""
+    import mujoco
+
+    m = mujoco.MjModel.from_xml_path(str(source))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(seed)
+    t, q, qd, qdd = fourier(m.nv, n, rng)
+    tau = np.empty_like(q)
+    for k in range(len(t)):
+        d.qpos[:], d.qvel[:], d.qacc[:] = q[k], qd[k], qdd[k]
+        mujoco.mj_inverse(m, d)
+        tau[k] = d.qfrc_inverse
+    return write_csv(csv_path, moving, t, q, qd, qdd, tau + noise * rng.standard_normal(tau.shape)), rng
+
+
 def urdf_data(tmp_path, links, n=400, noise=0.0, seed=0, amplitude=1.0):
     """A URDF with known inertials and a CSV of torques from pinocchio's own model of it."""
     urdf = tmp_path / "robot.urdf"
@@ -407,19 +424,10 @@ def test_mjcf_arm_identified_from_mujoco_and_exported(tmp_path, capsys):
     mujoco = pytest.importorskip("mujoco")
     source = tmp_path / "arm.xml"
     source.write_text((CASES / "mjcf" / "arm.xml").read_text())
-    m = mujoco.MjModel.from_xml_path(str(source))
-    d = mujoco.MjData(m)
     result = dimsym.analyze(source)
     moving = [b.name for b in result.mechanism.bodies if b.joint != "fixed"]
     assert list(result.mechanism.actuated) == moving  # the joints in MuJoCo's order
-    rng = np.random.default_rng(7)
-    t, q, qd, qdd = fourier(m.nv, 500, rng)
-    tau = np.empty_like(q)
-    for k in range(len(t)):
-        d.qpos[:], d.qvel[:], d.qacc[:] = q[k], qd[k], qdd[k]
-        mujoco.mj_inverse(m, d)
-        tau[k] = d.qfrc_inverse
-    data = write_csv(tmp_path / "arm.csv", moving, t, q, qd, qdd, tau + 0.005 * rng.standard_normal(tau.shape))
+    data, rng = mujoco_data(source, tmp_path / "arm.csv", moving, 500, 7, 0.005)
     robot, out = tmp_path / "identified.xml", tmp_path / "arm.json"
     code, cap = run(["identify", source, data, "--feasible", "--export", robot, "--json", out], capsys)
     assert code == 0, cap.err
@@ -608,17 +616,8 @@ def test_mjcf_joint_terms_through_the_command_line(tmp_path, capsys):
     source.write_text(
         (CASES / "mjcf" / "arm.xml").read_text().replace('type="hinge"', 'type="hinge" damping="0.3" armature="0.05"')
     )
-    m = mujoco.MjModel.from_xml_path(str(source))
-    d = mujoco.MjData(m)
     moving = [b.name for b in dimsym.load(source).bodies if b.joint != "fixed"]
-    rng = np.random.default_rng(13)
-    t, q, qd, qdd = fourier(m.nv, 500, rng)
-    tau = np.empty_like(q)
-    for k in range(len(t)):
-        d.qpos[:], d.qvel[:], d.qacc[:] = q[k], qd[k], qdd[k]
-        mujoco.mj_inverse(m, d)
-        tau[k] = d.qfrc_inverse
-    data = write_csv(tmp_path / "arm.csv", moving, t, q, qd, qdd, tau + 0.002 * rng.standard_normal(tau.shape))
+    data, rng = mujoco_data(source, tmp_path / "arm.csv", moving, 500, 13, 0.002)
     errors = {}
     for label, flags in (("left out", []), ("identified", ["--friction", "viscous", "--armature"])):
         robot, out = tmp_path / f"{label[0]}.xml", tmp_path / f"{label[0]}.json"

@@ -263,6 +263,8 @@ def test_pi_multiples():
     ("<robot><link name='a'/><link name='b'/><link name='c'/><joint name='j' type='revolute'><parent link='a'/>"
      "<child link='b'/></joint><joint name='k' type='revolute'><parent link='b'/><child link='c'/>"
      "<mimic joint='j' multiplier='0'/></joint></robot>", "joint[k].mimic.multiplier: expected a non-zero"),
+    ("<robot><link name='a'/><link name='b'><inertial><mass value='nan'/></inertial></link><joint name='j' "
+     "type='revolute'><parent link='a'/><child link='b'/></joint></robot>", "link[b].inertial.mass"),
 ])
 def test_bad_urdf(tmp_path, text, expected):
     path = tmp_path / "bad.urdf"

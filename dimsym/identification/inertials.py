@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..io.convert import origin_transform, unique_names
+from ..io.urdf import urdf_inertial
 from ..numeric.model import transfer
 from .feasible import BODY
 
@@ -65,30 +66,6 @@ def urdf_links(path: str | Path, keep_fixed: bool = False, floating_base: bool =
         else:
             out[child] = Carried(child, body[child], np.eye(4), True)
     return out
-
-
-def urdf_inertial(element, rd) -> tuple[float, np.ndarray, np.ndarray] | None:
-    """(mass, centre of mass, inertia at it, in link axes) of a <link>, None without <inertial>."""
-    from ..io.urdf import UrdfReader  # noqa: F401 (rd is one)
-
-    inertial = element.find("inertial")
-    if inertial is None:
-        return None
-    where = f"link[{element.get('name')}].inertial"
-    mass_el, inertia_el, origin = inertial.find("mass"), inertial.find("inertia"), inertial.find("origin")
-    mass = 0.0 if mass_el is None else rd.numbers(mass_el.get("value"), 1, f"{where}.mass", (0.0,))[0]
-    xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, f"{where}.origin.xyz", (0.0, 0.0, 0.0))
-    rpy = rd.numbers(None if origin is None else origin.get("rpy"), 3, f"{where}.origin.rpy", (0.0, 0.0, 0.0))
-    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-    values = (
-        [0.0] * 6
-        if inertia_el is None
-        else [rd.numbers(inertia_el.get(k), 1, f"{where}.inertia.{k}", (0.0,))[0] for k in keys]
-    )
-    xx, xy, xz, yy, yz, zz = values
-    R = origin_transform((0, 0, 0), rpy)[:3, :3]
-    I_c = R @ np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]) @ R.T
-    return mass, np.array(xyz), I_c
 
 
 def urdf_prior(path: str | Path, mech, keep_fixed: bool = False, floating_base: bool = False) -> np.ndarray:

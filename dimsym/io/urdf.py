@@ -11,7 +11,8 @@ it are placed by the composite of the placements (named as one origin), so that 
 offset and the joint offset that undoes it give 0, not two lengths that a re-drawn
 geometry would no longer cancel; `keep_fixed` gives it a welded row with its own parameters.
 `<mimic>` on a moving joint becomes a `couplings` entry. The URDF's inertial values
-play no part: base parameters depend on the kinematics only.
+play no part: base parameters depend on the kinematics only (they are checked to be numbers:
+check --physics and identify read them).
 """
 from __future__ import annotations
 
@@ -19,8 +20,10 @@ import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
-from .convert import MAX_SIZE, MAX_VALUE, Symbols, unique_names
+from .convert import MAX_SIZE, MAX_VALUE, Symbols, origin_transform, unique_names
 
 JOINT_KINDS = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
 
@@ -80,6 +83,29 @@ class UrdfReader:
         return values
 
 
+def urdf_inertial(element, rd) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """(mass, centre of mass, inertia at it, in link axes) of a <link>, None without <inertial>;
+    an InputError naming the number that is not one (urdf_document checks every link's)."""
+    inertial = element.find("inertial")
+    if inertial is None:
+        return None
+    where = f"link[{element.get('name')}].inertial"
+    mass_el, inertia_el, origin = inertial.find("mass"), inertial.find("inertia"), inertial.find("origin")
+    mass = 0.0 if mass_el is None else rd.numbers(mass_el.get("value"), 1, f"{where}.mass", (0.0,))[0]
+    xyz = rd.numbers(None if origin is None else origin.get("xyz"), 3, f"{where}.origin.xyz", (0.0, 0.0, 0.0))
+    rpy = rd.numbers(None if origin is None else origin.get("rpy"), 3, f"{where}.origin.rpy", (0.0, 0.0, 0.0))
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    values = (
+        [0.0] * 6
+        if inertia_el is None
+        else [rd.numbers(inertia_el.get(k), 1, f"{where}.inertia.{k}", (0.0,))[0] for k in keys]
+    )
+    xx, xy, xz, yy, yz, zz = values
+    R = origin_transform((0, 0, 0), rpy)[:3, :3]
+    I_c = R @ np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]) @ R.T
+    return mass, np.array(xyz), I_c
+
+
 def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool = False,  # noqa: C901
                   floating_base: bool = False, name_angles: bool = False) -> dict:
     """The mechanism document (as the YAML loader gives it) of a URDF file; `floating_base`
@@ -91,6 +117,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
     if not links:
         raise rd.error("robot", "expected at least one <link> (the file describes no robot)")
+    for link in root.findall("link"):  # the base parameters do not use them, check --physics and identify do:
+        urdf_inertial(link, rd)  # a mass="nan" passed, pinocchio's reader printing its own errors
     twice = next((n for n in links if links.count(n) > 1), None)
     if twice is not None:  # urdfdom refuses it too; the error named a joint's link as unknown
         raise rd.error(f"link[{twice}]", "given twice; expected each link once")

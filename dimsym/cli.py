@@ -573,6 +573,12 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stderr.close()
         return 0
+    except RuntimeError as exc:  # pathlib's resolve() of a path that is a symbolic link loop
+        if not str(exc).startswith("Symlink loop"):
+            raise
+        where = str(exc).removeprefix("Symlink loop from ")
+        print(f"dimsym: {where}: a symbolic link loop; expected a file", file=sys.stderr)
+        return 2
 
 
 def entry() -> None:

@@ -663,6 +663,15 @@ def test_urdf_dynamics_the_fit_leaves_out_are_written_as_0(tmp_path, capsys):
             assert dynamics.get("damping") == "0" and "j_l2 damping 0.7" in cap.err and "set to 0" in cap.out
 
 
+def test_an_identified_offset_the_export_cannot_hold_is_said(tmp_path, capsys):
+    """URDF and MJCF have no place for a friction offset FO: the export left it out without a
+    word, and the written robot lacked its constant torques."""
+    urdf, data = urdf_data(tmp_path, SPATIAL, noise=0.01)
+    code, cap = run(["identify", urdf, data, "--friction", "offset", "--feasible", "--export", tmp_path / "o.urdf"],
+                    capsys)
+    assert code == 0 and "friction offset (FO) has no place in URDF or MJCF: not written" in cap.out, cap.err
+
+
 def test_friction_flags_on_a_mechanism_file_are_refused(capsys):
     """A mechanism file gives its joint parameters in its options: the flags are refused there."""
     code, cap = run(["run", CASES / "puma560.yaml", "--friction", "viscous"], capsys)

@@ -150,3 +150,24 @@ def test_nominal_values_from_a_file(tmp_path, capsys):
     nominal.write_text("M2: heavy\n")
     assert main(["run", str(CASES / "planar2r.yaml"), "--identifiability", "--nominal", str(nominal)]) == 2
     assert "M2" in capsys.readouterr().err
+
+
+def test_a_plot_goes_into_a_new_folder_and_through_a_link(tmp_path, capsys):
+    """A plot in a folder not made yet ended in a traceback after the work; one through a link
+    replaced the link; a PNG whose Software text only begins with 'dimsym' was taken for ours."""
+    pytest.importorskip("matplotlib")
+    from dimsym.report.plot import SOFTWARE
+    args = ["run", str(CASES / "planar2r.yaml"), "--identifiability", "--redraws", "1", "--plot-spectrum"]
+    assert main([*args, str(tmp_path / "new" / "deep" / "s.png")]) == 0
+    assert (tmp_path / "new" / "deep" / "s.png").read_bytes()[:4] == b"\x89PNG"
+    (tmp_path / "real").mkdir()
+    link = tmp_path / "s.png"
+    link.symlink_to(tmp_path / "real" / "s.png")
+    assert main([*args, str(link)]) == 0 and link.is_symlink() and (tmp_path / "real" / "s.png").stat().st_size
+    import matplotlib.pyplot as plt
+    other = tmp_path / "other.png"
+    fig = plt.figure()
+    fig.savefig(other, metadata={"Software": f"{SOFTWARE}-like viewer"})
+    plt.close(fig)
+    capsys.readouterr()
+    assert main([*args, str(other)]) == 2 and "not written by dimsym" in capsys.readouterr().err

@@ -125,3 +125,22 @@ def test_a_hand_edited_result_of_the_wrong_type_is_refused(tmp_path, capsys, edi
     assert main(["check", str(CASES / "planar2r.yaml"), str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f": {key}: expected" in err
+
+
+def test_long_names_of_run_are_checked_and_a_link_loop_is_one_line(tmp_path, capsys):
+    """check refused run's own result where a regrouped name passed 64 characters (an MJCF row's
+    reach 66); a --json path that is a symbolic link loop ended in a traceback."""
+    text = (CASES / "planar2r.yaml").read_text().replace('name: "1"', f'name: "{"b" * 62}"').replace(
+        'parent: "1"', f'parent: "{"b" * 62}"').replace('"1"', f'"{"b" * 62}"')
+    case = tmp_path / "long.yaml"
+    case.write_text(text)
+    out = tmp_path / "r.json"
+    assert main(["run", str(case), "--json", str(out), "--redraws", "1"]) == 0
+    assert max(len(p["name"]) for p in json.loads(out.read_text())["base_parameters"]) > 64
+    assert main(["check", str(case), str(out)]) == 0
+    loop = tmp_path / "loop.json"
+    loop.symlink_to(loop.name)
+    capsys.readouterr()
+    assert main(["run", str(CASES / "planar2r.yaml"), "--json", str(loop)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "symbolic link loop" in err

@@ -155,10 +155,10 @@ def coefficient_rows(mech: Mechanism, data: dict, path: str) -> tuple[list[str],
         if coef is None:
             raise InputError(path, key, "expected a linear form in the standard parameters")
         name = row.get("name")
-        if name is not None and (not isinstance(name, str) or not name.isprintable() or not 0 < len(name) <= 64
-                                 or name in names):
+        if name is not None and (not isinstance(name, str) or not name.isprintable() or not 0 < len(name) <= 256
+                                 or name in names):  # MJCF rows' names reach 66 characters
             raise InputError(path, f"base_parameters[{i}].name", "expected a name of printable characters (at most "
-                                                                 f"64), once in the file, got {str(name)[:40]!r}")
+                                                                 f"256), once in the file, got {str(name)[:40]!r}")
         names.append(f"#{i + 1}" if name is None else name)  # printed by check and equiv
         coef = [_exact_decimals(c) for c in coef]
         coefs.append(coef)

@@ -243,6 +243,9 @@ def export(args, result, case: Path, phi) -> str:
     )
     if "IA" in kinds and target.suffix.lower() == ".urdf":
         notes.append("armature has no place in URDF: not written")
+    if "FO" in kinds:
+        notes.append("a friction offset (FO) has no place in URDF or MJCF: not written (the robot written lacks "
+                     "its constant torques)")
     if zeroed:
         notes.append(f"the file's joint terms the fit did not identify set to 0, so that the robot written "
                      f"has the identified torques (--friction, --armature identify them): {writer.listed(zeroed)}")

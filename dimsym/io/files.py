@@ -10,7 +10,7 @@ from ..report.plot import SOFTWARE
 
 MARKERS = ('"generator": "dimsym', "<!-- written by dimsym -->", "% written by dimsym")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-PNG_MARKER = b"tEXtSoftware\x00" + SOFTWARE.encode()  # the text chunk of report.plot.save_figure (before the image)
+PNG_MARKER = b"tEXtSoftware\x00" + SOFTWARE.encode() + b" "  # report.plot.save_figure's text chunk: dimsym VERSION
 
 
 def written_by_dimsym(path: Path) -> bool:
@@ -48,6 +48,10 @@ def _umask() -> int:
 
 def check_output(path: Path, protected: tuple[Path, ...] = ()) -> None:
     """Refuse a report path that cannot be written (said before any work): which and why."""
+    try:
+        path.resolve()
+    except (RuntimeError, OSError) as exc:  # a symbolic link loop
+        raise InputError(str(path), None, f"cannot be resolved ({exc})") from None
     if any(path.resolve() == p.resolve() for p in protected):
         raise InputError(str(path), None, "refusing to write a report over an input file")
     if path.is_dir():

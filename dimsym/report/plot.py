@@ -21,9 +21,12 @@ def save_figure(fig, path: Path) -> None:
     (io.files.check_output: not over an input, a folder, or a file dimsym did not write)."""
     from ..version import __version__
 
-    fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    path = Path(os.path.realpath(path)) if path.is_symlink() else path  # the file a link names, as atomic_write
+    temp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)  # check_output has found it can be created
+        fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
         fig.savefig(temp, format="png", metadata={"Software": f"{SOFTWARE} {__version__}"})
         mask = os.umask(0o022)
         os.umask(mask)
@@ -32,7 +35,7 @@ def save_figure(fig, path: Path) -> None:
     except OSError as exc:
         raise InputError(str(path), None, f"cannot write the plot ({exc.strerror or exc})") from None
     finally:
-        if os.path.exists(temp):
+        if temp is not None and os.path.exists(temp):
             os.unlink(temp)
 
 

@@ -210,3 +210,20 @@ def test_cli_gains_and_processing_options(tmp_path, capsys):
         assert main(["identify", _case(tmp_path), str(log), "--gain", gain]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err
+
+
+def test_the_noise_of_a_joint_logged_as_a_current_of_unknown_gain(result, tmp_path):
+    """Gautier's per-joint noise fits each joint's equations alone: for a current of unknown gain
+    (W_j phi - k_j i_j = 0) that fit is exact at phi = 0, and the joint was given the largest of
+    the others' noise, so WLS and the weighted feasible fit weighed it wrongly. Its noise is now
+    k_j times the current's: joint 3's with noise levels 100x apart, within 15 % of its noise
+    when logged as a torque."""
+    t = np.arange(int(DURATION * RATE)) / RATE
+    q, qd, qdd = arm.fourier(t, 4)
+    tau = arm.torques(q, qd, qdd) + np.array([0.2, 0.002, 0.05]) * np.random.default_rng(4).standard_normal((len(t), 3))
+    noise = {}
+    for label, current in (("torque", None), ("current", {"3": 2.0})):
+        arm.write_log(tmp_path / f"{label}.csv", t, q, qd, qdd, tau=tau, current=current)
+        noise[label] = identify(result, tmp_path / f"{label}.csv", weighted=True).noise_std
+    assert abs(noise["current"]["3"] - noise["torque"]["3"]) < 0.15 * noise["torque"]["3"]
+    assert noise["current"]["3"] < 0.5 * noise["torque"]["1"]  # it was given joint 1's

@@ -187,6 +187,7 @@ def estimate(result: Result, data: Trajectory, weighted: bool = False, source: s
     Wb = base_regressor(result)
     blocks, y_raw, t = stacked_rows(Wb, data, source)
     N, n_act, n_base = blocks.shape
+    raw = blocks
     blocks, y2, given, unknown = _with_gains(blocks, y_raw, data, drives or Drives(), source)
     n_col = blocks.shape[2]
     W, y = blocks.reshape(N * n_act, n_col), y2.reshape(N * n_act)
@@ -202,8 +203,14 @@ def estimate(result: Result, data: Trajectory, weighted: bool = False, source: s
     dof = N * n_act - n_col
     ordinary = _split(Estimate("OLS", phi, np.sqrt(np.diag(inv) * (r ** 2).sum() / dof)), n_base)
     noise = joint_noise(blocks, y2)
-    scale = np.tile(1.0 / noise, N)
-    phi_w, inv_w = _least_squares(*linalg.reduced_system(W * scale[:, None], y * scale))
+    gains = ordinary.gains
+    current = joint_noise(raw[:, unknown, :], y_raw[:, unknown]) if unknown else None
+    for _ in range(1 + 2 * bool(unknown)):
+        if unknown:  # W_j phi - k_j i_j = 0 alone fits exactly (phi = 0): its noise is k_j times the current's,
+            noise[unknown] = np.abs(gains) * current  # k_j from OLS, then twice from WLS (a gain fitted to a
+        scale = np.tile(1.0 / noise, N)  # noisy current is biased toward 0, WLS's less than OLS's)
+        phi_w, inv_w = _least_squares(*linalg.reduced_system(W * scale[:, None], y * scale))
+        gains = phi_w[n_base:]
     weighted_est = _split(Estimate("WLS", phi_w, np.sqrt(np.diag(inv_w))), n_base)
     chosen = weighted_est if weighted else ordinary
     Wb_rows = blocks[:, :, :n_base].reshape(N * n_act, n_base)

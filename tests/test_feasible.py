@@ -644,6 +644,37 @@ def test_mjcf_joint_terms_through_the_command_line(tmp_path, capsys):
     assert errors["identified"] < 0.2 * errors["left out"]
 
 
+def test_mjcf_springs_and_gravity_compensation_are_noted_and_written_as_0(tmp_path, capsys):
+    """A joint's stiffness, a springdamper (which MuJoCo turns into stiffness and damping from the
+    inertia at compile time) and a body's gravcomp have no parameter of dimsym's: they were
+    neither noted nor zeroed, and a kept springdamper set damping again on the export's new
+    inertia. Now each is noted, set to 0 (springdamper="0 0"), and the export's MuJoCo inverse
+    dynamics is W_b phi_b."""
+    mujoco = pytest.importorskip("mujoco")
+    text = (CASES / "mjcf" / "arm.xml").read_text()
+    text = text.replace('type="hinge"', 'type="hinge" stiffness="3"', 1).replace(
+        'name="elbow" type="hinge"', 'name="elbow" type="hinge" springdamper="0.2 0.5"').replace(
+        '<body name="upper"', '<body name="upper" gravcomp="0.5"')
+    source = tmp_path / "arm.xml"
+    source.write_text(text)
+    moving = [b.name for b in dimsym.load(source).bodies if b.joint != "fixed"]
+    data, rng = mujoco_data(source, tmp_path / "arm.csv", moving, 400, 17, 0.002)
+    robot, out = tmp_path / "out.xml", tmp_path / "out.json"
+    code, cap = run(["identify", source, data, "--feasible", "--export", robot, "--json", out], capsys)
+    assert code == 0, cap.err
+    assert "stiffness 3" in cap.err and "gravcomp 0.5" in cap.err and "set to 0" in cap.out
+    e = mujoco.MjModel.from_xml_path(str(robot))
+    assert not e.jnt_stiffness.any() and not e.dof_damping.any() and not e.body_gravcomp.any()
+    result = dimsym.analyze(source)
+    phi_b = np.array([p["value"] for p in json.loads(out.read_text())["feasible"]["base_parameters"]])
+    ed = mujoco.MjData(e)
+    for _ in range(3):
+        ed.qpos[:], ed.qvel[:], ed.qacc[:] = rng.uniform(-1, 1, (3, e.nv))
+        mujoco.mj_inverse(e, ed)
+        np.testing.assert_allclose(ed.qfrc_inverse, base_regressor(result)(ed.qpos, ed.qvel, ed.qacc) @ phi_b,
+                                   rtol=1e-7, atol=1e-7)
+
+
 def test_urdf_dynamics_the_fit_leaves_out_are_written_as_0(tmp_path, capsys):
     """A URDF joint's <dynamics damping friction> that the fit does not identify: said by a note,
     and 0 in the export (the file's values kept would add torques the identified model does not

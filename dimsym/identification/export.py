@@ -168,22 +168,56 @@ def _nonzero(text: str | None) -> bool:
         return True
 
 
-def file_joint_terms(source: Path) -> list[tuple[str, str, str]]:
+def file_joint_terms(source: Path) -> list[tuple[str, str | None, str | None]]:
     """The joint damping, friction and armature a URDF or MJCF gives (MJCF's as compiled,
-    defaults included), each as ('joint attribute value', attribute, dimsym's kind): what
-    identify leaves out unless --friction and --armature ask for them."""
+    defaults included), and an MJCF's springs, gravity compensation and tendon terms
+    (MJCF_PASSIVE), each as ('element attribute value', dimsym's kind or None, the row whose
+    joint it is or None): what identify leaves out unless --friction and --armature ask for
+    the kind at that row."""
     from ..io.urdf import read_xml
 
     if source.suffix.lower() == ".urdf":
-        return [(f"{j.get('name')} {k} {d.get(k)}", k, kind) for j in read_xml(source).findall("joint")
-                if j.get("type") in URDF_MOVING for d in [j.find("dynamics")] if d is not None
-                for k, kind in URDF_JOINT_TERMS if _nonzero(d.get(k))]
+        return [(f"{j.get('name')} {k} {d.get(k)}", kind, j.find("child").get("link"))
+                for j in read_xml(source).findall("joint") if j.get("type") in URDF_MOVING
+                for d in [j.find("dynamics")] if d is not None for k, kind in URDF_JOINT_TERMS if _nonzero(d.get(k))]
     from ..io.mjcf_files import compile_model
+    from .inertials import mjcf_joint_rows
 
     model = compile_model(source)
-    return [(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}", attr, kind)
+    rows = mjcf_joint_rows(source, model)
+    return [(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}", kind, rows.get(j))
             for j in range(model.njnt) for attr, kind, field in MJCF_JOINT_TERMS
-            for values in [_dof_values(model, j, field)] if values.any()]
+            for values in [_dof_values(model, j, field)] if values.any()] + \
+        [(text, None, None) for text in _mjcf_passive(model, None)]
+
+
+MJCF_PASSIVE = {"joint": (("stiffness", "jnt_stiffness"),), "body": (("gravcomp", "body_gravcomp"),),
+                "tendon": (("damping", "tendon_damping"), ("stiffness", "tendon_stiffness"),
+                           ("frictionloss", "tendon_frictionloss"), ("armature", "tendon_armature"))}
+# the compiled terms no parameter of dimsym's stands for (springs, gravity compensation, a tendon's): each is off
+# in check --physics' copy, and set to 0 by the export
+
+
+def _mjcf_passive(model, elements: dict[str, list[ET.Element]] | None) -> list[str]:
+    """The MJCF_PASSIVE terms of the compiled model that are not 0, as 'element attribute value';
+    with `elements` (the joint, body and tendon elements in MuJoCo's order), each set to 0 there
+    (a joint's springdamper too, which would give it stiffness and damping again)."""
+    import mujoco
+
+    kinds = {"joint": mujoco.mjtObj.mjOBJ_JOINT, "body": mujoco.mjtObj.mjOBJ_BODY, "tendon": mujoco.mjtObj.mjOBJ_TENDON}
+    out = []
+    for element, terms in MJCF_PASSIVE.items():
+        for attr, field in terms:
+            values = np.asarray(getattr(model, field, np.zeros(0)), dtype=float)
+            start = 1 if element == "body" else 0  # the world body has no element
+            for k in np.flatnonzero(values[start:] != 0) + start:
+                name = mujoco.mj_id2name(model, kinds[element], int(k)) or f"{element} {k}"
+                out.append(f"{name} {attr} {values[k]:g}")
+                if elements is not None and k - start < len(elements[element]):
+                    elements[element][k - start].set(attr, "0")
+                    if element == "joint":
+                        elements[element][k - start].set("springdamper", "0 0")
+    return out
 
 
 def listed(items: list[str], most: int = 6) -> str:
@@ -193,23 +227,26 @@ def listed(items: list[str], most: int = 6) -> str:
 
 
 def joint_terms_note(source: Path, mech: Mechanism) -> str | None:
-    """The joint damping, friction and armature of a URDF or MJCF that the fit leaves out (not
-    asked by --friction or --armature), said: the estimate absorbs what it can of their
-    torques. None where there are none, or the source is a mechanism file."""
+    """The joint damping, friction and armature of a URDF or MJCF that the fit leaves out (a
+    kind --friction or --armature did not ask, or a joint they do not reach: a passive, coupled
+    or ball joint), and an MJCF's springs, gravity compensation and tendon terms, said: the
+    estimate absorbs what it can of their torques. None where there are none, or the source
+    is a mechanism file."""
     from ..io.mechanism import FRICTION_PARAMETER
 
     if source.suffix.lower() not in SUFFIXES:
         return None
-    kinds = set(mech.joint_parameter_kinds)
-    left = [(text, kind) for text, _, kind in file_joint_terms(source) if kind not in kinds]
+    kinds, reached = set(mech.joint_parameter_kinds), set(mech.joint_parameter_bodies)
+    left = [(text, kind, row) for text, kind, row in file_joint_terms(source)
+            if kind is None or kind not in kinds or row not in reached]
     if not left:
         return None
-    missing = {kind for _, kind in left}
+    missing = {kind for _, kind, row in left if kind is not None and row in set(mech.actuated)}
     friction = [k for k, v in FRICTION_PARAMETER.items() if v in missing]
     flags = ([f"--friction {','.join(friction)}"] if friction else []) + (["--armature"] if "IA" in missing else [])
-    return (f"{source}: the file's joints have terms the fit leaves out (no inertial parameters): "
-            f"{listed([text for text, _ in left])}; the "
-            f"estimate absorbs what it can of their torques ({' and '.join(flags)} identify them)")
+    hint = f" ({' and '.join(flags)} identify those of the actuated joints)" if flags else ""
+    return (f"{source}: the file has joint terms the fit leaves out (no parameters of it stand for them): "
+            f"{listed([text for text, _, _ in left])}; the estimate absorbs what it can of their torques{hint}")
 
 
 def _dof_values(model, j: int, field: str) -> np.ndarray:
@@ -286,8 +323,12 @@ def mjcf_copy(source: Path, mech: Mechanism, phi: np.ndarray, **import_options) 
             )
         elif c.row != "base" and c.row in bodies:
             _replace(element, "inertial", ET.Element("inertial", pos="0 0 0", mass="0", diaginertia="0 0 0"))
-    zeroed = _mjcf_friction(_xml_joints(elements), model, mjcf_joint_rows(source, model, keep_fixed, floating),
+    joint_elements = _xml_joints(elements)
+    zeroed = _mjcf_friction(joint_elements, model, mjcf_joint_rows(source, model, keep_fixed, floating),
                             joint_values(mech, phi))
+    tendons = [t for group in root.findall("tendon") for t in group if t.tag in ("fixed", "spatial")]
+    zeroed += _mjcf_passive(model, {"joint": joint_elements, "body": elements,
+                                    "tendon": tendons if len(tendons) == model.ntendon else []})
     for compiler in root.findall("compiler"):
         for attr in COMPILER_DROPPED:
             compiler.attrib.pop(attr, None)
@@ -311,6 +352,8 @@ def _mjcf_friction(elements: list[ET.Element], model, joint_rows: dict[int, str]
             elif element.tag == "joint" and (values := _dof_values(model, j, field)).any():
                 element.set(attr, "0")
                 zeroed.append(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}")
+            if attr == "damping" and element.tag == "joint" and element.get("damping") is not None:
+                element.set("springdamper", "0 0")  # else it sets the damping again from the new inertia
     return zeroed
 
 

@@ -421,7 +421,7 @@ def cmd_excite(args) -> int:
 
 
 def cmd_equiv(args) -> int:
-    mech = load_case(args.case)
+    mech = load_case(args.case, args)
     if args.json and args.json != "-":
         check_output(Path(args.json), protected=(Path(args.case), Path(args.a), Path(args.b)))
     from .theory.equiv import equivalence
@@ -555,6 +555,7 @@ def parser() -> argparse.ArgumentParser:
     equiv.add_argument("--redraws", type=_count, default=3)
     equiv.add_argument("--seed", type=_count, default=0)
     equiv.add_argument("--samples", type=_count, default=None)
+    _import_options(equiv)
     return top
 
 

@@ -155,3 +155,14 @@ def test_the_python_api_is_the_function_even_after_its_module_is_imported():
     import importlib
     importlib.import_module("dimsym.theory.equiv")
     assert callable(dimsym.equivalence) and dimsym.equivalence.__name__ == "equivalence"
+
+
+def test_equiv_reads_a_robot_file_with_the_import_options_run_had(tmp_path):
+    """A result of an MJCF run with --friction could not be compared: equiv had no import options,
+    and its error named those of check. It has them now."""
+    from dimsym.cli import main
+    pytest.importorskip("mujoco")
+    source, out = CASES / "mjcf" / "arm.xml", tmp_path / "a.json"
+    assert main(["run", str(source), "--friction", "viscous", "--json", str(out), "--redraws", "1"]) == 0
+    assert main(["equiv", str(source), str(out), str(out), "--friction", "viscous"]) == 0
+    assert main(["equiv", str(source), str(out), str(out)]) == 2

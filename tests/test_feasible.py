@@ -142,6 +142,18 @@ def mujoco_data(source, csv_path, moving, n, seed, noise):
     return write_csv(csv_path, moving, t, q, qd, qdd, tau + noise * rng.standard_normal(tau.shape)), rng
 
 
+def assert_mujoco_torques_are(model, result, phi_b, rng, states=3):
+    """MuJoCo's inverse dynamics of a compiled (exported) model equals W_b phi_b at random states."""
+    import mujoco
+
+    data = mujoco.MjData(model)
+    for _ in range(states):
+        data.qpos[:], data.qvel[:], data.qacc[:] = rng.uniform(-1, 1, (3, model.nv))
+        mujoco.mj_inverse(model, data)
+        np.testing.assert_allclose(data.qfrc_inverse, base_regressor(result)(data.qpos, data.qvel, data.qacc) @ phi_b,
+                                   rtol=1e-7, atol=1e-7)
+
+
 def urdf_data(tmp_path, links, n=400, noise=0.0, seed=0, amplitude=1.0):
     """A URDF with known inertials and a CSV of torques from pinocchio's own model of it."""
     urdf = tmp_path / "robot.urdf"
@@ -635,12 +647,7 @@ def test_mjcf_joint_terms_through_the_command_line(tmp_path, capsys):
             np.testing.assert_allclose(e.dof_damping[[int(e.jnt_dofadr[j]) for j in hinges]], 0.3, rtol=0.05)
         mech = dimsym.load(source, friction=("viscous",) if flags else (), armature=bool(flags))
         result, phi_b = dimsym.analyze(mech), np.array([p["value"] for p in fit["base_parameters"]])
-        ed = mujoco.MjData(e)
-        for _ in range(3):
-            ed.qpos[:], ed.qvel[:], ed.qacc[:] = rng.uniform(-1, 1, (3, e.nv))
-            mujoco.mj_inverse(e, ed)
-            np.testing.assert_allclose(ed.qfrc_inverse, base_regressor(result)(ed.qpos, ed.qvel, ed.qacc) @ phi_b,
-                                       rtol=1e-7, atol=1e-7)
+        assert_mujoco_torques_are(e, result, phi_b, rng)
     assert errors["identified"] < 0.2 * errors["left out"]
 
 
@@ -667,12 +674,7 @@ def test_mjcf_springs_and_gravity_compensation_are_noted_and_written_as_0(tmp_pa
     assert not e.jnt_stiffness.any() and not e.dof_damping.any() and not e.body_gravcomp.any()
     result = dimsym.analyze(source)
     phi_b = np.array([p["value"] for p in json.loads(out.read_text())["feasible"]["base_parameters"]])
-    ed = mujoco.MjData(e)
-    for _ in range(3):
-        ed.qpos[:], ed.qvel[:], ed.qacc[:] = rng.uniform(-1, 1, (3, e.nv))
-        mujoco.mj_inverse(e, ed)
-        np.testing.assert_allclose(ed.qfrc_inverse, base_regressor(result)(ed.qpos, ed.qvel, ed.qacc) @ phi_b,
-                                   rtol=1e-7, atol=1e-7)
+    assert_mujoco_torques_are(e, result, phi_b, rng)
 
 
 def test_urdf_dynamics_the_fit_leaves_out_are_written_as_0(tmp_path, capsys):

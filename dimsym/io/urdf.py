@@ -117,8 +117,8 @@ def urdf_document(path: str | Path, merge_equal: bool = False, keep_fixed: bool 
     links = [rd.attr(link, "name", "link") for link in root.findall("link")]
     if not links:
         raise rd.error("robot", "expected at least one <link> (the file describes no robot)")
-    for link in root.findall("link"):  # the base parameters do not use them, check --physics and identify do:
-        urdf_inertial(link, rd)  # a mass="nan" passed, pinocchio's reader printing its own errors
+    for link_element in root.findall("link"):  # the base parameters do not use them, check --physics and
+        urdf_inertial(link_element, rd)  # identify do: a mass="nan" passed, pinocchio's reader printing its errors
     twice = next((n for n in links if links.count(n) > 1), None)
     if twice is not None:  # urdfdom refuses it too; the error named a joint's link as unknown
         raise rd.error(f"link[{twice}]", "given twice; expected each link once")

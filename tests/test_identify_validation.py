@@ -227,3 +227,15 @@ def test_the_noise_of_a_joint_logged_as_a_current_of_unknown_gain(result, tmp_pa
         noise[label] = identify(result, tmp_path / f"{label}.csv", weighted=True).noise_std
     assert abs(noise["current"]["3"] - noise["torque"]["3"]) < 0.15 * noise["torque"]["3"]
     assert noise["current"]["3"] < 0.5 * noise["torque"]["1"]  # it was given joint 1's
+
+
+def test_a_current_of_unknown_gain_that_is_all_0_is_named(result, tmp_path):
+    """A joint logged as a current that never moves off 0 leaves its gain unexcited; the message
+    said the samples excite '20 of the 20 base parameters and 1 drive gains', as if all were."""
+    t = np.arange(int(DURATION * RATE)) / RATE
+    q, qd, qdd = arm.fourier(t, 4)
+    tau = arm.torques(q, qd, qdd, noise_seed=3)
+    tau[:, 2] = 0.0
+    arm.write_log(tmp_path / "zero.csv", t, q, qd, qdd, tau=tau, current={"3": 2.0})
+    with pytest.raises(InputError, match=r"excite 20 of the 21 unknowns .*the current of 3 is all 0"):
+        identify(result, tmp_path / "zero.csv")

@@ -195,9 +195,13 @@ def estimate(result: Result, data: Trajectory, weighted: bool = False, source: s
     s = np.linalg.svd(R, compute_uv=False)  # W's
     rank = linalg.rank(s, tol=max(W.shape) * np.finfo(float).eps * 10)  # measured data: numpy's own threshold
     if rank < n_col or N * n_act <= n_col:
-        what = f"the {n_base} base parameters" + (f" and {len(unknown)} drive gains" if unknown else "")
+        gains = ", ".join(data.equations[j] for j in unknown)
+        what = f"the {n_base} base parameters" if not unknown else \
+            f"the {n_col} unknowns ({n_base} base parameters, and the drive gains of {gains})"
+        silent = [data.equations[j] for j in unknown if not np.any(y_raw[:, j])]
         raise InputError(source, None, f"the samples excite {rank} of {what} ({N * n_act} equations): "
-                                       "expected a richer trajectory")
+                                       + (f"the current of {', '.join(silent)} is all 0; " if silent else "")
+                                       + "expected a richer trajectory")
     phi, inv = _least_squares(R, c)
     r = (y - W @ phi).reshape(N, n_act)
     dof = N * n_act - n_col

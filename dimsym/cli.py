@@ -220,8 +220,9 @@ def cmd_run(args) -> int:
                          progress=progress)
     _note(args, result)
     if args.plot_spectrum:
+        from .io.files import save_figure
         from .report.plot import plot_spectrum
-        plot_spectrum(result, Path(args.plot_spectrum))
+        plot_spectrum(result, Path(args.plot_spectrum), save_figure)
     if args.file_numbers == "trig":
         from .symbolic.file_angles import with_file_angles
         result = with_file_angles(result)
@@ -372,11 +373,9 @@ def cmd_identify(args) -> int:
     from .identification import feasible_cli
     feasible_cli.check_before(args, case, data)
     result = _analyze(case, args)
-    if not getattr(args, "quiet", False):
-        from .identification.export import joint_terms_note
-        note = joint_terms_note(case, result.mechanism)
-        if note:
-            print(f"dimsym: note: {note}", file=sys.stderr)
+    from .identification.export import joint_terms_note
+    if note := joint_terms_note(case, result.mechanism):
+        print(f"dimsym: note: {note}", file=sys.stderr)
     estimate = ident.identify(result, data, options=options)
     name = result.mechanism.name
     extra = feasible_cli.run(args, result, case, data, estimate, options)  # --feasible, --export

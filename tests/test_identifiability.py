@@ -156,7 +156,7 @@ def test_a_plot_goes_into_a_new_folder_and_through_a_link(tmp_path, capsys):
     """A plot in a folder not made yet ended in a traceback after the work; one through a link
     replaced the link; a PNG whose Software text only begins with 'dimsym' was taken for ours."""
     pytest.importorskip("matplotlib")
-    from dimsym.report.plot import SOFTWARE
+    from dimsym.io.files import SOFTWARE
     args = ["run", str(CASES / "planar2r.yaml"), "--identifiability", "--redraws", "1", "--plot-spectrum"]
     assert main([*args, str(tmp_path / "new" / "deep" / "s.png")]) == 0
     assert (tmp_path / "new" / "deep" / "s.png").read_bytes()[:4] == b"\x89PNG"

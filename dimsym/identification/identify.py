@@ -405,7 +405,7 @@ def plot(ident: Identification, path: str | Path) -> None:
                          f"{_number(shown.errors['relative_error'])}")
     axes[-1, 0].set_xlabel("sample" if shown.t is None else "t (s)")
     fig.tight_layout()
-    from ..report.plot import save_figure
+    from ..io.files import save_figure
     try:
         save_figure(fig, Path(path))
     finally:

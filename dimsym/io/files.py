@@ -6,15 +6,15 @@ import tempfile
 from pathlib import Path
 
 from ..errors import InputError
-from ..report.plot import SOFTWARE
 
 MARKERS = ('"generator": "dimsym', "<!-- written by dimsym -->", "% written by dimsym")
+SOFTWARE = "dimsym"  # the Software text of a PNG save_figure writes ("dimsym VERSION"): dimsym's plots are known by it
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-PNG_MARKER = b"tEXtSoftware\x00" + SOFTWARE.encode() + b" "  # report.plot.save_figure's text chunk: dimsym VERSION
+PNG_MARKER = b"tEXtSoftware\x00" + SOFTWARE.encode() + b" "  # that text chunk (before the image data)
 
 
 def written_by_dimsym(path: Path) -> bool:
-    """True when the file starts like one of dimsym's reports, or is a PNG of report.plot.save_figure."""
+    """True when the file starts like one of dimsym's reports, or is a PNG save_figure wrote."""
     with path.open("rb") as f:  # the head only: the file may be large
         head = f.read(4096)
     if head.startswith(PNG_SIGNATURE):
@@ -23,15 +23,38 @@ def written_by_dimsym(path: Path) -> bool:
 
 
 def atomic_write(path: Path, text: str) -> None:
-    """Write text so that a reader (or a killed process) sees the old file or the new, never half;
-    through a symbolic link, the file it names (the link stays), and with the permissions the
-    umask gives a new file (the temporary file's own 0600 made every report private)."""
+    """Write text so that a reader (or a killed process) sees the old file or the new, never half
+    (replace_atomically)."""
+    def write(temp: str) -> None:
+        with open(temp, "w") as f:
+            f.write(text)
+    replace_atomically(path, write)
+
+
+def save_figure(fig, path: Path) -> None:
+    """A matplotlib figure as a PNG marked as dimsym's (its Software text), written atomically;
+    an OSError is an input error naming the path. The command line checks the path first
+    (check_output: not over an input, a folder, or a file dimsym did not write)."""
+    from ..version import __version__
+
+    try:
+        replace_atomically(path, lambda temp: fig.savefig(temp, format="png",
+                                                          metadata={"Software": f"{SOFTWARE} {__version__}"}))
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot write the plot ({exc.strerror or exc})") from None
+
+
+def replace_atomically(path: Path, write) -> None:
+    """`write(temporary path)`, then the temporary file renamed over `path`: a reader (or a killed
+    process) sees the old file or the new. Through a symbolic link, the file it names (the link
+    stays); the folder made where missing; the permissions the umask gives a new file (the
+    temporary file's own 0600 made every report private)."""
     path = Path(os.path.realpath(path)) if path.is_symlink() else path
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        write(temp)
         os.chmod(temp, 0o666 & ~_umask())
         os.replace(temp, path)
     except BaseException:

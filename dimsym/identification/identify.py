@@ -137,6 +137,12 @@ def _least_squares(R: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return phi, (Vt.T / s ** 2) @ Vt
 
 
+def _weighted(W: np.ndarray, y: np.ndarray, noise: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """_least_squares of W phi = y, each sample's equation j divided by noise[j] (WLS)."""
+    scale = np.tile(1.0 / noise, samples)
+    return _least_squares(*linalg.reduced_system(W * scale[:, None], y * scale))
+
+
 def joint_noise(blocks: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Gautier's per-joint noise: sigma_j^2 = |tau_j - W_j phi_j|^2 / (N - rank W_j), with phi_j
     the OLS solution of joint j's equations alone (so noisy joints do not leak into quiet ones)."""
@@ -207,14 +213,14 @@ def estimate(result: Result, data: Trajectory, weighted: bool = False, source: s
     dof = N * n_act - n_col
     ordinary = _split(Estimate("OLS", phi, np.sqrt(np.diag(inv) * (r ** 2).sum() / dof)), n_base)
     noise = joint_noise(blocks, y2)
-    gains = ordinary.gains
-    current = joint_noise(raw[:, unknown, :], y_raw[:, unknown]) if unknown else None
-    for _ in range(1 + 2 * bool(unknown)):
-        if unknown:  # W_j phi - k_j i_j = 0 alone fits exactly (phi = 0): its noise is k_j times the current's,
-            noise[unknown] = np.abs(gains) * current  # k_j from OLS, then twice from WLS (a gain fitted to a
-        scale = np.tile(1.0 / noise, N)  # noisy current is biased toward 0, WLS's less than OLS's)
-        phi_w, inv_w = _least_squares(*linalg.reduced_system(W * scale[:, None], y * scale))
-        gains = phi_w[n_base:]
+    if not unknown:
+        phi_w, inv_w = _weighted(W, y, noise, N)
+    else:  # W_j phi - k_j i_j = 0 alone fits exactly (phi = 0): its noise is k_j times the current's, k_j from
+        current, k = joint_noise(raw[:, unknown, :], y_raw[:, unknown]), ordinary.gains  # OLS, then twice from WLS
+        for _ in range(3):  # (a gain fitted to a noisy current is biased toward 0, WLS's less than OLS's)
+            noise[unknown] = np.abs(k) * current
+            phi_w, inv_w = _weighted(W, y, noise, N)
+            k = phi_w[n_base:]
     weighted_est = _split(Estimate("WLS", phi_w, np.sqrt(np.diag(inv_w))), n_base)
     chosen = weighted_est if weighted else ordinary
     Wb_rows = blocks[:, :, :n_base].reshape(N * n_act, n_base)

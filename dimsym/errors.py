@@ -25,4 +25,8 @@ class NonFiniteW(MechanismError):
 
 class LoopsUnreachable(MechanismError):
     """The closed loops cannot be followed to an actuated position (a singularity on the way,
-    or a position they cannot reach)."""
+    or a position they cannot reach): `position`, as a list (None once pickled: its message has it)."""
+
+    def __init__(self, message: str, position: list[float] | None = None):
+        super().__init__(message)
+        self.position = position

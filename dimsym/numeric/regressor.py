@@ -203,9 +203,10 @@ class BaseRegressor:
         if qt is None:  # the first call, or a jump from the previous sample: from the nominal configuration
             qt = continue_to(loops, self._q_nominal, target, self._floor)
         if qt is None:
+            position = np.round(q_a, 6).tolist()
             raise LoopsUnreachable(f"{self.mechanism.name}: the loops cannot be followed to the actuated position "
-                                 f"{np.round(q_a, 6).tolist()} (a singularity on the way, or a jump from the "
-                                 "previous sample; give samples in time order)")
+                                   f"{position} (a singularity on the way, or a jump from the previous sample; "
+                                   "give samples in time order)", position)
         self._q_last = qt
         G = loops.projection(qt)
         vt = G @ qd_a

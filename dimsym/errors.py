@@ -25,7 +25,7 @@ class NonFiniteW(MechanismError):
 
 class LoopsUnreachable(MechanismError):
     """The closed loops cannot be followed to an actuated position (a singularity on the way,
-    or a position they cannot reach): `position`, as a list (None once pickled: its message has it)."""
+    or a position they cannot reach): `position`, as a list."""
 
     def __init__(self, message: str, position: list[float] | None = None):
         super().__init__(message)

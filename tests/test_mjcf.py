@@ -545,6 +545,7 @@ ARM_XML = Path(__file__).resolve().parents[1] / "cases" / "mjcf" / "arm.xml"
     ('axis="0 0 1" pos="-0.02', 'axis="nan 0 1" pos="-0.02', "joint[elbow]: its axis is not finite"),
     ('euler="0 0 20"', 'euler="inf 0 20"', "body[fore]: its orientation is not finite"),
     ('mass="1.5"', 'mass="nan"', ":13: a number: a NaN, which MuJoCo would replace"),
+    ('name="elbow" type="hinge"', 'name="elbow" type="hinge" ref="inf"', "joint[elbow]: its ref is not finite"),
 ])
 def test_a_nan_or_inf_of_an_mjcf_is_one_input_error(tmp_path, capsys, old, new, words):
     """A NaN or inf in an MJCF ended in a traceback (convert's pi_multiple), or, in a geom's mass,

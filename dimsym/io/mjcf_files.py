@@ -77,14 +77,11 @@ def _check_finite(model, path: str, warnings: list[str]) -> None:
              "equality": mujoco.mjtObj.mjOBJ_EQUALITY}
     for element, field, what in FINITE_FIELDS:
         values = np.asarray(getattr(model, field), dtype=float)
-        if field == "qpos0":
-            bad = [int(j) for j in range(model.njnt)
-                   if not np.isfinite(values[model.jnt_qposadr[j]:model.jnt_qposadr[j] + 1]).all()]
-        else:
-            bad = np.flatnonzero(~np.isfinite(values.reshape(len(values), -1)).all(axis=1)).tolist() if values.size \
-                else []
-        if bad:
-            name = mujoco.mj_id2name(model, kinds[element], bad[0]) or f"number {bad[0]}"
+        bad = np.flatnonzero(~np.isfinite(values.reshape(len(values), -1)).all(axis=1)) if values.size else []
+        if field == "qpos0":  # an entry of qpos, in its joint (a ball's four, a free joint's seven)
+            bad = np.searchsorted(model.jnt_qposadr, bad, side="right") - 1
+        if len(bad):
+            name = mujoco.mj_id2name(model, kinds[element], int(bad[0])) or f"number {bad[0]}"
             raise InputError(path, f"{element}[{name}]", f"its {what} is not finite; expected finite numbers")
     if any("NaN" in text for text in warnings):  # MuJoCo compiles some (a geom's mass="nan": from its density)
         line = next((k for k, text in enumerate(Path(path).read_text(errors="replace").splitlines(), 1)

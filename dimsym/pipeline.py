@@ -357,9 +357,9 @@ def _base_parameters(mech: Mechanism, nb: NumericBase, weights: dict) -> list[Ba
                 t = weights[a, b]
                 terms.append(Term(names[j], t.weight, float(t.value), t.dimension, t.status, t.rejected))
         kind, body = mech.parameters[i]
-        name, joint = names[i], "R"
+        name, marker = names[i], "R"
         while len(terms) > 1 and (name == names[i] or name in taken):
-            name, joint = kind + joint + body, joint + "_"
+            name, marker = kind + marker + body, marker + "_"
         taken.add(name)
         params.append(BaseParameter(name, names[i], tuple(terms)))
     return params

@@ -198,10 +198,10 @@ def _checked_spherical(name: str, header: list[str], b: str) -> None:
 def _numbers(name: str, header: list[str], rows: list[list[str]]) -> np.ndarray:
     """The cells as numbers, each parsed by float(), at once (a tenth of the time of a loop over
     the cells); where one fails, `_cell_by_cell` finds and names it."""
-    width, cells = len(header), itertools.chain.from_iterable
-    if all(len(row) == width for row in rows) and max(map(len, cells(rows)), default=0) <= MAX_CELL:
+    width, chained = len(header), itertools.chain.from_iterable
+    if all(len(row) == width for row in rows) and max(map(len, chained(rows)), default=0) <= MAX_CELL:
         try:
-            values = np.fromiter(map(float, cells(rows)), float, len(rows) * width).reshape(len(rows), width)
+            values = np.fromiter(map(float, chained(rows)), float, len(rows) * width).reshape(len(rows), width)
         except ValueError:
             return _cell_by_cell(name, header, rows)
         measured = [k for k, c in enumerate(header) if c != "t"]

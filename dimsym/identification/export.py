@@ -185,7 +185,7 @@ def file_joint_terms(source: Path) -> list[tuple[str, str | None, str | None]]:
 
     model = compile_model(source)
     rows = mjcf_joint_rows(source, model)
-    return [(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}", kind, rows.get(j))
+    return [(_joint_term(model, j, attr, values), kind, rows.get(j))
             for j in range(model.njnt) for attr, kind, field in MJCF_JOINT_TERMS
             for values in [_dof_values(model, j, field)] if values.any()] + \
         [(text, None, None) for text in _mjcf_passive(model, None)]
@@ -256,10 +256,12 @@ def _dof_values(model, j: int, field: str) -> np.ndarray:
     return np.asarray(getattr(model, field)[start:start + n])
 
 
-def _mjcf_joint_name(model, j: int) -> str:
+def _joint_term(model, j: int, attr: str, values: np.ndarray) -> str:
+    """'joint attribute value' of a compiled joint term (its largest over the joint's dofs)."""
     import mujoco
 
-    return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint {j}"
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint {j}"
+    return f"{name} {attr} {float(np.abs(values).max()):g}"
 
 
 # ---------------------------------------------------------------- MJCF source
@@ -351,7 +353,7 @@ def _mjcf_friction(elements: list[ET.Element], model, joint_rows: dict[int, str]
                 element.set(attr, _num(identified[kind]))
             elif element.tag == "joint" and (values := _dof_values(model, j, field)).any():
                 element.set(attr, "0")
-                zeroed.append(f"{_mjcf_joint_name(model, j)} {attr} {float(np.abs(values).max()):g}")
+                zeroed.append(_joint_term(model, j, attr, values))
             if attr == "damping" and element.tag == "joint" and element.get("damping") is not None:
                 element.set("springdamper", "0 0")  # else it sets the damping again from the new inertia
     return zeroed

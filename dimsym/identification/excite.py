@@ -466,7 +466,8 @@ def command(args, load: Callable, progress_context: Callable) -> int:
         except LoopsUnreachable as exc:  # its advice is a log's (samples in time order), not the design's
             raise InputError(str(case), "--position-limit", "the trajectory moves the actuated joints farther than "
                              "the loops reach; expected limits in the file (limits:) or a smaller --position-limit "
-                             f"(dimsym: the loops cannot be followed to the actuated position {exc.position})") from None
+                             f"(dimsym: the loops cannot be followed to the actuated position {exc.position})"
+                             ) from None
     write_csv(csv_path, ex)
     if args.json:
         write_output(Path(args.json), json.dumps(to_dict(ex, mech.name), indent=1) + "\n", (case, csv_path))
